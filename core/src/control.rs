@@ -1,0 +1,229 @@
+//! Loading of the periodic cell: each axis strain-rate-controlled or stress-controlled by a
+//! servo (PHYSICS §5).
+//!
+//! Signs follow geomechanics: a positive rate shortens the axis (ε̇̃ > 0 is compression, the
+//! side evolves as h(t̃) = h₀·exp(−ε̇̃·t̃)), a positive stress target is compressive.
+//!
+//! ## The servo
+//! A stress-controlled axis k gets the rate (proportional–integral on the stress error
+//! e = σ̃*_k − σ̃_kk, compression positive)
+//!
+//! ```text
+//! ε̇̃_k = e/(M_k·τ_k) + (1/(τ_i·M_k·τ_k))·∫e dt̃,  clamped to ±ε̇̃_max,
+//! τ_k = max(β·h_k/c_k, 20·Δt̃),  c_k = √(M_k/φ),  τ_i = 8·τ_k,
+//! ```
+//!
+//! where M_k = (1/V)·Σ_c |d|²·(k_n·n_k⁴ + k_t·n_k²·(1 − n_k²)) is the packing's current
+//! affine stiffness for a strain of axis k (units of E), h_k the side (L0), φ the solid
+//! fraction (the packing's dimensionless density) and β = [`ServoGains::relaxation`] the
+//! closing time in wave crossings of the cell. Every factor is dimensionless, so the servo
+//! closes the error in the same number of wave crossings whatever ρ, E, L0, the particle
+//! count or the stress level; the affine M_k is an upper bound of the real (relaxed)
+//! stiffness, so the loop is never faster than designed; τ ≥ 20·Δt̃ keeps the discrete loop
+//! far from its own stability limit, and the PI pair is critically damped or better for
+//! real stiffness down to M_k/8. With no contacts (M_k = 0) the axis moves at ±ε̇̃_max
+//! toward the target. The integral term only accumulates while the rate is not clamped
+//! (no wind-up).
+
+/// How one axis of the cell is driven (dimensionless; compression positive).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AxisControl {
+    /// Fixed log-strain rate ε̇̃ (1/T0); 0 holds the side.
+    Rate(f64),
+    /// Servo to the normal stress `target` (units of E) with |ε̇̃| ≤ `max_rate`.
+    Stress {
+        /// σ̃* (compression positive)
+        target: f64,
+        /// ε̇̃_max > 0
+        max_rate: f64,
+    },
+}
+
+/// Controls of the three axes (x, y, z; z is the axial direction of triaxial tests).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellControl {
+    /// per-axis control
+    pub axes: [AxisControl; 3],
+}
+
+impl Default for CellControl {
+    fn default() -> Self {
+        Self::fixed()
+    }
+}
+
+impl CellControl {
+    /// All sides held (no applied strain): a relaxation stage.
+    pub const fn fixed() -> Self {
+        Self { axes: [AxisControl::Rate(0.0); 3] }
+    }
+    /// Isotropic compression to σ̃0 on all axes.
+    pub const fn isotropic(stress: f64, max_rate: f64) -> Self {
+        Self { axes: [AxisControl::Stress { target: stress, max_rate }; 3] }
+    }
+    /// Drained triaxial compression: axial (z) rate fixed, lateral stress held.
+    pub const fn triaxial(axial_rate: f64, lateral_stress: f64, max_rate: f64) -> Self {
+        let lat = AxisControl::Stress { target: lateral_stress, max_rate };
+        Self { axes: [lat, lat, AxisControl::Rate(axial_rate)] }
+    }
+    /// Constant-volume shear: axial rate ε̇̃, lateral sides at −ε̇̃/2 (log strains sum to 0).
+    pub const fn constant_volume(axial_rate: f64) -> Self {
+        let lat = AxisControl::Rate(-0.5 * axial_rate);
+        Self { axes: [lat, lat, AxisControl::Rate(axial_rate)] }
+    }
+    /// Oedometric (one-dimensional) compression: axial rate, lateral sides fixed.
+    pub const fn oedometric(axial_rate: f64) -> Self {
+        Self { axes: [AxisControl::Rate(0.0), AxisControl::Rate(0.0), AxisControl::Rate(axial_rate)] }
+    }
+    /// Checks that every rate and target is finite and every `max_rate` positive.
+    pub fn validate(&self) -> Result<(), crate::ConfigError> {
+        for a in self.axes {
+            match a {
+                AxisControl::Rate(r) if !r.is_finite() => return Err(crate::ConfigError::NonFinite("strain_rate")),
+                AxisControl::Stress { target, .. } if !target.is_finite() => {
+                    return Err(crate::ConfigError::NonFinite("stress"))
+                }
+                AxisControl::Stress { max_rate, .. } if !(max_rate.is_finite() && max_rate > 0.0) => {
+                    return Err(crate::ConfigError::NonPositive("max_rate"))
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Dimensionless gains of the servo (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoGains {
+    /// β: closing time of the proportional loop in wave crossings of the cell (default 2).
+    pub relaxation: f64,
+    /// τ_i/τ: integral time over the proportional closing time (default 8).
+    pub integral_ratio: f64,
+}
+
+impl Default for ServoGains {
+    fn default() -> Self {
+        Self { relaxation: 2.0, integral_ratio: 8.0 }
+    }
+}
+
+/// The servo's memory for one axis.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ServoAxis {
+    /// accumulated integral term, as a rate (1/T0)
+    pub integral: f64,
+}
+
+/// Inputs of one servo evaluation (all dimensionless).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoInput {
+    /// target σ̃*
+    pub target: f64,
+    /// measured σ̃_kk
+    pub stress: f64,
+    /// affine stiffness M_k
+    pub modulus: f64,
+    /// side h_k
+    pub side: f64,
+    /// solid fraction φ
+    pub solid_fraction: f64,
+    /// Δt̃
+    pub dt: f64,
+    /// ε̇̃_max
+    pub max_rate: f64,
+}
+
+impl ServoAxis {
+    /// The rate (compression positive) for this step; updates the integral.
+    pub fn rate(&mut self, g: &ServoGains, s: &ServoInput) -> f64 {
+        let e = s.target - s.stress;
+        if s.modulus <= 0.0 || s.solid_fraction <= 0.0 {
+            self.integral = 0.0;
+            return if e > 0.0 {
+                s.max_rate
+            } else if e < 0.0 {
+                -s.max_rate
+            } else {
+                0.0
+            };
+        }
+        let c = crate::math::sqrt64(s.modulus / s.solid_fraction);
+        let tau = (g.relaxation * s.side / c).max(20.0 * s.dt);
+        let p = e / (s.modulus * tau);
+        let unclamped = p + self.integral;
+        if unclamped.abs() < s.max_rate {
+            self.integral += e * s.dt / (g.integral_ratio * tau * s.modulus * tau);
+        }
+        (p + self.integral).clamp(-s.max_rate, s.max_rate)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input(target: f64, stress: f64, modulus: f64) -> ServoInput {
+        ServoInput { target, stress, modulus, side: 10.0, solid_fraction: 0.6, dt: 0.1, max_rate: 1e-3 }
+    }
+
+    #[test]
+    fn servo_direction() {
+        let g = ServoGains::default();
+        // (target, stress, modulus, sign of rate): under-stressed compresses (rate > 0)
+        let table = [(1e-4, 0.5e-4, 1e-2, 1.0), (1e-4, 2e-4, 1e-2, -1.0), (1e-4, 0.0, 0.0, 1.0), (1e-4, 3e-4, 0.0, -1.0)];
+        for (t, s, m, sign) in table {
+            let r = ServoAxis::default().rate(&g, &input(t, s, m));
+            assert!(r * sign > 0.0, "target {t} stress {s}: rate {r}");
+            assert!(r.abs() <= 1e-3);
+        }
+        assert_eq!(ServoAxis::default().rate(&g, &input(1e-4, 1e-4, 1e-2)), 0.0);
+    }
+
+    #[test]
+    fn servo_gain_is_dimensionless() {
+        // Stiffness and stress scaled by s shorten the wave crossing time by √s. Run the same
+        // linear packing (σ = M·ε) both ways, the scaled one with Δt̃/√s: the normalised
+        // error histories agree to round-off (each step a few roundings: 1e-12 over 3000).
+        let g = ServoGains::default();
+        let run = |s: f64| {
+            let mut ax = ServoAxis::default();
+            let mut inp = input(1e-4 * s, 0.0, 1e-2 * s);
+            inp.dt = 0.1 / s.sqrt();
+            inp.max_rate = 1e9;
+            let mut eps = 0.0;
+            let mut hist = [0.0; 3000];
+            for h in hist.iter_mut() {
+                inp.stress = inp.modulus * eps;
+                eps += ax.rate(&g, &inp) * inp.dt;
+                *h = (inp.target - inp.modulus * eps) / inp.target;
+            }
+            hist
+        };
+        let (a, b) = (run(1.0), run(100.0));
+        for (x, y) in a.iter().zip(b.iter()) {
+            assert!((x - y).abs() < 1e-12, "{x} vs {y}");
+        }
+    }
+
+    #[test]
+    fn servo_converges_on_a_linear_packing() {
+        // σ = M·ε_c with M equal to the affine stiffness: the error obeys
+        // τ²ë + τė + e/8 = 0 with ė(0) = −e(0)/τ, whose exact solution
+        // e/e0 = 1.2071·exp(−0.8536 t/τ) − 0.2071·exp(−0.1464 t/τ) overshoots by 8.27 %
+        // (the PI zero); the discrete loop (Δt̃/τ ≈ 6e-4) adds O(Δt̃/τ). Allow 8.5 %.
+        let g = ServoGains::default();
+        let mut ax = ServoAxis::default();
+        let (m, target) = (1e-2, 1e-4);
+        let mut eps = 0.0;
+        let mut peak = 0.0f64;
+        for _ in 0..200_000 {
+            let r = ax.rate(&g, &input(target, m * eps, m));
+            eps += r * 0.1;
+            peak = peak.max(m * eps);
+        }
+        assert!(((m * eps - target) / target).abs() < 1e-6);
+        assert!(peak < 1.085 * target, "peak {peak}");
+        assert!(peak > 1.08 * target, "peak {peak}: the analytic overshoot is 8.27 %");
+    }
+}

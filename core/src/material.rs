@@ -1,0 +1,92 @@
+//! One material: Poisson ratio ν and friction coefficient μ; E = 1 in the dimensionless scale.
+//!
+//! Effective moduli of the simplified Hertz–Mindlin law (PHYSICS §4), in units of E:
+//! E* = 1/(2·(1 − ν²)), G = 1/(2·(1 + ν)), G* = G/(2·(2 − ν)).
+
+use crate::ConfigError;
+
+/// Dimensionless material constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// Poisson ratio ν, in (−1, 0.5) (default 0.3).
+    pub poisson: f64,
+    /// Coulomb friction coefficient μ ≥ 0 (default 0.5). μ = 0 makes the scene frictionless:
+    /// no tangential history is kept and rotations are not integrated.
+    pub friction: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self { poisson: 0.3, friction: 0.5 }
+    }
+}
+
+impl Material {
+    /// Checks ν ∈ (−1, 0.5) and μ ∈ [0, ∞).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !self.poisson.is_finite() {
+            return Err(ConfigError::NonFinite("poisson"));
+        }
+        if self.poisson <= -1.0 || self.poisson >= 0.5 {
+            return Err(ConfigError::OutOfRange { name: "poisson", value: self.poisson, min: -1.0, max: 0.5 });
+        }
+        if !self.friction.is_finite() {
+            return Err(ConfigError::NonFinite("friction"));
+        }
+        if self.friction < 0.0 {
+            return Err(ConfigError::OutOfRange { name: "friction", value: self.friction, min: 0.0, max: f64::INFINITY });
+        }
+        Ok(())
+    }
+    /// E* = 1/(2·(1 − ν²)) (units of E).
+    pub fn e_star(&self) -> f64 {
+        1.0 / (2.0 * (1.0 - self.poisson * self.poisson))
+    }
+    /// G = 1/(2·(1 + ν)) (units of E).
+    pub fn shear_modulus(&self) -> f64 {
+        1.0 / (2.0 * (1.0 + self.poisson))
+    }
+    /// G* = G/(2·(2 − ν)) (units of E).
+    pub fn g_star(&self) -> f64 {
+        self.shear_modulus() / (2.0 * (2.0 - self.poisson))
+    }
+    /// k_t/k_n = 8G*/(2E*) = 2(1 − ν)/(2 − ν): 0.8235 at ν = 0.3, in [2/3, 1] for ν ∈ [0, 0.5).
+    pub fn stiffness_ratio(&self) -> f64 {
+        4.0 * self.g_star() / self.e_star()
+    }
+    /// `true` when μ > 0.
+    pub fn is_frictional(&self) -> bool {
+        self.friction > 0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn effective_moduli_table() {
+        // (ν, E*, G*, k_t/k_n)
+        let table = [
+            (0.0, 0.5, 0.125, 1.0),
+            (0.3, 1.0 / 1.82, 1.0 / (2.6 * 3.4), 1.4 / 1.7),
+            (0.25, 1.0 / 1.875, 1.0 / (2.5 * 3.5), 1.5 / 1.75),
+        ];
+        for (nu, es, gs, ratio) in table {
+            let m = Material { poisson: nu, friction: 0.5 };
+            let tol = 4.0 * f64::EPSILON;
+            assert!((m.e_star() - es).abs() < tol, "E* at nu={nu}");
+            assert!((m.g_star() - gs).abs() < tol, "G* at nu={nu}");
+            assert!((m.stiffness_ratio() - ratio).abs() < tol, "kt/kn at nu={nu}");
+        }
+    }
+
+    #[test]
+    fn rejects_meaningless_values() {
+        let bad = [(0.5, 0.5), (-1.0, 0.5), (f64::NAN, 0.5), (0.3, -0.1), (0.3, f64::INFINITY)];
+        for (nu, mu) in bad {
+            assert!(Material { poisson: nu, friction: mu }.validate().is_err(), "nu={nu} mu={mu}");
+        }
+        assert!(Material::default().validate().is_ok());
+    }
+}

@@ -1,0 +1,115 @@
+//! Measurements of the state (PHYSICS §5–6), all dimensionless and in `f64`.
+//!
+//! - Stress (Love–Weber, contact part): σ_kl = −(1/V)·Σ_c f_k·d_l, f the force on i from j,
+//!   d the branch from i to j: compression positive. p = tr σ/3, q = σ_33 − (σ_11 + σ_22)/2.
+//! - Unbalanced force ratio UFR = mean over particles with contacts of |Σ_c f| divided by
+//!   the mean contact force magnitude (Ng); quasi-static when UFR < 1 %.
+//! - Coordination Z = 2C/N; mechanical Z_m = (2C − N₁)/(N − N₀ − N₁) without rattlers
+//!   (particles with 0 or 1 contact).
+//! - Energies: kinetic ½m|u|² + ½I|ω|² at the last half step (fluctuating velocity), elastic
+//!   2/5·F_n·δ + |F_t|²/(2k_t), and the cumulative balance terms: boundary work
+//!   ∫V·σ:(−D) dt (trapezoidal in σ), damping loss Σ α̃·m·|ū|²·Δt̃ and friction loss.
+//!   Closure: work = Δkinetic + Δelastic + damping + friction, up to the integration error.
+
+/// A snapshot of every measure the kernel provides.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Measures {
+    /// steps taken
+    pub step: u64,
+    /// t̃ (units of T0)
+    pub time: f64,
+    /// stress tensor σ̃_kl (units of E, compression positive)
+    pub stress: [[f64; 3]; 3],
+    /// p̃ = tr σ̃/3
+    pub p: f64,
+    /// q̃ = σ̃_33 − (σ̃_11 + σ̃_22)/2
+    pub q: f64,
+    /// q/p (0 when p ≤ 0)
+    pub q_over_p: f64,
+    /// log strains per axis, compression positive
+    pub strain: [f64; 3],
+    /// axial strain ε_a = ε_3
+    pub eps_a: f64,
+    /// volumetric strain ε_v = −ln(V/V₀)
+    pub eps_v: f64,
+    /// unbalanced force ratio (0 when no contact)
+    pub ufr: f64,
+    /// coordination 2C/N
+    pub z: f64,
+    /// mechanical coordination without rattlers
+    pub z_mech: f64,
+    /// contacts C
+    pub contacts: usize,
+    /// sliding contacts
+    pub sliding: usize,
+    /// solid fraction φ
+    pub solid_fraction: f64,
+    /// cell sides (L0)
+    pub cell: [f64; 3],
+    /// applied rates ε̇̃ of the last step (compression positive)
+    pub rates: [f64; 3],
+    /// kinetic energy (units of E·L0³)
+    pub kinetic: f64,
+    /// elastic energy stored in the contacts
+    pub elastic: f64,
+    /// cumulative boundary work done on the packing
+    pub boundary_work: f64,
+    /// cumulative damping loss
+    pub damping_loss: f64,
+    /// cumulative friction loss
+    pub friction_loss: f64,
+    /// Δt̃
+    pub dt: f64,
+    /// the paper's Δt̃_c = 2·R̃_min
+    pub dt_crit_paper: f64,
+    /// the rigorous 2/ω̃_b of the current contacts (∞ with no contact)
+    pub dt_crit_rigorous: f64,
+    /// neighbour pairs listed
+    pub pairs: usize,
+}
+
+/// p, q and q/p of a stress tensor (compression positive, z axial).
+pub fn invariants(s: &[[f64; 3]; 3]) -> (f64, f64, f64) {
+    let p = (s[0][0] + s[1][1] + s[2][2]) / 3.0;
+    let q = s[2][2] - 0.5 * (s[0][0] + s[1][1]);
+    (p, q, if p > 0.0 { q / p } else { 0.0 })
+}
+
+/// Mechanical coordination (2C − N₁)/(N − N₀ − N₁); 0 when every particle is a rattler.
+pub fn mechanical_coordination(contacts: usize, n: usize, n0: usize, n1: usize) -> f64 {
+    let den = n.saturating_sub(n0 + n1);
+    if den == 0 {
+        0.0
+    } else {
+        (2.0 * contacts as f64 - n1 as f64) / den as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invariants_table() {
+        // (σ11, σ22, σ33) → (p, q, q/p)
+        let table = [
+            ([1.0, 1.0, 1.0], (1.0, 0.0, 0.0)),
+            ([1.0, 1.0, 4.0], (2.0, 3.0, 1.5)),
+            ([0.0, 0.0, 0.0], (0.0, 0.0, 0.0)),
+        ];
+        for (d, (p, q, r)) in table {
+            let s = [[d[0], 0.0, 0.0], [0.0, d[1], 0.0], [0.0, 0.0, d[2]]];
+            let (pp, qq, rr) = invariants(&s);
+            assert!((pp - p).abs() < 1e-15 && (qq - q).abs() < 1e-15 && (rr - r).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn mechanical_coordination_removes_rattlers() {
+        // 4 particles: a triangle (3 contacts) plus one rattler with none
+        assert_eq!(mechanical_coordination(3, 4, 1, 0), 2.0);
+        assert_eq!(mechanical_coordination(0, 4, 4, 0), 0.0);
+        // a chain end with one contact counts out: 2 contacts, 3 particles, two ends
+        assert_eq!(mechanical_coordination(2, 3, 0, 2), 2.0);
+    }
+}

@@ -1,0 +1,348 @@
+//! Neighbour search in fixed memory: a cell grid (counting sort, O(N)) builds a Verlet list of
+//! half pairs (i < j) within R_i + R_j + skin, in compressed rows sorted by (i, j), each pair
+//! carrying its tangential-force history.
+//!
+//! The list is rebuilt only when some pair not listed could have come into contact: when
+//! 2·max_i(displacement since the rebuild) + (largest compressive strain since the rebuild)·
+//! (2·R_max + skin) reaches the skin. The rebuild is decided and counted on the positions the
+//! step is about to commit (so a capacity error leaves the world untouched) and carries the
+//! history of every pair in contact into the new list **in place** (no second buffer):
+//! histories are first compacted to the front, then spread right to their new rows, then each
+//! row is merged from its end. The new list is the union of the pairs within the cut-off and
+//! the old pairs that still carry a history, so no history is ever dropped.
+//!
+//! Grid cells are at least 2·R_max + skin wide; the grid has at most `N − 1` cells (a coarser
+//! grid only costs speed). Any size ratio up to [`MAX_SIZE_RATIO`] is supported; one particle
+//! may have at most [`MAX_NEIGHBOURS`] listed partners of higher index.
+
+use crate::{Real, StepError};
+
+/// The largest number of listed neighbours j > i of one particle (the rebuild's fixed buffer).
+pub const MAX_NEIGHBOURS: usize = 128;
+
+/// The largest supported size ratio R_max/R_min. At 4, a large sphere in a dense packing of
+/// small ones has ≈ 90 neighbours within the cut-off, inside [`MAX_NEIGHBOURS`].
+pub const MAX_SIZE_RATIO: f64 = 4.0;
+
+/// Read access to fractional positions and radii (current, or about to be committed).
+pub(crate) trait PositionView<R> {
+    fn s(&self, i: usize) -> [R; 3];
+    fn r(&self, i: usize) -> R;
+}
+
+/// Minimum image of a fractional difference in (−1, 1): the result is in [−½, ½].
+#[inline(always)]
+pub(crate) fn wrap<R: Real>(d: R) -> R {
+    if d > R::HALF {
+        d - R::ONE
+    } else if d < -R::HALF {
+        d + R::ONE
+    } else {
+        d
+    }
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct Neighbours<R, const N: usize, const P: usize> {
+    /// exclusive end of row i (row i starts at `end[i − 1]`, or 0)
+    pub end: [u32; N],
+    new_end: [u32; N],
+    pub j: [u32; P],
+    pub hx: [R; P],
+    pub hy: [R; P],
+    pub hz: [R; P],
+    pub len: usize,
+    dims: [usize; 3],
+    gstart: [u32; N],
+    gsorted: [u32; N],
+}
+
+/// Offsets to visit along an axis with `g` grid cells (no cell twice).
+#[inline(always)]
+fn offsets(g: usize) -> ([isize; 3], usize) {
+    match g {
+        1 => ([0, 0, 0], 1),
+        2 => ([0, 1, 0], 2),
+        _ => ([-1, 0, 1], 3),
+    }
+}
+
+#[inline(always)]
+fn cell_coord<R: Real>(s: R, g: usize) -> usize {
+    let c = (s.to_f64() * g as f64) as usize; // s ∈ [0, 1): floor; `as` saturates
+    if c >= g {
+        g - 1
+    } else {
+        c
+    }
+}
+
+impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
+    pub const fn new() -> Self {
+        Self {
+            end: [0; N],
+            new_end: [0; N],
+            j: [0; P],
+            hx: [R::ZERO; P],
+            hy: [R::ZERO; P],
+            hz: [R::ZERO; P],
+            len: 0,
+            dims: [1, 1, 1],
+            gstart: [0; N],
+            gsorted: [0; N],
+        }
+    }
+
+    /// Row i as a range of pair slots.
+    #[inline(always)]
+    pub fn row(&self, i: usize) -> (usize, usize) {
+        let s = if i == 0 { 0 } else { self.end[i - 1] as usize };
+        (s, self.end[i] as usize)
+    }
+
+    #[inline(always)]
+    fn active(&self, p: usize) -> bool {
+        self.hx[p] != R::ZERO || self.hy[p] != R::ZERO || self.hz[p] != R::ZERO
+    }
+
+    #[inline(always)]
+    fn copy_slot(&mut self, from: usize, to: usize) {
+        self.j[to] = self.j[from];
+        self.hx[to] = self.hx[from];
+        self.hy[to] = self.hy[from];
+        self.hz[to] = self.hz[from];
+    }
+
+    /// Bins the `n` particles of `v` into a grid of cells at least `cutoff` wide.
+    pub fn build_grid<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [f64; 3], cutoff: f64) {
+        let cap = N.saturating_sub(1).max(1);
+        let mut g = [1usize; 3];
+        for k in 0..3 {
+            let c = h[k] / cutoff;
+            g[k] = if c >= 1.0 { (c as usize).max(1) } else { 1 };
+        }
+        while g[0] * g[1] * g[2] > cap {
+            let k = if g[0] >= g[1] && g[0] >= g[2] {
+                0
+            } else if g[1] >= g[2] {
+                1
+            } else {
+                2
+            };
+            g[k] -= 1;
+        }
+        self.dims = g;
+        let ncell = g[0] * g[1] * g[2];
+        if N < 2 {
+            return;
+        }
+        for c in 0..=ncell {
+            self.gstart[c] = 0;
+        }
+        for i in 0..n {
+            let c = self.cell_of(v.s(i));
+            self.gstart[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.gstart[c + 1] += self.gstart[c];
+        }
+        // place (stable: ascending i within a cell), using gstart[c] as a cursor
+        for i in 0..n {
+            let c = self.cell_of(v.s(i));
+            let at = self.gstart[c] as usize;
+            self.gsorted[at] = i as u32;
+            self.gstart[c] += 1;
+        }
+        for c in (1..=ncell).rev() {
+            self.gstart[c] = self.gstart[c - 1];
+        }
+        self.gstart[0] = 0;
+    }
+
+    #[inline(always)]
+    fn cell_of(&self, s: [R; 3]) -> usize {
+        let g = self.dims;
+        let cx = cell_coord(s[0], g[0]);
+        let cy = cell_coord(s[1], g[1]);
+        let cz = cell_coord(s[2], g[2]);
+        (cz * g[1] + cy) * g[0] + cx
+    }
+
+    /// Sorted partners j > i of particle i within R_i + R_j + skin, into `buf`.
+    fn candidates<V: PositionView<R>>(
+        &self,
+        v: &V,
+        i: usize,
+        h: [R; 3],
+        skin: R,
+        buf: &mut [u32; MAX_NEIGHBOURS],
+    ) -> Result<usize, StepError> {
+        if N < 2 {
+            return Ok(0);
+        }
+        let g = self.dims;
+        let si = v.s(i);
+        let ri = v.r(i);
+        let c = [cell_coord(si[0], g[0]), cell_coord(si[1], g[1]), cell_coord(si[2], g[2])];
+        let (ox, nx) = offsets(g[0]);
+        let (oy, ny) = offsets(g[1]);
+        let (oz, nz) = offsets(g[2]);
+        let mut m = 0usize;
+        for &dz in &oz[..nz] {
+            let z = (c[2] as isize + dz + g[2] as isize) as usize % g[2];
+            for &dy in &oy[..ny] {
+                let y = (c[1] as isize + dy + g[1] as isize) as usize % g[1];
+                for &dx in &ox[..nx] {
+                    let x = (c[0] as isize + dx + g[0] as isize) as usize % g[0];
+                    let cell = (z * g[1] + y) * g[0] + x;
+                    let (a, b) = (self.gstart[cell] as usize, self.gstart[cell + 1] as usize);
+                    for k in a..b {
+                        let j = self.gsorted[k] as usize;
+                        if j <= i {
+                            continue;
+                        }
+                        let sj = v.s(j);
+                        let ddx = wrap(sj[0] - si[0]) * h[0];
+                        let ddy = wrap(sj[1] - si[1]) * h[1];
+                        let ddz = wrap(sj[2] - si[2]) * h[2];
+                        let cut = ri + v.r(j) + skin;
+                        if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut {
+                            if m == MAX_NEIGHBOURS {
+                                return Err(StepError::NeighbourOverflow { particle: i, limit: MAX_NEIGHBOURS });
+                            }
+                            buf[m] = j as u32;
+                            m += 1;
+                        }
+                    }
+                }
+            }
+        }
+        // insertion sort: rows are short and nearly sorted (cells are visited in order)
+        for a in 1..m {
+            let x = buf[a];
+            let mut b = a;
+            while b > 0 && buf[b - 1] > x {
+                buf[b] = buf[b - 1];
+                b -= 1;
+            }
+            buf[b] = x;
+        }
+        Ok(m)
+    }
+
+    /// First half of a rebuild, read-only on the list: counts the new rows (the union of the
+    /// candidates and the old pairs with history) into the scratch `new_end`. Fails, with
+    /// nothing changed, when the list would not fit.
+    pub fn count<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [R; 3], skin: R, history: bool) -> Result<usize, StepError> {
+        let mut buf = [0u32; MAX_NEIGHBOURS];
+        let mut total = 0usize;
+        for i in 0..n {
+            let m = self.candidates(v, i, h, skin, &mut buf)?;
+            let mut extra = 0usize;
+            if history {
+                let (a, b) = self.row(i);
+                let mut q = 0usize;
+                for p in a..b {
+                    if !self.active(p) {
+                        continue;
+                    }
+                    let jp = self.j[p];
+                    while q < m && buf[q] < jp {
+                        q += 1;
+                    }
+                    if q == m || buf[q] != jp {
+                        extra += 1;
+                    }
+                }
+            }
+            total += m + extra;
+            if total > P {
+                return Err(StepError::PairCapacity { needed: self.count_rest(v, i + 1, n, h, skin, total), capacity: P });
+            }
+            self.new_end[i] = total as u32;
+        }
+        Ok(total)
+    }
+
+    /// For the error message: the total the list would need (candidates only for the rest).
+    fn count_rest<V: PositionView<R>>(&self, v: &V, from: usize, n: usize, h: [R; 3], skin: R, mut total: usize) -> usize {
+        let mut buf = [0u32; MAX_NEIGHBOURS];
+        for i in from..n {
+            total += self.candidates(v, i, h, skin, &mut buf).unwrap_or(MAX_NEIGHBOURS);
+        }
+        total
+    }
+
+    /// Second half of a rebuild, after [`Self::count`] on the same positions: writes the new
+    /// rows and carries every history over.
+    pub fn commit<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [R; 3], skin: R, history: bool) {
+        if history {
+            // compact the histories to the front (moves left only: safe in ascending order)
+            let mut w = 0usize;
+            let mut start = 0usize;
+            for i in 0..n {
+                let stop = self.end[i] as usize;
+                for p in start..stop {
+                    if self.active(p) {
+                        self.copy_slot(p, w);
+                        w += 1;
+                    }
+                }
+                start = stop;
+                self.end[i] = w as u32;
+            }
+            // spread them right to the heads of their new rows (every row grows or keeps
+            // its count of histories, so all moves go right: safe in descending order)
+            for i in (0..n).rev() {
+                let cs = if i == 0 { 0 } else { self.end[i - 1] as usize };
+                let ce = self.end[i] as usize;
+                let ns = if i == 0 { 0 } else { self.new_end[i - 1] as usize };
+                for r in (0..ce - cs).rev() {
+                    self.copy_slot(cs + r, ns + r);
+                }
+            }
+        }
+        // fill each row from its end, merging the histories at its head
+        let mut buf = [0u32; MAX_NEIGHBOURS];
+        let mut prev_compact = 0usize;
+        for i in 0..n {
+            let ns = if i == 0 { 0 } else { self.new_end[i - 1] as usize };
+            let ne = self.new_end[i] as usize;
+            let a = if history { self.end[i] as usize - prev_compact } else { 0 };
+            prev_compact = self.end[i] as usize;
+            // the same call as in `count`, on the same bits: it cannot fail here
+            let m = self.candidates(v, i, h, skin, &mut buf).unwrap_or(0);
+            let (mut k, mut q, mut b) = (ne - ns, a, m);
+            while k > 0 {
+                k -= 1;
+                let w = ns + k;
+                let take_hist = q > 0 && (b == 0 || self.j[ns + q - 1] >= buf[b - 1]);
+                if take_hist {
+                    if b > 0 && self.j[ns + q - 1] == buf[b - 1] {
+                        b -= 1;
+                    }
+                    self.copy_slot(ns + q - 1, w);
+                    q -= 1;
+                } else if b > 0 {
+                    self.j[w] = buf[b - 1];
+                    self.hx[w] = R::ZERO;
+                    self.hy[w] = R::ZERO;
+                    self.hz[w] = R::ZERO;
+                    b -= 1;
+                }
+            }
+        }
+        for i in 0..n {
+            self.end[i] = self.new_end[i];
+        }
+        self.len = if n == 0 { 0 } else { self.end[n - 1] as usize };
+        self.empty_rows_from(n);
+    }
+
+    /// Makes rows `from..N` empty (for particles just added).
+    pub fn empty_rows_from(&mut self, from: usize) {
+        for i in from..N {
+            self.end[i] = self.len as u32;
+        }
+    }
+}

@@ -1,0 +1,115 @@
+//! Stability of the explicit step (PHYSICS §3, paper eqs. 7–10).
+//!
+//! Central difference is stable for a mode of frequency ω iff ω·Δt < 2 (eq. 7). Two bounds on
+//! the highest frequency are known to the kernel:
+//!
+//! - **the paper's heuristic** ω̃_max = 1/R̃_min (eq. 10), hence Δt̃_c = 2·R̃_min (1 at the
+//!   default L0). It ignores how Hertz stiffness grows with overlap: safe (and about 2×
+//!   wasteful) at small overlaps, unsafe near δ/R ≈ 0.2.
+//! - **a rigorous bound** ω̃_b from the current contacts. With y = M^{1/2}·x (mass-scaled
+//!   translations and rotations) and the tangent stiffness K = Σ_c k_n·nnᵀ + k_t·(I − nnᵀ)
+//!   acting on the relative displacement of the contact points, Cauchy–Schwarz on each
+//!   contact gives xᵀKx ≤ Σ_i w_i·|y_i|² with
+//!
+//!   w_i = Σ_{c∋i} max(k_n·S_n, k_t·S_t),  S_n = 1/m_i + 1/m_j,
+//!   S_t = 1/m_i + 1/m_j + a_i²/I_i + a_j²/I_j,  a = R − δ/2,
+//!
+//!   so ω_max² ≤ ω̃_b² = max_i w_i (a Gershgorin-type bound on M⁻¹ᐟ²KM⁻¹ᐟ² over all six
+//!   degrees of freedom of every particle). Frictionless scenes have no tangential
+//!   stiffness and no rotations: S_t drops out. The geometric stiffness of the normal forces
+//!   (−F_n/|d| on transverse relative motion) is negative semi-definite for repulsive
+//!   contacts and can only lower ω_max, so leaving it out keeps the bound an upper bound.
+//!   The bound is exact for an isolated frictionless pair (k_n·(1/m_i + 1/m_j)).
+//!
+//! The kernel evaluates ω̃_b at every force evaluation and checks the next step against it.
+
+use crate::{Bound, StepError};
+
+/// Which bound decides whether a step may be taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StabilityPolicy {
+    /// Default. Δt̃ must not exceed the paper's Δt̃_c = 2·R̃_min, and must stay below the
+    /// rigorous bound 2/ω̃_b as the packing stiffens.
+    #[default]
+    Paper,
+    /// Only the rigorous contact-based bound: Δt̃ < 2/ω̃_b (allows larger steps where the
+    /// contacts are soft, refuses them where they are stiff).
+    Rigorous,
+}
+
+impl StabilityPolicy {
+    /// Name as written in scene files: `"paper"` or `"rigorous"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Rigorous => "rigorous",
+        }
+    }
+}
+
+/// The rigorous critical step 2/ω̃_b; ∞ when there is no contact (ω̃_b = 0).
+pub fn dt_crit_rigorous(omega_b: f64) -> f64 {
+    if omega_b > 0.0 {
+        2.0 / omega_b
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// One contact's contribution max(k_n·S_n, k_t·S_t) to w_i and w_j (see the module docs).
+/// `inv_mi`, `inv_mj` are 1/m̃; `ai2_ii`, `aj2_ij` are a²/Ĩ (0 for frictionless scenes,
+/// together with `k_t` = 0).
+#[inline(always)]
+pub fn contact_weight<R: crate::Real>(k_n: R, k_t: R, inv_mi: R, inv_mj: R, ai2_ii: R, aj2_ij: R) -> R {
+    let s_n = inv_mi + inv_mj;
+    let s_t = s_n + ai2_ii + aj2_ij;
+    (k_n * s_n).max(k_t * s_t)
+}
+
+/// Checks a step `dt` against `policy`, given the paper's Δt̃_c and the rigorous ω̃_b.
+pub fn check(policy: StabilityPolicy, dt: f64, dt_paper: f64, omega_b: f64) -> Result<(), StepError> {
+    if policy == StabilityPolicy::Paper && dt > dt_paper {
+        return Err(StepError::Unstable { dt, dt_crit: dt_paper, bound: Bound::Paper });
+    }
+    // ω̃_b·Δt̃ < 2, written so that ω̃_b = 0 always passes
+    if omega_b * dt >= 2.0 {
+        return Err(StepError::Unstable { dt, dt_crit: dt_crit_rigorous(omega_b), bound: Bound::Rigorous });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn policy_table() {
+        // (policy, dt, dt_paper, omega_b, accepted?)
+        let table = [
+            (StabilityPolicy::Paper, 1.0, 1.0, 0.0, true),
+            (StabilityPolicy::Paper, 1.01, 1.0, 0.0, false),
+            (StabilityPolicy::Paper, 0.5, 1.0, 3.99, true),
+            (StabilityPolicy::Paper, 0.5, 1.0, 4.0, false),
+            (StabilityPolicy::Rigorous, 1.5, 1.0, 1.3, true),
+            (StabilityPolicy::Rigorous, 1.5, 1.0, 1.34, false),
+            (StabilityPolicy::Rigorous, 50.0, 1.0, 0.0, true),
+        ];
+        for (p, dt, dtp, w, ok) in table {
+            assert_eq!(check(p, dt, dtp, w).is_ok(), ok, "{p:?} dt={dt} w={w}");
+        }
+        match check(StabilityPolicy::Rigorous, 1.5, 1.0, 2.0) {
+            Err(StepError::Unstable { dt_crit, bound: Bound::Rigorous, .. }) => assert_eq!(dt_crit, 1.0),
+            e => panic!("{e:?}"),
+        }
+    }
+
+    #[test]
+    fn weight_exact_for_frictionless_pair() {
+        // Two masses on a spring: ω² = k (1/m1 + 1/m2)
+        let w = contact_weight(3.0f64, 0.0, 0.5, 0.25, 0.0, 0.0);
+        assert_eq!(w, 3.0 * 0.75);
+        // with friction, the tangential-rotational mode dominates for spheres
+        let w = contact_weight(1.0f64, 0.8, 1.0, 1.0, 2.5, 2.5);
+        assert!((w - 0.8 * 7.0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,971 @@
+//! [`World`]: particles, contacts and the periodic cell in fixed memory, stepped at Δt̃.
+//!
+//! One step (see [`World::step_with`]):
+//! 1. refuse the step if Δt̃ violates the stability policy at the current contacts;
+//! 2. compute the axis rates (strain rate or servo) and the new cell;
+//! 3. dry run: compute every particle's new velocity, spin and position without storing them,
+//!    and refuse the step on a non-finite value or a particle moving more than R̃_min;
+//! 4. if the neighbour list must be rebuilt, bin and count it on those new positions, and
+//!    refuse the step if it would not fit;
+//! 5. commit the kinematics and the cell, rebuild the list, evaluate the contact forces,
+//!    the stress, the servo stiffness, the rigorous bound and the energy terms.
+//!
+//! Every refusal leaves the state exactly as it was.
+
+use core::marker::PhantomData;
+
+use crate::control::{ServoAxis, ServoInput};
+use crate::hertz_mindlin::{normal, tangential, tangential_part, ContactLaw};
+use crate::neighbors::{wrap, Neighbours, PositionView};
+use crate::particles::Particles;
+use crate::{
+    alpha_tilde, dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError, Cell, CellControl,
+    ConfigError, Event, Leapfrog, Libm, Material, Measures, NoObserver, Observer, Particle, Real, ServoGains,
+    StabilityPolicy, StepError, Vec3, MAX_SIZE_RATIO, MAX_STRAIN_PER_STEP,
+};
+
+/// How the mass-damping coefficient is given (paper eq. 6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Damping {
+    /// Damping ratio ξ ≥ 0: α̃ = 2·ξ·ω̃_max = 2·ξ/R̃_min (4ξ at the default L0).
+    Ratio(f64),
+    /// The dimensionless coefficient α̃ = α·T0 ≥ 0 directly.
+    Coefficient(f64),
+}
+
+/// Dimensionless parameters of a world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// ν and μ (defaults 0.3, 0.5)
+    pub material: Material,
+    /// mass damping (default ξ = 0.1)
+    pub damping: Damping,
+    /// Δt̃ = Δt/T0 (default 0.2, a fifth of the paper's Δt̃_c at the default L0)
+    pub dt: f64,
+    /// stability policy (default [`StabilityPolicy::Paper`])
+    pub policy: StabilityPolicy,
+    /// Verlet skin (L0, default 0.1): pairs within R_i + R_j + skin are listed
+    pub skin: f64,
+    /// servo gains (dimensionless)
+    pub servo: ServoGains,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            material: Material::default(),
+            damping: Damping::Ratio(0.1),
+            dt: 0.2,
+            policy: StabilityPolicy::Paper,
+            skin: 0.1,
+            servo: ServoGains::default(),
+        }
+    }
+}
+
+impl Params {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.material.validate()?;
+        let nonneg = |name, v: f64| {
+            if !v.is_finite() {
+                Err(ConfigError::NonFinite(name))
+            } else if v < 0.0 {
+                Err(ConfigError::OutOfRange { name, value: v, min: 0.0, max: f64::INFINITY })
+            } else {
+                Ok(())
+            }
+        };
+        match self.damping {
+            Damping::Ratio(x) => nonneg("damping_ratio", x)?,
+            Damping::Coefficient(a) => nonneg("alpha", a)?,
+        }
+        let positive = |name, v: f64| {
+            if !v.is_finite() {
+                Err(ConfigError::NonFinite(name))
+            } else if v <= 0.0 {
+                Err(ConfigError::NonPositive(name))
+            } else {
+                Ok(())
+            }
+        };
+        positive("dt", self.dt)?;
+        positive("skin", self.skin)?;
+        positive("servo_relaxation", self.servo.relaxation)?;
+        positive("servo_integral_ratio", self.servo.integral_ratio)?;
+        Ok(())
+    }
+}
+
+/// What the last force evaluation found.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Stats {
+    stress: [[f64; 3]; 3],
+    modulus: [f64; 3],
+    omega_b: f64,
+    contacts: usize,
+    sliding: usize,
+    sum_fc: f64,
+    elastic: f64,
+}
+
+/// Integration constants shared by the dry run and the commit.
+#[derive(Debug, Clone, Copy)]
+struct Kin<R> {
+    lf: Leapfrog<R>,
+    inv_h: [R; 3],
+    frictional: bool,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Advanced<R> {
+    u: [R; 3],
+    w: [R; 3],
+    s: [R; 3],
+    /// L1 norm of the translation this step (L0)
+    du: R,
+    /// L1 norm of the surface displacement by spin this step (L0)
+    spin_du: R,
+}
+
+#[inline(always)]
+fn wrap01<R: Real>(s: R) -> R {
+    let mut s = s;
+    if s >= R::ONE {
+        s -= R::ONE;
+    }
+    if s < R::ZERO {
+        s += R::ONE;
+        if s >= R::ONE {
+            s = R::ZERO;
+        }
+    }
+    s
+}
+
+/// The leapfrog update of particle i (the only place it is written: the dry run, the
+/// rebuild's predicted positions and the commit all call it, so they agree bit for bit).
+#[inline(always)]
+fn advance<R: Real, const N: usize>(p: &Particles<R, N>, k: &Kin<R>, i: usize) -> Advanced<R> {
+    let im = p.inv_m[i];
+    let u = [
+        k.lf.kick(p.ux[i], p.fx[i] * im),
+        k.lf.kick(p.uy[i], p.fy[i] * im),
+        k.lf.kick(p.uz[i], p.fz[i] * im),
+    ];
+    let d = [k.lf.dt * u[0], k.lf.dt * u[1], k.lf.dt * u[2]];
+    let s = [
+        wrap01(p.sx[i] + d[0] * k.inv_h[0]),
+        wrap01(p.sy[i] + d[1] * k.inv_h[1]),
+        wrap01(p.sz[i] + d[2] * k.inv_h[2]),
+    ];
+    let du = d[0].abs() + d[1].abs() + d[2].abs();
+    let (w, spin_du) = if k.frictional {
+        let ii = p.inv_i[i];
+        let w = [
+            k.lf.kick(p.wx[i], p.tx[i] * ii),
+            k.lf.kick(p.wy[i], p.ty[i] * ii),
+            k.lf.kick(p.wz[i], p.tz[i] * ii),
+        ];
+        let sd = (w[0].abs() + w[1].abs() + w[2].abs()) * p.rad[i] * k.lf.dt;
+        (w, sd)
+    } else {
+        ([p.wx[i], p.wy[i], p.wz[i]], R::ZERO)
+    };
+    Advanced { u, w, s, du, spin_du }
+}
+
+struct Current<'a, R, const N: usize>(&'a Particles<R, N>);
+
+impl<R: Real, const N: usize> PositionView<R> for Current<'_, R, N> {
+    #[inline(always)]
+    fn s(&self, i: usize) -> [R; 3] {
+        [self.0.sx[i], self.0.sy[i], self.0.sz[i]]
+    }
+    #[inline(always)]
+    fn r(&self, i: usize) -> R {
+        self.0.rad[i]
+    }
+}
+
+struct Predicted<'a, R, const N: usize>(&'a Particles<R, N>, &'a Kin<R>);
+
+impl<R: Real, const N: usize> PositionView<R> for Predicted<'_, R, N> {
+    #[inline(always)]
+    fn s(&self, i: usize) -> [R; 3] {
+        advance(self.0, self.1, i).s
+    }
+    #[inline(always)]
+    fn r(&self, i: usize) -> R {
+        self.0.rad[i]
+    }
+}
+
+/// A DEM world of at most `N` spheres and `P` neighbour pairs, in precision `R` with square
+/// roots from backend `B`.
+///
+/// Memory is fixed by the capacities: `size_of::<World<R, N, P>>()` is about
+/// `N·(18·size_of::<R>() + 18) + P·(4 + 3·size_of::<R>())` bytes (the `BYTES` constant is
+/// exact). `P` must hold the neighbour pairs of the densest state the scene reaches (about
+/// 4–6 per particle for a dense packing with the default skin).
+#[derive(Debug, Clone)]
+pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> {
+    p: Particles<R, N>,
+    nb: Neighbours<R, N, P>,
+    cell: Cell,
+    h_ref: [f64; 3],
+    params: Params,
+    law: ContactLaw<R>,
+    alpha: f64,
+    frictional: bool,
+    control: CellControl,
+    servo: [ServoAxis; 3],
+    rates: [f64; 3],
+    stats: Stats,
+    kinetic: f64,
+    boundary_work: f64,
+    damping_loss: f64,
+    friction_loss: f64,
+    step: u64,
+    time: f64,
+    r_min: f64,
+    r_max: f64,
+    vol_particles: f64,
+    ready: bool,
+    poisoned: Option<StepError>,
+    margin_band: u8,
+    heuristic_unsafe: bool,
+    converged: [bool; 3],
+    _backend: PhantomData<B>,
+}
+
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+    /// The exact static footprint of this world type in bytes.
+    pub const BYTES: usize = core::mem::size_of::<Self>();
+    /// Bytes per particle of the particle arrays and the grid, without the pair list.
+    pub const BYTES_PER_PARTICLE_BASE: usize = 18 * R::BYTES + 2 + 4 * 4;
+    /// Bytes per neighbour pair (index and tangential history).
+    pub const BYTES_PER_PAIR: usize = 4 + 3 * R::BYTES;
+
+    /// An empty world with `params` in a periodic cell of sides `cell` (L0).
+    pub fn new(params: Params, cell: [f64; 3]) -> Result<Self, ConfigError> {
+        const {
+            assert!(N >= 1, "capacity N must be at least 1");
+            assert!(N < u32::MAX as usize && P < u32::MAX as usize, "capacities must fit in u32");
+        }
+        params.validate()?;
+        let cell = Cell::new(cell)?;
+        Ok(Self {
+            p: Particles::new(),
+            nb: Neighbours::new(),
+            h_ref: cell.h,
+            cell,
+            law: ContactLaw::new(&params.material),
+            frictional: params.material.is_frictional(),
+            params,
+            alpha: 0.0,
+            control: CellControl::fixed(),
+            servo: [ServoAxis::default(); 3],
+            rates: [0.0; 3],
+            stats: Stats::default(),
+            kinetic: 0.0,
+            boundary_work: 0.0,
+            damping_loss: 0.0,
+            friction_loss: 0.0,
+            step: 0,
+            time: 0.0,
+            r_min: f64::INFINITY,
+            r_max: 0.0,
+            vol_particles: 0.0,
+            ready: false,
+            poisoned: None,
+            margin_band: 0,
+            heuristic_unsafe: false,
+            converged: [false; 3],
+            _backend: PhantomData,
+        })
+    }
+
+    /// Adds a sphere; returns its index. Its position is wrapped into the cell.
+    pub fn add_particle(&mut self, q: Particle) -> Result<usize, AddError<Particle>> {
+        let i = self.p.n;
+        if i >= N {
+            return Err(AddError::Full(CapacityError { refused: q, capacity: N }));
+        }
+        let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !fin(&q.position) {
+            return Err(AddError::Invalid(ConfigError::NonFinite("position")));
+        }
+        if !fin(&q.velocity) {
+            return Err(AddError::Invalid(ConfigError::NonFinite("velocity")));
+        }
+        if !fin(&q.spin) {
+            return Err(AddError::Invalid(ConfigError::NonFinite("spin")));
+        }
+        if !q.radius.is_finite() {
+            return Err(AddError::Invalid(ConfigError::NonFinite("radius")));
+        }
+        if q.radius <= 0.0 {
+            return Err(AddError::Invalid(ConfigError::NonPositive("radius")));
+        }
+        let m = crate::sphere_mass(q.radius);
+        let inertia = crate::sphere_inertia(q.radius);
+        if !(m.is_finite() && m > 0.0 && inertia > 0.0 && inertia.is_finite() && R::from_f64(1.0 / inertia).is_finite()) {
+            return Err(AddError::Invalid(ConfigError::OutOfRange {
+                name: "radius",
+                value: q.radius,
+                min: 1e-12,
+                max: 1e12,
+            }));
+        }
+        let s = |x: f64, h: f64| {
+            let f = x / h;
+            let v = R::from_f64(f - libm::floor(f));
+            if v >= R::ONE || v < R::ZERO {
+                R::ZERO
+            } else {
+                v
+            }
+        };
+        let h = self.cell.h;
+        let p = &mut self.p;
+        p.sx[i] = s(q.position[0], h[0]);
+        p.sy[i] = s(q.position[1], h[1]);
+        p.sz[i] = s(q.position[2], h[2]);
+        p.ux[i] = R::from_f64(q.velocity[0]);
+        p.uy[i] = R::from_f64(q.velocity[1]);
+        p.uz[i] = R::from_f64(q.velocity[2]);
+        p.wx[i] = R::from_f64(q.spin[0]);
+        p.wy[i] = R::from_f64(q.spin[1]);
+        p.wz[i] = R::from_f64(q.spin[2]);
+        p.rad[i] = R::from_f64(q.radius);
+        p.inv_m[i] = R::from_f64(1.0 / m);
+        p.inv_i[i] = R::from_f64(1.0 / inertia);
+        p.fx[i] = R::ZERO;
+        p.fy[i] = R::ZERO;
+        p.fz[i] = R::ZERO;
+        p.tx[i] = R::ZERO;
+        p.ty[i] = R::ZERO;
+        p.tz[i] = R::ZERO;
+        p.disp[i] = R::ZERO;
+        p.n = i + 1;
+        self.nb.empty_rows_from(i);
+        self.r_min = self.r_min.min(q.radius);
+        self.r_max = self.r_max.max(q.radius);
+        self.vol_particles += m;
+        self.ready = false;
+        Ok(i)
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.p.n
+    }
+    /// `true` with no particle.
+    pub fn is_empty(&self) -> bool {
+        self.p.n == 0
+    }
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    /// The cell.
+    pub fn cell(&self) -> &Cell {
+        &self.cell
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+    /// t̃
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// The current loading.
+    pub fn control(&self) -> &CellControl {
+        &self.control
+    }
+    /// α̃ in use (valid once particles are present).
+    pub fn alpha(&self) -> f64 {
+        self.damping_alpha()
+    }
+    /// R̃_min of the particles (∞ when empty).
+    pub fn r_min(&self) -> f64 {
+        self.r_min
+    }
+    /// R̃_max of the particles (0 when empty).
+    pub fn r_max(&self) -> f64 {
+        self.r_max
+    }
+    /// The paper's Δt̃_c = 2·R̃_min.
+    pub fn dt_crit_paper(&self) -> f64 {
+        dt_crit_paper_tilde(self.r_min)
+    }
+    /// The rigorous Δt̃_crit = 2/ω̃_b at the current contacts (∞ with none, or before the
+    /// first force evaluation).
+    pub fn dt_crit_rigorous(&self) -> f64 {
+        stability::dt_crit_rigorous(self.stats.omega_b)
+    }
+    /// ω̃_b, the rigorous upper bound of the highest eigenfrequency at the current contacts.
+    pub fn omega_bound(&self) -> f64 {
+        self.stats.omega_b
+    }
+    /// The error that stopped this world for good, if any (see [`StepError`]).
+    pub fn poisoned(&self) -> Option<StepError> {
+        self.poisoned
+    }
+
+    /// Particle i (real position in the current cell), or `None` past the end.
+    pub fn particle(&self, i: usize) -> Option<Particle> {
+        if i >= self.p.n {
+            return None;
+        }
+        let p = &self.p;
+        let h = self.cell.h;
+        Some(Particle {
+            position: [p.sx[i].to_f64() * h[0], p.sy[i].to_f64() * h[1], p.sz[i].to_f64() * h[2]],
+            radius: p.rad[i].to_f64(),
+            velocity: [p.ux[i].to_f64(), p.uy[i].to_f64(), p.uz[i].to_f64()],
+            spin: [p.wx[i].to_f64(), p.wy[i].to_f64(), p.wz[i].to_f64()],
+        })
+    }
+    /// Fractional position s ∈ [0, 1)³ of particle i.
+    pub fn fractional(&self, i: usize) -> Option<Vec3<R>> {
+        (i < self.p.n).then(|| Vec3::new(self.p.sx[i], self.p.sy[i], self.p.sz[i]))
+    }
+    /// Contact force on particle i at the last force evaluation.
+    pub fn force(&self, i: usize) -> Option<Vec3<R>> {
+        (i < self.p.n).then(|| Vec3::new(self.p.fx[i], self.p.fy[i], self.p.fz[i]))
+    }
+    /// Contact torque on particle i at the last force evaluation.
+    pub fn torque(&self, i: usize) -> Option<Vec3<R>> {
+        (i < self.p.n).then(|| Vec3::new(self.p.tx[i], self.p.ty[i], self.p.tz[i]))
+    }
+    /// Contacts of particle i at the last force evaluation.
+    pub fn contacts_of(&self, i: usize) -> Option<usize> {
+        (i < self.p.n).then(|| usize::from(self.p.nc[i]))
+    }
+
+    /// Changes Δt̃ (> 0, finite). Stability is checked at the next step.
+    pub fn set_dt(&mut self, dt: f64) -> Result<(), ConfigError> {
+        let mut p = self.params;
+        p.dt = dt;
+        p.validate()?;
+        self.params = p;
+        Ok(())
+    }
+    /// Changes the stability policy.
+    pub fn set_policy(&mut self, policy: StabilityPolicy) {
+        self.params.policy = policy;
+    }
+    /// Sets the loading of the cell; resets the servo's memory.
+    pub fn set_control(&mut self, control: CellControl) -> Result<(), ConfigError> {
+        control.validate()?;
+        self.control = control;
+        self.servo = [ServoAxis::default(); 3];
+        self.converged = [false; 3];
+        Ok(())
+    }
+    /// Takes the current cell as the strain reference (ε = 0 now).
+    pub fn reset_strain_reference(&mut self) {
+        self.cell.h0 = self.cell.h;
+    }
+    /// Zeroes the cumulative boundary work, damping and friction losses.
+    pub fn reset_energy_terms(&mut self) {
+        self.boundary_work = 0.0;
+        self.damping_loss = 0.0;
+        self.friction_loss = 0.0;
+    }
+
+    fn damping_alpha(&self) -> f64 {
+        match self.params.damping {
+            Damping::Coefficient(a) => a,
+            Damping::Ratio(xi) => {
+                if self.r_min.is_finite() {
+                    alpha_tilde(xi, self.r_min)
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    fn cutoff_max(&self) -> f64 {
+        2.0 * self.r_max + self.params.skin
+    }
+
+    fn check_cell(&self, h: [f64; 3]) -> Result<(), (usize, f64, f64)> {
+        let min = 2.0 * self.cutoff_max();
+        for (k, &side) in h.iter().enumerate() {
+            if side.partial_cmp(&min) == Some(core::cmp::Ordering::Less) || side.is_nan() {
+                return Err((k, side, min));
+            }
+        }
+        Ok(())
+    }
+
+    fn real_h(h: [f64; 3]) -> [R; 3] {
+        [R::from_f64(h[0]), R::from_f64(h[1]), R::from_f64(h[2])]
+    }
+
+    /// Validates the scene, builds the neighbour list and evaluates the forces, if particles
+    /// were added since the last step. Called by [`Self::step`]; call it directly to measure
+    /// the initial state.
+    pub fn prepare(&mut self) -> Result<(), StepError> {
+        if let Some(e) = self.poisoned {
+            return Err(e);
+        }
+        if self.ready {
+            return Ok(());
+        }
+        if self.p.n == 0 {
+            return Err(ConfigError::Empty.into());
+        }
+        let ratio = self.r_max / self.r_min;
+        if ratio > MAX_SIZE_RATIO {
+            return Err(ConfigError::SizeRatio { ratio, max: MAX_SIZE_RATIO }.into());
+        }
+        if let Err((axis, side, min)) = self.check_cell(self.cell.h) {
+            return Err(ConfigError::CellTooSmall { axis, side, min }.into());
+        }
+        self.alpha = self.damping_alpha();
+        let n = self.p.n;
+        let h = Self::real_h(self.cell.h);
+        let skin = R::from_f64(self.params.skin);
+        let view = Current(&self.p);
+        self.nb.build_grid(&view, n, self.cell.h, self.cutoff_max());
+        self.nb.count(&view, n, h, skin, self.frictional)?;
+        let view = Current(&self.p);
+        self.nb.commit(&view, n, h, skin, self.frictional);
+        for i in 0..n {
+            self.p.disp[i] = R::ZERO;
+        }
+        self.h_ref = self.cell.h;
+        self.force_pass(R::ZERO);
+        self.kinetic = self.kinetic_now();
+        self.ready = true;
+        Ok(())
+    }
+
+    fn kinetic_now(&self) -> f64 {
+        let p = &self.p;
+        let mut ke = 0.0f64;
+        for i in 0..p.n {
+            let r = p.rad[i].to_f64();
+            let m = crate::sphere_mass(r);
+            let u2 = (p.ux[i] * p.ux[i] + p.uy[i] * p.uy[i] + p.uz[i] * p.uz[i]).to_f64();
+            let w2 = (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]).to_f64();
+            ke += 0.5 * m * u2 + 0.5 * crate::sphere_inertia(r) * w2;
+        }
+        ke
+    }
+
+    /// One step with no observer.
+    pub fn step(&mut self) -> Result<(), StepError> {
+        self.step_with(&mut NoObserver)
+    }
+
+    /// `count` steps; stops at the first error.
+    pub fn run(&mut self, count: u64) -> Result<(), StepError> {
+        for _ in 0..count {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// One step of Δt̃, reporting events to `obs`. On `Err`, nothing changed.
+    pub fn step_with<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
+        self.prepare()?;
+        let dt = self.params.dt;
+        if let Err(e) = stability::check(self.params.policy, dt, self.dt_crit_paper(), self.stats.omega_b) {
+            if let StepError::Unstable { bound, .. } = e {
+                obs.event(Event::Refused { step: self.step, bound: Some(bound) });
+            }
+            return Err(e);
+        }
+        // loading
+        let mut servo = self.servo;
+        let mut rates = [0.0; 3];
+        let phi = self.vol_particles / self.cell.volume();
+        for k in 0..3 {
+            rates[k] = match self.control.axes[k] {
+                AxisControl::Rate(r) => r,
+                AxisControl::Stress { target, max_rate } => servo[k].rate(
+                    &self.params.servo,
+                    &ServoInput {
+                        target,
+                        stress: self.stats.stress[k][k],
+                        modulus: self.stats.modulus[k],
+                        side: self.cell.h[k],
+                        solid_fraction: phi,
+                        dt,
+                        max_rate,
+                    },
+                ),
+            };
+            if (rates[k] * dt).abs() > MAX_STRAIN_PER_STEP || rates[k].is_nan() {
+                return Err(ConfigError::OutOfRange {
+                    name: "strain_rate",
+                    value: rates[k],
+                    min: -MAX_STRAIN_PER_STEP / dt,
+                    max: MAX_STRAIN_PER_STEP / dt,
+                }
+                .into());
+            }
+        }
+        let h_new = self.cell.advanced(rates, dt);
+        if let Err((axis, side, min)) = self.check_cell(h_new) {
+            return Err(StepError::CellTooSmall { axis, side, min });
+        }
+        let inv_h = [
+            R::from_f64(2.0 / (self.cell.h[0] + h_new[0])),
+            R::from_f64(2.0 / (self.cell.h[1] + h_new[1])),
+            R::from_f64(2.0 / (self.cell.h[2] + h_new[2])),
+        ];
+        let kin = Kin { lf: Leapfrog::new(dt, self.alpha), inv_h, frictional: self.frictional };
+        // dry run
+        let n = self.p.n;
+        let limit = R::from_f64(self.r_min);
+        let mut max_disp = R::ZERO;
+        for i in 0..n {
+            let a = advance(&self.p, &kin, i);
+            let fin = |v: [R; 3]| v[0].is_finite() && v[1].is_finite() && v[2].is_finite();
+            if !fin(a.u) {
+                return Err(StepError::NonFinite { what: "velocity", particle: i });
+            }
+            if !fin(a.w) {
+                return Err(StepError::NonFinite { what: "spin", particle: i });
+            }
+            if a.du > limit || !a.du.is_finite() {
+                return Err(StepError::TooFast { particle: i, displacement: a.du.to_f64(), limit: self.r_min });
+            }
+            if a.spin_du > limit || !a.spin_du.is_finite() {
+                return Err(StepError::TooFast { particle: i, displacement: a.spin_du.to_f64(), limit: self.r_min });
+            }
+            max_disp = max_disp.max(self.p.disp[i] + a.du);
+        }
+        let mut shrink = 0.0f64;
+        for (hn, hr) in h_new.iter().zip(self.h_ref.iter()) {
+            shrink = shrink.max(1.0 - hn / hr);
+        }
+        let skin = self.params.skin;
+        let rebuild = 2.0 * max_disp.to_f64() + shrink * self.cutoff_max() >= skin;
+        let hr = Self::real_h(h_new);
+        let skin_r = R::from_f64(skin);
+        if rebuild {
+            let view = Predicted(&self.p, &kin);
+            self.nb.build_grid(&view, n, h_new, self.cutoff_max());
+            self.nb.count(&view, n, hr, skin_r, self.frictional)?;
+        }
+        // commit
+        let alpha_dt = R::from_f64(self.alpha * dt);
+        let mut damp = 0.0f64;
+        for i in 0..n {
+            let a = advance(&self.p, &kin, i);
+            let p = &mut self.p;
+            if alpha_dt > R::ZERO {
+                let r = p.rad[i].to_f64();
+                let ub = [(p.ux[i] + a.u[0]) * R::HALF, (p.uy[i] + a.u[1]) * R::HALF, (p.uz[i] + a.u[2]) * R::HALF];
+                let wb = [(p.wx[i] + a.w[0]) * R::HALF, (p.wy[i] + a.w[1]) * R::HALF, (p.wz[i] + a.w[2]) * R::HALF];
+                let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
+                let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
+                damp += crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2;
+            }
+            p.ux[i] = a.u[0];
+            p.uy[i] = a.u[1];
+            p.uz[i] = a.u[2];
+            p.wx[i] = a.w[0];
+            p.wy[i] = a.w[1];
+            p.wz[i] = a.w[2];
+            p.sx[i] = a.s[0];
+            p.sy[i] = a.s[1];
+            p.sz[i] = a.s[2];
+            p.disp[i] = if rebuild { R::ZERO } else { p.disp[i] + a.du };
+        }
+        self.damping_loss += alpha_dt.to_f64() * damp;
+        let v_old = self.cell.volume();
+        let sigma_old = self.stats.stress;
+        self.cell.h = h_new;
+        self.servo = servo;
+        self.rates = rates;
+        self.step += 1;
+        self.time += dt;
+        if rebuild {
+            let view = Current(&self.p);
+            self.nb.commit(&view, n, hr, skin_r, self.frictional);
+            self.h_ref = h_new;
+            obs.event(Event::NeighbourRebuild { step: self.step, pairs: self.nb.len });
+        }
+        self.force_pass(R::from_f64(dt));
+        self.kinetic = self.kinetic_now();
+        // boundary work, trapezoidal: V·Σ_k σ_kk·Δε_k with Δε_k = rate_k·Δt̃
+        let v_mid = 0.5 * (v_old + self.cell.volume());
+        for k in 0..3 {
+            self.boundary_work += v_mid * 0.5 * (sigma_old[k][k] + self.stats.stress[k][k]) * rates[k] * dt;
+        }
+        self.emit(obs);
+        Ok(())
+    }
+
+    fn emit<O: Observer>(&mut self, obs: &mut O) {
+        let dt = self.params.dt;
+        let ratio = dt * self.stats.omega_b / 2.0;
+        let band = (ratio * 10.0).clamp(0.0, 10.0) as u8;
+        if band != self.margin_band && (band >= 5 || self.margin_band >= 5) {
+            obs.event(Event::StabilityMargin { step: self.step, dt_over_dt_crit: ratio });
+        }
+        self.margin_band = band;
+        let rig = self.dt_crit_rigorous();
+        let unsafe_now = rig < self.dt_crit_paper();
+        if unsafe_now && !self.heuristic_unsafe {
+            obs.event(Event::HeuristicUnsafe { step: self.step, dt_rigorous: rig, dt_paper: self.dt_crit_paper() });
+        }
+        self.heuristic_unsafe = unsafe_now;
+        for k in 0..3 {
+            if let AxisControl::Stress { target, .. } = self.control.axes[k] {
+                let s = self.stats.stress[k][k];
+                if !self.converged[k] && (s - target).abs() <= 0.01 * target.abs() {
+                    self.converged[k] = true;
+                    obs.event(Event::ServoConverged { step: self.step, axis: k, stress: s });
+                }
+            }
+        }
+    }
+
+    /// Evaluates every contact at the current positions; `dt_hist` is the step over which
+    /// the tangential displacement is integrated (0 for the initial evaluation).
+    fn force_pass(&mut self, dt_hist: R) {
+        let n = self.p.n;
+        let frictional = self.frictional;
+        let h = Self::real_h(self.cell.h);
+        // velocity gradient of the cell (extension positive)
+        let grad = [R::from_f64(-self.rates[0]), R::from_f64(-self.rates[1]), R::from_f64(-self.rates[2])];
+        let law = self.law;
+        {
+            let p = &mut self.p;
+            for i in 0..n {
+                p.fx[i] = R::ZERO;
+                p.fy[i] = R::ZERO;
+                p.fz[i] = R::ZERO;
+                p.tx[i] = R::ZERO;
+                p.ty[i] = R::ZERO;
+                p.tz[i] = R::ZERO;
+                p.wb[i] = R::ZERO;
+                p.nc[i] = 0;
+            }
+        }
+        let mut st = [[R::ZERO; 3]; 3];
+        let mut md = [R::ZERO; 3];
+        let mut contacts = 0usize;
+        let mut sliding = 0usize;
+        let mut sum_fc = R::ZERO;
+        let mut elastic = R::ZERO;
+        let mut friction = R::ZERO;
+        let two_fifths = R::from_f64(0.4);
+        for i in 0..n {
+            let (a, b) = self.nb.row(i);
+            let p = &mut self.p;
+            let si = [p.sx[i], p.sy[i], p.sz[i]];
+            let ri = p.rad[i];
+            let ui = Vec3::new(p.ux[i], p.uy[i], p.uz[i]);
+            let wi = Vec3::new(p.wx[i], p.wy[i], p.wz[i]);
+            let (imi, iii) = (p.inv_m[i], p.inv_i[i]);
+            let mut fi = Vec3::ZERO;
+            let mut ti = Vec3::ZERO;
+            let mut wbi = R::ZERO;
+            let mut nci = 0u16;
+            for q in a..b {
+                let j = self.nb.j[q] as usize;
+                let d = Vec3::new(
+                    wrap(p.sx[j] - si[0]) * h[0],
+                    wrap(p.sy[j] - si[1]) * h[1],
+                    wrap(p.sz[j] - si[2]) * h[2],
+                );
+                let d2 = d.norm2();
+                let rj = p.rad[j];
+                let Some(c) = normal::<R, B>(&law, d, d2, ri, rj) else {
+                    if frictional {
+                        self.nb.hx[q] = R::ZERO;
+                        self.nb.hy[q] = R::ZERO;
+                        self.nb.hz[q] = R::ZERO;
+                    }
+                    continue;
+                };
+                let mut f = c.n * (-c.f_n);
+                let mut fc2 = c.f_n * c.f_n;
+                let mut k_t = R::ZERO;
+                let mut rot = (R::ZERO, R::ZERO);
+                if frictional {
+                    let half_delta = c.delta * R::HALF;
+                    let (ai, aj) = (ri - half_delta, rj - half_delta);
+                    let uj = Vec3::new(p.ux[j], p.uy[j], p.uz[j]);
+                    let wj = Vec3::new(p.wx[j], p.wy[j], p.wz[j]);
+                    let v = uj - ui + d.hadamard(Vec3::from_array(grad)) - (wi * ai + wj * aj).cross(c.n);
+                    let du = tangential_part(v, c.n) * dt_hist;
+                    let old = Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]);
+                    let t = tangential::<R, B>(&law, &c, old, du);
+                    self.nb.hx[q] = t.f_t.x;
+                    self.nb.hy[q] = t.f_t.y;
+                    self.nb.hz[q] = t.f_t.z;
+                    f += t.f_t;
+                    let t2 = t.f_t.norm2();
+                    fc2 += t2;
+                    let nxf = c.n.cross(t.f_t);
+                    ti += nxf * ai;
+                    p.tx[j] += nxf.x * aj;
+                    p.ty[j] += nxf.y * aj;
+                    p.tz[j] += nxf.z * aj;
+                    if t.k_t > R::ZERO {
+                        elastic += t2 / (R::TWO * t.k_t);
+                    }
+                    friction += t.friction_loss;
+                    if t.sliding {
+                        sliding += 1;
+                    }
+                    k_t = t.k_t;
+                    rot = (ai * ai * iii, aj * aj * p.inv_i[j]);
+                }
+                fi += f;
+                p.fx[j] -= f.x;
+                p.fy[j] -= f.y;
+                p.fz[j] -= f.z;
+                let fa = f.to_array();
+                let da = d.to_array();
+                for (row, fk) in st.iter_mut().zip(fa) {
+                    for (s_kl, dl) in row.iter_mut().zip(da) {
+                        *s_kl -= fk * dl;
+                    }
+                }
+                let na = c.n.to_array();
+                for k in 0..3 {
+                    let n2 = na[k] * na[k];
+                    md[k] += d2 * n2 * (c.k_n * n2 + k_t * (R::ONE - n2));
+                }
+                let w = stability::contact_weight(c.k_n, k_t, imi, p.inv_m[j], rot.0, rot.1);
+                wbi += w;
+                p.wb[j] += w;
+                nci = nci.saturating_add(1);
+                p.nc[j] = p.nc[j].saturating_add(1);
+                contacts += 1;
+                sum_fc += if frictional { B::sqrt(fc2) } else { c.f_n };
+                elastic += two_fifths * c.f_n * c.delta;
+            }
+            p.fx[i] += fi.x;
+            p.fy[i] += fi.y;
+            p.fz[i] += fi.z;
+            p.tx[i] += ti.x;
+            p.ty[i] += ti.y;
+            p.tz[i] += ti.z;
+            p.wb[i] += wbi;
+            p.nc[i] = p.nc[i].saturating_add(nci);
+        }
+        let inv_v = 1.0 / self.cell.volume();
+        let mut s = Stats::default();
+        for k in 0..3 {
+            s.stress[k] = st[k].map(|x| x.to_f64() * inv_v);
+            s.modulus[k] = md[k].to_f64() * inv_v;
+        }
+        let mut wmax = R::ZERO;
+        for i in 0..n {
+            wmax = wmax.max(self.p.wb[i]);
+        }
+        s.omega_b = crate::math::sqrt64(wmax.to_f64());
+        s.contacts = contacts;
+        s.sliding = sliding;
+        s.sum_fc = sum_fc.to_f64();
+        s.elastic = elastic.to_f64();
+        self.friction_loss += friction.to_f64();
+        self.stats = s;
+    }
+
+    /// Every measure of the current state.
+    pub fn measure(&self) -> Measures {
+        let p = &self.p;
+        let n = p.n;
+        let (mut n0, mut n1, mut with) = (0usize, 0usize, 0usize);
+        let mut sum_f = 0.0f64;
+        for i in 0..n {
+            match p.nc[i] {
+                0 => n0 += 1,
+                1 => n1 += 1,
+                _ => {}
+            }
+            if p.nc[i] > 0 {
+                with += 1;
+                let f2 = (p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]).to_f64();
+                sum_f += crate::math::sqrt64(f2);
+            }
+        }
+        let c = self.stats.contacts;
+        let ufr = if c > 0 && with > 0 && self.stats.sum_fc > 0.0 {
+            (sum_f / with as f64) / (self.stats.sum_fc / c as f64)
+        } else {
+            0.0
+        };
+        let (pp, q, qp) = crate::invariants(&self.stats.stress);
+        let strain = self.cell.strain();
+        Measures {
+            step: self.step,
+            time: self.time,
+            stress: self.stats.stress,
+            p: pp,
+            q,
+            q_over_p: qp,
+            strain,
+            eps_a: strain[2],
+            eps_v: self.cell.volumetric_strain(),
+            ufr,
+            z: if n > 0 { 2.0 * c as f64 / n as f64 } else { 0.0 },
+            z_mech: crate::mechanical_coordination(c, n, n0, n1),
+            contacts: c,
+            sliding: self.stats.sliding,
+            solid_fraction: self.vol_particles / self.cell.volume(),
+            cell: self.cell.h,
+            rates: self.rates,
+            kinetic: self.kinetic,
+            elastic: self.stats.elastic,
+            boundary_work: self.boundary_work,
+            damping_loss: self.damping_loss,
+            friction_loss: self.friction_loss,
+            dt: self.params.dt,
+            dt_crit_paper: self.dt_crit_paper(),
+            dt_crit_rigorous: self.dt_crit_rigorous(),
+            pairs: self.nb.len,
+        }
+    }
+
+    /// The affine stiffness M_k the servo uses (units of E), from the last force evaluation.
+    pub fn affine_modulus(&self) -> [f64; 3] {
+        self.stats.modulus
+    }
+
+    /// A 64-bit FNV-1a digest of the full state's bits (cell, step, positions, velocities,
+    /// spins, pair list and histories), for determinism checks.
+    pub fn checksum(&self) -> u64 {
+        let mut hsh = 0xcbf2_9ce4_8422_2325u64;
+        let mut eat = |x: u64| {
+            for b in x.to_le_bytes() {
+                hsh ^= u64::from(b);
+                hsh = hsh.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        eat(self.p.n as u64);
+        eat(self.step);
+        for k in 0..3 {
+            eat(self.cell.h[k].to_bits());
+        }
+        let p = &self.p;
+        for i in 0..p.n {
+            for v in [p.sx[i], p.sy[i], p.sz[i], p.ux[i], p.uy[i], p.uz[i], p.wx[i], p.wy[i], p.wz[i]] {
+                eat(v.to_bits_u64());
+            }
+        }
+        for q in 0..self.nb.len {
+            eat(u64::from(self.nb.j[q]));
+            for v in [self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]] {
+                eat(v.to_bits_u64());
+            }
+        }
+        hsh
+    }
+}
