@@ -94,7 +94,13 @@ mod tests {
 
     #[test]
     fn rejects_bad_sides() {
-        assert_eq!(Cell::new([1.0, 0.0, 1.0]), Err(ConfigError::NonPositive("cell")));
-        assert_eq!(Cell::new([1.0, f64::INFINITY, 1.0]), Err(ConfigError::NonFinite("cell")));
+        assert_eq!(
+            Cell::new([1.0, 0.0, 1.0]),
+            Err(ConfigError::NonPositive("cell"))
+        );
+        assert_eq!(
+            Cell::new([1.0, f64::INFINITY, 1.0]),
+            Err(ConfigError::NonFinite("cell"))
+        );
     }
 }

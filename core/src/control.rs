@@ -10,7 +10,7 @@
 //!
 //! ```text
 //! ε̇̃_k = e/(M_k·τ_k) + (1/(τ_i·M_k·τ_k))·∫e dt̃,  clamped to ±ε̇̃_max,
-//! τ_k = max(β·h_k/c_k, 20·Δt̃),  c_k = √(M_k/φ),  τ_i = 8·τ_k,
+//! τ_k = max(β·h_k/c_k, 20·Δt̃),  c_k = √(M_k/φ),  τ_i = 4·τ_k,
 //! ```
 //!
 //! where M_k = (1/V)·Σ_c |d|²·(k_n·n_k⁴ + k_t·n_k²·(1 − n_k²)) is the packing's current
@@ -20,8 +20,8 @@
 //! closes the error in the same number of wave crossings whatever ρ, E, L0, the particle
 //! count or the stress level; the affine M_k is an upper bound of the real (relaxed)
 //! stiffness, so the loop is never faster than designed; τ ≥ 20·Δt̃ keeps the discrete loop
-//! far from its own stability limit, and the PI pair is critically damped or better for
-//! real stiffness down to M_k/8. With no contacts (M_k = 0) the axis moves at ±ε̇̃_max
+//! far from its own stability limit, and the PI pair is critically damped against the affine
+//! stiffness (damping ratio √g when the real stiffness is g·M_k, g ≤ 1). With no contacts (M_k = 0) the axis moves at ±ε̇̃_max
 //! toward the target. The integral term only accumulates while the rate is not clamped
 //! (no wind-up).
 
@@ -55,35 +55,59 @@ impl Default for CellControl {
 impl CellControl {
     /// All sides held (no applied strain): a relaxation stage.
     pub const fn fixed() -> Self {
-        Self { axes: [AxisControl::Rate(0.0); 3] }
+        Self {
+            axes: [AxisControl::Rate(0.0); 3],
+        }
     }
     /// Isotropic compression to σ̃0 on all axes.
     pub const fn isotropic(stress: f64, max_rate: f64) -> Self {
-        Self { axes: [AxisControl::Stress { target: stress, max_rate }; 3] }
+        Self {
+            axes: [AxisControl::Stress {
+                target: stress,
+                max_rate,
+            }; 3],
+        }
     }
     /// Drained triaxial compression: axial (z) rate fixed, lateral stress held.
     pub const fn triaxial(axial_rate: f64, lateral_stress: f64, max_rate: f64) -> Self {
-        let lat = AxisControl::Stress { target: lateral_stress, max_rate };
-        Self { axes: [lat, lat, AxisControl::Rate(axial_rate)] }
+        let lat = AxisControl::Stress {
+            target: lateral_stress,
+            max_rate,
+        };
+        Self {
+            axes: [lat, lat, AxisControl::Rate(axial_rate)],
+        }
     }
     /// Constant-volume shear: axial rate ε̇̃, lateral sides at −ε̇̃/2 (log strains sum to 0).
     pub const fn constant_volume(axial_rate: f64) -> Self {
         let lat = AxisControl::Rate(-0.5 * axial_rate);
-        Self { axes: [lat, lat, AxisControl::Rate(axial_rate)] }
+        Self {
+            axes: [lat, lat, AxisControl::Rate(axial_rate)],
+        }
     }
     /// Oedometric (one-dimensional) compression: axial rate, lateral sides fixed.
     pub const fn oedometric(axial_rate: f64) -> Self {
-        Self { axes: [AxisControl::Rate(0.0), AxisControl::Rate(0.0), AxisControl::Rate(axial_rate)] }
+        Self {
+            axes: [
+                AxisControl::Rate(0.0),
+                AxisControl::Rate(0.0),
+                AxisControl::Rate(axial_rate),
+            ],
+        }
     }
     /// Checks that every rate and target is finite and every `max_rate` positive.
     pub fn validate(&self) -> Result<(), crate::ConfigError> {
         for a in self.axes {
             match a {
-                AxisControl::Rate(r) if !r.is_finite() => return Err(crate::ConfigError::NonFinite("strain_rate")),
+                AxisControl::Rate(r) if !r.is_finite() => {
+                    return Err(crate::ConfigError::NonFinite("strain_rate"))
+                }
                 AxisControl::Stress { target, .. } if !target.is_finite() => {
                     return Err(crate::ConfigError::NonFinite("stress"))
                 }
-                AxisControl::Stress { max_rate, .. } if !(max_rate.is_finite() && max_rate > 0.0) => {
+                AxisControl::Stress { max_rate, .. }
+                    if !(max_rate.is_finite() && max_rate > 0.0) =>
+                {
                     return Err(crate::ConfigError::NonPositive("max_rate"))
                 }
                 _ => {}
@@ -96,15 +120,18 @@ impl CellControl {
 /// Dimensionless gains of the servo (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ServoGains {
-    /// β: closing time of the proportional loop in wave crossings of the cell (default 2).
+    /// β: closing time of the proportional loop in wave crossings of the cell (default 1).
     pub relaxation: f64,
-    /// τ_i/τ: integral time over the proportional closing time (default 8).
+    /// τ_i/τ: integral time over the proportional closing time (default 4: critical damping).
     pub integral_ratio: f64,
 }
 
 impl Default for ServoGains {
     fn default() -> Self {
-        Self { relaxation: 2.0, integral_ratio: 8.0 }
+        Self {
+            relaxation: 1.0,
+            integral_ratio: 4.0,
+        }
     }
 }
 
@@ -164,14 +191,27 @@ mod tests {
     use super::*;
 
     fn input(target: f64, stress: f64, modulus: f64) -> ServoInput {
-        ServoInput { target, stress, modulus, side: 10.0, solid_fraction: 0.6, dt: 0.1, max_rate: 1e-3 }
+        ServoInput {
+            target,
+            stress,
+            modulus,
+            side: 10.0,
+            solid_fraction: 0.6,
+            dt: 0.1,
+            max_rate: 1e-3,
+        }
     }
 
     #[test]
     fn servo_direction() {
         let g = ServoGains::default();
         // (target, stress, modulus, sign of rate): under-stressed compresses (rate > 0)
-        let table = [(1e-4, 0.5e-4, 1e-2, 1.0), (1e-4, 2e-4, 1e-2, -1.0), (1e-4, 0.0, 0.0, 1.0), (1e-4, 3e-4, 0.0, -1.0)];
+        let table = [
+            (1e-4, 0.5e-4, 1e-2, 1.0),
+            (1e-4, 2e-4, 1e-2, -1.0),
+            (1e-4, 0.0, 0.0, 1.0),
+            (1e-4, 3e-4, 0.0, -1.0),
+        ];
         for (t, s, m, sign) in table {
             let r = ServoAxis::default().rate(&g, &input(t, s, m));
             assert!(r * sign > 0.0, "target {t} stress {s}: rate {r}");
@@ -209,9 +249,9 @@ mod tests {
     #[test]
     fn servo_converges_on_a_linear_packing() {
         // σ = M·ε_c with M equal to the affine stiffness: the error obeys
-        // τ²ë + τė + e/8 = 0 with ė(0) = −e(0)/τ, whose exact solution
-        // e/e0 = 1.2071·exp(−0.8536 t/τ) − 0.2071·exp(−0.1464 t/τ) overshoots by 8.27 %
-        // (the PI zero); the discrete loop (Δt̃/τ ≈ 6e-4) adds O(Δt̃/τ). Allow 8.5 %.
+        // τ²ë + τė + e/4 = 0 (a double root, critical damping) with ė(0) = −e(0)/τ, whose
+        // exact solution e/e0 = (1 − t/2τ)·exp(−t/2τ) overshoots by e⁻² = 13.53 % at t = 4τ
+        // (the PI zero); the discrete loop (Δt̃/τ ≈ 1e-3) shifts it by O(Δt̃/τ).
         let g = ServoGains::default();
         let mut ax = ServoAxis::default();
         let (m, target) = (1e-2, 1e-4);
@@ -223,7 +263,10 @@ mod tests {
             peak = peak.max(m * eps);
         }
         assert!(((m * eps - target) / target).abs() < 1e-6);
-        assert!(peak < 1.085 * target, "peak {peak}");
-        assert!(peak > 1.08 * target, "peak {peak}: the analytic overshoot is 8.27 %");
+        let overshoot = peak / target - 1.0;
+        assert!(
+            (overshoot - (-2.0f64).exp()).abs() < 2e-3,
+            "overshoot {overshoot}, analytic 0.1353"
+        );
     }
 }

@@ -183,7 +183,11 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         let g = self.dims;
         let si = v.s(i);
         let ri = v.r(i);
-        let c = [cell_coord(si[0], g[0]), cell_coord(si[1], g[1]), cell_coord(si[2], g[2])];
+        let c = [
+            cell_coord(si[0], g[0]),
+            cell_coord(si[1], g[1]),
+            cell_coord(si[2], g[2]),
+        ];
         let (ox, nx) = offsets(g[0]);
         let (oy, ny) = offsets(g[1]);
         let (oz, nz) = offsets(g[2]);
@@ -208,7 +212,10 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
                         let cut = ri + v.r(j) + skin;
                         if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut {
                             if m == MAX_NEIGHBOURS {
-                                return Err(StepError::NeighbourOverflow { particle: i, limit: MAX_NEIGHBOURS });
+                                return Err(StepError::NeighbourOverflow {
+                                    particle: i,
+                                    limit: MAX_NEIGHBOURS,
+                                });
                             }
                             buf[m] = j as u32;
                             m += 1;
@@ -233,7 +240,14 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     /// First half of a rebuild, read-only on the list: counts the new rows (the union of the
     /// candidates and the old pairs with history) into the scratch `new_end`. Fails, with
     /// nothing changed, when the list would not fit.
-    pub fn count<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [R; 3], skin: R, history: bool) -> Result<usize, StepError> {
+    pub fn count<V: PositionView<R>>(
+        &mut self,
+        v: &V,
+        n: usize,
+        h: [R; 3],
+        skin: R,
+        history: bool,
+    ) -> Result<usize, StepError> {
         let mut buf = [0u32; MAX_NEIGHBOURS];
         let mut total = 0usize;
         for i in 0..n {
@@ -257,7 +271,10 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
             }
             total += m + extra;
             if total > P {
-                return Err(StepError::PairCapacity { needed: self.count_rest(v, i + 1, n, h, skin, total), capacity: P });
+                return Err(StepError::PairCapacity {
+                    needed: self.count_rest(v, i + 1, n, h, skin, total),
+                    capacity: P,
+                });
             }
             self.new_end[i] = total as u32;
         }
@@ -265,17 +282,34 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     }
 
     /// For the error message: the total the list would need (candidates only for the rest).
-    fn count_rest<V: PositionView<R>>(&self, v: &V, from: usize, n: usize, h: [R; 3], skin: R, mut total: usize) -> usize {
+    fn count_rest<V: PositionView<R>>(
+        &self,
+        v: &V,
+        from: usize,
+        n: usize,
+        h: [R; 3],
+        skin: R,
+        mut total: usize,
+    ) -> usize {
         let mut buf = [0u32; MAX_NEIGHBOURS];
         for i in from..n {
-            total += self.candidates(v, i, h, skin, &mut buf).unwrap_or(MAX_NEIGHBOURS);
+            total += self
+                .candidates(v, i, h, skin, &mut buf)
+                .unwrap_or(MAX_NEIGHBOURS);
         }
         total
     }
 
     /// Second half of a rebuild, after [`Self::count`] on the same positions: writes the new
     /// rows and carries every history over.
-    pub fn commit<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [R; 3], skin: R, history: bool) {
+    pub fn commit<V: PositionView<R>>(
+        &mut self,
+        v: &V,
+        n: usize,
+        h: [R; 3],
+        skin: R,
+        history: bool,
+    ) {
         if history {
             // compact the histories to the front (moves left only: safe in ascending order)
             let mut w = 0usize;
@@ -296,7 +330,11 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
             for i in (0..n).rev() {
                 let cs = if i == 0 { 0 } else { self.end[i - 1] as usize };
                 let ce = self.end[i] as usize;
-                let ns = if i == 0 { 0 } else { self.new_end[i - 1] as usize };
+                let ns = if i == 0 {
+                    0
+                } else {
+                    self.new_end[i - 1] as usize
+                };
                 for r in (0..ce - cs).rev() {
                     self.copy_slot(cs + r, ns + r);
                 }
@@ -306,9 +344,17 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         let mut buf = [0u32; MAX_NEIGHBOURS];
         let mut prev_compact = 0usize;
         for i in 0..n {
-            let ns = if i == 0 { 0 } else { self.new_end[i - 1] as usize };
+            let ns = if i == 0 {
+                0
+            } else {
+                self.new_end[i - 1] as usize
+            };
             let ne = self.new_end[i] as usize;
-            let a = if history { self.end[i] as usize - prev_compact } else { 0 };
+            let a = if history {
+                self.end[i] as usize - prev_compact
+            } else {
+                0
+            };
             prev_compact = self.end[i] as usize;
             // the same call as in `count`, on the same bits: it cannot fail here
             let m = self.candidates(v, i, h, skin, &mut buf).unwrap_or(0);

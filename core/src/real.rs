@@ -145,7 +145,11 @@ mod tests {
 
     #[test]
     fn min_max_abs() {
-        let cases: [(f64, f64, f64, f64); 3] = [(1.0, 2.0, 1.0, 2.0), (-3.0, 2.0, -3.0, 2.0), (0.0, -0.0, 0.0, 0.0)];
+        let cases: [(f64, f64, f64, f64); 3] = [
+            (1.0, 2.0, 1.0, 2.0),
+            (-3.0, 2.0, -3.0, 2.0),
+            (0.0, -0.0, 0.0, 0.0),
+        ];
         for (a, b, mn, mx) in cases {
             assert_eq!(Real::min(a, b), mn);
             assert_eq!(Real::max(a, b), mx);

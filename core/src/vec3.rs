@@ -19,7 +19,11 @@ pub struct Vec3<R> {
 
 impl<R: Real> Vec3<R> {
     /// (0, 0, 0)
-    pub const ZERO: Self = Self { x: R::ZERO, y: R::ZERO, z: R::ZERO };
+    pub const ZERO: Self = Self {
+        x: R::ZERO,
+        y: R::ZERO,
+        z: R::ZERO,
+    };
     /// A vector from components.
     #[inline(always)]
     pub const fn new(x: R, y: R, z: R) -> Self {

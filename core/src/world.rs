@@ -19,9 +19,10 @@ use crate::hertz_mindlin::{normal, tangential, tangential_part, ContactLaw};
 use crate::neighbors::{wrap, Neighbours, PositionView};
 use crate::particles::Particles;
 use crate::{
-    alpha_tilde, dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError, Cell, CellControl,
-    ConfigError, Event, Leapfrog, Libm, Material, Measures, NoObserver, Observer, Particle, Real, ServoGains,
-    StabilityPolicy, StepError, Vec3, MAX_SIZE_RATIO, MAX_STRAIN_PER_STEP,
+    alpha_tilde, dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError,
+    Cell, CellControl, ConfigError, Event, Leapfrog, Libm, Material, Measures, NoObserver,
+    Observer, Particle, Real, ServoGains, StabilityPolicy, StepError, Vec3, MAX_SIZE_RATIO,
+    MAX_STRAIN_PER_STEP,
 };
 
 /// How the mass-damping coefficient is given (paper eq. 6).
@@ -71,7 +72,12 @@ impl Params {
             if !v.is_finite() {
                 Err(ConfigError::NonFinite(name))
             } else if v < 0.0 {
-                Err(ConfigError::OutOfRange { name, value: v, min: 0.0, max: f64::INFINITY })
+                Err(ConfigError::OutOfRange {
+                    name,
+                    value: v,
+                    min: 0.0,
+                    max: f64::INFINITY,
+                })
             } else {
                 Ok(())
             }
@@ -172,7 +178,13 @@ fn advance<R: Real, const N: usize>(p: &Particles<R, N>, k: &Kin<R>, i: usize) -
     } else {
         ([p.wx[i], p.wy[i], p.wz[i]], R::ZERO)
     };
-    Advanced { u, w, s, du, spin_du }
+    Advanced {
+        u,
+        w,
+        s,
+        du,
+        spin_du,
+    }
 }
 
 struct Current<'a, R, const N: usize>(&'a Particles<R, N>);
@@ -251,7 +263,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn new(params: Params, cell: [f64; 3]) -> Result<Self, ConfigError> {
         const {
             assert!(N >= 1, "capacity N must be at least 1");
-            assert!(N < u32::MAX as usize && P < u32::MAX as usize, "capacities must fit in u32");
+            assert!(
+                N < u32::MAX as usize && P < u32::MAX as usize,
+                "capacities must fit in u32"
+            );
         }
         params.validate()?;
         let cell = Cell::new(cell)?;
@@ -290,7 +305,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn add_particle(&mut self, q: Particle) -> Result<usize, AddError<Particle>> {
         let i = self.p.n;
         if i >= N {
-            return Err(AddError::Full(CapacityError { refused: q, capacity: N }));
+            return Err(AddError::Full(CapacityError {
+                refused: q,
+                capacity: N,
+            }));
         }
         let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !fin(&q.position) {
@@ -310,7 +328,12 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         let m = crate::sphere_mass(q.radius);
         let inertia = crate::sphere_inertia(q.radius);
-        if !(m.is_finite() && m > 0.0 && inertia > 0.0 && inertia.is_finite() && R::from_f64(1.0 / inertia).is_finite()) {
+        if !(m.is_finite()
+            && m > 0.0
+            && inertia > 0.0
+            && inertia.is_finite()
+            && R::from_f64(1.0 / inertia).is_finite())
+        {
             return Err(AddError::Invalid(ConfigError::OutOfRange {
                 name: "radius",
                 value: q.radius,
@@ -423,7 +446,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let p = &self.p;
         let h = self.cell.h;
         Some(Particle {
-            position: [p.sx[i].to_f64() * h[0], p.sy[i].to_f64() * h[1], p.sz[i].to_f64() * h[2]],
+            position: [
+                p.sx[i].to_f64() * h[0],
+                p.sy[i].to_f64() * h[1],
+                p.sz[i].to_f64() * h[2],
+            ],
             radius: p.rad[i].to_f64(),
             velocity: [p.ux[i].to_f64(), p.uy[i].to_f64(), p.uz[i].to_f64()],
             spin: [p.wx[i].to_f64(), p.wy[i].to_f64(), p.wz[i].to_f64()],
@@ -523,7 +550,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         let ratio = self.r_max / self.r_min;
         if ratio > MAX_SIZE_RATIO {
-            return Err(ConfigError::SizeRatio { ratio, max: MAX_SIZE_RATIO }.into());
+            return Err(ConfigError::SizeRatio {
+                ratio,
+                max: MAX_SIZE_RATIO,
+            }
+            .into());
         }
         if let Err((axis, side, min)) = self.check_cell(self.cell.h) {
             return Err(ConfigError::CellTooSmall { axis, side, min }.into());
@@ -577,9 +608,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn step_with<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
         self.prepare()?;
         let dt = self.params.dt;
-        if let Err(e) = stability::check(self.params.policy, dt, self.dt_crit_paper(), self.stats.omega_b) {
+        if let Err(e) = stability::check(
+            self.params.policy,
+            dt,
+            self.dt_crit_paper(),
+            self.stats.omega_b,
+        ) {
             if let StepError::Unstable { bound, .. } = e {
-                obs.event(Event::Refused { step: self.step, bound: Some(bound) });
+                obs.event(Event::Refused {
+                    step: self.step,
+                    bound: Some(bound),
+                });
             }
             return Err(e);
         }
@@ -622,7 +661,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             R::from_f64(2.0 / (self.cell.h[1] + h_new[1])),
             R::from_f64(2.0 / (self.cell.h[2] + h_new[2])),
         ];
-        let kin = Kin { lf: Leapfrog::new(dt, self.alpha), inv_h, frictional: self.frictional };
+        let kin = Kin {
+            lf: Leapfrog::new(dt, self.alpha),
+            inv_h,
+            frictional: self.frictional,
+        };
         // dry run
         let n = self.p.n;
         let limit = R::from_f64(self.r_min);
@@ -631,16 +674,30 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let a = advance(&self.p, &kin, i);
             let fin = |v: [R; 3]| v[0].is_finite() && v[1].is_finite() && v[2].is_finite();
             if !fin(a.u) {
-                return Err(StepError::NonFinite { what: "velocity", particle: i });
+                return Err(StepError::NonFinite {
+                    what: "velocity",
+                    particle: i,
+                });
             }
             if !fin(a.w) {
-                return Err(StepError::NonFinite { what: "spin", particle: i });
+                return Err(StepError::NonFinite {
+                    what: "spin",
+                    particle: i,
+                });
             }
             if a.du > limit || !a.du.is_finite() {
-                return Err(StepError::TooFast { particle: i, displacement: a.du.to_f64(), limit: self.r_min });
+                return Err(StepError::TooFast {
+                    particle: i,
+                    displacement: a.du.to_f64(),
+                    limit: self.r_min,
+                });
             }
             if a.spin_du > limit || !a.spin_du.is_finite() {
-                return Err(StepError::TooFast { particle: i, displacement: a.spin_du.to_f64(), limit: self.r_min });
+                return Err(StepError::TooFast {
+                    particle: i,
+                    displacement: a.spin_du.to_f64(),
+                    limit: self.r_min,
+                });
             }
             max_disp = max_disp.max(self.p.disp[i] + a.du);
         }
@@ -665,8 +722,16 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let p = &mut self.p;
             if alpha_dt > R::ZERO {
                 let r = p.rad[i].to_f64();
-                let ub = [(p.ux[i] + a.u[0]) * R::HALF, (p.uy[i] + a.u[1]) * R::HALF, (p.uz[i] + a.u[2]) * R::HALF];
-                let wb = [(p.wx[i] + a.w[0]) * R::HALF, (p.wy[i] + a.w[1]) * R::HALF, (p.wz[i] + a.w[2]) * R::HALF];
+                let ub = [
+                    (p.ux[i] + a.u[0]) * R::HALF,
+                    (p.uy[i] + a.u[1]) * R::HALF,
+                    (p.uz[i] + a.u[2]) * R::HALF,
+                ];
+                let wb = [
+                    (p.wx[i] + a.w[0]) * R::HALF,
+                    (p.wy[i] + a.w[1]) * R::HALF,
+                    (p.wz[i] + a.w[2]) * R::HALF,
+                ];
                 let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
                 let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
                 damp += crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2;
@@ -694,14 +759,18 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let view = Current(&self.p);
             self.nb.commit(&view, n, hr, skin_r, self.frictional);
             self.h_ref = h_new;
-            obs.event(Event::NeighbourRebuild { step: self.step, pairs: self.nb.len });
+            obs.event(Event::NeighbourRebuild {
+                step: self.step,
+                pairs: self.nb.len,
+            });
         }
         self.force_pass(R::from_f64(dt));
         self.kinetic = self.kinetic_now();
         // boundary work, trapezoidal: V·Σ_k σ_kk·Δε_k with Δε_k = rate_k·Δt̃
         let v_mid = 0.5 * (v_old + self.cell.volume());
         for k in 0..3 {
-            self.boundary_work += v_mid * 0.5 * (sigma_old[k][k] + self.stats.stress[k][k]) * rates[k] * dt;
+            self.boundary_work +=
+                v_mid * 0.5 * (sigma_old[k][k] + self.stats.stress[k][k]) * rates[k] * dt;
         }
         self.emit(obs);
         Ok(())
@@ -712,13 +781,20 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let ratio = dt * self.stats.omega_b / 2.0;
         let band = (ratio * 10.0).clamp(0.0, 10.0) as u8;
         if band != self.margin_band && (band >= 5 || self.margin_band >= 5) {
-            obs.event(Event::StabilityMargin { step: self.step, dt_over_dt_crit: ratio });
+            obs.event(Event::StabilityMargin {
+                step: self.step,
+                dt_over_dt_crit: ratio,
+            });
         }
         self.margin_band = band;
         let rig = self.dt_crit_rigorous();
         let unsafe_now = rig < self.dt_crit_paper();
         if unsafe_now && !self.heuristic_unsafe {
-            obs.event(Event::HeuristicUnsafe { step: self.step, dt_rigorous: rig, dt_paper: self.dt_crit_paper() });
+            obs.event(Event::HeuristicUnsafe {
+                step: self.step,
+                dt_rigorous: rig,
+                dt_paper: self.dt_crit_paper(),
+            });
         }
         self.heuristic_unsafe = unsafe_now;
         for k in 0..3 {
@@ -726,7 +802,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 let s = self.stats.stress[k][k];
                 if !self.converged[k] && (s - target).abs() <= 0.01 * target.abs() {
                     self.converged[k] = true;
-                    obs.event(Event::ServoConverged { step: self.step, axis: k, stress: s });
+                    obs.event(Event::ServoConverged {
+                        step: self.step,
+                        axis: k,
+                        stress: s,
+                    });
                 }
             }
         }
@@ -739,7 +819,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let frictional = self.frictional;
         let h = Self::real_h(self.cell.h);
         // velocity gradient of the cell (extension positive)
-        let grad = [R::from_f64(-self.rates[0]), R::from_f64(-self.rates[1]), R::from_f64(-self.rates[2])];
+        let grad = [
+            R::from_f64(-self.rates[0]),
+            R::from_f64(-self.rates[1]),
+            R::from_f64(-self.rates[2]),
+        ];
         let law = self.law;
         {
             let p = &mut self.p;
@@ -800,7 +884,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     let (ai, aj) = (ri - half_delta, rj - half_delta);
                     let uj = Vec3::new(p.ux[j], p.uy[j], p.uz[j]);
                     let wj = Vec3::new(p.wx[j], p.wy[j], p.wz[j]);
-                    let v = uj - ui + d.hadamard(Vec3::from_array(grad)) - (wi * ai + wj * aj).cross(c.n);
+                    let v = uj - ui + d.hadamard(Vec3::from_array(grad))
+                        - (wi * ai + wj * aj).cross(c.n);
                     let du = tangential_part(v, c.n) * dt_hist;
                     let old = Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]);
                     let t = tangential::<R, B>(&law, &c, old, du);
@@ -915,7 +1000,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             eps_a: strain[2],
             eps_v: self.cell.volumetric_strain(),
             ufr,
-            z: if n > 0 { 2.0 * c as f64 / n as f64 } else { 0.0 },
+            z: if n > 0 {
+                2.0 * c as f64 / n as f64
+            } else {
+                0.0
+            },
             z_mech: crate::mechanical_coordination(c, n, n0, n1),
             contacts: c,
             sliding: self.stats.sliding,
@@ -956,7 +1045,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         let p = &self.p;
         for i in 0..p.n {
-            for v in [p.sx[i], p.sy[i], p.sz[i], p.ux[i], p.uy[i], p.uz[i], p.wx[i], p.wy[i], p.wz[i]] {
+            for v in [
+                p.sx[i], p.sy[i], p.sz[i], p.ux[i], p.uy[i], p.uz[i], p.wx[i], p.wy[i], p.wz[i],
+            ] {
                 eat(v.to_bits_u64());
             }
         }
