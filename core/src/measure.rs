@@ -6,10 +6,11 @@
 //!   the mean contact force magnitude (Ng); quasi-static when UFR < 1 %.
 //! - Coordination Z = 2C/N; mechanical Z_m = (2C − N₁)/(N − N₀ − N₁) without rattlers
 //!   (particles with 0 or 1 contact).
-//! - Energies: kinetic ½m|u|² + ½I|ω|² at the last half step (fluctuating velocity), elastic
+//! - Energies: kinetic ½m|u|² + ½I|ω|² (fluctuating velocity, synchronised to the step), elastic
 //!   2/5·F_n·δ + |F_t|²/(2k_t), and the cumulative balance terms: boundary work
 //!   ∫V·σ:(−D) dt (trapezoidal in σ), damping loss Σ α̃·m·|ū|²·Δt̃ and friction loss.
-//!   Closure: work = Δkinetic + Δelastic + damping + friction, up to the integration error.
+//!   Closure: work = Δkinetic + Δelastic + damping + friction + Mindlin term (the energy the
+//!   incremental tangential law gains or loses as k_t follows the overlap), up to O(Δt̃²).
 
 /// A snapshot of every measure the kernel provides.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -58,6 +59,10 @@ pub struct Measures {
     pub damping_loss: f64,
     /// cumulative friction loss
     pub friction_loss: f64,
+    /// cumulative energy the incremental Mindlin law removes as k_t changes with overlap:
+    /// Σ U·Δk_t/k_t, U = |F_t|²/(2k_t) (negative when contacts unload). Not a physical
+    /// dissipation but a property of the simplified law; booked so the balance closes.
+    pub mindlin_loss: f64,
     /// Δt̃
     pub dt: f64,
     /// the paper's Δt̃_c = 2·R̃_min

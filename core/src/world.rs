@@ -15,7 +15,7 @@
 use core::marker::PhantomData;
 
 use crate::control::{ServoAxis, ServoInput};
-use crate::hertz_mindlin::{normal, tangential, tangential_part, ContactLaw};
+use crate::hertz_mindlin::{normal, tangential, ContactLaw};
 use crate::neighbors::{wrap, Neighbours, PositionView};
 use crate::particles::Particles;
 use crate::{
@@ -238,6 +238,7 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     boundary_work: f64,
     damping_loss: f64,
     friction_loss: f64,
+    mindlin_loss: f64,
     step: u64,
     time: f64,
     r_min: f64,
@@ -287,6 +288,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             boundary_work: 0.0,
             damping_loss: 0.0,
             friction_loss: 0.0,
+            mindlin_loss: 0.0,
             step: 0,
             time: 0.0,
             r_min: f64::INFINITY,
@@ -497,11 +499,12 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn reset_strain_reference(&mut self) {
         self.cell.h0 = self.cell.h;
     }
-    /// Zeroes the cumulative boundary work, damping and friction losses.
+    /// Zeroes the cumulative boundary work, damping, friction and Mindlin terms.
     pub fn reset_energy_terms(&mut self) {
         self.boundary_work = 0.0;
         self.damping_loss = 0.0;
         self.friction_loss = 0.0;
+        self.mindlin_loss = 0.0;
     }
 
     fn damping_alpha(&self) -> f64 {
@@ -578,15 +581,38 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         Ok(())
     }
 
+    /// Kinetic energy at the integer step: the half-step velocity u(n−½) synchronised with
+    /// the new force, u(n) = [u(n−½) + ½Δt̃·F(n)/m̃]/(1 + ½α̃Δt̃) (likewise ω), so that
+    /// kinetic and elastic energy refer to the same instant and the balance closes to O(Δt̃²).
     fn kinetic_now(&self) -> f64 {
         let p = &self.p;
+        let dt = self.params.dt;
+        let half = 0.5 * dt;
+        let den = 1.0 + 0.5 * self.alpha * dt;
         let mut ke = 0.0f64;
         for i in 0..p.n {
             let r = p.rad[i].to_f64();
             let m = crate::sphere_mass(r);
-            let u2 = (p.ux[i] * p.ux[i] + p.uy[i] * p.uy[i] + p.uz[i] * p.uz[i]).to_f64();
-            let w2 = (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]).to_f64();
-            ke += 0.5 * m * u2 + 0.5 * crate::sphere_inertia(r) * w2;
+            let inertia = crate::sphere_inertia(r);
+            let sync = |v: R, f: R, inv: R| (v.to_f64() + half * f.to_f64() * inv.to_f64()) / den;
+            let u = [
+                sync(p.ux[i], p.fx[i], p.inv_m[i]),
+                sync(p.uy[i], p.fy[i], p.inv_m[i]),
+                sync(p.uz[i], p.fz[i], p.inv_m[i]),
+            ];
+            let u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+            let w2 = if self.frictional {
+                let w = [
+                    sync(p.wx[i], p.tx[i], p.inv_i[i]),
+                    sync(p.wy[i], p.ty[i], p.inv_i[i]),
+                    sync(p.wz[i], p.tz[i], p.inv_i[i]),
+                ];
+                w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+            } else {
+                let w = [p.wx[i].to_f64(), p.wy[i].to_f64(), p.wz[i].to_f64()];
+                w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+            };
+            ke += 0.5 * m * u2 + 0.5 * inertia * w2;
         }
         ke
     }
@@ -846,6 +872,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let mut elastic = R::ZERO;
         let mut friction = R::ZERO;
         let two_fifths = R::from_f64(0.4);
+        let four = R::from_f64(4.0);
+        let mut mindlin = R::ZERO;
         for i in 0..n {
             let (a, b) = self.nb.row(i);
             let p = &mut self.p;
@@ -886,9 +914,16 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     let wj = Vec3::new(p.wx[j], p.wy[j], p.wz[j]);
                     let v = uj - ui + d.hadamard(Vec3::from_array(grad))
                         - (wi * ai + wj * aj).cross(c.n);
-                    let du = tangential_part(v, c.n) * dt_hist;
+                    let vn = v.dot(c.n);
+                    let du = (v - c.n * vn) * dt_hist;
                     let old = Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]);
                     let t = tangential::<R, B>(&law, &c, old, du);
+                    // incremental Mindlin: F·du = dU + U·dk_t/k_t with U = |F|²/(2k_t) and
+                    // dk_t/k_t = dδ/(2δ); book U·dk_t/k_t so that the balance closes
+                    let old2 = old.norm2();
+                    if old2 > R::ZERO && t.k_t > R::ZERO {
+                        mindlin -= old2 * vn * dt_hist / (four * t.k_t * c.delta);
+                    }
                     self.nb.hx[q] = t.f_t.x;
                     self.nb.hy[q] = t.f_t.y;
                     self.nb.hz[q] = t.f_t.z;
@@ -960,6 +995,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         s.sum_fc = sum_fc.to_f64();
         s.elastic = elastic.to_f64();
         self.friction_loss += friction.to_f64();
+        self.mindlin_loss += mindlin.to_f64();
         self.stats = s;
     }
 
@@ -1016,6 +1052,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             boundary_work: self.boundary_work,
             damping_loss: self.damping_loss,
             friction_loss: self.friction_loss,
+            mindlin_loss: self.mindlin_loss,
             dt: self.params.dt,
             dt_crit_paper: self.dt_crit_paper(),
             dt_crit_rigorous: self.dt_crit_rigorous(),
@@ -1058,5 +1095,244 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             }
         }
         hsh
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(params: Params, gap: f64) -> World<f64, 2, 4> {
+        let mut w = World::new(params, [10.0, 10.0, 10.0]).unwrap();
+        w.add_particle(Particle {
+            position: [4.0, 5.0, 5.0],
+            radius: 0.5,
+            ..Default::default()
+        })
+        .unwrap();
+        w.add_particle(Particle {
+            position: [5.0 + gap, 5.0, 5.0],
+            radius: 0.5,
+            ..Default::default()
+        })
+        .unwrap();
+        w
+    }
+
+    #[test]
+    fn stress_of_a_compressed_pair_is_compression_positive() {
+        // overlap δ = 0.01 along x: σ_xx = F_n·|d|/V > 0, all other components 0
+        let mut w = pair(Params::default(), -0.01);
+        w.prepare().unwrap();
+        let m = w.measure();
+        let es = Material::default().e_star();
+        let f_n = 4.0 / 3.0 * es * 0.25f64.sqrt() * 0.01f64.powf(1.5);
+        let expect = f_n * 0.99 / 1000.0;
+        assert!(
+            ((m.stress[0][0] - expect) / expect).abs() < 1e-10,
+            "{} vs {expect}",
+            m.stress[0][0]
+        );
+        for (k, row) in m.stress.iter().enumerate() {
+            for (l, &s) in row.iter().enumerate() {
+                if (k, l) != (0, 0) {
+                    assert!(s.abs() < 1e-18, "sigma_{k}{l} = {s}");
+                }
+            }
+        }
+        // the force on the left sphere points away from the right one
+        assert!(w.force(0).unwrap().x < 0.0 && w.force(1).unwrap().x > 0.0);
+        assert_eq!(m.contacts, 1);
+        // an isolated frictionless-like pair: ω̃_b² = max(k_n S_n, k_t S_t) exactly
+        let mat = Material::default();
+        let kn = 2.0 * es * (0.25f64 * 0.01).sqrt();
+        let kt = 8.0 * mat.g_star() * (0.25f64 * 0.01).sqrt();
+        let (m1, i1) = (crate::sphere_mass(0.5), crate::sphere_inertia(0.5));
+        let a2i = 0.495f64 * 0.495 / i1;
+        let w2 = (kn * 2.0 / m1).max(kt * (2.0 / m1 + 2.0 * a2i));
+        assert!((w.omega_bound() - w2.sqrt()).abs() < 1e-12 * w2.sqrt());
+    }
+
+    #[test]
+    fn pair_across_the_periodic_boundary() {
+        let mut w: World<f64, 2, 4> = World::new(Params::default(), [10.0, 10.0, 10.0]).unwrap();
+        w.add_particle(Particle {
+            position: [0.2, 5.0, 5.0],
+            radius: 0.5,
+            ..Default::default()
+        })
+        .unwrap();
+        w.add_particle(Particle {
+            position: [9.21, 5.0, 5.0],
+            radius: 0.5,
+            ..Default::default()
+        })
+        .unwrap();
+        w.prepare().unwrap();
+        let m = w.measure();
+        assert_eq!(m.contacts, 1);
+        assert!(m.stress[0][0] > 0.0);
+        assert!(
+            w.force(0).unwrap().x > 0.0,
+            "pushed away from its image on the left"
+        );
+    }
+
+    #[test]
+    fn capacity_errors_carry_what_was_refused() {
+        let mut w = pair(Params::default(), 0.5);
+        let q = Particle {
+            position: [1.0, 1.0, 1.0],
+            radius: 0.5,
+            ..Default::default()
+        };
+        match w.add_particle(q) {
+            Err(AddError::Full(CapacityError {
+                refused,
+                capacity: 2,
+            })) => assert_eq!(refused, q),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn pair_capacity_refusal_leaves_state_unchanged() {
+        // 8 spheres in contact pairs need more than P = 2 slots
+        let mut w: World<f64, 8, 2> = World::new(Params::default(), [10.0, 10.0, 10.0]).unwrap();
+        for k in 0..8 {
+            w.add_particle(Particle {
+                position: [0.9 * k as f64, 5.0, 5.0],
+                radius: 0.5,
+                ..Default::default()
+            })
+            .unwrap();
+        }
+        match w.prepare() {
+            Err(StepError::PairCapacity {
+                needed,
+                capacity: 2,
+            }) => assert!(needed >= 7),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_particles_are_refused() {
+        let mut w: World<f64, 4, 8> = World::new(Params::default(), [10.0; 3]).unwrap();
+        let table = [
+            (
+                Particle {
+                    radius: 0.0,
+                    ..Default::default()
+                },
+                ConfigError::NonPositive("radius"),
+            ),
+            (
+                Particle {
+                    radius: -1.0,
+                    ..Default::default()
+                },
+                ConfigError::NonPositive("radius"),
+            ),
+            (
+                Particle {
+                    radius: f64::NAN,
+                    ..Default::default()
+                },
+                ConfigError::NonFinite("radius"),
+            ),
+            (
+                Particle {
+                    radius: 0.5,
+                    position: [f64::INFINITY, 0.0, 0.0],
+                    ..Default::default()
+                },
+                ConfigError::NonFinite("position"),
+            ),
+            (
+                Particle {
+                    radius: 0.5,
+                    velocity: [0.0, f64::NAN, 0.0],
+                    ..Default::default()
+                },
+                ConfigError::NonFinite("velocity"),
+            ),
+        ];
+        for (q, e) in table {
+            assert_eq!(w.add_particle(q), Err(AddError::Invalid(e)));
+        }
+        assert!(w.is_empty());
+        assert_eq!(w.step(), Err(StepError::Config(ConfigError::Empty)));
+    }
+
+    #[test]
+    fn scene_limits_are_checked_before_stepping() {
+        let mut w: World<f64, 4, 8> = World::new(Params::default(), [10.0; 3]).unwrap();
+        w.add_particle(Particle {
+            position: [1.0; 3],
+            radius: 0.25,
+            ..Default::default()
+        })
+        .unwrap();
+        w.add_particle(Particle {
+            position: [5.0; 3],
+            radius: 1.5,
+            ..Default::default()
+        })
+        .unwrap();
+        assert!(matches!(
+            w.step(),
+            Err(StepError::Config(ConfigError::SizeRatio { .. }))
+        ));
+        let mut w: World<f64, 4, 8> = World::new(Params::default(), [2.0, 10.0, 10.0]).unwrap();
+        w.add_particle(Particle {
+            position: [1.0; 3],
+            radius: 0.5,
+            ..Default::default()
+        })
+        .unwrap();
+        assert!(matches!(
+            w.step(),
+            Err(StepError::Config(ConfigError::CellTooSmall { axis: 0, .. }))
+        ));
+    }
+
+    #[test]
+    fn frictionless_scenes_keep_no_history_and_no_spin() {
+        let mut params = Params::default();
+        params.material.friction = 0.0;
+        let mut w = pair(params, -0.01);
+        w.nb.hx[0] = 0.0;
+        w.p.wx[0] = 0.0;
+        // give the pair a shearing velocity: with μ = 0 nothing tangential may appear
+        w.p.uy[0] = 1e-3;
+        w.run(10).unwrap();
+        assert_eq!((w.nb.hx[0], w.nb.hy[0], w.nb.hz[0]), (0.0, 0.0, 0.0));
+        assert_eq!(w.particle(0).unwrap().spin, [0.0; 3]);
+        assert_eq!(w.measure().friction_loss, 0.0);
+    }
+
+    #[test]
+    fn frictional_shear_builds_history_spin_and_equal_opposite_forces() {
+        let mut w = pair(
+            Params {
+                damping: Damping::Ratio(0.0),
+                ..Params::default()
+            },
+            -0.01,
+        );
+        w.p.uy[1] = 1e-4;
+        w.run(5).unwrap();
+        let (f0, f1) = (w.force(0).unwrap(), w.force(1).unwrap());
+        assert!((f0 + f1).norm2() < 1e-30, "Newton's third law");
+        assert!(
+            f0.y > 0.0,
+            "friction drags sphere 0 along sphere 1's motion"
+        );
+        let (t0, t1) = (w.torque(0).unwrap(), w.torque(1).unwrap());
+        assert!(
+            t0.z > 0.0 && t1.z > 0.0,
+            "both spheres are spun the same way by the shear"
+        );
     }
 }
