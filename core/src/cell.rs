@@ -40,13 +40,14 @@ impl Cell {
     pub fn strain(&self) -> [f64; 3] {
         let mut e = [0.0; 3];
         for (k, ek) in e.iter_mut().enumerate() {
-            *ek = -crate::math::ln(self.h[k] / self.h0[k]);
+            // + 0.0 turns −0 (from −ln 1) into +0
+            *ek = -crate::math::ln(self.h[k] / self.h0[k]) + 0.0;
         }
         e
     }
     /// Volumetric strain ε_v = −ln(V/V_0), compression positive.
     pub fn volumetric_strain(&self) -> f64 {
-        -crate::math::ln(self.volume() / (self.h0[0] * self.h0[1] * self.h0[2]))
+        -crate::math::ln(self.volume() / (self.h0[0] * self.h0[1] * self.h0[2])) + 0.0
     }
     /// Sides after one step at `rates` (compression positive) and step `dt`.
     pub fn advanced(&self, rates: [f64; 3], dt: f64) -> [f64; 3] {
@@ -94,13 +95,7 @@ mod tests {
 
     #[test]
     fn rejects_bad_sides() {
-        assert_eq!(
-            Cell::new([1.0, 0.0, 1.0]),
-            Err(ConfigError::NonPositive("cell"))
-        );
-        assert_eq!(
-            Cell::new([1.0, f64::INFINITY, 1.0]),
-            Err(ConfigError::NonFinite("cell"))
-        );
+        assert_eq!(Cell::new([1.0, 0.0, 1.0]), Err(ConfigError::NonPositive("cell")));
+        assert_eq!(Cell::new([1.0, f64::INFINITY, 1.0]), Err(ConfigError::NonFinite("cell")));
     }
 }

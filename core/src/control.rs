@@ -55,59 +55,35 @@ impl Default for CellControl {
 impl CellControl {
     /// All sides held (no applied strain): a relaxation stage.
     pub const fn fixed() -> Self {
-        Self {
-            axes: [AxisControl::Rate(0.0); 3],
-        }
+        Self { axes: [AxisControl::Rate(0.0); 3] }
     }
     /// Isotropic compression to σ̃0 on all axes.
     pub const fn isotropic(stress: f64, max_rate: f64) -> Self {
-        Self {
-            axes: [AxisControl::Stress {
-                target: stress,
-                max_rate,
-            }; 3],
-        }
+        Self { axes: [AxisControl::Stress { target: stress, max_rate }; 3] }
     }
     /// Drained triaxial compression: axial (z) rate fixed, lateral stress held.
     pub const fn triaxial(axial_rate: f64, lateral_stress: f64, max_rate: f64) -> Self {
-        let lat = AxisControl::Stress {
-            target: lateral_stress,
-            max_rate,
-        };
-        Self {
-            axes: [lat, lat, AxisControl::Rate(axial_rate)],
-        }
+        let lat = AxisControl::Stress { target: lateral_stress, max_rate };
+        Self { axes: [lat, lat, AxisControl::Rate(axial_rate)] }
     }
     /// Constant-volume shear: axial rate ε̇̃, lateral sides at −ε̇̃/2 (log strains sum to 0).
     pub const fn constant_volume(axial_rate: f64) -> Self {
         let lat = AxisControl::Rate(-0.5 * axial_rate);
-        Self {
-            axes: [lat, lat, AxisControl::Rate(axial_rate)],
-        }
+        Self { axes: [lat, lat, AxisControl::Rate(axial_rate)] }
     }
     /// Oedometric (one-dimensional) compression: axial rate, lateral sides fixed.
     pub const fn oedometric(axial_rate: f64) -> Self {
-        Self {
-            axes: [
-                AxisControl::Rate(0.0),
-                AxisControl::Rate(0.0),
-                AxisControl::Rate(axial_rate),
-            ],
-        }
+        Self { axes: [AxisControl::Rate(0.0), AxisControl::Rate(0.0), AxisControl::Rate(axial_rate)] }
     }
     /// Checks that every rate and target is finite and every `max_rate` positive.
     pub fn validate(&self) -> Result<(), crate::ConfigError> {
         for a in self.axes {
             match a {
-                AxisControl::Rate(r) if !r.is_finite() => {
-                    return Err(crate::ConfigError::NonFinite("strain_rate"))
-                }
+                AxisControl::Rate(r) if !r.is_finite() => return Err(crate::ConfigError::NonFinite("strain_rate")),
                 AxisControl::Stress { target, .. } if !target.is_finite() => {
                     return Err(crate::ConfigError::NonFinite("stress"))
                 }
-                AxisControl::Stress { max_rate, .. }
-                    if !(max_rate.is_finite() && max_rate > 0.0) =>
-                {
+                AxisControl::Stress { max_rate, .. } if !(max_rate.is_finite() && max_rate > 0.0) => {
                     return Err(crate::ConfigError::NonPositive("max_rate"))
                 }
                 _ => {}
@@ -128,10 +104,7 @@ pub struct ServoGains {
 
 impl Default for ServoGains {
     fn default() -> Self {
-        Self {
-            relaxation: 1.0,
-            integral_ratio: 4.0,
-        }
+        Self { relaxation: 1.0, integral_ratio: 4.0 }
     }
 }
 
@@ -191,27 +164,15 @@ mod tests {
     use super::*;
 
     fn input(target: f64, stress: f64, modulus: f64) -> ServoInput {
-        ServoInput {
-            target,
-            stress,
-            modulus,
-            side: 10.0,
-            solid_fraction: 0.6,
-            dt: 0.1,
-            max_rate: 1e-3,
-        }
+        ServoInput { target, stress, modulus, side: 10.0, solid_fraction: 0.6, dt: 0.1, max_rate: 1e-3 }
     }
 
     #[test]
     fn servo_direction() {
         let g = ServoGains::default();
         // (target, stress, modulus, sign of rate): under-stressed compresses (rate > 0)
-        let table = [
-            (1e-4, 0.5e-4, 1e-2, 1.0),
-            (1e-4, 2e-4, 1e-2, -1.0),
-            (1e-4, 0.0, 0.0, 1.0),
-            (1e-4, 3e-4, 0.0, -1.0),
-        ];
+        let table =
+            [(1e-4, 0.5e-4, 1e-2, 1.0), (1e-4, 2e-4, 1e-2, -1.0), (1e-4, 0.0, 0.0, 1.0), (1e-4, 3e-4, 0.0, -1.0)];
         for (t, s, m, sign) in table {
             let r = ServoAxis::default().rate(&g, &input(t, s, m));
             assert!(r * sign > 0.0, "target {t} stress {s}: rate {r}");
@@ -264,9 +225,6 @@ mod tests {
         }
         assert!(((m * eps - target) / target).abs() < 1e-6);
         let overshoot = peak / target - 1.0;
-        assert!(
-            (overshoot - (-2.0f64).exp()).abs() < 2e-3,
-            "overshoot {overshoot}, analytic 0.1353"
-        );
+        assert!((overshoot - (-2.0f64).exp()).abs() < 2e-3, "overshoot {overshoot}, analytic 0.1353");
     }
 }

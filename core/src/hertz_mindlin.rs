@@ -35,11 +35,7 @@ pub struct ContactLaw<R> {
 impl<R: Real> ContactLaw<R> {
     /// From a validated material.
     pub fn new(m: &crate::Material) -> Self {
-        Self {
-            e_star: R::from_f64(m.e_star()),
-            g_star: R::from_f64(m.g_star()),
-            friction: R::from_f64(m.friction),
-        }
+        Self { e_star: R::from_f64(m.e_star()), g_star: R::from_f64(m.g_star()), friction: R::from_f64(m.friction) }
     }
 }
 
@@ -63,13 +59,7 @@ pub struct Normal<R> {
 /// Normal contact between spheres of radii `ri`, `rj` at branch `d` (|d|² = `dist2`), or `None`
 /// when they do not overlap.
 #[inline(always)]
-pub fn normal<R: Real, B: Backend<R>>(
-    law: &ContactLaw<R>,
-    d: Vec3<R>,
-    dist2: R,
-    ri: R,
-    rj: R,
-) -> Option<Normal<R>> {
+pub fn normal<R: Real, B: Backend<R>>(law: &ContactLaw<R>, d: Vec3<R>, dist2: R, ri: R, rj: R) -> Option<Normal<R>> {
     let rsum = ri + rj;
     if dist2 >= rsum * rsum {
         return None;
@@ -89,14 +79,7 @@ pub fn normal<R: Real, B: Backend<R>>(
     let k_n = R::TWO * law.e_star * sr;
     // F_n = 4/3 E* √R* δ^{3/2} = (2/3) k_n δ
     let f_n = k_n * delta * R::from_f64(2.0 / 3.0);
-    Some(Normal {
-        n,
-        dist,
-        delta,
-        sr,
-        f_n,
-        k_n,
-    })
+    Some(Normal { n, dist, delta, sr, f_n, k_n })
 }
 
 /// Result of the tangential update of one contact.
@@ -128,11 +111,7 @@ pub fn tangential<R: Real, B: Backend<R>>(
     if old2 > R::ZERO {
         let proj = f_old - n * f_old.dot(n);
         let p2 = proj.norm2();
-        f = if p2 > R::ZERO {
-            proj * B::sqrt(old2 / p2)
-        } else {
-            Vec3::ZERO
-        };
+        f = if p2 > R::ZERO { proj * B::sqrt(old2 / p2) } else { Vec3::ZERO };
     }
     let trial = f + du_t * k_t;
     let cap = law.friction * nc.f_n;
@@ -140,24 +119,10 @@ pub fn tangential<R: Real, B: Backend<R>>(
     if t2 > cap * cap {
         let mag = B::sqrt(t2);
         let scale = if mag > R::ZERO { cap / mag } else { R::ZERO };
-        let loss = if k_t > R::ZERO {
-            cap * (mag - cap).max(R::ZERO) / k_t
-        } else {
-            R::ZERO
-        };
-        Tangential {
-            f_t: trial * scale,
-            k_t,
-            friction_loss: loss,
-            sliding: true,
-        }
+        let loss = if k_t > R::ZERO { cap * (mag - cap).max(R::ZERO) / k_t } else { R::ZERO };
+        Tangential { f_t: trial * scale, k_t, friction_loss: loss, sliding: true }
     } else {
-        Tangential {
-            f_t: trial,
-            k_t,
-            friction_loss: R::ZERO,
-            sliding: false,
-        }
+        Tangential { f_t: trial, k_t, friction_loss: R::ZERO, sliding: false }
     }
 }
 
@@ -173,10 +138,7 @@ mod tests {
     use crate::{Libm, Material};
 
     fn law() -> ContactLaw<f64> {
-        ContactLaw::new(&Material {
-            poisson: 0.3,
-            friction: 0.5,
-        })
+        ContactLaw::new(&Material { poisson: 0.3, friction: 0.5 })
     }
 
     #[test]
@@ -184,12 +146,7 @@ mod tests {
         // (ri, rj, delta): F_n = 4/3 E* sqrt(R*) delta^1.5, k_n = dF_n/ddelta = 2 E* sqrt(R* delta)
         let l = law();
         let es = 1.0 / 1.82;
-        for (ri, rj, delta) in [
-            (0.5, 0.5, 1e-3),
-            (0.5, 0.75, 1e-2),
-            (1.0, 0.5, 0.1),
-            (0.5, 0.5, 1e-6),
-        ] {
+        for (ri, rj, delta) in [(0.5, 0.5, 1e-3), (0.5, 0.75, 1e-2), (1.0, 0.5, 0.1), (0.5, 0.5, 1e-6)] {
             let d = Vec3::new(ri + rj - delta, 0.0, 0.0);
             let c = normal::<f64, Libm>(&l, d, d.norm2(), ri, rj).unwrap();
             let rs: f64 = ri * rj / (ri + rj);
@@ -199,10 +156,7 @@ mod tests {
             // ε·(ri + rj)/δ relative; the rest is a few roundings.
             let tol = 8.0 * f64::EPSILON * (1.0 + (ri + rj) / delta);
             assert!(((c.delta - delta) / delta).abs() < tol);
-            assert!(
-                ((c.f_n - fn_exact) / fn_exact).abs() < 2.0 * tol,
-                "F_n at {ri},{rj},{delta}"
-            );
+            assert!(((c.f_n - fn_exact) / fn_exact).abs() < 2.0 * tol, "F_n at {ri},{rj},{delta}");
             assert!(((c.k_n - kn_exact) / kn_exact).abs() < 2.0 * tol, "k_n");
             // k_n is the derivative of F_n: central difference, error O(h²)
             let h = delta * 1e-4;

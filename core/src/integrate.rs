@@ -32,11 +32,7 @@ impl<R: Real> Leapfrog<R> {
     /// Coefficients for step `dt` (Δt̃) and mass damping `alpha` (α̃), both dimensionless.
     pub fn new(dt: f64, alpha: f64) -> Self {
         let h = 0.5 * alpha * dt;
-        Self {
-            c1: R::from_f64((1.0 - h) / (1.0 + h)),
-            c2: R::from_f64(dt / (1.0 + h)),
-            dt: R::from_f64(dt),
-        }
+        Self { c1: R::from_f64((1.0 - h) / (1.0 + h)), c2: R::from_f64(dt / (1.0 + h)), dt: R::from_f64(dt) }
     }
     /// v(n+½) from v(n−½) and the acceleration a(n).
     #[inline(always)]

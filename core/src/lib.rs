@@ -30,6 +30,7 @@
 #![deny(missing_docs)]
 
 mod cell;
+pub mod checkpoint;
 mod control;
 mod error;
 pub mod hertz_mindlin;

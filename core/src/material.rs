@@ -17,10 +17,7 @@ pub struct Material {
 
 impl Default for Material {
     fn default() -> Self {
-        Self {
-            poisson: 0.3,
-            friction: 0.5,
-        }
+        Self { poisson: 0.3, friction: 0.5 }
     }
 }
 
@@ -31,12 +28,7 @@ impl Material {
             return Err(ConfigError::NonFinite("poisson"));
         }
         if self.poisson <= -1.0 || self.poisson >= 0.5 {
-            return Err(ConfigError::OutOfRange {
-                name: "poisson",
-                value: self.poisson,
-                min: -1.0,
-                max: 0.5,
-            });
+            return Err(ConfigError::OutOfRange { name: "poisson", value: self.poisson, min: -1.0, max: 0.5 });
         }
         if !self.friction.is_finite() {
             return Err(ConfigError::NonFinite("friction"));
@@ -86,39 +78,19 @@ mod tests {
             (0.25, 1.0 / 1.875, 1.0 / (2.5 * 3.5), 1.5 / 1.75),
         ];
         for (nu, es, gs, ratio) in table {
-            let m = Material {
-                poisson: nu,
-                friction: 0.5,
-            };
+            let m = Material { poisson: nu, friction: 0.5 };
             let tol = 4.0 * f64::EPSILON;
             assert!((m.e_star() - es).abs() < tol, "E* at nu={nu}");
             assert!((m.g_star() - gs).abs() < tol, "G* at nu={nu}");
-            assert!(
-                (m.stiffness_ratio() - ratio).abs() < tol,
-                "kt/kn at nu={nu}"
-            );
+            assert!((m.stiffness_ratio() - ratio).abs() < tol, "kt/kn at nu={nu}");
         }
     }
 
     #[test]
     fn rejects_meaningless_values() {
-        let bad = [
-            (0.5, 0.5),
-            (-1.0, 0.5),
-            (f64::NAN, 0.5),
-            (0.3, -0.1),
-            (0.3, f64::INFINITY),
-        ];
+        let bad = [(0.5, 0.5), (-1.0, 0.5), (f64::NAN, 0.5), (0.3, -0.1), (0.3, f64::INFINITY)];
         for (nu, mu) in bad {
-            assert!(
-                Material {
-                    poisson: nu,
-                    friction: mu
-                }
-                .validate()
-                .is_err(),
-                "nu={nu} mu={mu}"
-            );
+            assert!(Material { poisson: nu, friction: mu }.validate().is_err(), "nu={nu} mu={mu}");
         }
         assert!(Material::default().validate().is_ok());
     }

@@ -183,11 +183,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         let g = self.dims;
         let si = v.s(i);
         let ri = v.r(i);
-        let c = [
-            cell_coord(si[0], g[0]),
-            cell_coord(si[1], g[1]),
-            cell_coord(si[2], g[2]),
-        ];
+        let c = [cell_coord(si[0], g[0]), cell_coord(si[1], g[1]), cell_coord(si[2], g[2])];
         let (ox, nx) = offsets(g[0]);
         let (oy, ny) = offsets(g[1]);
         let (oz, nz) = offsets(g[2]);
@@ -212,10 +208,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
                         let cut = ri + v.r(j) + skin;
                         if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut {
                             if m == MAX_NEIGHBOURS {
-                                return Err(StepError::NeighbourOverflow {
-                                    particle: i,
-                                    limit: MAX_NEIGHBOURS,
-                                });
+                                return Err(StepError::NeighbourOverflow { particle: i, limit: MAX_NEIGHBOURS });
                             }
                             buf[m] = j as u32;
                             m += 1;
@@ -293,23 +286,14 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     ) -> usize {
         let mut buf = [0u32; MAX_NEIGHBOURS];
         for i in from..n {
-            total += self
-                .candidates(v, i, h, skin, &mut buf)
-                .unwrap_or(MAX_NEIGHBOURS);
+            total += self.candidates(v, i, h, skin, &mut buf).unwrap_or(MAX_NEIGHBOURS);
         }
         total
     }
 
     /// Second half of a rebuild, after [`Self::count`] on the same positions: writes the new
     /// rows and carries every history over.
-    pub fn commit<V: PositionView<R>>(
-        &mut self,
-        v: &V,
-        n: usize,
-        h: [R; 3],
-        skin: R,
-        history: bool,
-    ) {
+    pub fn commit<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [R; 3], skin: R, history: bool) {
         if history {
             // compact the histories to the front (moves left only: safe in ascending order)
             let mut w = 0usize;
@@ -330,11 +314,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
             for i in (0..n).rev() {
                 let cs = if i == 0 { 0 } else { self.end[i - 1] as usize };
                 let ce = self.end[i] as usize;
-                let ns = if i == 0 {
-                    0
-                } else {
-                    self.new_end[i - 1] as usize
-                };
+                let ns = if i == 0 { 0 } else { self.new_end[i - 1] as usize };
                 for r in (0..ce - cs).rev() {
                     self.copy_slot(cs + r, ns + r);
                 }
@@ -344,17 +324,9 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         let mut buf = [0u32; MAX_NEIGHBOURS];
         let mut prev_compact = 0usize;
         for i in 0..n {
-            let ns = if i == 0 {
-                0
-            } else {
-                self.new_end[i - 1] as usize
-            };
+            let ns = if i == 0 { 0 } else { self.new_end[i - 1] as usize };
             let ne = self.new_end[i] as usize;
-            let a = if history {
-                self.end[i] as usize - prev_compact
-            } else {
-                0
-            };
+            let a = if history { self.end[i] as usize - prev_compact } else { 0 };
             prev_compact = self.end[i] as usize;
             // the same call as in `count`, on the same bits: it cannot fail here
             let m = self.candidates(v, i, h, skin, &mut buf).unwrap_or(0);

@@ -53,6 +53,8 @@ pub trait Real:
     fn is_finite(self) -> bool;
     /// The IEEE bit pattern, widened to 64 bits (for checksums of state).
     fn to_bits_u64(self) -> u64;
+    /// Inverse of [`Real::to_bits_u64`] (the upper bits are ignored for `f32`).
+    fn from_bits_u64(bits: u64) -> Self;
     /// |x|
     #[inline(always)]
     fn abs(self) -> Self {
@@ -105,6 +107,10 @@ impl Real for f64 {
     fn to_bits_u64(self) -> u64 {
         self.to_bits()
     }
+    #[inline(always)]
+    fn from_bits_u64(bits: u64) -> Self {
+        f64::from_bits(bits)
+    }
 }
 
 impl Real for f32 {
@@ -130,6 +136,10 @@ impl Real for f32 {
     fn to_bits_u64(self) -> u64 {
         u64::from(self.to_bits())
     }
+    #[inline(always)]
+    fn from_bits_u64(bits: u64) -> Self {
+        f32::from_bits(bits as u32)
+    }
 }
 
 #[cfg(test)]
@@ -145,11 +155,7 @@ mod tests {
 
     #[test]
     fn min_max_abs() {
-        let cases: [(f64, f64, f64, f64); 3] = [
-            (1.0, 2.0, 1.0, 2.0),
-            (-3.0, 2.0, -3.0, 2.0),
-            (0.0, -0.0, 0.0, 0.0),
-        ];
+        let cases: [(f64, f64, f64, f64); 3] = [(1.0, 2.0, 1.0, 2.0), (-3.0, 2.0, -3.0, 2.0), (0.0, -0.0, 0.0, 0.0)];
         for (a, b, mn, mx) in cases {
             assert_eq!(Real::min(a, b), mn);
             assert_eq!(Real::max(a, b), mx);

@@ -76,18 +76,10 @@ impl Scales {
         positive("density", density.0)?;
         positive("youngs_modulus", youngs_modulus.0)?;
         positive("l0", l0.0)?;
-        Ok(Self {
-            density,
-            youngs: youngs_modulus,
-            l0,
-        })
+        Ok(Self { density, youngs: youngs_modulus, l0 })
     }
     /// Scales with the paper's default L0 = 2·R_min (eq. 11).
-    pub fn with_default_l0(
-        density: KgPerM3,
-        youngs_modulus: Pascals,
-        r_min: Meters,
-    ) -> Result<Self, ConfigError> {
+    pub fn with_default_l0(density: KgPerM3, youngs_modulus: Pascals, r_min: Meters) -> Result<Self, ConfigError> {
         positive("radius_min", r_min.0)?;
         Self::new(density, youngs_modulus, Meters(2.0 * r_min.0))
     }
@@ -276,26 +268,10 @@ mod tests {
         let s = glass();
         let tol = 4.0 * f64::EPSILON;
         let cases = [
-            (
-                s.stress(Pascals(1e5)),
-                s.stress_si(s.stress(Pascals(1e5))).0,
-                1e5,
-            ),
-            (
-                s.rate(PerSecond(0.1)),
-                s.rate_si(s.rate(PerSecond(0.1))).0,
-                0.1,
-            ),
-            (
-                s.time(Seconds(3e-6)),
-                s.time_si(s.time(Seconds(3e-6))).0,
-                3e-6,
-            ),
-            (
-                s.length(Meters(2e-3)),
-                s.length_si(s.length(Meters(2e-3))).0,
-                2e-3,
-            ),
+            (s.stress(Pascals(1e5)), s.stress_si(s.stress(Pascals(1e5))).0, 1e5),
+            (s.rate(PerSecond(0.1)), s.rate_si(s.rate(PerSecond(0.1))).0, 0.1),
+            (s.time(Seconds(3e-6)), s.time_si(s.time(Seconds(3e-6))).0, 3e-6),
+            (s.length(Meters(2e-3)), s.length_si(s.length(Meters(2e-3))).0, 2e-3),
         ];
         for (_, back, orig) in cases {
             assert!(rel(back, orig) < tol, "{back} vs {orig}");
@@ -327,18 +303,12 @@ mod tests {
 
     #[test]
     fn rejects_bad_scales() {
-        assert_eq!(
-            Scales::new(KgPerM3(0.0), Pascals(1.0), Meters(1.0)),
-            Err(ConfigError::NonPositive("density"))
-        );
+        assert_eq!(Scales::new(KgPerM3(0.0), Pascals(1.0), Meters(1.0)), Err(ConfigError::NonPositive("density")));
         assert_eq!(
             Scales::new(KgPerM3(1.0), Pascals(-1.0), Meters(1.0)),
             Err(ConfigError::NonPositive("youngs_modulus"))
         );
-        assert_eq!(
-            Scales::new(KgPerM3(1.0), Pascals(1.0), Meters(f64::NAN)),
-            Err(ConfigError::NonFinite("l0"))
-        );
+        assert_eq!(Scales::new(KgPerM3(1.0), Pascals(1.0), Meters(f64::NAN)), Err(ConfigError::NonFinite("l0")));
     }
 
     #[test]

@@ -60,40 +60,20 @@ pub fn dt_crit_rigorous(omega_b: f64) -> f64 {
 /// `inv_mi`, `inv_mj` are 1/m̃; `ai2_ii`, `aj2_ij` are a²/Ĩ (0 for frictionless scenes,
 /// together with `k_t` = 0).
 #[inline(always)]
-pub fn contact_weight<R: crate::Real>(
-    k_n: R,
-    k_t: R,
-    inv_mi: R,
-    inv_mj: R,
-    ai2_ii: R,
-    aj2_ij: R,
-) -> R {
+pub fn contact_weight<R: crate::Real>(k_n: R, k_t: R, inv_mi: R, inv_mj: R, ai2_ii: R, aj2_ij: R) -> R {
     let s_n = inv_mi + inv_mj;
     let s_t = s_n + ai2_ii + aj2_ij;
     (k_n * s_n).max(k_t * s_t)
 }
 
 /// Checks a step `dt` against `policy`, given the paper's Δt̃_c and the rigorous ω̃_b.
-pub fn check(
-    policy: StabilityPolicy,
-    dt: f64,
-    dt_paper: f64,
-    omega_b: f64,
-) -> Result<(), StepError> {
+pub fn check(policy: StabilityPolicy, dt: f64, dt_paper: f64, omega_b: f64) -> Result<(), StepError> {
     if policy == StabilityPolicy::Paper && dt > dt_paper {
-        return Err(StepError::Unstable {
-            dt,
-            dt_crit: dt_paper,
-            bound: Bound::Paper,
-        });
+        return Err(StepError::Unstable { dt, dt_crit: dt_paper, bound: Bound::Paper });
     }
     // ω̃_b·Δt̃ < 2, written so that ω̃_b = 0 always passes
     if omega_b * dt >= 2.0 {
-        return Err(StepError::Unstable {
-            dt,
-            dt_crit: dt_crit_rigorous(omega_b),
-            bound: Bound::Rigorous,
-        });
+        return Err(StepError::Unstable { dt, dt_crit: dt_crit_rigorous(omega_b), bound: Bound::Rigorous });
     }
     Ok(())
 }
@@ -118,11 +98,7 @@ mod tests {
             assert_eq!(check(p, dt, dtp, w).is_ok(), ok, "{p:?} dt={dt} w={w}");
         }
         match check(StabilityPolicy::Rigorous, 1.5, 1.0, 2.0) {
-            Err(StepError::Unstable {
-                dt_crit,
-                bound: Bound::Rigorous,
-                ..
-            }) => assert_eq!(dt_crit, 1.0),
+            Err(StepError::Unstable { dt_crit, bound: Bound::Rigorous, .. }) => assert_eq!(dt_crit, 1.0),
             e => panic!("{e:?}"),
         }
     }

@@ -19,11 +19,7 @@ pub struct Vec3<R> {
 
 impl<R: Real> Vec3<R> {
     /// (0, 0, 0)
-    pub const ZERO: Self = Self {
-        x: R::ZERO,
-        y: R::ZERO,
-        z: R::ZERO,
-    };
+    pub const ZERO: Self = Self { x: R::ZERO, y: R::ZERO, z: R::ZERO };
     /// A vector from components.
     #[inline(always)]
     pub const fn new(x: R, y: R, z: R) -> Self {
@@ -47,11 +43,7 @@ impl<R: Real> Vec3<R> {
     /// a × b
     #[inline(always)]
     pub fn cross(self, o: Self) -> Self {
-        Self::new(
-            self.y * o.z - self.z * o.y,
-            self.z * o.x - self.x * o.z,
-            self.x * o.y - self.y * o.x,
-        )
+        Self::new(self.y * o.z - self.z * o.y, self.z * o.x - self.x * o.z, self.x * o.y - self.y * o.x)
     }
     /// |a|²
     #[inline(always)]

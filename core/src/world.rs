@@ -14,16 +14,19 @@
 
 use core::marker::PhantomData;
 
+use crate::checkpoint::{CountWords, LoadFrom, SaveTo, StateVisitor};
 use crate::control::{ServoAxis, ServoInput};
 use crate::hertz_mindlin::{normal, tangential, ContactLaw};
 use crate::neighbors::{wrap, Neighbours, PositionView};
 use crate::particles::Particles;
 use crate::{
-    alpha_tilde, dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError,
-    Cell, CellControl, ConfigError, Event, Leapfrog, Libm, Material, Measures, NoObserver,
-    Observer, Particle, Real, ServoGains, StabilityPolicy, StepError, Vec3, MAX_SIZE_RATIO,
-    MAX_STRAIN_PER_STEP,
+    alpha_tilde, dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError, Cell, CellControl,
+    ConfigError, Event, Leapfrog, Libm, Material, Measures, NoObserver, Observer, Particle, Real, ServoGains,
+    StabilityPolicy, StepError, Vec3, MAX_SIZE_RATIO, MAX_STRAIN_PER_STEP,
 };
+
+/// First word of every checkpoint ("dimdem" + format version 1).
+pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0001;
 
 /// How the mass-damping coefficient is given (paper eq. 6).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,12 +75,7 @@ impl Params {
             if !v.is_finite() {
                 Err(ConfigError::NonFinite(name))
             } else if v < 0.0 {
-                Err(ConfigError::OutOfRange {
-                    name,
-                    value: v,
-                    min: 0.0,
-                    max: f64::INFINITY,
-                })
+                Err(ConfigError::OutOfRange { name, value: v, min: 0.0, max: f64::INFINITY })
             } else {
                 Ok(())
             }
@@ -154,37 +152,20 @@ fn wrap01<R: Real>(s: R) -> R {
 #[inline(always)]
 fn advance<R: Real, const N: usize>(p: &Particles<R, N>, k: &Kin<R>, i: usize) -> Advanced<R> {
     let im = p.inv_m[i];
-    let u = [
-        k.lf.kick(p.ux[i], p.fx[i] * im),
-        k.lf.kick(p.uy[i], p.fy[i] * im),
-        k.lf.kick(p.uz[i], p.fz[i] * im),
-    ];
+    let u = [k.lf.kick(p.ux[i], p.fx[i] * im), k.lf.kick(p.uy[i], p.fy[i] * im), k.lf.kick(p.uz[i], p.fz[i] * im)];
     let d = [k.lf.dt * u[0], k.lf.dt * u[1], k.lf.dt * u[2]];
-    let s = [
-        wrap01(p.sx[i] + d[0] * k.inv_h[0]),
-        wrap01(p.sy[i] + d[1] * k.inv_h[1]),
-        wrap01(p.sz[i] + d[2] * k.inv_h[2]),
-    ];
+    let s =
+        [wrap01(p.sx[i] + d[0] * k.inv_h[0]), wrap01(p.sy[i] + d[1] * k.inv_h[1]), wrap01(p.sz[i] + d[2] * k.inv_h[2])];
     let du = d[0].abs() + d[1].abs() + d[2].abs();
     let (w, spin_du) = if k.frictional {
         let ii = p.inv_i[i];
-        let w = [
-            k.lf.kick(p.wx[i], p.tx[i] * ii),
-            k.lf.kick(p.wy[i], p.ty[i] * ii),
-            k.lf.kick(p.wz[i], p.tz[i] * ii),
-        ];
+        let w = [k.lf.kick(p.wx[i], p.tx[i] * ii), k.lf.kick(p.wy[i], p.ty[i] * ii), k.lf.kick(p.wz[i], p.tz[i] * ii)];
         let sd = (w[0].abs() + w[1].abs() + w[2].abs()) * p.rad[i] * k.lf.dt;
         (w, sd)
     } else {
         ([p.wx[i], p.wy[i], p.wz[i]], R::ZERO)
     };
-    Advanced {
-        u,
-        w,
-        s,
-        du,
-        spin_du,
-    }
+    Advanced { u, w, s, du, spin_du }
 }
 
 struct Current<'a, R, const N: usize>(&'a Particles<R, N>);
@@ -264,10 +245,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn new(params: Params, cell: [f64; 3]) -> Result<Self, ConfigError> {
         const {
             assert!(N >= 1, "capacity N must be at least 1");
-            assert!(
-                N < u32::MAX as usize && P < u32::MAX as usize,
-                "capacities must fit in u32"
-            );
+            assert!(N < u32::MAX as usize && P < u32::MAX as usize, "capacities must fit in u32");
         }
         params.validate()?;
         let cell = Cell::new(cell)?;
@@ -307,10 +285,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn add_particle(&mut self, q: Particle) -> Result<usize, AddError<Particle>> {
         let i = self.p.n;
         if i >= N {
-            return Err(AddError::Full(CapacityError {
-                refused: q,
-                capacity: N,
-            }));
+            return Err(AddError::Full(CapacityError { refused: q, capacity: N }));
         }
         let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !fin(&q.position) {
@@ -330,11 +305,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         let m = crate::sphere_mass(q.radius);
         let inertia = crate::sphere_inertia(q.radius);
-        if !(m.is_finite()
-            && m > 0.0
-            && inertia > 0.0
-            && inertia.is_finite()
-            && R::from_f64(1.0 / inertia).is_finite())
+        if !(m.is_finite() && m > 0.0 && inertia > 0.0 && inertia.is_finite() && R::from_f64(1.0 / inertia).is_finite())
         {
             return Err(AddError::Invalid(ConfigError::OutOfRange {
                 name: "radius",
@@ -448,11 +419,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let p = &self.p;
         let h = self.cell.h;
         Some(Particle {
-            position: [
-                p.sx[i].to_f64() * h[0],
-                p.sy[i].to_f64() * h[1],
-                p.sz[i].to_f64() * h[2],
-            ],
+            position: [p.sx[i].to_f64() * h[0], p.sy[i].to_f64() * h[1], p.sz[i].to_f64() * h[2]],
             radius: p.rad[i].to_f64(),
             velocity: [p.ux[i].to_f64(), p.uy[i].to_f64(), p.uz[i].to_f64()],
             spin: [p.wx[i].to_f64(), p.wy[i].to_f64(), p.wz[i].to_f64()],
@@ -553,11 +520,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         let ratio = self.r_max / self.r_min;
         if ratio > MAX_SIZE_RATIO {
-            return Err(ConfigError::SizeRatio {
-                ratio,
-                max: MAX_SIZE_RATIO,
-            }
-            .into());
+            return Err(ConfigError::SizeRatio { ratio, max: MAX_SIZE_RATIO }.into());
         }
         if let Err((axis, side, min)) = self.check_cell(self.cell.h) {
             return Err(ConfigError::CellTooSmall { axis, side, min }.into());
@@ -634,17 +597,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn step_with<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
         self.prepare()?;
         let dt = self.params.dt;
-        if let Err(e) = stability::check(
-            self.params.policy,
-            dt,
-            self.dt_crit_paper(),
-            self.stats.omega_b,
-        ) {
+        if let Err(e) = stability::check(self.params.policy, dt, self.dt_crit_paper(), self.stats.omega_b) {
             if let StepError::Unstable { bound, .. } = e {
-                obs.event(Event::Refused {
-                    step: self.step,
-                    bound: Some(bound),
-                });
+                obs.event(Event::Refused { step: self.step, bound: Some(bound) });
             }
             return Err(e);
         }
@@ -687,11 +642,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             R::from_f64(2.0 / (self.cell.h[1] + h_new[1])),
             R::from_f64(2.0 / (self.cell.h[2] + h_new[2])),
         ];
-        let kin = Kin {
-            lf: Leapfrog::new(dt, self.alpha),
-            inv_h,
-            frictional: self.frictional,
-        };
+        let kin = Kin { lf: Leapfrog::new(dt, self.alpha), inv_h, frictional: self.frictional };
         // dry run
         let n = self.p.n;
         let limit = R::from_f64(self.r_min);
@@ -700,30 +651,16 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let a = advance(&self.p, &kin, i);
             let fin = |v: [R; 3]| v[0].is_finite() && v[1].is_finite() && v[2].is_finite();
             if !fin(a.u) {
-                return Err(StepError::NonFinite {
-                    what: "velocity",
-                    particle: i,
-                });
+                return Err(StepError::NonFinite { what: "velocity", particle: i });
             }
             if !fin(a.w) {
-                return Err(StepError::NonFinite {
-                    what: "spin",
-                    particle: i,
-                });
+                return Err(StepError::NonFinite { what: "spin", particle: i });
             }
             if a.du > limit || !a.du.is_finite() {
-                return Err(StepError::TooFast {
-                    particle: i,
-                    displacement: a.du.to_f64(),
-                    limit: self.r_min,
-                });
+                return Err(StepError::TooFast { particle: i, displacement: a.du.to_f64(), limit: self.r_min });
             }
             if a.spin_du > limit || !a.spin_du.is_finite() {
-                return Err(StepError::TooFast {
-                    particle: i,
-                    displacement: a.spin_du.to_f64(),
-                    limit: self.r_min,
-                });
+                return Err(StepError::TooFast { particle: i, displacement: a.spin_du.to_f64(), limit: self.r_min });
             }
             max_disp = max_disp.max(self.p.disp[i] + a.du);
         }
@@ -748,16 +685,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let p = &mut self.p;
             if alpha_dt > R::ZERO {
                 let r = p.rad[i].to_f64();
-                let ub = [
-                    (p.ux[i] + a.u[0]) * R::HALF,
-                    (p.uy[i] + a.u[1]) * R::HALF,
-                    (p.uz[i] + a.u[2]) * R::HALF,
-                ];
-                let wb = [
-                    (p.wx[i] + a.w[0]) * R::HALF,
-                    (p.wy[i] + a.w[1]) * R::HALF,
-                    (p.wz[i] + a.w[2]) * R::HALF,
-                ];
+                let ub = [(p.ux[i] + a.u[0]) * R::HALF, (p.uy[i] + a.u[1]) * R::HALF, (p.uz[i] + a.u[2]) * R::HALF];
+                let wb = [(p.wx[i] + a.w[0]) * R::HALF, (p.wy[i] + a.w[1]) * R::HALF, (p.wz[i] + a.w[2]) * R::HALF];
                 let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
                 let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
                 damp += crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2;
@@ -785,18 +714,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let view = Current(&self.p);
             self.nb.commit(&view, n, hr, skin_r, self.frictional);
             self.h_ref = h_new;
-            obs.event(Event::NeighbourRebuild {
-                step: self.step,
-                pairs: self.nb.len,
-            });
+            obs.event(Event::NeighbourRebuild { step: self.step, pairs: self.nb.len });
         }
         self.force_pass(R::from_f64(dt));
         self.kinetic = self.kinetic_now();
         // boundary work, trapezoidal: V·Σ_k σ_kk·Δε_k with Δε_k = rate_k·Δt̃
         let v_mid = 0.5 * (v_old + self.cell.volume());
         for k in 0..3 {
-            self.boundary_work +=
-                v_mid * 0.5 * (sigma_old[k][k] + self.stats.stress[k][k]) * rates[k] * dt;
+            self.boundary_work += v_mid * 0.5 * (sigma_old[k][k] + self.stats.stress[k][k]) * rates[k] * dt;
         }
         self.emit(obs);
         Ok(())
@@ -807,20 +732,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let ratio = dt * self.stats.omega_b / 2.0;
         let band = (ratio * 10.0).clamp(0.0, 10.0) as u8;
         if band != self.margin_band && (band >= 5 || self.margin_band >= 5) {
-            obs.event(Event::StabilityMargin {
-                step: self.step,
-                dt_over_dt_crit: ratio,
-            });
+            obs.event(Event::StabilityMargin { step: self.step, dt_over_dt_crit: ratio });
         }
         self.margin_band = band;
         let rig = self.dt_crit_rigorous();
         let unsafe_now = rig < self.dt_crit_paper();
         if unsafe_now && !self.heuristic_unsafe {
-            obs.event(Event::HeuristicUnsafe {
-                step: self.step,
-                dt_rigorous: rig,
-                dt_paper: self.dt_crit_paper(),
-            });
+            obs.event(Event::HeuristicUnsafe { step: self.step, dt_rigorous: rig, dt_paper: self.dt_crit_paper() });
         }
         self.heuristic_unsafe = unsafe_now;
         for k in 0..3 {
@@ -828,11 +746,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 let s = self.stats.stress[k][k];
                 if !self.converged[k] && (s - target).abs() <= 0.01 * target.abs() {
                     self.converged[k] = true;
-                    obs.event(Event::ServoConverged {
-                        step: self.step,
-                        axis: k,
-                        stress: s,
-                    });
+                    obs.event(Event::ServoConverged { step: self.step, axis: k, stress: s });
                 }
             }
         }
@@ -845,11 +759,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let frictional = self.frictional;
         let h = Self::real_h(self.cell.h);
         // velocity gradient of the cell (extension positive)
-        let grad = [
-            R::from_f64(-self.rates[0]),
-            R::from_f64(-self.rates[1]),
-            R::from_f64(-self.rates[2]),
-        ];
+        let grad = [R::from_f64(-self.rates[0]), R::from_f64(-self.rates[1]), R::from_f64(-self.rates[2])];
         let law = self.law;
         {
             let p = &mut self.p;
@@ -888,11 +798,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let mut nci = 0u16;
             for q in a..b {
                 let j = self.nb.j[q] as usize;
-                let d = Vec3::new(
-                    wrap(p.sx[j] - si[0]) * h[0],
-                    wrap(p.sy[j] - si[1]) * h[1],
-                    wrap(p.sz[j] - si[2]) * h[2],
-                );
+                let d =
+                    Vec3::new(wrap(p.sx[j] - si[0]) * h[0], wrap(p.sy[j] - si[1]) * h[1], wrap(p.sz[j] - si[2]) * h[2]);
                 let d2 = d.norm2();
                 let rj = p.rad[j];
                 let Some(c) = normal::<R, B>(&law, d, d2, ri, rj) else {
@@ -912,8 +819,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     let (ai, aj) = (ri - half_delta, rj - half_delta);
                     let uj = Vec3::new(p.ux[j], p.uy[j], p.uz[j]);
                     let wj = Vec3::new(p.wx[j], p.wy[j], p.wz[j]);
-                    let v = uj - ui + d.hadamard(Vec3::from_array(grad))
-                        - (wi * ai + wj * aj).cross(c.n);
+                    let v = uj - ui + d.hadamard(Vec3::from_array(grad)) - (wi * ai + wj * aj).cross(c.n);
                     let vn = v.dot(c.n);
                     let du = (v - c.n * vn) * dt_hist;
                     let old = Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]);
@@ -1036,11 +942,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             eps_a: strain[2],
             eps_v: self.cell.volumetric_strain(),
             ufr,
-            z: if n > 0 {
-                2.0 * c as f64 / n as f64
-            } else {
-                0.0
-            },
+            z: if n > 0 { 2.0 * c as f64 / n as f64 } else { 0.0 },
             z_mech: crate::mechanical_coordination(c, n, n0, n1),
             contacts: c,
             sliding: self.stats.sliding,
@@ -1065,6 +967,221 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         self.stats.modulus
     }
 
+    /// Walks every field of the state in a fixed order (see [`crate::checkpoint`]). With a
+    /// loading visitor the world is overwritten; call [`Self::load`] rather than this.
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), ConfigError> {
+        fn w64<V: StateVisitor>(v: &mut V, x: &mut u64) {
+            v.word(x);
+        }
+        fn wf<V: StateVisitor>(v: &mut V, x: &mut f64) {
+            let mut w = x.to_bits();
+            v.word(&mut w);
+            *x = f64::from_bits(w);
+        }
+        fn wr<R: Real, V: StateVisitor>(v: &mut V, x: &mut R) {
+            let mut w = x.to_bits_u64();
+            v.word(&mut w);
+            *x = R::from_bits_u64(w);
+        }
+        fn wu<V: StateVisitor>(v: &mut V, x: &mut usize) {
+            let mut w = *x as u64;
+            v.word(&mut w);
+            *x = usize::try_from(w).unwrap_or(usize::MAX);
+        }
+        fn wb<V: StateVisitor>(v: &mut V, x: &mut bool) {
+            let mut w = u64::from(*x);
+            v.word(&mut w);
+            *x = w != 0;
+        }
+        let bad = ConfigError::NonFinite("checkpoint");
+        let mut header = [CHECKPOINT_MAGIC, N as u64, P as u64, R::BYTES as u64, u64::from(B::NAME == "micromath")];
+        let expect = header;
+        for h in header.iter_mut() {
+            w64(v, h);
+        }
+        if v.failed() || header != expect {
+            return Err(bad);
+        }
+        wu(v, &mut self.p.n);
+        if self.p.n > N {
+            return Err(bad);
+        }
+        let n = self.p.n;
+        {
+            let p = &mut self.p;
+            for arr in [
+                &mut p.sx,
+                &mut p.sy,
+                &mut p.sz,
+                &mut p.ux,
+                &mut p.uy,
+                &mut p.uz,
+                &mut p.wx,
+                &mut p.wy,
+                &mut p.wz,
+                &mut p.fx,
+                &mut p.fy,
+                &mut p.fz,
+                &mut p.tx,
+                &mut p.ty,
+                &mut p.tz,
+                &mut p.rad,
+                &mut p.inv_m,
+                &mut p.inv_i,
+                &mut p.disp,
+                &mut p.wb,
+            ] {
+                for x in arr[..n].iter_mut() {
+                    wr(v, x);
+                }
+            }
+            for c in p.nc[..n].iter_mut() {
+                let mut w = u64::from(*c);
+                v.word(&mut w);
+                *c = u16::try_from(w).unwrap_or(u16::MAX);
+            }
+        }
+        wu(v, &mut self.nb.len);
+        if self.nb.len > P {
+            return Err(bad);
+        }
+        let len = self.nb.len;
+        for e in self.nb.end[..n].iter_mut() {
+            let mut w = u64::from(*e);
+            v.word(&mut w);
+            *e = u32::try_from(w).unwrap_or(u32::MAX);
+        }
+        for q in 0..len {
+            let mut w = u64::from(self.nb.j[q]);
+            v.word(&mut w);
+            self.nb.j[q] = u32::try_from(w).unwrap_or(u32::MAX);
+            wr(v, &mut self.nb.hx[q]);
+            wr(v, &mut self.nb.hy[q]);
+            wr(v, &mut self.nb.hz[q]);
+        }
+        for k in 0..3 {
+            wf(v, &mut self.cell.h[k]);
+            wf(v, &mut self.cell.h0[k]);
+            wf(v, &mut self.h_ref[k]);
+            wf(v, &mut self.rates[k]);
+            wf(v, &mut self.servo[k].integral);
+            wb(v, &mut self.converged[k]);
+            wf(v, &mut self.stats.modulus[k]);
+            for l in 0..3 {
+                wf(v, &mut self.stats.stress[k][l]);
+            }
+            let (mut tag, mut a, mut b) = match self.control.axes[k] {
+                AxisControl::Rate(r) => (0u64, r, 0.0),
+                AxisControl::Stress { target, max_rate } => (1u64, target, max_rate),
+            };
+            w64(v, &mut tag);
+            wf(v, &mut a);
+            wf(v, &mut b);
+            self.control.axes[k] =
+                if tag == 0 { AxisControl::Rate(a) } else { AxisControl::Stress { target: a, max_rate: b } };
+        }
+        let pr = &mut self.params;
+        wf(v, &mut pr.material.poisson);
+        wf(v, &mut pr.material.friction);
+        let (mut tag, mut d) = match pr.damping {
+            Damping::Ratio(x) => (0u64, x),
+            Damping::Coefficient(a) => (1u64, a),
+        };
+        w64(v, &mut tag);
+        wf(v, &mut d);
+        pr.damping = if tag == 0 { Damping::Ratio(d) } else { Damping::Coefficient(d) };
+        wf(v, &mut pr.dt);
+        let mut pol = u64::from(pr.policy == StabilityPolicy::Rigorous);
+        w64(v, &mut pol);
+        pr.policy = if pol == 0 { StabilityPolicy::Paper } else { StabilityPolicy::Rigorous };
+        wf(v, &mut pr.skin);
+        wf(v, &mut pr.servo.relaxation);
+        wf(v, &mut pr.servo.integral_ratio);
+        for x in [
+            &mut self.alpha,
+            &mut self.stats.omega_b,
+            &mut self.stats.sum_fc,
+            &mut self.stats.elastic,
+            &mut self.kinetic,
+            &mut self.boundary_work,
+            &mut self.damping_loss,
+            &mut self.friction_loss,
+            &mut self.mindlin_loss,
+            &mut self.time,
+            &mut self.r_min,
+            &mut self.r_max,
+            &mut self.vol_particles,
+        ] {
+            wf(v, x);
+        }
+        wu(v, &mut self.stats.contacts);
+        wu(v, &mut self.stats.sliding);
+        w64(v, &mut self.step);
+        wb(v, &mut self.ready);
+        wb(v, &mut self.heuristic_unsafe);
+        let mut band = u64::from(self.margin_band);
+        w64(v, &mut band);
+        self.margin_band = u8::try_from(band).unwrap_or(0);
+        if v.failed() {
+            return Err(bad);
+        }
+        Ok(())
+    }
+
+    /// Number of 64-bit words [`Self::save`] writes for the current state.
+    pub fn state_words(&mut self) -> usize {
+        let mut c = CountWords::default();
+        let _ = self.visit_state(&mut c);
+        c.0
+    }
+
+    /// Saves the complete state into `buf`; returns the words written, or `None` if `buf` is
+    /// shorter than [`Self::state_words`].
+    pub fn save(&mut self, buf: &mut [u64]) -> Option<usize> {
+        let mut s = SaveTo::new(buf);
+        self.visit_state(&mut s).ok()?;
+        s.finish()
+    }
+
+    /// Restores a state saved by [`Self::save`] from a world of the same type. The result is
+    /// validated; on `Err` this world is left in an unspecified (but memory-safe, finite-size)
+    /// state and must be discarded.
+    pub fn load(&mut self, words: &[u64]) -> Result<(), ConfigError> {
+        let bad = ConfigError::NonFinite("checkpoint");
+        self.visit_state(&mut LoadFrom::new(words))?;
+        self.params.validate()?;
+        self.control.validate()?;
+        Cell::new(self.cell.h)?;
+        Cell::new(self.cell.h0)?;
+        let n = self.p.n;
+        let mut prev = 0u32;
+        for i in 0..n {
+            let e = self.nb.end[i];
+            if e < prev || e as usize > self.nb.len {
+                return Err(bad);
+            }
+            for q in prev as usize..e as usize {
+                let j = self.nb.j[q] as usize;
+                if j <= i || j >= n {
+                    return Err(bad);
+                }
+            }
+            prev = e;
+            let r = self.p.rad[i];
+            if !(r > R::ZERO && r.is_finite()) {
+                return Err(bad);
+            }
+        }
+        if n > 0 && prev as usize != self.nb.len {
+            return Err(bad);
+        }
+        self.nb.empty_rows_from(n);
+        self.law = ContactLaw::new(&self.params.material);
+        self.frictional = self.params.material.is_frictional();
+        self.poisoned = None;
+        Ok(())
+    }
+
     /// A 64-bit FNV-1a digest of the full state's bits (cell, step, positions, velocities,
     /// spins, pair list and histories), for determinism checks.
     pub fn checksum(&self) -> u64 {
@@ -1082,9 +1199,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         let p = &self.p;
         for i in 0..p.n {
-            for v in [
-                p.sx[i], p.sy[i], p.sz[i], p.ux[i], p.uy[i], p.uz[i], p.wx[i], p.wy[i], p.wz[i],
-            ] {
+            for v in [p.sx[i], p.sy[i], p.sz[i], p.ux[i], p.uy[i], p.uz[i], p.wx[i], p.wy[i], p.wz[i]] {
                 eat(v.to_bits_u64());
             }
         }
@@ -1104,18 +1219,8 @@ mod tests {
 
     fn pair(params: Params, gap: f64) -> World<f64, 2, 4> {
         let mut w = World::new(params, [10.0, 10.0, 10.0]).unwrap();
-        w.add_particle(Particle {
-            position: [4.0, 5.0, 5.0],
-            radius: 0.5,
-            ..Default::default()
-        })
-        .unwrap();
-        w.add_particle(Particle {
-            position: [5.0 + gap, 5.0, 5.0],
-            radius: 0.5,
-            ..Default::default()
-        })
-        .unwrap();
+        w.add_particle(Particle { position: [4.0, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+        w.add_particle(Particle { position: [5.0 + gap, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
         w
     }
 
@@ -1128,11 +1233,7 @@ mod tests {
         let es = Material::default().e_star();
         let f_n = 4.0 / 3.0 * es * 0.25f64.sqrt() * 0.01f64.powf(1.5);
         let expect = f_n * 0.99 / 1000.0;
-        assert!(
-            ((m.stress[0][0] - expect) / expect).abs() < 1e-10,
-            "{} vs {expect}",
-            m.stress[0][0]
-        );
+        assert!(((m.stress[0][0] - expect) / expect).abs() < 1e-10, "{} vs {expect}", m.stress[0][0]);
         for (k, row) in m.stress.iter().enumerate() {
             for (l, &s) in row.iter().enumerate() {
                 if (k, l) != (0, 0) {
@@ -1156,41 +1257,21 @@ mod tests {
     #[test]
     fn pair_across_the_periodic_boundary() {
         let mut w: World<f64, 2, 4> = World::new(Params::default(), [10.0, 10.0, 10.0]).unwrap();
-        w.add_particle(Particle {
-            position: [0.2, 5.0, 5.0],
-            radius: 0.5,
-            ..Default::default()
-        })
-        .unwrap();
-        w.add_particle(Particle {
-            position: [9.21, 5.0, 5.0],
-            radius: 0.5,
-            ..Default::default()
-        })
-        .unwrap();
+        w.add_particle(Particle { position: [0.2, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+        w.add_particle(Particle { position: [9.21, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
         w.prepare().unwrap();
         let m = w.measure();
         assert_eq!(m.contacts, 1);
         assert!(m.stress[0][0] > 0.0);
-        assert!(
-            w.force(0).unwrap().x > 0.0,
-            "pushed away from its image on the left"
-        );
+        assert!(w.force(0).unwrap().x > 0.0, "pushed away from its image on the left");
     }
 
     #[test]
     fn capacity_errors_carry_what_was_refused() {
         let mut w = pair(Params::default(), 0.5);
-        let q = Particle {
-            position: [1.0, 1.0, 1.0],
-            radius: 0.5,
-            ..Default::default()
-        };
+        let q = Particle { position: [1.0, 1.0, 1.0], radius: 0.5, ..Default::default() };
         match w.add_particle(q) {
-            Err(AddError::Full(CapacityError {
-                refused,
-                capacity: 2,
-            })) => assert_eq!(refused, q),
+            Err(AddError::Full(CapacityError { refused, capacity: 2 })) => assert_eq!(refused, q),
             other => panic!("{other:?}"),
         }
     }
@@ -1200,18 +1281,11 @@ mod tests {
         // 8 spheres in contact pairs need more than P = 2 slots
         let mut w: World<f64, 8, 2> = World::new(Params::default(), [10.0, 10.0, 10.0]).unwrap();
         for k in 0..8 {
-            w.add_particle(Particle {
-                position: [0.9 * k as f64, 5.0, 5.0],
-                radius: 0.5,
-                ..Default::default()
-            })
-            .unwrap();
+            w.add_particle(Particle { position: [0.9 * k as f64, 5.0, 5.0], radius: 0.5, ..Default::default() })
+                .unwrap();
         }
         match w.prepare() {
-            Err(StepError::PairCapacity {
-                needed,
-                capacity: 2,
-            }) => assert!(needed >= 7),
+            Err(StepError::PairCapacity { needed, capacity: 2 }) => assert!(needed >= 7),
             other => panic!("{other:?}"),
         }
     }
@@ -1220,41 +1294,15 @@ mod tests {
     fn bad_particles_are_refused() {
         let mut w: World<f64, 4, 8> = World::new(Params::default(), [10.0; 3]).unwrap();
         let table = [
+            (Particle { radius: 0.0, ..Default::default() }, ConfigError::NonPositive("radius")),
+            (Particle { radius: -1.0, ..Default::default() }, ConfigError::NonPositive("radius")),
+            (Particle { radius: f64::NAN, ..Default::default() }, ConfigError::NonFinite("radius")),
             (
-                Particle {
-                    radius: 0.0,
-                    ..Default::default()
-                },
-                ConfigError::NonPositive("radius"),
-            ),
-            (
-                Particle {
-                    radius: -1.0,
-                    ..Default::default()
-                },
-                ConfigError::NonPositive("radius"),
-            ),
-            (
-                Particle {
-                    radius: f64::NAN,
-                    ..Default::default()
-                },
-                ConfigError::NonFinite("radius"),
-            ),
-            (
-                Particle {
-                    radius: 0.5,
-                    position: [f64::INFINITY, 0.0, 0.0],
-                    ..Default::default()
-                },
+                Particle { radius: 0.5, position: [f64::INFINITY, 0.0, 0.0], ..Default::default() },
                 ConfigError::NonFinite("position"),
             ),
             (
-                Particle {
-                    radius: 0.5,
-                    velocity: [0.0, f64::NAN, 0.0],
-                    ..Default::default()
-                },
+                Particle { radius: 0.5, velocity: [0.0, f64::NAN, 0.0], ..Default::default() },
                 ConfigError::NonFinite("velocity"),
             ),
         ];
@@ -1268,33 +1316,12 @@ mod tests {
     #[test]
     fn scene_limits_are_checked_before_stepping() {
         let mut w: World<f64, 4, 8> = World::new(Params::default(), [10.0; 3]).unwrap();
-        w.add_particle(Particle {
-            position: [1.0; 3],
-            radius: 0.25,
-            ..Default::default()
-        })
-        .unwrap();
-        w.add_particle(Particle {
-            position: [5.0; 3],
-            radius: 1.5,
-            ..Default::default()
-        })
-        .unwrap();
-        assert!(matches!(
-            w.step(),
-            Err(StepError::Config(ConfigError::SizeRatio { .. }))
-        ));
+        w.add_particle(Particle { position: [1.0; 3], radius: 0.25, ..Default::default() }).unwrap();
+        w.add_particle(Particle { position: [5.0; 3], radius: 1.5, ..Default::default() }).unwrap();
+        assert!(matches!(w.step(), Err(StepError::Config(ConfigError::SizeRatio { .. }))));
         let mut w: World<f64, 4, 8> = World::new(Params::default(), [2.0, 10.0, 10.0]).unwrap();
-        w.add_particle(Particle {
-            position: [1.0; 3],
-            radius: 0.5,
-            ..Default::default()
-        })
-        .unwrap();
-        assert!(matches!(
-            w.step(),
-            Err(StepError::Config(ConfigError::CellTooSmall { axis: 0, .. }))
-        ));
+        w.add_particle(Particle { position: [1.0; 3], radius: 0.5, ..Default::default() }).unwrap();
+        assert!(matches!(w.step(), Err(StepError::Config(ConfigError::CellTooSmall { axis: 0, .. }))));
     }
 
     #[test]
@@ -1314,25 +1341,50 @@ mod tests {
 
     #[test]
     fn frictional_shear_builds_history_spin_and_equal_opposite_forces() {
-        let mut w = pair(
-            Params {
-                damping: Damping::Ratio(0.0),
-                ..Params::default()
-            },
-            -0.01,
-        );
+        let mut w = pair(Params { damping: Damping::Ratio(0.0), ..Params::default() }, -0.01);
         w.p.uy[1] = 1e-4;
         w.run(5).unwrap();
         let (f0, f1) = (w.force(0).unwrap(), w.force(1).unwrap());
         assert!((f0 + f1).norm2() < 1e-30, "Newton's third law");
-        assert!(
-            f0.y > 0.0,
-            "friction drags sphere 0 along sphere 1's motion"
-        );
+        assert!(f0.y > 0.0, "friction drags sphere 0 along sphere 1's motion");
         let (t0, t1) = (w.torque(0).unwrap(), w.torque(1).unwrap());
-        assert!(
-            t0.z > 0.0 && t1.z > 0.0,
-            "both spheres are spun the same way by the shear"
-        );
+        assert!(t0.z > 0.0 && t1.z > 0.0, "both spheres are spun the same way by the shear");
+    }
+
+    #[test]
+    fn checkpoint_resume_is_bit_identical() {
+        let mk = || {
+            let mut w: World<f64, 8, 32> = World::new(Params::default(), [5.0; 3]).unwrap();
+            for k in 0..8 {
+                let (x, y, z) = ((k & 1) as f64, ((k >> 1) & 1) as f64, (k >> 2) as f64);
+                let q = Particle {
+                    position: [2.4 * x + 0.3, 2.4 * y, 2.4 * z + 0.1],
+                    radius: 0.5 + 0.05 * k as f64,
+                    velocity: [1e-3 * x, -1e-3 * y, 0.0],
+                    ..Default::default()
+                };
+                w.add_particle(q).unwrap();
+            }
+            w.set_control(CellControl::isotropic(1e-4, 2e-3)).unwrap();
+            w
+        };
+        let mut a = mk();
+        a.run(300).unwrap();
+        let mut buf = [0u64; 4096];
+        let used = a.save(&mut buf).unwrap();
+        assert_eq!(used, a.state_words());
+        let mut b = mk();
+        b.load(&buf[..used]).unwrap();
+        assert_eq!(a.checksum(), b.checksum());
+        a.run(300).unwrap();
+        b.run(300).unwrap();
+        assert_eq!(a.checksum(), b.checksum());
+        assert_eq!(a.measure(), b.measure());
+        // a truncated or foreign checkpoint is refused
+        assert!(mk().load(&buf[..used - 1]).is_err());
+        let mut other: World<f32, 8, 32> = World::new(Params::default(), [5.0; 3]).unwrap();
+        assert!(other.load(&buf[..used]).is_err());
+        let mut small = [0u64; 10];
+        assert_eq!(a.save(&mut small), None);
     }
 }

@@ -1,1 +1,421 @@
-fn main() {}
+//! The `dimdem` command line.
+#![forbid(unsafe_code)]
+#![allow(clippy::std_instead_of_core, clippy::alloc_instead_of_core)]
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use dimdem::error::InputError;
+use dimdem::packing::{generate, write_csv};
+use dimdem::run::{execute, prepare, Failure, RunOptions};
+use dimdem::scale::{curve_difference, report, scale_scene, speedup, Technique};
+use dimdem::scene::{Distribution, Scene, StageKind, DEFAULT_SCENE};
+use dimdem::units::{compute, text, UnitsInput};
+
+/// Discrete element method in the dimensionless form of Yousefi & Ng (2017).
+#[derive(Debug, Parser)]
+#[command(name = "dimdem", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Debug, Subcommand)]
+enum Cmd {
+    /// Run a scene (the built-in default scene without SCENE).
+    Run(RunArgs),
+    /// The paper's dimensionless calculator.
+    Units(UnitsArgs),
+    /// What a scaling technique does in the dimensionless scale (and, with --run, what it costs).
+    Scale(ScaleArgs),
+    /// Generate a random loose packing in a periodic cell (CSV with a `# cell` first line).
+    Pack(PackArgs),
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// scene file (TOML); the built-in default scene when absent
+    scene: Option<PathBuf>,
+    /// output directory
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// write a checkpoint every K steps (DIR/checkpoint-STEP.bin)
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
+    checkpoint_every: Option<u64>,
+    /// continue a run from a checkpoint (the scene is stored in it)
+    #[arg(long, value_name = "CHECKPOINT", conflicts_with = "scene")]
+    resume: Option<PathBuf>,
+    /// no progress bar
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Debug, Args)]
+struct UnitsArgs {
+    /// particle density rho (kg/m^3)
+    #[arg(long)]
+    density: f64,
+    /// Young's modulus E (Pa)
+    #[arg(long)]
+    youngs: f64,
+    /// Poisson ratio
+    #[arg(long, default_value_t = 0.3)]
+    poisson: f64,
+    /// smallest radius R_min (m)
+    #[arg(long = "r-min")]
+    r_min: f64,
+    /// characteristic length L0 (m), default 2 R_min
+    #[arg(long)]
+    l0: Option<f64>,
+    /// strain rate (1/s)
+    #[arg(long = "strain-rate", allow_hyphen_values = true)]
+    strain_rate: Option<f64>,
+    /// confining stress (Pa)
+    #[arg(long)]
+    stress: Option<f64>,
+    /// damping ratio xi
+    #[arg(long, conflicts_with = "alpha")]
+    xi: Option<f64>,
+    /// mass-damping coefficient alpha (1/s)
+    #[arg(long)]
+    alpha: Option<f64>,
+    /// target strain (to count steps)
+    #[arg(long)]
+    strain: Option<f64>,
+    /// dt/dt_c (default 1)
+    #[arg(long = "dt-fraction")]
+    dt_fraction: Option<f64>,
+    /// print one JSON object
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("technique").required(true).args(["density", "stiffness", "size"])))]
+struct ScaleArgs {
+    /// density scaling: rho -> S rho
+    #[arg(long, value_name = "S")]
+    density: Option<f64>,
+    /// stiffness scaling: E -> E/S
+    #[arg(long, value_name = "S")]
+    stiffness: Option<f64>,
+    /// size scaling: radii -> S radii
+    #[arg(long, value_name = "S")]
+    size: Option<f64>,
+    /// scene file (TOML); the built-in default scene when absent
+    scene: Option<PathBuf>,
+    /// run the scene with and without the scaling and compare
+    #[arg(long)]
+    run: bool,
+    /// output directory for --run
+    #[arg(long, default_value = "out/scale")]
+    out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct PackArgs {
+    /// number of spheres
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..))]
+    count: u64,
+    /// size distribution: uniform, discrete, lognormal
+    #[arg(long, default_value = "uniform")]
+    distribution: String,
+    /// smallest radius (uniform, lognormal truncation)
+    #[arg(long = "radius-min", default_value_t = 0.5)]
+    radius_min: f64,
+    /// largest radius (uniform, lognormal truncation)
+    #[arg(long = "radius-max", default_value_t = 0.75)]
+    radius_max: f64,
+    /// radii of a discrete distribution, comma-separated
+    #[arg(long, value_delimiter = ',')]
+    radii: Vec<f64>,
+    /// number fractions of the discrete radii, comma-separated
+    #[arg(long, value_delimiter = ',')]
+    fractions: Vec<f64>,
+    /// median radius (lognormal)
+    #[arg(long)]
+    median: Option<f64>,
+    /// standard deviation of ln r (lognormal)
+    #[arg(long = "log-sigma")]
+    log_sigma: Option<f64>,
+    /// solid fraction of the loose packing (at most 0.35)
+    #[arg(long = "solid-fraction", default_value_t = 0.3)]
+    solid_fraction: f64,
+    /// seed
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// output file (stdout when absent)
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn load_scene(path: &Option<PathBuf>) -> Result<(Scene, String), InputError> {
+    match path {
+        None => Ok((Scene::default_scene(), DEFAULT_SCENE.to_string())),
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).map_err(|e| InputError(format!("{}: cannot read: {e}", p.display())))?;
+            let dir = p.parent().map(PathBuf::from).unwrap_or_default();
+            Ok((Scene::parse(&text, &p.display().to_string(), dir)?, text))
+        }
+    }
+}
+
+/// Exit codes: 0 ok, 1 a run failed mid-way (outputs kept), 2 bad input.
+enum Exit {
+    Input(String),
+    Run(String),
+}
+
+impl From<InputError> for Exit {
+    fn from(e: InputError) -> Self {
+        Self::Input(e.0)
+    }
+}
+
+impl From<Failure> for Exit {
+    fn from(f: Failure) -> Self {
+        match f {
+            Failure::Input(e) => Self::Input(e.0),
+            Failure::Run(e, _) => Self::Run(e.0),
+        }
+    }
+}
+
+fn cmd_run(a: RunArgs) -> Result<(), Exit> {
+    let opts = RunOptions { out: a.out.clone(), progress: !a.quiet, checkpoint_every: a.checkpoint_every };
+    let job = if let Some(ck) = &a.resume {
+        let (header, words) = dimdem::checkpoint::read(ck)?;
+        let scene = Scene::parse(&header.scene_text, &header.scene_source, PathBuf::from(&header.scene_dir))?;
+        dimdem::run::Job {
+            scene,
+            scene_text: header.scene_text.clone(),
+            particles: Vec::new(),
+            cell: header.cell,
+            resume: Some((header, words)),
+        }
+    } else {
+        let (scene, text) = load_scene(&a.scene)?;
+        prepare(scene, text)?
+    };
+    match execute(job, &opts) {
+        Ok(s) => {
+            println!(
+                "ok: {} steps in {:.1} s ({}); peak q/p = {:.4} at eps_a = {:.4}; outputs in {}",
+                s.steps,
+                s.wall_s,
+                s.kernel,
+                s.peak_q_over_p,
+                s.eps_a_at_peak,
+                a.out.display()
+            );
+            Ok(())
+        }
+        Err(Failure::Run(e, _)) => {
+            Err(Exit::Run(format!("{e} (history.csv and summary.json kept in {})", a.out.display())))
+        }
+        Err(f) => Err(f.into()),
+    }
+}
+
+fn cmd_units(a: UnitsArgs) -> Result<(), Exit> {
+    let i = UnitsInput {
+        density: a.density,
+        youngs: a.youngs,
+        poisson: a.poisson,
+        r_min: a.r_min,
+        l0: a.l0,
+        strain_rate: a.strain_rate,
+        stress: a.stress,
+        xi: a.xi,
+        alpha: a.alpha,
+        strain: a.strain,
+        dt_fraction: a.dt_fraction,
+    };
+    let o = compute(&i)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&o).map_err(|e| Exit::Input(e.to_string()))?);
+    } else {
+        print!("{}", text(&i, &o));
+    }
+    Ok(())
+}
+
+fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
+    let t = match (a.density, a.stiffness, a.size) {
+        (Some(s), None, None) => Technique::Density(s),
+        (None, Some(s), None) => Technique::Stiffness(s),
+        (None, None, Some(s)) => Technique::Size(s),
+        _ => return Err(Exit::Input("give exactly one of --density, --stiffness, --size".into())),
+    };
+    let (scene, text) = load_scene(&a.scene)?;
+    let scaled = scale_scene(&scene, t).map_err(|e| Exit::Input(format!("--{}: {e}", t.describe())))?;
+    print!("{}", report(&scene, &scaled, t));
+    if !a.run {
+        return Ok(());
+    }
+    let mut curves = Vec::new();
+    let mut costs = Vec::new();
+    for (name, sc) in [("original", scene.clone()), ("scaled", scaled)] {
+        let out = a.out.join(name);
+        let job = prepare(sc, text.clone())?;
+        let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None };
+        let s = execute(job, &opts)?;
+        let hist = std::fs::read_to_string(out.join("history.csv")).map_err(|e| Exit::Run(e.to_string()))?;
+        curves.push(shear_curve(&hist, &scene));
+        costs.push((s.steps, s.wall_s));
+    }
+    let (dq, dpeak, dev) = curve_difference(&curves[0], &curves[1]);
+    let series = vec![
+        dimdem::output::Series { label: "original".into(), points: curves[0].clone() },
+        dimdem::output::Series { label: t.describe(), points: curves[1].clone() },
+    ];
+    let chart = a.out.join("scaling.svg");
+    dimdem::output::stress_strain_chart(&chart, &t.describe(), &series).map_err(Exit::Run)?;
+    println!(
+        "measured: steps {} -> {} (speed-up {:.3}), wall {:.2} s -> {:.2} s; max |d(q/p)| = {:.4}, |d peak q/p| = {:.4}, |d eps_v(end)| = {:.5}; chart {}",
+        costs[0].0,
+        costs[1].0,
+        costs[0].0 as f64 / costs[1].0.max(1) as f64,
+        costs[0].1,
+        costs[1].1,
+        dq,
+        dpeak,
+        dev,
+        chart.display()
+    );
+    let _ = speedup;
+    Ok(())
+}
+
+/// (ε_a, q/p, ε_v) of the last shear stage's rows of a history.csv text.
+fn shear_curve(hist: &str, scene: &Scene) -> Vec<(f64, f64, f64)> {
+    let mut lines = hist.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n);
+    let (Some(cs), Some(ca), Some(cq), Some(cv)) = (col("stage"), col("eps_a"), col("q_over_p"), col("eps_v")) else {
+        return Vec::new();
+    };
+    let last = scene.stages.iter().rposition(|s| s.kind.is_shear() || s.kind == StageKind::Relax).unwrap_or(0);
+    lines
+        .filter_map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            (v.get(cs)?.parse::<usize>().ok()? == last)
+                .then(|| Some((v.get(ca)?.parse().ok()?, v.get(cq)?.parse().ok()?, v.get(cv)?.parse().ok()?)))?
+        })
+        .collect()
+}
+
+fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
+    let pos = |n: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(Exit::Input(format!("--{n} = {v}: must be a finite number > 0")))
+        }
+    };
+    let dist = match a.distribution.as_str() {
+        "uniform" => {
+            let (lo, hi) = (pos("radius-min", a.radius_min)?, pos("radius-max", a.radius_max)?);
+            if hi < lo {
+                return Err(Exit::Input(format!("--radius-max = {hi} must be >= --radius-min = {lo}")));
+            }
+            Distribution::Uniform { min: lo, max: hi }
+        }
+        "discrete" => {
+            if a.radii.is_empty() || a.radii.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
+                return Err(Exit::Input(
+                    "--radii: give a comma-separated list of radii > 0 for a discrete distribution".into(),
+                ));
+            }
+            let f = if a.fractions.is_empty() { vec![1.0; a.radii.len()] } else { a.fractions.clone() };
+            if f.len() != a.radii.len()
+                || f.iter().any(|x| !(x.is_finite() && *x >= 0.0))
+                || f.iter().sum::<f64>() <= 0.0
+            {
+                return Err(Exit::Input("--fractions: one number fraction >= 0 per radius, not all 0".into()));
+            }
+            let s: f64 = f.iter().sum();
+            Distribution::Discrete { radii: a.radii.clone(), fractions: f.iter().map(|x| x / s).collect() }
+        }
+        "lognormal" => {
+            let median = pos(
+                "median",
+                a.median.ok_or_else(|| Exit::Input("--median is required for a lognormal distribution".into()))?,
+            )?;
+            let sig = pos(
+                "log-sigma",
+                a.log_sigma
+                    .ok_or_else(|| Exit::Input("--log-sigma is required for a lognormal distribution".into()))?,
+            )?;
+            let (lo, hi) = (pos("radius-min", a.radius_min)?, pos("radius-max", a.radius_max)?);
+            if !(lo <= median && median <= hi) {
+                return Err(Exit::Input("--median must lie within [--radius-min, --radius-max]".into()));
+            }
+            Distribution::Lognormal { median, log_sigma: sig, min: lo, max: hi }
+        }
+        o => return Err(Exit::Input(format!("--distribution = {o}: allowed uniform, discrete, lognormal"))),
+    };
+    let ratio = dist.r_max() / dist.r_min();
+    if ratio > dimdem_core::MAX_SIZE_RATIO {
+        return Err(Exit::Input(format!("size ratio {ratio} exceeds the supported {}", dimdem_core::MAX_SIZE_RATIO)));
+    }
+    if !(a.solid_fraction > 0.0 && a.solid_fraction <= 0.35) {
+        return Err(Exit::Input(format!(
+            "--solid-fraction = {}: allowed 0 < phi <= 0.35 for a loose packing",
+            a.solid_fraction
+        )));
+    }
+    let p = generate(a.count as usize, &dist, a.solid_fraction, a.seed).map_err(Exit::Input)?;
+    let csv = write_csv(&p);
+    match a.out {
+        Some(path) => {
+            std::fs::write(&path, csv).map_err(|e| Exit::Input(format!("{}: cannot write: {e}", path.display())))?
+        }
+        None => print!("{csv}"),
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                let _ = e.print();
+                return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                    ExitCode::from(2)
+                } else {
+                    ExitCode::SUCCESS
+                };
+            }
+            let msg = e.to_string();
+            eprintln!("{}", msg.lines().next().unwrap_or("error: bad arguments"));
+            return ExitCode::from(2);
+        }
+    };
+    let r = match cli.cmd {
+        Cmd::Run(a) => cmd_run(a),
+        Cmd::Units(a) => cmd_units(a),
+        Cmd::Scale(a) => cmd_scale(a),
+        Cmd::Pack(a) => cmd_pack(a),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Exit::Input(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(2)
+        }
+        Err(Exit::Run(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -30,13 +30,7 @@ impl SplitMix64 {
 /// overlap by random sequential addition in a cubic periodic cell sized for solid fraction
 /// `phi`. Returns the cell side and the particles (at rest). `phi` must be well below the
 /// RSA jamming limit (≈ 0.38): 0.3 or less.
-pub fn loose_packing(
-    n: usize,
-    r_min: f64,
-    r_max: f64,
-    phi: f64,
-    seed: u64,
-) -> (f64, Vec<Particle>) {
+pub fn loose_packing(n: usize, r_min: f64, r_max: f64, phi: f64, seed: u64) -> (f64, Vec<Particle>) {
     let mut rng = SplitMix64(seed);
     let radii: Vec<f64> = (0..n).map(|_| rng.range(r_min, r_max)).collect();
     let vol: f64 = radii.iter().map(|&r| dimdem_core::sphere_mass(r)).sum();
@@ -48,15 +42,11 @@ pub fn loose_packing(
     for &k in &order {
         let r = radii[k];
         'attempt: for _ in 0..100_000 {
-            let x = [
-                rng.range(0.0, side),
-                rng.range(0.0, side),
-                rng.range(0.0, side),
-            ];
+            let x = [rng.range(0.0, side), rng.range(0.0, side), rng.range(0.0, side)];
             for q in &placed {
                 let mut d2 = 0.0;
-                for a in 0..3 {
-                    let mut d = x[a] - q.position[a];
+                for (xa, qa) in x.iter().zip(q.position.iter()) {
+                    let mut d = xa - qa;
                     d -= side * (d / side).round();
                     d2 += d * d;
                 }
@@ -65,18 +55,10 @@ pub fn loose_packing(
                     continue 'attempt;
                 }
             }
-            placed.push(Particle {
-                position: x,
-                radius: r,
-                ..Default::default()
-            });
+            placed.push(Particle { position: x, radius: r, ..Default::default() });
             break;
         }
     }
-    assert_eq!(
-        placed.len(),
-        n,
-        "could not place all spheres at phi = {phi}"
-    );
+    assert_eq!(placed.len(), n, "could not place all spheres at phi = {phi}");
     (side, placed)
 }

@@ -12,11 +12,7 @@ const P: usize = 8 * N;
 fn isotropic_then_triaxial_1000_spheres() {
     // radii uniform in [R_min, 1.5 R_min] with R_min = 0.5 (L0 = 2 R_min), ν = 0.3, μ = 0.5
     let (side, parts) = loose_packing(N, 0.5, 0.75, 0.3, 42);
-    let params = Params {
-        damping: Damping::Ratio(0.1),
-        dt: 0.3,
-        ..Params::default()
-    };
+    let params = Params { damping: Damping::Ratio(0.1), dt: 0.3, ..Params::default() };
     let mut w: Box<World<f64, N, P>> = Box::new(World::new(params, [side; 3]).unwrap());
     for q in parts {
         w.add_particle(q).unwrap();
@@ -41,22 +37,15 @@ fn isotropic_then_triaxial_1000_spheres() {
         "isotropic: {} steps, p = {:.5e}, UFR = {:.4}, Z = {:.3}, phi = {:.4}",
         m.step, m.p, m.ufr, m.z, m.solid_fraction
     );
-    assert_eq!(
-        events.servo_converged, 3,
-        "each servo reports its convergence once"
-    );
+    assert_eq!(events.servo_converged, 3, "each servo reports its convergence once");
     assert!(events.rebuilds > 0);
     // a stressed random packing of frictional spheres: mechanically stable, Z_mech ≥ 4
     // (isostatic limit for μ → ∞), solid fraction between random loose and random close
-    assert!(
-        m.z_mech >= 4.0 && m.solid_fraction > 0.53 && m.solid_fraction < 0.65,
-        "{m:?}"
-    );
+    assert!(m.z_mech >= 4.0 && m.solid_fraction > 0.53 && m.solid_fraction < 0.65, "{m:?}");
 
     // drained triaxial at ε̇̃ = 1e-5: inertial number I = ε̇̃·d̃/√p̃ ≈ 1.25e-3 (quasi-static)
     w.reset_strain_reference();
-    w.set_control(CellControl::triaxial(1e-5, sigma0, 1e-3))
-        .unwrap();
+    w.set_control(CellControl::triaxial(1e-5, sigma0, 1e-3)).unwrap();
     let (mut peak, mut worst_lateral, mut worst_ufr) = (0.0f64, 0.0f64, 0.0f64);
     loop {
         w.step().unwrap();
@@ -81,15 +70,9 @@ fn isotropic_then_triaxial_1000_spheres() {
         m.eps_a, m.q_over_p, m.eps_v, worst_lateral, worst_ufr
     );
     // the lateral servo holds σ̃0 while the axial side is driven
-    assert!(
-        worst_lateral < 0.02,
-        "lateral stress drifted by {worst_lateral}"
-    );
+    assert!(worst_lateral < 0.02, "lateral stress drifted by {worst_lateral}");
     // stress ratio of μ = 0.5 spheres: macroscopic friction angle 15°–35°,
     // q/p = 6 sin φ/(3 − sin φ) ∈ [0.57, 1.42]
     assert!(peak > 0.57 && peak < 1.42, "peak q/p = {peak}");
-    assert!(
-        worst_ufr < 0.1,
-        "shear not quasi-static: UFR reached {worst_ufr}"
-    );
+    assert!(worst_ufr < 0.1, "shear not quasi-static: UFR reached {worst_ufr}");
 }

@@ -1,17 +1,13 @@
 //! Basic promises of the kernel seen from outside: determinism, precision agreement, the
 //! energy balance, refusal of unstable steps with the state unchanged.
 
-use dimdem_core::{
-    Bound, CellControl, Damping, Libm, Micromath, Params, StabilityPolicy, StepError, World,
-};
+use dimdem_core::{Bound, CellControl, Damping, Libm, Micromath, Params, StabilityPolicy, StepError, World};
 use dimdem_tests::loose_packing;
 
 const N: usize = 200;
 const P: usize = 10 * N;
 
-fn world<R: dimdem_core::Real, B: dimdem_core::Backend<R>>(
-    params: Params,
-) -> Box<World<R, N, P, B>> {
+fn world<R: dimdem_core::Real, B: dimdem_core::Backend<R>>(params: Params) -> Box<World<R, N, P, B>> {
     let (side, parts) = loose_packing(N, 0.5, 0.75, 0.3, 7);
     let mut w = Box::new(World::new(params, [side; 3]).unwrap());
     for q in parts {
@@ -41,11 +37,7 @@ fn energy_balance_closes_as_dt_shrinks() {
     for (mu, xi) in [(0.0, 0.0), (0.5, 0.1)] {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
-            let mut params = Params {
-                damping: Damping::Ratio(xi),
-                dt,
-                ..Params::default()
-            };
+            let mut params = Params { damping: Damping::Ratio(xi), dt, ..Params::default() };
             params.material.friction = mu;
             let mut w = world::<f64, Libm>(params);
             w.prepare().unwrap();
@@ -55,15 +47,9 @@ fn energy_balance_closes_as_dt_shrinks() {
             let stored = (m.kinetic - m0.kinetic) + (m.elastic - m0.elastic);
             let lost = m.damping_loss + m.friction_loss + m.mindlin_loss;
             errs[k] = (m.boundary_work - stored - lost).abs() / m.boundary_work.abs();
-            eprintln!(
-                "mu={mu} xi={xi} dt={dt}: closure error {:.3e} of the work {:.4e}",
-                errs[k], m.boundary_work
-            );
+            eprintln!("mu={mu} xi={xi} dt={dt}: closure error {:.3e} of the work {:.4e}", errs[k], m.boundary_work);
         }
-        assert!(
-            errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6,
-            "mu={mu}: {errs:?}"
-        );
+        assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu={mu}: {errs:?}");
     }
 }
 
@@ -76,45 +62,24 @@ fn f32_follows_f64_over_a_short_run() {
     b.run(4000).unwrap();
     c.run(4000).unwrap();
     let (ma, mb, mc) = (a.measure(), b.measure(), c.measure());
-    eprintln!(
-        "p: f64 {:.6e} f32 {:.6e} micromath {:.6e}",
-        ma.p, mb.p, mc.p
-    );
-    eprintln!(
-        "phi: f64 {:.6} f32 {:.6} micromath {:.6}",
-        ma.solid_fraction, mb.solid_fraction, mc.solid_fraction
-    );
+    eprintln!("p: f64 {:.6e} f32 {:.6e} micromath {:.6e}", ma.p, mb.p, mc.p);
+    eprintln!("phi: f64 {:.6} f32 {:.6} micromath {:.6}", ma.solid_fraction, mb.solid_fraction, mc.solid_fraction);
     // Particle trajectories are chaotic and separate from the first rounding difference;
     // what must agree are the servo-held stress and the solid fraction, sample means over
     // ~400 contacts whose spread between realisations is a few per cent at most.
     for (m, name) in [(mb, "f32"), (mc, "micromath")] {
-        assert!(
-            (m.p - ma.p).abs() < 0.02 * ma.p,
-            "{name}: p {} vs {}",
-            m.p,
-            ma.p
-        );
-        assert!(
-            (m.solid_fraction - ma.solid_fraction).abs() < 1e-3,
-            "{name}: phi"
-        );
+        assert!((m.p - ma.p).abs() < 0.02 * ma.p, "{name}: p {} vs {}", m.p, ma.p);
+        assert!((m.solid_fraction - ma.solid_fraction).abs() < 1e-3, "{name}: phi");
     }
 }
 
 #[test]
 fn a_step_above_the_paper_bound_is_refused_and_nothing_changes() {
-    let mut w = world::<f64, Libm>(Params {
-        dt: 1.2,
-        ..Params::default()
-    });
+    let mut w = world::<f64, Libm>(Params { dt: 1.2, ..Params::default() });
     w.prepare().unwrap();
     let before = w.checksum();
     match w.step() {
-        Err(StepError::Unstable {
-            dt,
-            dt_crit,
-            bound: Bound::Paper,
-        }) => {
+        Err(StepError::Unstable { dt, dt_crit, bound: Bound::Paper }) => {
             assert_eq!(dt, 1.2);
             assert_eq!(dt_crit, w.dt_crit_paper());
             assert_eq!(dt_crit, 2.0 * w.r_min());

@@ -1,0 +1,71 @@
+//! `stress_strain.svg`: q/p and ε_v against ε_a (plotters, SVG backend: no system fonts).
+
+use plotters::prelude::*;
+
+/// One curve set: label and (ε_a, q/p, ε_v) points.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// legend label
+    pub label: String,
+    /// points (ε_a, q/p, ε_v)
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for x in v.filter(|x| x.is_finite()) {
+        lo = lo.min(x);
+        hi = hi.max(x);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-12 {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// Writes the two-panel chart of `series` to `path`.
+pub fn stress_strain_chart(path: &std::path::Path, title: &str, series: &[Series]) -> Result<(), String> {
+    let root = SVGBackend::new(path, (800, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (top, bottom) = root.split_vertically(450);
+    let all = || series.iter().flat_map(|s| s.points.iter());
+    let xr = range(all().map(|p| p.0));
+    let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
+    for (area, which, ylabel) in [(&top, 1usize, "q/p"), (&bottom, 2usize, "volumetric strain eps_v (compression +)")] {
+        let yr = range(all().map(|p| if which == 1 { p.1 } else { p.2 }));
+        let mut chart = ChartBuilder::on(area)
+            .caption(if which == 1 { title } else { "" }, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("axial strain eps_a (log, compression +)")
+            .y_desc(ylabel)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (k, s) in series.iter().enumerate() {
+            let c = colors[k % colors.len()];
+            let pts = s.points.iter().map(|p| (p.0, if which == 1 { p.1 } else { p.2 }));
+            chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(s.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}

@@ -1,0 +1,98 @@
+//! `history.csv`: one row per output interval (and at the end of each stage).
+//!
+//! Columns: `step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,
+//! elastic,work,damping,friction,mindlin,dt_over_dt_crit`. t in T0, stresses in E
+//! (compression positive), strains are log strains measured from the start of the stage
+//! (compression positive, PHYSICS §5), energies in E·L0³, `dt_over_dt_crit` against the
+//! rigorous bound of the current contacts.
+
+use std::fmt::Write as _;
+use std::io::Write;
+
+use dimdem_core::Measures;
+
+/// The header line.
+pub const HEADER: &str = "step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,elastic,work,damping,friction,mindlin,dt_over_dt_crit";
+
+/// One row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// stage index (0-based)
+    pub stage: usize,
+    /// stage kind name
+    pub kind: &'static str,
+    /// the measures
+    pub m: Measures,
+}
+
+impl Row {
+    /// The CSV line (no newline). Numbers are written with Rust's shortest round-trip format.
+    pub fn line(&self) -> String {
+        let m = &self.m;
+        let mut s = String::with_capacity(256);
+        let ratio = if m.dt_crit_rigorous.is_finite() { m.dt / m.dt_crit_rigorous } else { 0.0 };
+        let _ = write!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            m.step,
+            m.time,
+            self.stage,
+            self.kind,
+            m.eps_a,
+            m.eps_v,
+            m.stress[0][0],
+            m.stress[1][1],
+            m.stress[2][2],
+            m.p,
+            m.q,
+            m.q_over_p,
+            m.ufr,
+            m.z,
+            m.z_mech,
+            m.kinetic,
+            m.solid_fraction,
+            m.elastic,
+            m.boundary_work,
+            m.damping_loss,
+            m.friction_loss,
+            m.mindlin_loss,
+            ratio
+        );
+        s
+    }
+}
+
+/// The history: rows kept in memory (for charts and checkpoints) and written to disk as they
+/// come, flushed row by row so that a failed run keeps every row it produced.
+#[derive(Debug)]
+pub struct History {
+    file: std::io::BufWriter<std::fs::File>,
+    /// every row so far
+    pub rows: Vec<Row>,
+    /// the text written so far (for checkpoints)
+    pub text: String,
+}
+
+impl History {
+    /// Creates `path` and writes the header, then `previous` (text of a resumed run).
+    pub fn create(path: &std::path::Path, previous: Option<&str>) -> std::io::Result<Self> {
+        let mut file = std::io::BufWriter::new(std::fs::File::create(path)?);
+        let text = match previous {
+            Some(t) => t.to_string(),
+            None => format!("{HEADER}\n"),
+        };
+        file.write_all(text.as_bytes())?;
+        file.flush()?;
+        Ok(Self { file, rows: Vec::new(), text })
+    }
+    /// Appends a row.
+    pub fn push(&mut self, row: Row) -> std::io::Result<()> {
+        let mut l = row.line();
+        l.push('\n');
+        self.file.write_all(l.as_bytes())?;
+        self.file.flush()?;
+        self.text.push_str(&l);
+        self.rows.push(row);
+        Ok(())
+    }
+}

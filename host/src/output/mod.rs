@@ -1,0 +1,9 @@
+//! Outputs of a run: `history.csv`, `summary.json`, `stress_strain.svg`.
+
+mod chart;
+mod history;
+mod summary;
+
+pub use chart::{stress_strain_chart, Series};
+pub use history::{History, Row, HEADER};
+pub use summary::{Inputs, StageReport, Summary};

@@ -1,0 +1,134 @@
+//! dimdem's packing CSV: first line `# cell LX LY LZ`, then an optional header
+//! `x,y,z,r[,vx,vy,vz]`, then one sphere per line with 4 or 7 numbers.
+
+use std::fmt::Write as _;
+
+use dimdem_core::Particle;
+
+use super::Packing;
+use crate::error::{bad, InputError};
+
+/// Parses a `# cell LX LY LZ` comment; `Ok(None)` if the line is another comment.
+pub(super) fn parse_cell(line: &str, file: &str, n: usize) -> Result<Option<[f64; 3]>, InputError> {
+    let body = line.trim_start_matches('#').trim();
+    let Some(rest) = body.strip_prefix("cell") else {
+        return Ok(None);
+    };
+    let v: Vec<f64> = rest
+        .split([' ', ',', '\t'])
+        .filter(|s| !s.is_empty())
+        .map(str::parse)
+        .collect::<Result<_, _>>()
+        .map_err(|_| InputError(format!("{file}:{n}: `# cell` needs three numbers LX LY LZ")))?;
+    if v.len() != 3 || v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+        return bad(format!("{file}:{n}: `# cell` needs three finite numbers > 0, got {v:?}"));
+    }
+    Ok(Some([v[0], v[1], v[2]]))
+}
+
+/// Checks one sphere's numbers.
+pub(super) fn sphere(v: &[f64], file: &str, n: usize) -> Result<Particle, InputError> {
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        return bad(format!("{file}:{n}: {x} is not a finite number"));
+    }
+    if v[3] <= 0.0 {
+        return bad(format!("{file}:{n}: radius {} must be > 0", v[3]));
+    }
+    let vel = if v.len() == 7 { [v[4], v[5], v[6]] } else { [0.0; 3] };
+    Ok(Particle { position: [v[0], v[1], v[2]], radius: v[3], velocity: vel, spin: [0.0; 3] })
+}
+
+/// Reads dimdem CSV text from `file`.
+pub fn read_csv(text: &str, file: &str) -> Result<Packing, InputError> {
+    let mut cell = None;
+    let mut particles = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        let n = k + 1;
+        let t = line.trim();
+        if t.is_empty() {
+            continue;
+        }
+        if t.starts_with('#') {
+            if let Some(c) = parse_cell(t, file, n)? {
+                cell = Some(c);
+            }
+            continue;
+        }
+        if t.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) {
+            let cols: Vec<&str> = t.split(',').map(str::trim).collect();
+            if cols != ["x", "y", "z", "r"] && cols != ["x", "y", "z", "r", "vx", "vy", "vz"] {
+                return bad(format!("{file}:{n}: header must be x,y,z,r or x,y,z,r,vx,vy,vz, got {t:?}"));
+            }
+            continue;
+        }
+        let v: Vec<f64> = t
+            .split(',')
+            .map(|s| s.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| InputError(format!("{file}:{n}: not a number ({e}); a row is x,y,z,r[,vx,vy,vz]")))?;
+        if v.len() != 4 && v.len() != 7 {
+            return bad(format!("{file}:{n}: {} columns; a row is x,y,z,r (4) or x,y,z,r,vx,vy,vz (7)", v.len()));
+        }
+        particles.push(sphere(&v, file, n)?);
+    }
+    if particles.is_empty() {
+        return bad(format!("{file}: no sphere in the file"));
+    }
+    Ok(Packing { cell, particles })
+}
+
+/// Writes a packing as dimdem CSV (velocities included).
+pub fn write_csv(p: &Packing) -> String {
+    let mut s = String::new();
+    if let Some(c) = p.cell {
+        let _ = writeln!(s, "# cell {} {} {}", c[0], c[1], c[2]);
+    }
+    s.push_str("x,y,z,r,vx,vy,vz\n");
+    for q in &p.particles {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{}",
+            q.position[0], q.position[1], q.position[2], q.radius, q.velocity[0], q.velocity[1], q.velocity[2]
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_is_exact() {
+        let p = Packing {
+            cell: Some([3.0, 4.5, 5.0]),
+            particles: vec![
+                Particle {
+                    position: [0.1, 0.2, 0.30000000000000004],
+                    radius: 0.5,
+                    velocity: [1e-3, 0.0, -2e-3],
+                    spin: [0.0; 3],
+                },
+                Particle { position: [1.5, 2.5, 3.5], radius: 0.75, ..Default::default() },
+            ],
+        };
+        assert_eq!(read_csv(&write_csv(&p), "p.csv").unwrap(), p);
+    }
+
+    #[test]
+    fn bad_rows_name_the_line() {
+        let table = [
+            ("# cell 1 2\n0,0,0,1\n", "p.csv:1: `# cell` needs three"),
+            ("# cell 5 5 5\nx,y,z,r\n0,0,0\n", "p.csv:3: 3 columns"),
+            ("0,0,0,-1\n", "p.csv:1: radius -1 must be > 0"),
+            ("0,0,zero,1\n", "p.csv:1: not a number"),
+            ("0,0,0,NaN\n", "p.csv:1: NaN is not a finite number"),
+            ("x,y,q\n", "p.csv:1: header must be"),
+            ("# nothing\n", "no sphere"),
+        ];
+        for (t, want) in table {
+            let e = read_csv(t, "p.csv").unwrap_err();
+            assert!(e.0.contains(want), "{:?} vs {want:?}", e.0);
+        }
+    }
+}

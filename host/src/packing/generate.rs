@@ -1,0 +1,143 @@
+//! Random loose packings: random sequential addition (largest spheres first) of
+//! non-overlapping spheres in a cubic periodic cell sized for a target solid fraction.
+
+use dimdem_core::Particle;
+
+use super::Packing;
+use crate::scene::Distribution;
+
+/// SplitMix64 (Steele, Lea & Flood 2014): a small deterministic generator; the same seed gives
+/// the same packing on every machine.
+#[derive(Debug, Clone)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    /// Uniform in [a, b).
+    pub fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.uniform()
+    }
+    /// Standard normal deviate (Box–Muller).
+    pub fn normal(&mut self) -> f64 {
+        let u1 = 1.0 - self.uniform();
+        let u2 = self.uniform();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+fn draw(d: &Distribution, rng: &mut SplitMix64) -> f64 {
+    match d {
+        Distribution::Uniform { min, max } => rng.range(*min, *max),
+        Distribution::Discrete { radii, fractions } => {
+            let u = rng.uniform();
+            let mut acc = 0.0;
+            for (r, f) in radii.iter().zip(fractions) {
+                acc += f;
+                if u < acc {
+                    return *r;
+                }
+            }
+            radii[radii.len() - 1]
+        }
+        Distribution::Lognormal { median, log_sigma, min, max } => loop {
+            let r = median * (log_sigma * rng.normal()).exp();
+            if r >= *min && r <= *max {
+                return r;
+            }
+        },
+    }
+}
+
+/// `count` spheres drawn from `dist`, placed without overlap in a cubic periodic cell of solid
+/// fraction `phi` (≤ 0.35, well below the RSA jamming limit ≈ 0.38), with seed `seed`.
+pub fn generate(count: usize, dist: &Distribution, phi: f64, seed: u64) -> Result<Packing, String> {
+    let mut rng = SplitMix64(seed);
+    let mut radii: Vec<f64> = (0..count).map(|_| draw(dist, &mut rng)).collect();
+    radii.sort_by(|a, b| b.total_cmp(a));
+    let vol: f64 = radii.iter().map(|&r| dimdem_core::sphere_mass(r)).sum();
+    let side = (vol / phi).cbrt();
+    let r_max = radii.first().copied().unwrap_or(0.0);
+    let g = ((side / (2.0 * r_max)).floor() as usize).max(1);
+    let cell_of = |x: f64| (((x / side) * g as f64) as usize).min(g - 1);
+    let mut bins: Vec<Vec<usize>> = vec![Vec::new(); g * g * g];
+    let mut placed: Vec<Particle> = Vec::with_capacity(count);
+    for &r in &radii {
+        let mut ok = false;
+        'attempt: for _ in 0..1_000_000 {
+            let x = [rng.range(0.0, side), rng.range(0.0, side), rng.range(0.0, side)];
+            let c = [cell_of(x[0]), cell_of(x[1]), cell_of(x[2])];
+            let span = if g >= 3 { -1i64..=1 } else { 0..=(g as i64 - 1) };
+            for dz in span.clone() {
+                for dy in span.clone() {
+                    for dx in span.clone() {
+                        let off =
+                            if g >= 3 { [dx, dy, dz] } else { [dx - c[0] as i64, dy - c[1] as i64, dz - c[2] as i64] };
+                        let mut cc = [0usize; 3];
+                        for k in 0..3 {
+                            cc[k] = (c[k] as i64 + off[k]).rem_euclid(g as i64) as usize;
+                        }
+                        for &j in &bins[(cc[2] * g + cc[1]) * g + cc[0]] {
+                            let q: &Particle = &placed[j];
+                            let mut d2 = 0.0;
+                            for k in 0..3 {
+                                let mut d = x[k] - q.position[k];
+                                d -= side * (d / side).round();
+                                d2 += d * d;
+                            }
+                            let s = r + q.radius;
+                            if d2 < s * s {
+                                continue 'attempt;
+                            }
+                        }
+                    }
+                }
+            }
+            bins[(c[2] * g + c[1]) * g + c[0]].push(placed.len());
+            placed.push(Particle { position: x, radius: r, ..Default::default() });
+            ok = true;
+            break;
+        }
+        if !ok {
+            return Err(format!(
+                "could not place sphere {} of {count} without overlap at solid fraction {phi}",
+                placed.len() + 1
+            ));
+        }
+    }
+    Ok(Packing { cell: Some([side; 3]), particles: placed })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn generated_packing_has_no_overlap_and_the_requested_fraction() {
+        for dist in [
+            Distribution::Uniform { min: 0.5, max: 0.75 },
+            Distribution::Discrete { radii: vec![0.5, 0.65], fractions: vec![0.5, 0.5] },
+            Distribution::Lognormal { median: 0.6, log_sigma: 0.15, min: 0.5, max: 1.0 },
+        ] {
+            let p = generate(500, &dist, 0.3, 3).unwrap();
+            let cell = p.cell.unwrap();
+            let v: f64 = p.particles.iter().map(|q| dimdem_core::sphere_mass(q.radius)).sum();
+            assert!((v / (cell[0] * cell[1] * cell[2]) - 0.3).abs() < 1e-12);
+            assert_eq!(p.max_overlap_ratio().unwrap().0, 0.0);
+            assert!(p.r_min() >= dist.r_min() && p.r_max() <= dist.r_max());
+        }
+        // same seed, same packing
+        let d = Distribution::Uniform { min: 0.5, max: 0.75 };
+        assert_eq!(generate(50, &d, 0.3, 9).unwrap(), generate(50, &d, 0.3, 9).unwrap());
+    }
+}

@@ -1,0 +1,121 @@
+//! Packings: generated (random loose placement in a periodic cell) or read from files
+//! (dimdem CSV, Yade text export).
+
+mod csv;
+mod generate;
+mod yade;
+
+pub use csv::{read_csv, write_csv};
+pub use generate::{generate, SplitMix64};
+pub use yade::read_yade;
+
+use dimdem_core::Particle;
+
+/// Spheres with the periodic cell they live in (lengths in the file's units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Packing {
+    /// cell sides, when known
+    pub cell: Option<[f64; 3]>,
+    /// the spheres
+    pub particles: Vec<Particle>,
+}
+
+impl Packing {
+    /// Smallest radius.
+    pub fn r_min(&self) -> f64 {
+        self.particles.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min)
+    }
+    /// Largest radius.
+    pub fn r_max(&self) -> f64 {
+        self.particles.iter().map(|p| p.radius).fold(0.0, f64::max)
+    }
+    /// Every length (and velocity) times `s`.
+    pub fn scaled(&self, s: f64) -> Self {
+        Self {
+            cell: self.cell.map(|c| c.map(|x| x * s)),
+            particles: self
+                .particles
+                .iter()
+                .map(|p| Particle {
+                    position: p.position.map(|x| x * s),
+                    radius: p.radius * s,
+                    velocity: p.velocity,
+                    spin: p.spin,
+                })
+                .collect(),
+        }
+    }
+    /// Reads a packing: `.csv` as dimdem CSV, anything else as Yade text.
+    pub fn read(path: &std::path::Path) -> Result<Self, crate::error::InputError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| crate::error::InputError(format!("{}: cannot read: {e}", path.display())))?;
+        let name = path.display().to_string();
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+            read_csv(&text, &name)
+        } else {
+            read_yade(&text, &name)
+        }
+    }
+
+    /// The largest overlap δ/min(R_i, R_j) between any two spheres (minimum image), with a
+    /// cell list: O(N). `None` without a cell.
+    pub fn max_overlap_ratio(&self) -> Option<(f64, usize, usize)> {
+        let cell = self.cell?;
+        let r_max = self.r_max();
+        let g: Vec<usize> = cell.iter().map(|&h| ((h / (2.0 * r_max)).floor() as usize).clamp(1, 256)).collect();
+        let idx = |x: &[f64; 3]| -> [usize; 3] {
+            let mut c = [0; 3];
+            for k in 0..3 {
+                let s = (x[k] / cell[k]).rem_euclid(1.0);
+                c[k] = ((s * g[k] as f64) as usize).min(g[k] - 1);
+            }
+            c
+        };
+        let mut bins: Vec<Vec<usize>> = vec![Vec::new(); g[0] * g[1] * g[2]];
+        for (i, p) in self.particles.iter().enumerate() {
+            let c = idx(&p.position);
+            bins[(c[2] * g[1] + c[1]) * g[0] + c[0]].push(i);
+        }
+        let mut worst: Option<(f64, usize, usize)> = None;
+        for (i, p) in self.particles.iter().enumerate() {
+            let c = idx(&p.position);
+            let mut seen = Vec::new();
+            for dz in -1i64..=1 {
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        let n = [dx, dy, dz];
+                        let mut cc = [0usize; 3];
+                        for k in 0..3 {
+                            cc[k] = (c[k] as i64 + n[k]).rem_euclid(g[k] as i64) as usize;
+                        }
+                        let b = (cc[2] * g[1] + cc[1]) * g[0] + cc[0];
+                        if seen.contains(&b) {
+                            continue;
+                        }
+                        seen.push(b);
+                        for &j in &bins[b] {
+                            if j <= i {
+                                continue;
+                            }
+                            let q = &self.particles[j];
+                            let mut d2 = 0.0;
+                            for k in 0..3 {
+                                let mut d = q.position[k] - p.position[k];
+                                d -= cell[k] * (d / cell[k]).round();
+                                d2 += d * d;
+                            }
+                            let delta = p.radius + q.radius - d2.sqrt();
+                            if delta > 0.0 {
+                                let r = delta / p.radius.min(q.radius);
+                                if worst.is_none_or(|w| r > w.0) {
+                                    worst = Some((r, i, j));
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Some(worst.unwrap_or((0.0, 0, 0)))
+    }
+}

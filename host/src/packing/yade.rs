@@ -1,0 +1,54 @@
+//! Yade's text export of spheres (`x y z r` per line, `#` comments), e.g. from
+//! `yade.export.text()`. A `# cell LX LY LZ` comment is honoured; otherwise the scene gives
+//! the cell.
+
+use super::csv::{parse_cell, sphere};
+use super::Packing;
+use crate::error::{bad, InputError};
+
+/// Reads Yade text from `file`.
+pub fn read_yade(text: &str, file: &str) -> Result<Packing, InputError> {
+    let mut cell = None;
+    let mut particles = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        let n = k + 1;
+        let t = line.trim();
+        if t.is_empty() {
+            continue;
+        }
+        if t.starts_with('#') {
+            if let Some(c) = parse_cell(t, file, n)? {
+                cell = Some(c);
+            }
+            continue;
+        }
+        let v: Vec<f64> = t
+            .split_whitespace()
+            .map(str::parse::<f64>)
+            .collect::<Result<_, _>>()
+            .map_err(|e| InputError(format!("{file}:{n}: not a number ({e}); a line is `x y z r`")))?;
+        if v.len() != 4 {
+            return bad(format!("{file}:{n}: {} numbers; a line is `x y z r`", v.len()));
+        }
+        particles.push(sphere(&v, file, n)?);
+    }
+    if particles.is_empty() {
+        return bad(format!("{file}: no sphere in the file"));
+    }
+    Ok(Packing { cell, particles })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_yade_export() {
+        let t = "# x y z r\n0.1 0.2 0.3 0.05\n\n1 1 1 0.06\n";
+        let p = read_yade(t, "y.txt").unwrap();
+        assert_eq!(p.particles.len(), 2);
+        assert_eq!(p.cell, None);
+        assert_eq!(p.particles[1].radius, 0.06);
+        assert!(read_yade("1 2 3\n", "y.txt").unwrap_err().0.contains("y.txt:1: 3 numbers"));
+    }
+}

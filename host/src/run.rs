@@ -1,0 +1,536 @@
+//! Running a scene: the packing is made dimensionless, the kernel is picked for the scene's
+//! precision, backend and size, and driven stage by stage; rows, checkpoints, the summary and
+//! the chart are written as the run goes, so a failed run keeps everything it computed.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use dimdem_core::{
+    dt_crit_paper_tilde, stability, AddError, Backend, CellControl, Damping, Libm, Measures, Micromath, Params,
+    Particle, Real, StepError, World,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::checkpoint::{self, Header};
+use crate::error::{InputError, RunFailed};
+use crate::output::{stress_strain_chart, History, Inputs, Row, Series, StageReport, Summary};
+use crate::packing::{generate, Packing};
+use crate::scene::{Math, ParticleSource, Precision, Scene, Stage, StageKind, Units};
+use crate::shim::Shim;
+
+/// The largest overlap δ/min(R_i, R_j) accepted in a starting packing (10 %: a packing
+/// stressed to σ̃ ≈ 1e-2 has overlaps of a few per cent; beyond that it is not a packing).
+pub const MAX_INITIAL_OVERLAP: f64 = 0.1;
+
+/// Particle capacities the host is compiled for; the pair capacity is 8 per particle.
+pub const CAPACITIES: [usize; 4] = [1024, 8192, 32768, 131072];
+
+/// Pair slots per particle slot.
+pub const PAIRS_PER_PARTICLE: usize = 8;
+
+/// Options of `dimdem run`.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// output directory
+    pub out: PathBuf,
+    /// draw a progress bar on stderr
+    pub progress: bool,
+    /// write a checkpoint every K steps
+    pub checkpoint_every: Option<u64>,
+}
+
+/// A scene with its particles, ready to run.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// the scene (dimensionless)
+    pub scene: Scene,
+    /// the scene's TOML text (stored in checkpoints)
+    pub scene_text: String,
+    /// particles (dimensionless)
+    pub particles: Vec<Particle>,
+    /// cell (L0)
+    pub cell: [f64; 3],
+    /// checkpoint to continue from
+    pub resume: Option<(Header, Vec<u64>)>,
+}
+
+/// How a run ended when it did not end well.
+#[derive(Debug)]
+pub enum Failure {
+    /// rejected before any step (exit code 2)
+    Input(InputError),
+    /// failed mid-way (exit code 1); outputs written
+    Run(RunFailed, Box<Summary>),
+}
+
+impl From<InputError> for Failure {
+    fn from(e: InputError) -> Self {
+        Self::Input(e)
+    }
+}
+
+/// Builds the particles of a scene (generated or read), dimensionless and checked.
+pub fn prepare(mut scene: Scene, scene_text: String) -> Result<Job, InputError> {
+    let packing = match &scene.particles {
+        ParticleSource::Generate { count, distribution, seed, solid_fraction } => {
+            generate(*count, distribution, *solid_fraction, *seed)
+                .map_err(|e| InputError(format!("{}: [particles] {e}", scene.source)))?
+        }
+        ParticleSource::File { path, cell } => {
+            let full = if path.is_absolute() { path.clone() } else { scene.dir.join(path) };
+            let mut p = Packing::read(&full)?;
+            if p.cell.is_none() {
+                p.cell = *cell;
+            }
+            if p.cell.is_none() {
+                return Err(InputError(format!(
+                    "{}: the packing states no `# cell LX LY LZ` line: give `cell = [lx, ly, lz]` in [particles] of {}",
+                    full.display(),
+                    scene.source
+                )));
+            }
+            if let Some((r, i, j)) = p.max_overlap_ratio() {
+                if r > MAX_INITIAL_OVERLAP {
+                    return Err(InputError(format!(
+                        "{}: spheres {} and {} (rows of the file, from 1) overlap by {:.3} of the smaller radius: at most {MAX_INITIAL_OVERLAP} is accepted",
+                        full.display(),
+                        i + 1,
+                        j + 1,
+                        r
+                    )));
+                }
+            }
+            let ratio = p.r_max() / p.r_min();
+            if ratio > dimdem_core::MAX_SIZE_RATIO {
+                return Err(InputError(format!(
+                    "{}: size ratio R_max/R_min = {ratio:.3} exceeds the supported {}",
+                    full.display(),
+                    dimdem_core::MAX_SIZE_RATIO
+                )));
+            }
+            if let Units::Si(_) = scene.units {
+                scene.with_packing_r_min(p.r_min())?;
+            }
+            let f = scene.length_factor();
+            let mut d = p.scaled(f);
+            if let Units::Si(s) = scene.units {
+                for q in &mut d.particles {
+                    q.velocity = q.velocity.map(|v| v / s.velocity_unit().0);
+                }
+            }
+            d
+        }
+    };
+    let cell = packing.cell.unwrap_or([1.0; 3]);
+    Ok(Job { scene, scene_text, particles: packing.particles, cell, resume: None })
+}
+
+/// Runs a job to the end (in a thread with a stack large enough for the world).
+pub fn execute(job: Job, opts: &RunOptions) -> Result<Summary, Failure> {
+    match (job.scene.numerics.precision, job.scene.numerics.math) {
+        (Precision::F64, Math::Libm) => by_size::<f64, Libm>(job, opts),
+        (Precision::F32, Math::Libm) => by_size::<f32, Libm>(job, opts),
+        (Precision::F32, Math::Micromath) => by_size::<f32, Micromath>(job, opts),
+        (Precision::F64, Math::Micromath) => {
+            Err(InputError("math = \"micromath\" needs precision = \"f32\"".into()).into())
+        }
+    }
+}
+
+fn by_size<R: Real, B: Backend<R>>(job: Job, opts: &RunOptions) -> Result<Summary, Failure> {
+    let n = job.resume.as_ref().map_or(job.particles.len(), |(h, _)| h.count);
+    const C: [usize; 4] = CAPACITIES;
+    if n <= C[0] {
+        on_thread::<R, { C[0] }, { C[0] * PAIRS_PER_PARTICLE }, B>(job, opts)
+    } else if n <= C[1] {
+        on_thread::<R, { C[1] }, { C[1] * PAIRS_PER_PARTICLE }, B>(job, opts)
+    } else if n <= C[2] {
+        on_thread::<R, { C[2] }, { C[2] * PAIRS_PER_PARTICLE }, B>(job, opts)
+    } else if n <= C[3] {
+        on_thread::<R, { C[3] }, { C[3] * PAIRS_PER_PARTICLE }, B>(job, opts)
+    } else {
+        Err(InputError(format!("{}: {n} particles exceed the largest capacity {}", job.scene.source, C[3])).into())
+    }
+}
+
+fn on_thread<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+    job: Job,
+    opts: &RunOptions,
+) -> Result<Summary, Failure> {
+    let stack = 3 * core::mem::size_of::<World<R, N, P, B>>() + (64 << 20);
+    let opts = opts.clone();
+    std::thread::Builder::new()
+        .name("dimdem-run".into())
+        .stack_size(stack)
+        .spawn(move || simulate::<R, N, P, B>(job, &opts))
+        .map_err(|e| Failure::Input(InputError(format!("cannot start the run thread: {e}"))))?
+        .join()
+        .unwrap_or_else(|_| Err(Failure::Input(InputError("the run thread panicked".into()))))
+}
+
+fn inputs(job: &Job, dt: f64, r_min: f64, r_max: f64, alpha: f64) -> Inputs {
+    let s = &job.scene;
+    let n = &s.numerics;
+    let stages: Vec<serde_json::Value> =
+        s.stages.iter().map(|st| serde_json::to_value(st).unwrap_or_default()).collect();
+    let dimensionless = serde_json::json!({
+        "count": job.particles.len().max(job.resume.as_ref().map_or(0, |r| r.0.count)),
+        "radius_min": r_min,
+        "radius_max": r_max,
+        "cell": job.cell,
+        "poisson": s.material.poisson,
+        "friction": s.material.friction,
+        "damping_ratio": n.damping_ratio,
+        "alpha": alpha,
+        "dt": dt,
+        "dt_over_dt_c": n.dt_over_dt_c,
+        "dt_c": dt_crit_paper_tilde(r_min),
+        "stability": n.stability.name(),
+        "precision": match n.precision { Precision::F64 => "f64", Precision::F32 => "f32" },
+        "math": match n.math { Math::Libm => "libm", Math::Micromath => "micromath" },
+        "skin": n.skin,
+        "stages": stages,
+    });
+    let physical = match s.units {
+        Units::Dimensionless => None,
+        Units::Si(sc) => {
+            let st: Vec<serde_json::Value> = s
+                .stages
+                .iter()
+                .map(|st| {
+                    serde_json::json!({
+                        "kind": st.kind.name(),
+                        "stress_pa": sc.stress_si(st.stress).0,
+                        "lateral_stress_pa": sc.stress_si(st.lateral_stress).0,
+                        "strain_rate_per_s": sc.rate_si(st.strain_rate).0,
+                        "until_axial_strain": st.until_axial_strain,
+                    })
+                })
+                .collect();
+            Some(serde_json::json!({
+                "density_kg_m3": sc.density().0,
+                "youngs_modulus_pa": sc.youngs_modulus().0,
+                "l0_m": sc.l0().0,
+                "t0_s": sc.t0().0,
+                "radius_min_m": sc.length_si(r_min).0,
+                "radius_max_m": sc.length_si(r_max).0,
+                "cell_m": job.cell.map(|x| sc.length_si(x).0),
+                "dt_s": sc.time_si(dt).0,
+                "dt_c_s": sc.time_si(dt_crit_paper_tilde(r_min)).0,
+                "alpha_per_s": sc.rate_si(alpha).0,
+                "stages": st,
+            }))
+        }
+    };
+    Inputs { dimensionless, physical }
+}
+
+fn control(st: &Stage) -> CellControl {
+    match st.kind {
+        StageKind::Isotropic => CellControl::isotropic(st.stress, st.servo_max_rate),
+        StageKind::Triaxial => CellControl::triaxial(st.strain_rate, st.lateral_stress, st.servo_max_rate),
+        StageKind::ConstantVolume => CellControl::constant_volume(st.strain_rate),
+        StageKind::Oedometric => CellControl::oedometric(st.strain_rate),
+        StageKind::Relax => CellControl::fixed(),
+    }
+}
+
+fn report(kind: StageKind, steps: u64, status: &str, m: &Measures) -> StageReport {
+    StageReport {
+        kind: kind.name().into(),
+        steps,
+        status: status.into(),
+        p: m.p,
+        q_over_p: m.q_over_p,
+        ufr: m.ufr,
+        eps_a: m.eps_a,
+        eps_v: m.eps_v,
+        solid_fraction: m.solid_fraction,
+    }
+}
+
+fn measures_json(m: &Measures) -> serde_json::Value {
+    let f = |x: f64| {
+        if x.is_finite() {
+            serde_json::json!(x)
+        } else {
+            serde_json::Value::Null
+        }
+    };
+    serde_json::json!({
+        "step": m.step, "t": m.time, "stress": m.stress, "p": m.p, "q": m.q, "q_over_p": m.q_over_p,
+        "strain": m.strain, "eps_a": m.eps_a, "eps_v": m.eps_v, "ufr": m.ufr, "z": m.z, "z_mech": m.z_mech,
+        "contacts": m.contacts, "sliding": m.sliding, "solid_fraction": m.solid_fraction, "cell": m.cell,
+        "rates": m.rates, "ke": m.kinetic, "elastic": m.elastic, "boundary_work": m.boundary_work,
+        "damping_loss": m.damping_loss, "friction_loss": m.friction_loss, "mindlin_loss": m.mindlin_loss,
+        "dt": m.dt, "dt_crit_paper": m.dt_crit_paper, "dt_crit_rigorous": f(m.dt_crit_rigorous), "pairs": m.pairs,
+    })
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> InputError {
+    InputError(format!("{}: cannot write: {e}", path.display()))
+}
+
+fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+    job: Job,
+    opts: &RunOptions,
+) -> Result<Summary, Failure> {
+    let scene = &job.scene;
+    let num = scene.numerics;
+    let src = &scene.source;
+    std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
+    // the world
+    let r_min = job.particles.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
+    let r_min = if r_min.is_finite() { r_min } else { 0.5 };
+    let dt = num.dt_over_dt_c * dt_crit_paper_tilde(r_min);
+    let params = Params {
+        material: scene.material,
+        damping: Damping::Ratio(num.damping_ratio),
+        dt,
+        policy: num.stability,
+        skin: num.skin,
+        ..Params::default()
+    };
+    let mut w: Box<World<R, N, P, B>> =
+        Box::new(World::new(params, job.cell).map_err(|e| InputError(format!("{src}: {e}")))?);
+    for (i, q) in job.particles.iter().enumerate() {
+        match w.add_particle(*q) {
+            Ok(_) => {}
+            Err(AddError::Full(e)) => {
+                return Err(InputError(format!("{src}: particle {}: capacity {} reached", i + 1, e.capacity)).into())
+            }
+            Err(e) => return Err(InputError(format!("{src}: particle {}: {e}", i + 1)).into()),
+        }
+    }
+    let (mut stage0, mut stage_start, mut peak, mut wall0, mut done): (usize, u64, [f64; 2], f64, Vec<StageReport>) =
+        (0, 0, [0.0, 0.0], 0.0, Vec::new());
+    let mut previous_history = None;
+    if let Some((h, words)) = &job.resume {
+        w.load(words).map_err(|e| InputError(format!("checkpoint does not fit this scene's kernel: {e}")))?;
+        stage0 = h.stage;
+        stage_start = h.stage_start;
+        peak = h.peak;
+        wall0 = h.wall_s;
+        done = serde_json::from_value::<Vec<serde_json::Value>>(h.stages_done.clone())
+            .unwrap_or_default()
+            .into_iter()
+            .filter_map(|v| {
+                Some(StageReport {
+                    kind: v.get("kind")?.as_str()?.to_string(),
+                    steps: v.get("steps")?.as_u64()?,
+                    status: v.get("status")?.as_str()?.to_string(),
+                    p: v.get("p")?.as_f64()?,
+                    q_over_p: v.get("q_over_p")?.as_f64()?,
+                    ufr: v.get("ufr")?.as_f64()?,
+                    eps_a: v.get("eps_a")?.as_f64()?,
+                    eps_v: v.get("eps_v")?.as_f64()?,
+                    solid_fraction: v.get("solid_fraction")?.as_f64()?,
+                })
+            })
+            .collect();
+        previous_history = Some(h.history.clone());
+    } else {
+        w.prepare().map_err(|e| InputError(format!("{src}: {e}")))?;
+        // refused before any step: the policy's bound at the starting contacts
+        if let Err(e) = stability::check(num.stability, dt, w.dt_crit_paper(), w.omega_bound()) {
+            return Err(InputError(format!("{src}: refused before any step: {e}")).into());
+        }
+    }
+    let r_max = w.r_max();
+    let inputs = inputs(&job, dt, w.r_min(), r_max, w.alpha());
+    let hist_path = opts.out.join("history.csv");
+    let mut history = History::create(&hist_path, previous_history.as_deref()).map_err(|e| io_err(&hist_path, e))?;
+    let mut shim = Shim::default();
+    let started = Instant::now();
+    let kernel = format!("{}/{}", R::NAME, B::NAME);
+    let mut status: Result<(), String> = Ok(());
+    let mut stage_reports = done;
+
+    'stages: for (si, st) in scene.stages.iter().enumerate().skip(stage0) {
+        let resuming_here = job.resume.is_some() && si == stage0;
+        if !resuming_here {
+            if let Err(e) = w.set_control(control(st)) {
+                status = Err(format!("stage {} ({}): {e}", si + 1, st.kind.name()));
+                break;
+            }
+            w.reset_strain_reference();
+            stage_start = w.steps();
+            if let Err(e) = history.push(Row { stage: si, kind: st.kind.name(), m: w.measure() }) {
+                status = Err(format!("{}: {e}", hist_path.display()));
+                break;
+            }
+        }
+        let pb = if opts.progress {
+            let pb = if st.kind.is_shear() {
+                let steps = (st.until_axial_strain / (st.strain_rate * dt)).abs().ceil() as u64;
+                ProgressBar::new(steps)
+            } else {
+                ProgressBar::new_spinner()
+            };
+            pb.set_style(
+                ProgressStyle::with_template("{spinner} stage {prefix} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            pb.set_prefix(format!("{} {}", si + 1, st.kind.name()));
+            pb
+        } else {
+            ProgressBar::hidden()
+        };
+        let check_every = num.output_every.min(10);
+        let outcome: Result<(), String> = loop {
+            let k = w.steps() - stage_start;
+            // stage end conditions
+            if st.kind.is_shear() {
+                let e = w.cell().strain()[2];
+                if (st.strain_rate > 0.0 && e >= st.until_axial_strain)
+                    || (st.strain_rate < 0.0 && e <= st.until_axial_strain)
+                {
+                    break Ok(());
+                }
+            } else if k > 0 && k % check_every == 0 {
+                let m = w.measure();
+                let stress_ok = st.kind != StageKind::Isotropic
+                    || (0..3).all(|a| (m.stress[a][a] - st.stress).abs() <= 0.01 * st.stress);
+                if stress_ok && st.ufr_below.is_some_and(|u| m.ufr < u) {
+                    break Ok(());
+                }
+            }
+            if k >= st.max_steps {
+                if st.kind == StageKind::Relax && st.ufr_below.is_none() {
+                    break Ok(());
+                }
+                let m = w.measure();
+                break Err(match st.kind {
+                    StageKind::Isotropic => format!(
+                        "the servo did not reach stress {} with UFR < {} within max_steps = {} (p = {:.5e}, UFR = {:.4})",
+                        st.stress,
+                        st.ufr_below.unwrap_or(0.01),
+                        st.max_steps,
+                        m.p,
+                        m.ufr
+                    ),
+                    StageKind::Relax => format!("UFR did not fall below {} within max_steps = {} (UFR = {:.4})", st.ufr_below.unwrap_or(0.0), st.max_steps, m.ufr),
+                    _ => format!("axial strain {} not reached within max_steps = {} (eps_a = {:.5})", st.until_axial_strain, st.max_steps, m.eps_a),
+                });
+            }
+            if let Err(e) = w.step_with(&mut shim) {
+                break Err(match e {
+                    StepError::Unstable { .. } => format!(
+                        "{e}; the last good state is kept (lower dt_over_dt_c, or use stability = \"rigorous\")"
+                    ),
+                    _ => e.to_string(),
+                });
+            }
+            for msg in shim.messages.drain(..) {
+                pb.suspend(|| eprintln!("{msg}"));
+            }
+            let step = w.steps();
+            if step % num.output_every == 0 {
+                let m = w.measure();
+                if st.kind.is_shear() && m.q_over_p > peak[0] {
+                    peak = [m.q_over_p, m.eps_a];
+                }
+                if let Err(e) = history.push(Row { stage: si, kind: st.kind.name(), m }) {
+                    break Err(format!("{}: {e}", hist_path.display()));
+                }
+                pb.set_position(step - stage_start);
+                pb.set_message(format!("p={:.4e} q/p={:.4} eps_a={:.4} ufr={:.4}", m.p, m.q_over_p, m.eps_a, m.ufr));
+            }
+            if let Some(kc) = opts.checkpoint_every {
+                if step % kc == 0 {
+                    let hdr = Header {
+                        scene_text: job.scene_text.clone(),
+                        scene_source: scene.source.clone(),
+                        scene_dir: scene.dir.display().to_string(),
+                        count: w.len(),
+                        cell: job.cell,
+                        stage: si,
+                        stage_start,
+                        peak,
+                        wall_s: wall0 + started.elapsed().as_secs_f64(),
+                        history: history.text.clone(),
+                        stages_done: serde_json::to_value(&stage_reports).unwrap_or_default(),
+                    };
+                    let mut buf = vec![0u64; w.state_words()];
+                    let path = opts.out.join(format!("checkpoint-{step:09}.bin"));
+                    if w.save(&mut buf).is_none() {
+                        break Err("checkpoint: state did not fit its own size".into());
+                    }
+                    if let Err(e) = checkpoint::write(&path, &hdr, &buf) {
+                        break Err(format!("{}: {e}", path.display()));
+                    }
+                }
+            }
+        };
+        pb.finish_and_clear();
+        let m = w.measure();
+        if st.kind.is_shear() && m.q_over_p > peak[0] {
+            peak = [m.q_over_p, m.eps_a];
+        }
+        if history.rows.last().is_none_or(|r| r.m.step != m.step) && w.steps() != stage_start {
+            let _ = history.push(Row { stage: si, kind: st.kind.name(), m });
+        }
+        let steps = w.steps() - stage_start;
+        match outcome {
+            Ok(()) => stage_reports.push(report(st.kind, steps, "ok", &m)),
+            Err(e) => {
+                let msg = format!("stage {} ({}) at step {}: {e}", si + 1, st.kind.name(), w.steps());
+                stage_reports.push(report(st.kind, steps, &msg, &m));
+                status = Err(msg);
+                break 'stages;
+            }
+        }
+    }
+
+    let m = w.measure();
+    let summary = Summary {
+        scene: scene.source.clone(),
+        status: match &status {
+            Ok(()) => "ok".into(),
+            Err(e) => e.clone(),
+        },
+        steps: w.steps(),
+        wall_s: wall0 + started.elapsed().as_secs_f64(),
+        dt_over_dt_c: num.dt_over_dt_c,
+        dt,
+        dt_c: w.dt_crit_paper(),
+        peak_q_over_p: peak[0],
+        eps_a_at_peak: peak[1],
+        kernel,
+        capacity: [N, P],
+        inputs,
+        stages: stage_reports,
+        events: shim.to_json(),
+        final_state: measures_json(&m),
+    };
+    let spath = opts.out.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
+    std::fs::write(&spath, text).map_err(|e| io_err(&spath, e))?;
+    // chart: every shear stage's rows
+    let mut series = Vec::new();
+    for (si, st) in scene.stages.iter().enumerate() {
+        if !st.kind.is_shear() {
+            continue;
+        }
+        let pts: Vec<(f64, f64, f64)> =
+            history.rows.iter().filter(|r| r.stage == si).map(|r| (r.m.eps_a, r.m.q_over_p, r.m.eps_v)).collect();
+        if !pts.is_empty() {
+            series.push(Series { label: format!("stage {} {}", si + 1, st.kind.name()), points: pts });
+        }
+    }
+    if series.is_empty() {
+        // no shear stage: chart the whole history against step-wise eps_a anyway
+        series.push(Series {
+            label: "all stages".into(),
+            points: history.rows.iter().map(|r| (r.m.eps_a, r.m.q_over_p, r.m.eps_v)).collect(),
+        });
+    }
+    let cpath = opts.out.join("stress_strain.svg");
+    if let Err(e) = stress_strain_chart(&cpath, &format!("dimdem: {}", scene.source), &series) {
+        eprintln!("warning: {}: chart not written: {e}", cpath.display());
+    }
+    match status {
+        Ok(()) => Ok(summary),
+        Err(e) => Err(Failure::Run(RunFailed(e), Box::new(summary))),
+    }
+}
