@@ -5,7 +5,7 @@
 //! real position is x = h ⊙ s. Velocities are relative to the affine flow (the "fluctuating"
 //! velocity u that mass damping acts on, PHYSICS §2).
 //!
-//! Footprint: 18 numbers of the precision plus 2 bytes per particle (see
+//! Footprint: 20 numbers of the precision plus 2 bytes per particle (see
 //! [`crate::World::BYTES_PER_PARTICLE_BASE`] for the whole world).
 
 use crate::Real;

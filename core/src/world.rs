@@ -198,7 +198,7 @@ impl<R: Real, const N: usize> PositionView<R> for Predicted<'_, R, N> {
 /// roots from backend `B`.
 ///
 /// Memory is fixed by the capacities: `size_of::<World<R, N, P>>()` is about
-/// `N·(18·size_of::<R>() + 18) + P·(4 + 3·size_of::<R>())` bytes (the `BYTES` constant is
+/// `N·(20·size_of::<R>() + 18) + P·(4 + 3·size_of::<R>())` bytes (the `BYTES` constant is
 /// exact). `P` must hold the neighbour pairs of the densest state the scene reaches (about
 /// 4–6 per particle for a dense packing with the default skin).
 #[derive(Debug, Clone)]
@@ -237,7 +237,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// The exact static footprint of this world type in bytes.
     pub const BYTES: usize = core::mem::size_of::<Self>();
     /// Bytes per particle of the particle arrays and the grid, without the pair list.
-    pub const BYTES_PER_PARTICLE_BASE: usize = 18 * R::BYTES + 2 + 4 * 4;
+    pub const BYTES_PER_PARTICLE_BASE: usize = 20 * R::BYTES + 2 + 4 * 4;
     /// Bytes per neighbour pair (index and tangential history).
     pub const BYTES_PER_PAIR: usize = 4 + 3 * R::BYTES;
 
@@ -1386,5 +1386,16 @@ mod tests {
         assert!(other.load(&buf[..used]).is_err());
         let mut small = [0u64; 10];
         assert_eq!(a.save(&mut small), None);
+    }
+
+    #[test]
+    fn footprint_formula() {
+        type W = World<f64, 1000, 8000>;
+        let formula = 1000 * W::BYTES_PER_PARTICLE_BASE + 8000 * W::BYTES_PER_PAIR;
+        // everything else is a few hundred bytes of scalars
+        assert!(W::BYTES >= formula && W::BYTES < formula + 1024, "{} vs {formula}", W::BYTES);
+        type F = World<f32, 1000, 8000>;
+        let formula = 1000 * F::BYTES_PER_PARTICLE_BASE + 8000 * F::BYTES_PER_PAIR;
+        assert!(F::BYTES >= formula && F::BYTES < formula + 1024);
     }
 }

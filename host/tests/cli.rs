@@ -1,0 +1,257 @@
+//! The `dimdem` command line as a user runs it: each subcommand, each class of bad input,
+//! failures that keep their outputs, and checkpoint/resume bit identity.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn dimdem(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dimdem")).args(args).current_dir(dir).output().expect("dimdem runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dimdem-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A small scene: 64 spheres, isotropic to 1e-4, a short triaxial stage.
+const SMALL: &str = r#"units = "dimensionless"
+[material]
+poisson = 0.3
+friction = 0.5
+[particles]
+count = 64
+radius_min = 0.5
+radius_max = 0.75
+seed = 5
+[numerics]
+damping_ratio = 0.2
+dt_over_dt_c = 0.4
+output_every = 50
+[[stage]]
+kind = "isotropic"
+stress = 1e-4
+strain_rate = 2e-3
+ufr_below = 0.05
+max_steps = 60000
+[[stage]]
+kind = "triaxial"
+strain_rate = 1e-4
+until_axial_strain = 0.02
+"#;
+
+#[test]
+fn run_writes_the_three_outputs() {
+    let d = tmp("run");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let o = dimdem(&["run", "s.toml", "--out", "res", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let hist = std::fs::read_to_string(d.join("res/history.csv")).unwrap();
+    let header = hist.lines().next().unwrap();
+    for col in ["step", "t", "eps_a", "eps_v", "s11", "s22", "s33", "p", "q", "q_over_p", "ufr", "z", "ke"] {
+        assert!(header.split(',').any(|c| c == col), "column {col} missing from {header}");
+    }
+    assert!(hist.lines().count() > 10);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("res/summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "ok");
+    for k in ["steps", "wall_s", "dt_over_dt_c", "peak_q_over_p", "eps_a_at_peak", "final", "inputs"] {
+        assert!(!s[k].is_null(), "summary key {k}");
+    }
+    assert!(s["inputs"]["physical"].is_null(), "a dimensionless scene has no physical inputs");
+    assert!(s["final"]["eps_a"].as_f64().unwrap() >= 0.02);
+    let svg = std::fs::read_to_string(d.join("res/stress_strain.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("q/p"));
+}
+
+#[test]
+fn units_prints_text_and_json() {
+    let d = tmp("units");
+    let args = [
+        "units",
+        "--density",
+        "2500",
+        "--youngs",
+        "70e9",
+        "--r-min",
+        "0.5e-3",
+        "--strain-rate",
+        "50",
+        "--stress",
+        "7e6",
+        "--xi",
+        "0.1",
+        "--strain",
+        "0.1",
+    ];
+    let o = dimdem(&args, &d);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("T0") && text.contains("inertial number"));
+    let mut a = args.to_vec();
+    a.push("--json");
+    let o = dimdem(&a, &d);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for k in [
+        "t0_s",
+        "dt_c_s",
+        "dt_c_dimensionless",
+        "strain_rate_dimensionless",
+        "alpha_dimensionless",
+        "xi",
+        "stress_dimensionless",
+        "inertial_number",
+        "steps_to_strain",
+    ] {
+        assert!(v[k].is_number(), "{k}");
+    }
+    // T0 = 1e-3·√(2500/7e10)
+    let t0 = 1e-3 * (2500.0f64 / 70e9).sqrt();
+    assert!((v["t0_s"].as_f64().unwrap() - t0).abs() < 1e-15 * t0 * 10.0);
+}
+
+#[test]
+fn scale_reports_and_runs() {
+    let d = tmp("scale");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let o = dimdem(&["scale", "--density", "4", "s.toml"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("speed-up: 2.000000"));
+    let o = dimdem(&["scale", "--size", "2", "s.toml", "--run", "--out", "sc"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("measured: steps"), "{out}");
+    assert!(d.join("sc/scaling.svg").exists());
+    let o = dimdem(&["scale", "s.toml"], &d);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn pack_then_run_from_the_packing() {
+    let d = tmp("pack");
+    let o = dimdem(&["pack", "--count", "64", "--seed", "3", "--out", "p.csv"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(d.join("p.csv")).unwrap();
+    assert!(csv.starts_with("# cell "));
+    assert_eq!(csv.lines().count(), 66);
+    let scene = SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"p.csv\"\n");
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let o = dimdem(&["run", "s.toml", "--out", "r", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // the same spheres as a Yade text export, the cell from the scene
+    let cell: Vec<&str> = csv.lines().next().unwrap().split_whitespace().skip(2).collect();
+    let yade: String = csv.lines().skip(2).map(|l| l.split(',').take(4).collect::<Vec<_>>().join(" ") + "\n").collect();
+    std::fs::write(d.join("p.txt"), format!("# x y z r\n{yade}")).unwrap();
+    let scene = SMALL.replace(
+        "count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n",
+        &format!("packing = \"p.txt\"\ncell = [{}, {}, {}]\n", cell[0], cell[1], cell[2]),
+    );
+    std::fs::write(d.join("y.toml"), scene).unwrap();
+    let o = dimdem(&["run", "y.toml", "--out", "ry", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(d.join("r/history.csv")).unwrap(),
+        std::fs::read_to_string(d.join("ry/history.csv")).unwrap(),
+        "the CSV and the Yade file hold the same spheres"
+    );
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_code_2() {
+    let d = tmp("bad");
+    std::fs::write(d.join("p.csv"), "# cell 4 4 4\nx,y,z,r\n1,1,1,0.5\n1.2,1,1,0.5\n").unwrap();
+    std::fs::write(d.join("noc.txt"), "1 1 1 0.5\n").unwrap();
+    let cases: Vec<(String, &str)> = vec![
+        (SMALL.replace("radius_min = 0.5", "radius_min = -0.5"), "s.toml:7: [particles] `radius_min`"),
+        (SMALL.replace("poisson = 0.3", "poisson = 0.7"), "s.toml:3: [material] `poisson`"),
+        (SMALL.replace("[material]", "[material]\ndensity = 0.0"), "`density` has no meaning"),
+        (SMALL.replace("dt_over_dt_c = 0.4", "dt_over_dt_c = 1.5"), "stability bound"),
+        (SMALL.replace("count = 64", "count = 200000"), "exceed the largest capacity"),
+        (SMALL.replace("seed = 5", "seed = 5\nbogus = 1"), "unknown field `bogus`"),
+        (SMALL.replace("kind = \"triaxial\"", "kind = \"shear\""), "`kind` = \"shear\""),
+        (
+            SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"p.csv\"\n"),
+            "overlap by",
+        ),
+        (
+            SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"noc.txt\"\n"),
+            "give `cell = [lx, ly, lz]`",
+        ),
+        (
+            SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"missing.csv\"\n"),
+            "missing.csv: cannot read",
+        ),
+        ("units = \n".to_string(), "s.toml:1:"),
+    ];
+    for (scene, want) in cases {
+        std::fs::write(d.join("s.toml"), &scene).unwrap();
+        let o = dimdem(&["run", "s.toml", "--out", "o", "--quiet"], &d);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{want}: {e}");
+        assert!(e.contains(want), "{e:?} should contain {want:?}");
+        assert_eq!(e.trim_end().lines().count(), 1, "one line: {e:?}");
+        assert!(!e.contains("panicked") && !e.contains("backtrace"));
+    }
+    for args in [
+        vec!["units", "--density", "-1", "--youngs", "1", "--r-min", "1"],
+        vec!["units", "--density", "abc", "--youngs", "1", "--r-min", "1"],
+        vec!["pack", "--count", "10", "--radius-min", "0.5", "--radius-max", "3"],
+        vec!["run", "nope.toml"],
+        vec!["frobnicate"],
+    ] {
+        let o = dimdem(&args, &d);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert_eq!(stderr(&o).trim_end().lines().count(), 1, "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_failed_run_keeps_its_outputs_and_exits_1() {
+    let d = tmp("fail");
+    std::fs::write(d.join("s.toml"), SMALL.replace("max_steps = 60000", "max_steps = 300")).unwrap();
+    let o = dimdem(&["run", "s.toml", "--out", "o", "--quiet"], &d);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("did not reach"));
+    let hist = std::fs::read_to_string(d.join("o/history.csv")).unwrap();
+    assert_eq!(
+        hist.lines().count(),
+        1 + 1 + 300 / 50,
+        "header, start row, every 50 steps (the end row is the last of them)"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/summary.json")).unwrap()).unwrap();
+    assert!(s["status"].as_str().unwrap().contains("max_steps = 300"));
+    assert_eq!(s["steps"], 300);
+}
+
+#[test]
+fn resume_from_a_checkpoint_is_bit_identical() {
+    let d = tmp("resume");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let o = dimdem(&["run", "s.toml", "--out", "full", "--quiet", "--checkpoint-every", "700"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut cks: Vec<PathBuf> = std::fs::read_dir(d.join("full"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("checkpoint-"))
+        .collect();
+    cks.sort();
+    assert!(cks.len() >= 2, "{cks:?}");
+    let full = std::fs::read_to_string(d.join("full/history.csv")).unwrap();
+    // one checkpoint in the isotropic stage, the last one wherever it fell
+    for ck in [&cks[0], cks.last().unwrap()] {
+        let out = format!("res-{}", ck.file_name().unwrap().to_string_lossy());
+        let o = dimdem(&["run", "--resume", ck.to_str().unwrap(), "--out", &out, "--quiet"], &d);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let resumed = std::fs::read_to_string(d.join(&out).join("history.csv")).unwrap();
+        assert_eq!(resumed, full, "resumed from {}", ck.display());
+    }
+    let o = dimdem(&["run", "--resume", "s.toml"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a dimdem checkpoint"));
+}
