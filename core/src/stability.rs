@@ -22,6 +22,13 @@
 //!   The bound is exact for an isolated frictionless pair (k_n·(1/m_i + 1/m_j)).
 //!
 //! The kernel evaluates ω̃_b at every force evaluation and checks the next step against it.
+//! Because the stiffness can grow during that step, each listed pair enters the bound with
+//! its stiffness at the deepest overlap it can reach in the step: δ + a, where a is twice the
+//! largest particle displacement of the step just taken plus the cell's compression across
+//! a cut-off (k ∝ √δ, bounded by k·(1 + a/2δ)); pairs not yet touching but within a of
+//! contact enter with k(a − gap). A collision about to happen is therefore seen before it
+//! happens, and an empty packing does not allow an arbitrarily large step into a contact.
+//! For a packing at rest (a = 0) the bound is the static one above.
 
 use crate::{Bound, StepError};
 

@@ -538,10 +538,29 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             self.p.disp[i] = R::ZERO;
         }
         self.h_ref = self.cell.h;
-        self.force_pass(R::ZERO);
+        let approach = self.approach_now();
+        self.force_pass(R::ZERO, approach);
         self.kinetic = self.kinetic_now();
         self.ready = true;
         Ok(())
+    }
+
+    /// How much closer two listed particles can come in one step at the present velocities
+    /// (the next step's velocities are not known yet; this step's are the estimate): twice the
+    /// largest L1 displacement plus the cell's largest compression across a pair cut-off.
+    fn approach_now(&self) -> R {
+        let p = &self.p;
+        let dt = R::from_f64(self.params.dt);
+        let mut m = R::ZERO;
+        for i in 0..p.n {
+            m = m.max((p.ux[i].abs() + p.uy[i].abs() + p.uz[i].abs()) * dt);
+        }
+        R::from_f64(2.0 * m.to_f64() + self.strain_approach(self.rates, self.params.dt))
+    }
+
+    fn strain_approach(&self, rates: [f64; 3], dt: f64) -> f64 {
+        let r = rates.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
+        r * dt * self.cutoff_max()
     }
 
     /// Kinetic energy at the integer step: the half-step velocity u(n−½) synchronised with
@@ -647,6 +666,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let n = self.p.n;
         let limit = R::from_f64(self.r_min);
         let mut max_disp = R::ZERO;
+        let mut max_du = R::ZERO;
         for i in 0..n {
             let a = advance(&self.p, &kin, i);
             let fin = |v: [R; 3]| v[0].is_finite() && v[1].is_finite() && v[2].is_finite();
@@ -663,6 +683,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 return Err(StepError::TooFast { particle: i, displacement: a.spin_du.to_f64(), limit: self.r_min });
             }
             max_disp = max_disp.max(self.p.disp[i] + a.du);
+            max_du = max_du.max(a.du);
         }
         let mut shrink = 0.0f64;
         for (hn, hr) in h_new.iter().zip(self.h_ref.iter()) {
@@ -716,7 +737,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             self.h_ref = h_new;
             obs.event(Event::NeighbourRebuild { step: self.step, pairs: self.nb.len });
         }
-        self.force_pass(R::from_f64(dt));
+        let approach = R::from_f64(2.0 * max_du.to_f64() + self.strain_approach(rates, dt));
+        self.force_pass(R::from_f64(dt), approach);
         self.kinetic = self.kinetic_now();
         // boundary work, trapezoidal: V·Σ_k σ_kk·Δε_k with Δε_k = rate_k·Δt̃
         let v_mid = 0.5 * (v_old + self.cell.volume());
@@ -753,8 +775,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     }
 
     /// Evaluates every contact at the current positions; `dt_hist` is the step over which
-    /// the tangential displacement is integrated (0 for the initial evaluation).
-    fn force_pass(&mut self, dt_hist: R) {
+    /// the tangential displacement is integrated (0 for the initial evaluation); `approach`
+    /// bounds how much closer any listed pair can come during the next step (L0).
+    fn force_pass(&mut self, dt_hist: R, approach: R) {
         let n = self.p.n;
         let frictional = self.frictional;
         let h = Self::real_h(self.cell.h);
@@ -783,6 +806,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let mut friction = R::ZERO;
         let two_fifths = R::from_f64(0.4);
         let four = R::from_f64(4.0);
+        let eight = R::from_f64(8.0);
         let mut mindlin = R::ZERO;
         for i in 0..n {
             let (a, b) = self.nb.row(i);
@@ -807,6 +831,26 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                         self.nb.hx[q] = R::ZERO;
                         self.nb.hy[q] = R::ZERO;
                         self.nb.hz[q] = R::ZERO;
+                    }
+                    // a pair that may touch during the next step: its stiffness at the
+                    // deepest overlap it can reach enters the bound
+                    let reach = ri + rj + approach;
+                    if approach > R::ZERO && d2 < reach * reach {
+                        let dp = reach - d2.sqrt_exact();
+                        if dp > R::ZERO {
+                            let sr = B::sqrt(ri * rj / (ri + rj) * dp);
+                            let (kn, kt) =
+                                (R::TWO * law.e_star * sr, if frictional { eight * law.g_star * sr } else { R::ZERO });
+                            let rot = if frictional {
+                                let (ai, aj) = (ri - dp * R::HALF, rj - dp * R::HALF);
+                                (ai * ai * iii, aj * aj * p.inv_i[j])
+                            } else {
+                                (R::ZERO, R::ZERO)
+                            };
+                            let w = stability::contact_weight(kn, kt, imi, p.inv_m[j], rot.0, rot.1);
+                            wbi += w;
+                            p.wb[j] += w;
+                        }
                     }
                     continue;
                 };
@@ -867,7 +911,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     let n2 = na[k] * na[k];
                     md[k] += d2 * n2 * (c.k_n * n2 + k_t * (R::ONE - n2));
                 }
-                let w = stability::contact_weight(c.k_n, k_t, imi, p.inv_m[j], rot.0, rot.1);
+                // stiffness at the deepest overlap of the next step, δ + approach:
+                // √(1 + x) ≤ 1 + x/2 keeps it an upper bound without a square root
+                let grow = R::ONE + approach * R::HALF / c.delta;
+                let w = stability::contact_weight(c.k_n * grow, k_t * grow, imi, p.inv_m[j], rot.0, rot.1);
                 wbi += w;
                 p.wb[j] += w;
                 nci = nci.saturating_add(1);

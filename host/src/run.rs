@@ -525,6 +525,12 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             points: history.rows.iter().map(|r| (r.m.eps_a, r.m.q_over_p, r.m.eps_v)).collect(),
         });
     }
+    // the final state as a packing (dimensionless: lengths in L0, velocities in L0/T0), so a
+    // run can start from where this one ended
+    let final_packing =
+        Packing { cell: Some(w.cell().h), particles: (0..w.len()).filter_map(|i| w.particle(i)).collect() };
+    let ppath = opts.out.join("final_packing.csv");
+    std::fs::write(&ppath, crate::packing::write_csv(&final_packing)).map_err(|e| io_err(&ppath, e))?;
     let cpath = opts.out.join("stress_strain.svg");
     if let Err(e) = stress_strain_chart(&cpath, &format!("dimdem: {}", scene.source), &series) {
         eprintln!("warning: {}: chart not written: {e}", cpath.display());

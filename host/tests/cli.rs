@@ -255,3 +255,27 @@ fn resume_from_a_checkpoint_is_bit_identical() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("not a dimdem checkpoint"));
 }
+
+#[test]
+fn a_dense_stressed_packing_is_accepted_as_the_starting_state() {
+    let d = tmp("dense");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let o = dimdem(&["run", "s.toml", "--out", "a", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let relax = SMALL
+        .replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"a/final_packing.csv\"\n");
+    let relax =
+        relax[..relax.find("[[stage]]").unwrap()].to_string() + "[[stage]]\nkind = \"relax\"\nmax_steps = 500\n";
+    std::fs::write(d.join("r.toml"), relax).unwrap();
+    let o = dimdem(&["run", "r.toml", "--out", "b", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("b/summary.json")).unwrap()).unwrap();
+    let a: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("a/summary.json")).unwrap()).unwrap();
+    // the packing starts stressed: held in a fixed cell, it keeps its mean stress (the
+    // history of tangential forces is not in the file, so the stress relaxes somewhat)
+    let (p0, p1) = (a["final"]["p"].as_f64().unwrap(), s["final"]["p"].as_f64().unwrap());
+    assert!(p1 > 0.5 * p0 && p1 < 1.5 * p0, "p before {p0}, after relaxing {p1}");
+    assert!(s["final"]["z"].as_f64().unwrap() > 3.0);
+}
