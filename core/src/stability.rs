@@ -23,12 +23,12 @@
 //!
 //! The kernel evaluates ω̃_b at every force evaluation and checks the next step against it.
 //! Because the stiffness can grow during that step, each listed pair enters the bound with
-//! its stiffness at the deepest overlap it can reach in the step: δ + a, where a is twice the
-//! largest particle displacement of the step just taken plus the cell's compression across
-//! a cut-off (k ∝ √δ, bounded by k·(1 + a/2δ)); pairs not yet touching but within a of
-//! contact enter with k(a − gap). A collision about to happen is therefore seen before it
-//! happens, and an empty packing does not allow an arbitrarily large step into a contact.
-//! For a packing at rest (a = 0) the bound is the static one above.
+//! its stiffness at the overlap it reaches after closing for the step at twice its present
+//! closing speed along the line of centres (translation and affine flow; the factor 2 covers
+//! the change of velocity within the step): δ + a with a = 2·max(0, −v_n)·Δt̃, k ∝ √δ bounded
+//! by k·(1 + a/2δ); pairs not yet touching but within a of contact enter with k(a − gap). A
+//! collision about to happen is therefore seen before it happens, and an empty packing does
+//! not allow an arbitrarily large step into a contact. At rest the bound is the static one.
 
 use crate::{Bound, StepError};
 

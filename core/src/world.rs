@@ -539,7 +539,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         self.h_ref = self.cell.h;
         let approach = self.approach_now();
-        self.force_pass(R::ZERO, approach);
+        self.force_pass(R::ZERO, R::from_f64(self.params.dt), approach);
         self.kinetic = self.kinetic_now();
         self.ready = true;
         Ok(())
@@ -738,7 +738,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             obs.event(Event::NeighbourRebuild { step: self.step, pairs: self.nb.len });
         }
         let approach = R::from_f64(2.0 * max_du.to_f64() + self.strain_approach(rates, dt));
-        self.force_pass(R::from_f64(dt), approach);
+        self.force_pass(R::from_f64(dt), R::from_f64(dt), approach);
         self.kinetic = self.kinetic_now();
         // boundary work, trapezoidal: V·Σ_k σ_kk·Δε_k with Δε_k = rate_k·Δt̃
         let v_mid = 0.5 * (v_old + self.cell.volume());
@@ -776,8 +776,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
 
     /// Evaluates every contact at the current positions; `dt_hist` is the step over which
     /// the tangential displacement is integrated (0 for the initial evaluation); `approach`
-    /// bounds how much closer any listed pair can come during the next step (L0).
-    fn force_pass(&mut self, dt_hist: R, approach: R) {
+    /// is a cheap upper estimate of how much closer any listed pair can come during the next
+    /// step of `dt_next` (L0), used to skip pairs that cannot touch.
+    fn force_pass(&mut self, dt_hist: R, dt_next: R, approach: R) {
         let n = self.p.n;
         let frictional = self.frictional;
         let h = Self::real_h(self.cell.h);
@@ -836,8 +837,12 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     // deepest overlap it can reach enters the bound
                     let reach = ri + rj + approach;
                     if approach > R::ZERO && d2 < reach * reach {
-                        let dp = reach - d2.sqrt_exact();
-                        if dp > R::ZERO {
+                        // closing speed along the line of centres, twice over the step
+                        let dist = d2.sqrt_exact();
+                        let v = Vec3::new(p.ux[j], p.uy[j], p.uz[j]) - ui + d.hadamard(Vec3::from_array(grad));
+                        let closing = -(v.dot(d)) / dist;
+                        let dp = ri + rj + R::TWO * closing.max(R::ZERO) * dt_next - dist;
+                        if dp > R::ZERO && dist > R::ZERO {
                             let sr = B::sqrt(ri * rj / (ri + rj) * dp);
                             let (kn, kt) =
                                 (R::TWO * law.e_star * sr, if frictional { eight * law.g_star * sr } else { R::ZERO });
@@ -858,13 +863,16 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 let mut fc2 = c.f_n * c.f_n;
                 let mut k_t = R::ZERO;
                 let mut rot = (R::ZERO, R::ZERO);
+                let uj = Vec3::new(p.ux[j], p.uy[j], p.uz[j]);
+                let v_aff = uj - ui + d.hadamard(Vec3::from_array(grad));
+                let mut closing = -v_aff.dot(c.n);
                 if frictional {
                     let half_delta = c.delta * R::HALF;
                     let (ai, aj) = (ri - half_delta, rj - half_delta);
-                    let uj = Vec3::new(p.ux[j], p.uy[j], p.uz[j]);
                     let wj = Vec3::new(p.wx[j], p.wy[j], p.wz[j]);
-                    let v = uj - ui + d.hadamard(Vec3::from_array(grad)) - (wi * ai + wj * aj).cross(c.n);
+                    let v = v_aff - (wi * ai + wj * aj).cross(c.n);
                     let vn = v.dot(c.n);
+                    closing = -vn;
                     let du = (v - c.n * vn) * dt_hist;
                     let old = Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]);
                     let t = tangential::<R, B>(&law, &c, old, du);
@@ -911,9 +919,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     let n2 = na[k] * na[k];
                     md[k] += d2 * n2 * (c.k_n * n2 + k_t * (R::ONE - n2));
                 }
-                // stiffness at the deepest overlap of the next step, δ + approach:
+                // stiffness at the deepest overlap of the next step, δ + 2·closing·Δt̃:
                 // √(1 + x) ≤ 1 + x/2 keeps it an upper bound without a square root
-                let grow = R::ONE + approach * R::HALF / c.delta;
+                let grow = R::ONE + closing.max(R::ZERO) * dt_next / c.delta;
                 let w = stability::contact_weight(c.k_n * grow, k_t * grow, imi, p.inv_m[j], rot.0, rot.1);
                 wbi += w;
                 p.wb[j] += w;
