@@ -10,6 +10,9 @@ use crate::ConfigError;
 /// as a configuration error (no DEM scene needs it; it keeps every contact update bounded).
 pub const MAX_STRAIN_PER_STEP: f64 = 0.01;
 
+/// The largest cell side accepted (L0): 1e15 diameters keeps the volume finite in `f64`.
+pub const MAX_CELL_SIDE: f64 = 1e15;
+
 /// Cell state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cell {
@@ -28,6 +31,9 @@ impl Cell {
             }
             if v <= 0.0 {
                 return Err(ConfigError::NonPositive("cell"));
+            }
+            if v > MAX_CELL_SIDE {
+                return Err(ConfigError::OutOfRange { name: "cell", value: v, min: 0.0, max: MAX_CELL_SIDE });
             }
         }
         Ok(Self { h, h0: h })

@@ -71,6 +71,8 @@ pub struct Measures {
     pub dt_crit_rigorous: f64,
     /// neighbour pairs listed
     pub pairs: usize,
+    /// largest overlap δ/min(R_i, R_j) of any contact: Hertz theory assumes δ ≪ R
+    pub max_overlap: f64,
 }
 
 /// p, q and q/p of a stress tensor (compression positive, z axial).

@@ -119,9 +119,10 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         let mut g = [1usize; 3];
         for k in 0..3 {
             let c = h[k] / cutoff;
-            g[k] = if c >= 1.0 { (c as usize).max(1) } else { 1 };
+            // each axis at most `cap` cells, so that the product cannot overflow
+            g[k] = if c >= 1.0 { (c as usize).clamp(1, cap) } else { 1 };
         }
-        while g[0] * g[1] * g[2] > cap {
+        while g[0].saturating_mul(g[1]).saturating_mul(g[2]) > cap {
             let k = if g[0] >= g[1] && g[0] >= g[2] {
                 0
             } else if g[1] >= g[2] {

@@ -25,6 +25,11 @@ use crate::{
     StabilityPolicy, StepError, Vec3, MAX_SIZE_RATIO, MAX_STRAIN_PER_STEP,
 };
 
+/// The largest speed a particle may be given (L0/T0, per component, and spin × radius):
+/// 10⁶ times the elastic wave speed √(E/ρ) = 1. Beyond it energies overflow; no granular
+/// scene comes within orders of magnitude of it.
+pub const MAX_SPEED: f64 = 1e6;
+
 /// First word of every checkpoint ("dimdem" + format version 1).
 pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0001;
 
@@ -111,6 +116,7 @@ struct Stats {
     sliding: usize,
     sum_fc: f64,
     elastic: f64,
+    max_overlap: f64,
 }
 
 /// Integration constants shared by the dry run and the commit.
@@ -302,6 +308,22 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         if q.radius <= 0.0 {
             return Err(AddError::Invalid(ConfigError::NonPositive("radius")));
+        }
+        if q.velocity.iter().any(|v| v.abs() > MAX_SPEED) {
+            return Err(AddError::Invalid(ConfigError::OutOfRange {
+                name: "velocity",
+                value: q.velocity.iter().fold(0.0f64, |a, v| a.max(v.abs())),
+                min: -MAX_SPEED,
+                max: MAX_SPEED,
+            }));
+        }
+        if q.spin.iter().any(|w| (w * q.radius).abs() > MAX_SPEED) {
+            return Err(AddError::Invalid(ConfigError::OutOfRange {
+                name: "spin",
+                value: q.spin.iter().fold(0.0f64, |a, w| a.max(w.abs())),
+                min: -MAX_SPEED / q.radius,
+                max: MAX_SPEED / q.radius,
+            }));
         }
         let m = crate::sphere_mass(q.radius);
         let inertia = crate::sphere_inertia(q.radius);
@@ -805,6 +827,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let mut sum_fc = R::ZERO;
         let mut elastic = R::ZERO;
         let mut friction = R::ZERO;
+        let mut max_overlap = R::ZERO;
         let two_fifths = R::from_f64(0.4);
         let four = R::from_f64(4.0);
         let eight = R::from_f64(8.0);
@@ -859,6 +882,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     }
                     continue;
                 };
+                let rmin_ij = ri.min(rj);
+                if c.delta > max_overlap * rmin_ij {
+                    max_overlap = c.delta / rmin_ij;
+                }
                 let mut f = c.n * (-c.f_n);
                 let mut fc2 = c.f_n * c.f_n;
                 let mut k_t = R::ZERO;
@@ -955,6 +982,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         s.sliding = sliding;
         s.sum_fc = sum_fc.to_f64();
         s.elastic = elastic.to_f64();
+        s.max_overlap = max_overlap.to_f64();
         self.friction_loss += friction.to_f64();
         self.mindlin_loss += mindlin.to_f64();
         self.stats = s;
@@ -1014,6 +1042,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             dt_crit_paper: self.dt_crit_paper(),
             dt_crit_rigorous: self.dt_crit_rigorous(),
             pairs: self.nb.len,
+            max_overlap: self.stats.max_overlap,
         }
     }
 
@@ -1157,6 +1186,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             &mut self.stats.omega_b,
             &mut self.stats.sum_fc,
             &mut self.stats.elastic,
+            &mut self.stats.max_overlap,
             &mut self.kinetic,
             &mut self.boundary_work,
             &mut self.damping_loss,

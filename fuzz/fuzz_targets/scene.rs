@@ -1,0 +1,11 @@
+//! The scene parser: any text gives a scene or a one-line error, never a panic.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|text: &str| {
+    match dimdem::scene::Scene::parse(text, "fuzz.toml", std::path::PathBuf::new()) {
+        Ok(s) => assert!(!s.stages.is_empty()),
+        Err(e) => assert!(!e.0.contains('\n'), "multi-line error: {e:?}"),
+    }
+});

@@ -1,0 +1,124 @@
+//! The kernel stepping from an arbitrary state and parameters. It must never panic, every
+//! failure must be a typed error that leaves the state unchanged, no non-finite value may
+//! escape a step, and — the check of the stability bound — with no applied strain and no
+//! damping, the energy of an accepted run may not grow beyond a bound of its initial value.
+#![no_main]
+
+use arbitrary::Arbitrary;
+use dimdem_core::{AxisControl, CellControl, Damping, Material, Params, Particle, StabilityPolicy, World};
+use libfuzzer_sys::fuzz_target;
+
+/// A number: either mapped into a meaningful range (most cases) or raw (to test rejection).
+#[derive(Arbitrary, Debug, Clone, Copy)]
+enum Num {
+    Unit(u16),
+    Raw(f64),
+}
+
+impl Num {
+    fn range(self, lo: f64, hi: f64) -> f64 {
+        match self {
+            Num::Unit(u) => lo + (hi - lo) * f64::from(u) / f64::from(u16::MAX),
+            Num::Raw(x) => x,
+        }
+    }
+}
+
+#[derive(Arbitrary, Debug)]
+struct Sphere {
+    pos: [Num; 3],
+    radius: Num,
+    vel: [Num; 3],
+    spin: [Num; 3],
+}
+
+#[derive(Arbitrary, Debug)]
+enum Axis {
+    Rate(Num),
+    Stress(Num, Num),
+}
+
+#[derive(Arbitrary, Debug)]
+struct Case {
+    cell: [Num; 3],
+    spheres: Vec<Sphere>,
+    poisson: Num,
+    friction: Num,
+    xi: Num,
+    dt: Num,
+    rigorous: bool,
+    skin: Num,
+    axes: Option<[Axis; 3]>,
+    steps: u8,
+}
+
+const N: usize = 12;
+
+fuzz_target!(|c: Case| {
+    let cell = [c.cell[0].range(3.0, 8.0), c.cell[1].range(3.0, 8.0), c.cell[2].range(3.0, 8.0)];
+    let params = Params {
+        material: Material { poisson: c.poisson.range(0.0, 0.49), friction: c.friction.range(0.0, 1.0) },
+        damping: Damping::Ratio(if c.axes.is_none() { 0.0 } else { c.xi.range(0.0, 1.0) }),
+        dt: c.dt.range(0.01, 2.0),
+        policy: if c.rigorous { StabilityPolicy::Rigorous } else { StabilityPolicy::Paper },
+        skin: c.skin.range(0.02, 0.3),
+        ..Params::default()
+    };
+    let Ok(mut w) = World::<f64, N, 96>::new(params, cell) else { return };
+    for s in c.spheres.iter().take(N + 2) {
+        let q = Particle {
+            position: [s.pos[0].range(0.0, cell[0]), s.pos[1].range(0.0, cell[1]), s.pos[2].range(0.0, cell[2])],
+            radius: s.radius.range(0.4, 0.8),
+            velocity: [s.vel[0].range(-0.05, 0.05), s.vel[1].range(-0.05, 0.05), s.vel[2].range(-0.05, 0.05)],
+            spin: [s.spin[0].range(-0.05, 0.05), s.spin[1].range(-0.05, 0.05), s.spin[2].range(-0.05, 0.05)],
+        };
+        let _ = w.add_particle(q);
+    }
+    let free = c.axes.is_none();
+    if let Some(axes) = &c.axes {
+        let a = axes.each_ref().map(|a| match a {
+            Axis::Rate(r) => AxisControl::Rate(r.range(-1e-3, 1e-3)),
+            Axis::Stress(t, m) => AxisControl::Stress { target: t.range(0.0, 1e-3), max_rate: m.range(1e-5, 1e-2) },
+        });
+        let _ = w.set_control(CellControl { axes: a });
+    }
+    if w.prepare().is_err() {
+        return;
+    }
+    let m0 = w.measure();
+    let e0 = m0.kinetic + m0.elastic;
+    let hertz_regime = m0.max_overlap <= 0.1;
+    for _ in 0..c.steps.min(200) {
+        let before = w.checksum();
+        match w.step() {
+            Err(e) => {
+                assert_eq!(w.checksum(), before, "refused step changed the state: {e}");
+                let _ = format!("{e}");
+                break;
+            }
+            Ok(()) => {
+                for i in 0..w.len() {
+                    let p = w.particle(i).unwrap();
+                    assert!(
+                        p.position.iter().chain(&p.velocity).chain(&p.spin).all(|x| x.is_finite()),
+                        "non-finite state"
+                    );
+                }
+                let m = w.measure();
+                assert!(m.p.is_finite() && m.ufr.is_finite() && m.kinetic.is_finite() && m.elastic.is_finite());
+                if free {
+                    // No applied strain, no damping: an accepted run may lose energy to
+                    // friction and gain a little from the Mindlin term, and the leapfrog's
+                    // energy error is bounded at a stable step, O((ωΔt)²) of the energy in
+                    // contacts: at most doubling it while overlaps stay in the Hertz regime
+                    // (δ ≤ 0.1 R). From deeper, meaningless overlaps (centres almost
+                    // coincident) the error is O(1) but still bounded: a blow-up grows
+                    // without bound, so 10× catches it.
+                    let e = m.kinetic + m.elastic;
+                    let limit = if hertz_regime { 2.0 * e0 } else { 10.0 * e0 };
+                    assert!(e <= limit + 1e-12, "energy grew from {e0} to {e} in accepted steps");
+                }
+            }
+        }
+    }
+});
