@@ -1,7 +1,10 @@
-//! Shared helpers of the integration tests: a deterministic random generator and a random
-//! loose packing generator (random sequential addition in a periodic cell).
+//! Shared helpers of the integration tests: a deterministic random generator, a random loose
+//! packing generator, a dense symmetric eigen-solver and the stiffness matrix of an assembly.
 
-use dimdem_core::Particle;
+use dimdem_core::{Material, Particle};
+
+pub mod eigen;
+pub mod prop;
 
 /// SplitMix64: a small, fast, well-mixed deterministic generator (Steele et al. 2014).
 #[derive(Debug, Clone)]
@@ -26,39 +29,93 @@ impl SplitMix64 {
     }
 }
 
-/// A loose random packing: `n` spheres with radii uniform in [r_min, r_max], placed without
-/// overlap by random sequential addition in a cubic periodic cell sized for solid fraction
-/// `phi`. Returns the cell side and the particles (at rest). `phi` must be well below the
-/// RSA jamming limit (≈ 0.38): 0.3 or less.
+/// A loose random packing: `n` spheres with radii uniform in [r_min, r_max] in a cubic periodic
+/// cell of solid fraction `phi` (the host's generator, random sequential addition). Returns the
+/// cell side and the particles (at rest).
 pub fn loose_packing(n: usize, r_min: f64, r_max: f64, phi: f64, seed: u64) -> (f64, Vec<Particle>) {
-    let mut rng = SplitMix64(seed);
-    let radii: Vec<f64> = (0..n).map(|_| rng.range(r_min, r_max)).collect();
-    let vol: f64 = radii.iter().map(|&r| dimdem_core::sphere_mass(r)).sum();
-    let side = (vol / phi).cbrt();
-    let mut placed: Vec<Particle> = Vec::with_capacity(n);
-    // place large first (easier), keep the draw order deterministic
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| radii[b].total_cmp(&radii[a]).then(a.cmp(&b)));
-    for &k in &order {
-        let r = radii[k];
-        'attempt: for _ in 0..100_000 {
-            let x = [rng.range(0.0, side), rng.range(0.0, side), rng.range(0.0, side)];
-            for q in &placed {
-                let mut d2 = 0.0;
-                for (xa, qa) in x.iter().zip(q.position.iter()) {
-                    let mut d = xa - qa;
-                    d -= side * (d / side).round();
-                    d2 += d * d;
-                }
-                let s = r + q.radius;
-                if d2 < s * s {
-                    continue 'attempt;
+    let d = dimdem::scene::Distribution::Uniform { min: r_min, max: r_max };
+    let p = dimdem::packing::generate(n, &d, phi, seed).expect("loose packing");
+    (p.cell.expect("generated packings have a cell")[0], p.particles)
+}
+
+/// Highest eigenfrequency ω_max = √λ_max(M^{-1/2} K M^{-1/2}) of spheres at rest, over three
+/// translations and three rotations each, with the tangent stiffness of the simplified
+/// Hertz–Mindlin law (k_n along n, k_t across it, on the relative displacement of the contact
+/// points), computed densely and independently of the kernel. `frictional = false` drops the
+/// tangential springs and the rotations. Positions are real, in a periodic cubic cell of side
+/// `cell`.
+pub fn true_omega_max(parts: &[Particle], cell: [f64; 3], m: &Material, frictional: bool) -> f64 {
+    let n = parts.len();
+    let dof = if frictional { 6 } else { 3 };
+    let size = dof * n;
+    let mut k = vec![0.0; size * size];
+    let (es, gs) = (m.e_star(), m.g_star());
+    for i in 0..n {
+        for j in i + 1..n {
+            let (pi, pj) = (&parts[i], &parts[j]);
+            let mut d = [0.0; 3];
+            for a in 0..3 {
+                let mut x = pj.position[a] - pi.position[a];
+                x -= cell[a] * (x / cell[a]).round();
+                d[a] = x;
+            }
+            let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let delta = pi.radius + pj.radius - dist;
+            if delta <= 0.0 {
+                continue;
+            }
+            let nrm = [d[0] / dist, d[1] / dist, d[2] / dist];
+            let rs = pi.radius * pj.radius / (pi.radius + pj.radius);
+            let kn = 2.0 * es * (rs * delta).sqrt();
+            let kt = if frictional { 8.0 * gs * (rs * delta).sqrt() } else { 0.0 };
+            let (ai, aj) = (pi.radius - delta / 2.0, pj.radius - delta / 2.0);
+            // B: Δ = u_j − u_i − (a_i θ_i + a_j θ_j) × n ; [θ×n]_r = ε_rst θ_s n_t
+            let mut b = vec![[0.0f64; 3]; 2 * dof]; // columns: (dof index within the pair) → 3-vector
+            for r in 0..3 {
+                b[r][r] = -1.0; // u_i
+                b[dof + r][r] = 1.0; // u_j
+            }
+            if frictional {
+                // −a θ × n : column for θ_s has components −a·(e_s × n)
+                for s in 0..3 {
+                    let mut e = [0.0; 3];
+                    e[s] = 1.0;
+                    let c = [e[1] * nrm[2] - e[2] * nrm[1], e[2] * nrm[0] - e[0] * nrm[2], e[0] * nrm[1] - e[1] * nrm[0]];
+                    for r in 0..3 {
+                        b[3 + s][r] = -ai * c[r];
+                        b[dof + 3 + s][r] = -aj * c[r];
+                    }
                 }
             }
-            placed.push(Particle { position: x, radius: r, ..Default::default() });
-            break;
+            // K_c = k_n nnᵀ + k_t (I − nnᵀ)
+            let mut kc = [[0.0; 3]; 3];
+            for r in 0..3 {
+                for s in 0..3 {
+                    let nn = nrm[r] * nrm[s];
+                    kc[r][s] = kn * nn + kt * ((r == s) as u8 as f64 - nn);
+                }
+            }
+            let global = |l: usize| if l < dof { i * dof + l } else { j * dof + (l - dof) };
+            for l1 in 0..2 * dof {
+                let kb: Vec<f64> = (0..3).map(|r| (0..3).map(|s| kc[r][s] * b[l1][s]).sum()).collect();
+                for l2 in 0..2 * dof {
+                    let v: f64 = (0..3).map(|r| b[l2][r] * kb[r]).sum();
+                    k[global(l2) * size + global(l1)] += v;
+                }
+            }
         }
     }
-    assert_eq!(placed.len(), n, "could not place all spheres at phi = {phi}");
-    (side, placed)
+    // M^{-1/2} K M^{-1/2}
+    let inv_sqrt_mass = |g: usize| {
+        let p = &parts[g / dof];
+        let m = if g % dof < 3 { dimdem_core::sphere_mass(p.radius) } else { dimdem_core::sphere_inertia(p.radius) };
+        1.0 / m.sqrt()
+    };
+    for r in 0..size {
+        for c in 0..size {
+            k[r * size + c] *= inv_sqrt_mass(r) * inv_sqrt_mass(c);
+        }
+    }
+    let e = eigen::symmetric_eigenvalues(k, size);
+    e.into_iter().fold(0.0f64, f64::max).sqrt()
 }

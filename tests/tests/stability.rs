@@ -1,0 +1,262 @@
+//! Stability on both sides of the bound (PHYSICS §3).
+
+use dimdem_core::{
+    Bound, CellControl, Damping, Leapfrog, Libm, Material, Params, Particle, StabilityPolicy, StepError, World,
+};
+use dimdem_tests::prop::runner;
+use dimdem_tests::true_omega_max;
+use proptest::prelude::*;
+
+/// Largest |x| over `steps` steps of x'' = −ω²x − 2ξω x' from x = 1, v = 0, centred damping
+/// (the kernel's own integrator).
+fn centred_peak(omega: f64, xi: f64, dt: f64, steps: usize) -> f64 {
+    let lf = Leapfrog::<f64>::new(dt, 2.0 * omega * xi);
+    let (mut x, mut v, mut peak) = (1.0f64, 0.0f64, 0.0f64);
+    for _ in 0..steps {
+        v = lf.kick(v, -omega * omega * x);
+        x += dt * v;
+        peak = peak.max(x.abs());
+    }
+    peak
+}
+
+/// The same with the common lagged damping v' = v + Δt·(a − α·v) (written here, not in the kernel).
+fn lagged_peak(omega: f64, xi: f64, dt: f64, steps: usize) -> f64 {
+    let alpha = 2.0 * omega * xi;
+    let (mut x, mut v, mut peak) = (1.0f64, 0.0f64, 0.0f64);
+    for _ in 0..steps {
+        v += dt * (-omega * omega * x - alpha * v);
+        x += dt * v;
+        peak = peak.max(x.abs());
+    }
+    peak
+}
+
+/// ω in [0.01, 100] (log-uniform) and ξ in [0, 2].
+fn oscillator() -> impl Strategy<Value = (f64, f64)> {
+    (-2.0f64..2.0, 0.0f64..2.0).prop_map(|(lw, xi)| (10f64.powf(lw), xi))
+}
+
+#[test]
+fn centred_damping_stable_below_two_and_unstable_above_for_any_xi() {
+    // At ωΔt = 0.99·2 the undamped leapfrog keeps |x| ≤ 1/√(1 − (ωΔt/2)²) = 7.09 (its
+    // invariant), damping only lowers it; at 1.01·2 the amplification |λ| ≥ 1.0099 (ξ = 2,
+    // the slowest) gives more than 1e8 in 2,000 steps.
+    runner(256)
+        .run(&oscillator(), |(w, xi)| {
+            let below = centred_peak(w, xi, 0.99 * 2.0 / w, 4000);
+            prop_assert!(below <= 7.1, "ω={w} ξ={xi}: {below}");
+            let above = centred_peak(w, xi, 1.01 * 2.0 / w, 2000);
+            prop_assert!(above > 1e6, "ω={w} ξ={xi}: {above}");
+            Ok(())
+        })
+        .unwrap();
+}
+
+#[test]
+fn lagged_damping_fails_below_two_exactly_where_predicted() {
+    // The lagged scheme's amplification reaches −1 at ωΔt = 2(√(1+ξ²) − ξ). 2 % below it
+    // |λ| < 1 (bounded, start value 1, peak ≤ 1/√(1 − (ωΔt/2)²) < 7.1); 2 % above, |λ| − 1
+    // ≥ 0.4 % (smallest at ξ = 2), more than 1e3 in 20,000 steps.
+    runner(256)
+        .run(&(-2.0f64..2.0, 0.05f64..2.0), |(lw, xi)| {
+            let w = 10f64.powf(lw);
+            let crit = 2.0 * ((1.0 + xi * xi).sqrt() - xi);
+            let below = lagged_peak(w, xi, 0.98 * crit / w, 20_000);
+            prop_assert!(below <= 7.1, "ξ={xi}: {below} at 0.98 of {crit}");
+            let above = lagged_peak(w, xi, 1.02 * crit / w, 20_000);
+            prop_assert!(above > 1e3, "ξ={xi}: {above} at 1.02 of {crit}");
+            // and it fails where the centred scheme does not
+            prop_assert!(centred_peak(w, xi, 1.02 * crit / w, 20_000) <= 7.1 || 1.02 * crit >= 2.0);
+            Ok(())
+        })
+        .unwrap();
+}
+
+/// A random assembly: 2–30 spheres, radii 0.4–0.6, in a cubic cell of side 2.6–5 (overlaps
+/// from none to large), centres at least 0.05 apart.
+fn assembly() -> impl Strategy<Value = (f64, Vec<([f64; 3], f64)>, bool)> {
+    (2usize..=30, 2.6f64..5.0, any::<bool>()).prop_flat_map(|(n, side, fr)| {
+        (Just(side), prop::collection::vec(([0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0], 0.4f64..0.6), n), Just(fr))
+            .prop_map(|(side, v, fr)| (side, v.into_iter().map(|(s, r)| ([s[0] * side, s[1] * side, s[2] * side], r)).collect(), fr))
+    })
+}
+
+fn world_at_rest(side: f64, spheres: &[([f64; 3], f64)], friction: f64) -> Option<Box<World<f64, 32, 512>>> {
+    let mut params = Params::default();
+    params.material.friction = friction;
+    let mut w = Box::new(World::<f64, 32, 512>::new(params, [side; 3]).ok()?);
+    for (x, r) in spheres {
+        w.add_particle(Particle { position: *x, radius: *r, ..Default::default() }).ok()?;
+    }
+    w.prepare().ok()?;
+    Some(w)
+}
+
+#[test]
+fn rigorous_bound_is_never_below_the_true_highest_frequency() {
+    // The true ω_max comes from a dense eigen-solve of M^{-1/2} K M^{-1/2} (Jacobi, relative
+    // accuracy ~1e-14); the kernel's bound is an upper bound by construction, so it may not
+    // be below the truth by more than round-off (1e-10 relative).
+    let worst = std::cell::Cell::new(f64::INFINITY);
+    runner(64)
+        .run(&assembly(), |(side, spheres, frictional)| {
+            let Some(w) = world_at_rest(side, &spheres, if frictional { 0.5 } else { 0.0 }) else { return Ok(()) };
+            let parts: Vec<Particle> = (0..w.len()).map(|i| w.particle(i).unwrap()).collect();
+            for a in 0..parts.len() {
+                for b in a + 1..parts.len() {
+                    let mut d2 = 0.0;
+                    for k in 0..3 {
+                        let mut x = parts[a].position[k] - parts[b].position[k];
+                        x -= side * (x / side).round();
+                        d2 += x * x;
+                    }
+                    if d2 < 0.05 * 0.05 {
+                        return Ok(()); // centres (almost) coincide: no normal direction
+                    }
+                }
+            }
+            let truth = true_omega_max(&parts, [side; 3], &Material::default(), frictional);
+            let bound = w.omega_bound();
+            prop_assert!(bound >= truth * (1.0 - 1e-10), "bound {bound} < true {truth}");
+            if truth > 0.0 {
+                worst.set(worst.get().min(bound / truth));
+            }
+            Ok(())
+        })
+        .unwrap();
+    eprintln!("smallest bound/true ratio over the cases: {:.4}", worst.get());
+}
+
+/// A periodic 3×3×3 simple cubic lattice of equal spheres (radius 0.5, so ω̃_paper = 2) with
+/// overlap δ = `rel`·R at every contact: coordination 6.
+fn sc_lattice(rel: f64) -> (f64, Vec<Particle>) {
+    let spacing = 1.0 - rel * 0.5;
+    let mut v = Vec::new();
+    for k in 0..27 {
+        let (x, y, z) = ((k % 3) as f64, ((k / 3) % 3) as f64, (k / 9) as f64);
+        v.push(Particle { position: [x * spacing, y * spacing, z * spacing], radius: 0.5, ..Default::default() });
+    }
+    (3.0 * spacing, v)
+}
+
+#[test]
+fn paper_heuristic_against_the_truth_and_the_kernel_catches_where_it_is_unsafe() {
+    // Report how the paper's ω_max = 1/R_min compares with the true highest eigenfrequency as
+    // overlap grows, and check the kernel refuses the paper's step exactly where it is unsafe.
+    eprintln!("delta/R   true/paper (frictionless)   true/paper (mu=0.5)   bound/true (mu=0.5)");
+    for rel in [0.001, 0.01, 0.05, 0.1, 0.2, 0.3, 0.5] {
+        let (side, parts) = sc_lattice(rel);
+        let mut ratios = [0.0; 2];
+        for (k, mu) in [0.0, 0.5].into_iter().enumerate() {
+            let mut params = Params { dt: 1.0, policy: StabilityPolicy::Paper, ..Params::default() };
+            params.material.friction = mu;
+            let mut w = Box::new(World::<f64, 27, 256>::new(params, [side; 3]).unwrap());
+            for p in &parts {
+                w.add_particle(*p).unwrap();
+            }
+            w.prepare().unwrap();
+            let truth = true_omega_max(
+                &(0..27).map(|i| w.particle(i).unwrap()).collect::<Vec<_>>(),
+                [side; 3],
+                &params.material,
+                mu > 0.0,
+            );
+            ratios[k] = truth / 2.0;
+            let before = w.checksum();
+            let r = w.step();
+            if truth * w.dt_crit_paper() >= 2.0 {
+                // the heuristic step is unstable here: the kernel must refuse it
+                assert!(matches!(r, Err(StepError::Unstable { bound: Bound::Rigorous, .. })), "rel={rel} mu={mu}: {r:?}");
+                assert_eq!(w.checksum(), before);
+            }
+            if k == 1 {
+                eprintln!("{rel:<9} {:<27.4} {:<21.4} {:.4}", ratios[0], ratios[1], w.omega_bound() / truth);
+            }
+        }
+        if rel <= 0.01 {
+            assert!(ratios[1] < 1.0, "at small overlap the heuristic is safe (true/paper = {})", ratios[1]);
+        }
+    }
+    // at δ/R = 0.3 the heuristic is unsafe for frictional spheres
+    let (side, parts) = sc_lattice(0.3);
+    let t = true_omega_max(&parts, [side; 3], &Material::default(), true);
+    assert!(t > 2.0, "expected the heuristic to be unsafe at delta/R = 0.3, true ω = {t}");
+}
+
+#[test]
+fn stepping_just_below_the_bound_keeps_energy_bounded_and_second_order() {
+    // A jammed lattice with random velocities, no damping, frictionless, fixed cell: the
+    // leapfrog's energy error is O((ωΔt)²); halving Δt must cut the largest deviation by
+    // about 4 (second order; accept 2.5–6 for the nonlinearity of Hertz contacts).
+    let run = |dt: f64, steps: usize, xi: f64| {
+        let (side, mut parts) = sc_lattice(0.02);
+        let mut rng = dimdem_tests::SplitMix64(9);
+        for p in &mut parts {
+            p.velocity = [rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3)];
+        }
+        let mut params = Params { dt, damping: Damping::Ratio(xi), policy: StabilityPolicy::Rigorous, ..Params::default() };
+        params.material.friction = 0.0;
+        let mut w = Box::new(World::<f64, 27, 256, Libm>::new(params, [side; 3]).unwrap());
+        for p in &parts {
+            w.add_particle(*p).unwrap();
+        }
+        w.set_control(CellControl::fixed()).unwrap();
+        w.prepare().unwrap();
+        let m0 = w.measure();
+        let e0 = m0.kinetic + m0.elastic;
+        let (mut dev, mut emax, mut last, mut dtc) = (0.0f64, e0, e0, w.dt_crit_rigorous());
+        for _ in 0..steps {
+            if w.step().is_err() {
+                return (f64::NAN, f64::NAN, f64::NAN, dtc);
+            }
+            dtc = dtc.min(w.dt_crit_rigorous());
+            let m = w.measure();
+            let e = m.kinetic + m.elastic;
+            dev = dev.max((e - e0).abs() / e0);
+            emax = emax.max(e);
+            last = e;
+        }
+        (dev, emax / e0, last / e0, dtc)
+    };
+    // The bound moves with the overlaps and anticipates each pair's closing over the step, so
+    // it depends on Δt itself: iterate Δt = 0.9·min(bound over the run at Δt) to a fixed point.
+    let mut dt = 0.1;
+    for _ in 0..6 {
+        let (_, _, _, dtc) = run(dt, (400.0 / dt) as usize, 0.0);
+        dt = 0.9 * dtc;
+    }
+    let steps = (400.0 / dt) as usize;
+    let (d1, _, _, _) = run(dt, steps, 0.0);
+    let (d2, _, _, _) = run(dt / 2.0, 2 * steps, 0.0);
+    eprintln!("energy deviation at 0.9 dt_crit: {d1:.3e}; at half that step: {d2:.3e}; ratio {:.2}", d1 / d2);
+    assert!(d1 < 0.5, "bounded just below the bound");
+    assert!(d1 / d2 > 2.5 && d1 / d2 < 6.0, "second order: {}", d1 / d2);
+    // with damping and no external work the energy falls: its largest value is the start
+    // (to the integrator's O((ωΔt)²) oscillation, below the undamped deviation)
+    let (_, emax, last, _) = run(dt, steps, 0.05);
+    assert!(last < 1.0 && emax <= 1.0 + d1, "emax {emax}, last {last}");
+}
+
+#[test]
+fn a_step_above_the_rigorous_bound_is_refused_and_nothing_changes() {
+    let (side, parts) = sc_lattice(0.05);
+    let mut w = Box::new(World::<f64, 27, 256>::new(Params { policy: StabilityPolicy::Rigorous, ..Params::default() }, [side; 3]).unwrap());
+    for p in &parts {
+        w.add_particle(*p).unwrap();
+    }
+    w.prepare().unwrap();
+    let dtc = w.dt_crit_rigorous();
+    w.set_dt(1.01 * dtc).unwrap();
+    let before = w.checksum();
+    match w.step() {
+        Err(StepError::Unstable { dt, dt_crit, bound: Bound::Rigorous }) => {
+            assert_eq!(dt_crit, dtc);
+            assert_eq!(dt, 1.01 * dtc);
+        }
+        r => panic!("{r:?}"),
+    }
+    assert_eq!(w.checksum(), before);
+    w.set_dt(0.99 * dtc).unwrap();
+    w.step().unwrap();
+}
