@@ -80,7 +80,8 @@ pub fn true_omega_max(parts: &[Particle], cell: [f64; 3], m: &Material, friction
                 for s in 0..3 {
                     let mut e = [0.0; 3];
                     e[s] = 1.0;
-                    let c = [e[1] * nrm[2] - e[2] * nrm[1], e[2] * nrm[0] - e[0] * nrm[2], e[0] * nrm[1] - e[1] * nrm[0]];
+                    let c =
+                        [e[1] * nrm[2] - e[2] * nrm[1], e[2] * nrm[0] - e[0] * nrm[2], e[0] * nrm[1] - e[1] * nrm[0]];
                     for r in 0..3 {
                         b[3 + s][r] = -ai * c[r];
                         b[dof + 3 + s][r] = -aj * c[r];

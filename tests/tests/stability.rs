@@ -78,7 +78,9 @@ fn lagged_damping_fails_below_two_exactly_where_predicted() {
 fn assembly() -> impl Strategy<Value = (f64, Vec<([f64; 3], f64)>, bool)> {
     (2usize..=30, 2.6f64..5.0, any::<bool>()).prop_flat_map(|(n, side, fr)| {
         (Just(side), prop::collection::vec(([0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0], 0.4f64..0.6), n), Just(fr))
-            .prop_map(|(side, v, fr)| (side, v.into_iter().map(|(s, r)| ([s[0] * side, s[1] * side, s[2] * side], r)).collect(), fr))
+            .prop_map(|(side, v, fr)| {
+                (side, v.into_iter().map(|(s, r)| ([s[0] * side, s[1] * side, s[2] * side], r)).collect(), fr)
+            })
     })
 }
 
@@ -167,7 +169,10 @@ fn paper_heuristic_against_the_truth_and_the_kernel_catches_where_it_is_unsafe()
             let r = w.step();
             if truth * w.dt_crit_paper() >= 2.0 {
                 // the heuristic step is unstable here: the kernel must refuse it
-                assert!(matches!(r, Err(StepError::Unstable { bound: Bound::Rigorous, .. })), "rel={rel} mu={mu}: {r:?}");
+                assert!(
+                    matches!(r, Err(StepError::Unstable { bound: Bound::Rigorous, .. })),
+                    "rel={rel} mu={mu}: {r:?}"
+                );
                 assert_eq!(w.checksum(), before);
             }
             if k == 1 {
@@ -195,7 +200,8 @@ fn stepping_just_below_the_bound_keeps_energy_bounded_and_second_order() {
         for p in &mut parts {
             p.velocity = [rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3)];
         }
-        let mut params = Params { dt, damping: Damping::Ratio(xi), policy: StabilityPolicy::Rigorous, ..Params::default() };
+        let mut params =
+            Params { dt, damping: Damping::Ratio(xi), policy: StabilityPolicy::Rigorous, ..Params::default() };
         params.material.friction = 0.0;
         let mut w = Box::new(World::<f64, 27, 256, Libm>::new(params, [side; 3]).unwrap());
         for p in &parts {
@@ -241,7 +247,10 @@ fn stepping_just_below_the_bound_keeps_energy_bounded_and_second_order() {
 #[test]
 fn a_step_above_the_rigorous_bound_is_refused_and_nothing_changes() {
     let (side, parts) = sc_lattice(0.05);
-    let mut w = Box::new(World::<f64, 27, 256>::new(Params { policy: StabilityPolicy::Rigorous, ..Params::default() }, [side; 3]).unwrap());
+    let mut w = Box::new(
+        World::<f64, 27, 256>::new(Params { policy: StabilityPolicy::Rigorous, ..Params::default() }, [side; 3])
+            .unwrap(),
+    );
     for p in &parts {
         w.add_particle(*p).unwrap();
     }

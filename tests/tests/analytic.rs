@@ -1,0 +1,95 @@
+//! Analytic references (PHYSICS §8): head-on Hertz impact, measured order of accuracy.
+
+use dimdem_core::{Damping, Material, Params, Particle, StabilityPolicy, World};
+
+struct Impact {
+    contact_time: f64,
+    peak_overlap: f64,
+    restitution: f64,
+}
+
+/// Two spheres approaching head-on along x at relative speed `v`, no damping, no friction;
+/// contact start and end found by linear interpolation of the gap between steps.
+fn impact(r1: f64, r2: f64, v: f64, dt: f64) -> Impact {
+    let mut params =
+        Params { damping: Damping::Ratio(0.0), dt, policy: StabilityPolicy::Rigorous, ..Params::default() };
+    params.material.friction = 0.0;
+    let side = 4.0 * (r1 + r2) + 2.0;
+    let mut w = Box::new(World::<f64, 2, 4>::new(params, [side; 3]).unwrap());
+    let gap0 = 0.01 * (r1 + r2);
+    let (m1, m2) = (dimdem_core::sphere_mass(r1), dimdem_core::sphere_mass(r2));
+    // zero total momentum
+    let (v1, v2) = (v * m2 / (m1 + m2), -v * m1 / (m1 + m2));
+    w.add_particle(Particle { position: [1.0, 1.0, 1.0], radius: r1, velocity: [v1, 0.0, 0.0], ..Default::default() })
+        .unwrap();
+    w.add_particle(Particle {
+        position: [1.0 + r1 + r2 + gap0, 1.0, 1.0],
+        radius: r2,
+        velocity: [v2, 0.0, 0.0],
+        ..Default::default()
+    })
+    .unwrap();
+    let gap = |w: &World<f64, 2, 4>| {
+        let (a, b) = (w.particle(0).unwrap(), w.particle(1).unwrap());
+        b.position[0] - a.position[0] - r1 - r2
+    };
+    let (mut t, mut g_prev) = (0.0, gap(&w));
+    let (mut t_in, mut t_out, mut peak) = (None, None, 0.0f64);
+    while t_out.is_none() {
+        w.step().unwrap();
+        t += dt;
+        let g = gap(&w);
+        if g_prev > 0.0 && g <= 0.0 {
+            t_in = Some(t - dt * g / (g - g_prev));
+        }
+        if g_prev <= 0.0 && g > 0.0 && t_in.is_some() {
+            t_out = Some(t - dt * g / (g - g_prev));
+        }
+        peak = peak.max(-g);
+        g_prev = g;
+        assert!(t < 1e7, "no rebound");
+    }
+    let (a, b) = (w.particle(0).unwrap(), w.particle(1).unwrap());
+    Impact {
+        contact_time: t_out.unwrap() - t_in.unwrap(),
+        peak_overlap: peak,
+        restitution: -(a.velocity[0] - b.velocity[0]) / v,
+    }
+}
+
+#[test]
+fn hertz_head_on_impact_duration_overlap_restitution_and_order() {
+    let es = Material::default().e_star();
+    for (r1, r2, v) in [(0.5, 0.5, 1e-3), (0.5, 0.75, 1e-2), (0.5, 1.0, 1e-4)] {
+        let (m1, m2) = (dimdem_core::sphere_mass(r1), dimdem_core::sphere_mass(r2));
+        let ms = m1 * m2 / (m1 + m2);
+        let rs = r1 * r2 / (r1 + r2);
+        let tc = 2.868 * (ms * ms / (rs * es * es * v)).powf(0.2);
+        let dmax = (15.0 * ms * v * v / (16.0 * es * rs.sqrt())).powf(0.4);
+        let runs: Vec<Impact> = [50.0, 100.0, 200.0, 400.0].iter().map(|k| impact(r1, r2, v, tc / k)).collect();
+        // Richardson: successive differences fall as Δt² (order between 1.8 and 2.2)
+        let order = |f: &dyn Fn(&Impact) -> f64| {
+            let d1 = (f(&runs[1]) - f(&runs[0])).abs();
+            let d2 = (f(&runs[2]) - f(&runs[1])).abs();
+            let d3 = (f(&runs[3]) - f(&runs[2])).abs();
+            ((d1 / d2).log2(), (d2 / d3).log2())
+        };
+        let (o1, o2) = order(&|i: &Impact| i.contact_time);
+        let fine = &runs[3];
+        eprintln!(
+            "R1={r1} R2={r2} v={v}: t_c {:.6} vs {:.6} (rel {:.1e}), delta_max {:.6e} vs {:.6e} (rel {:.1e}), e = {:.8}, order of t_c {o1:.2}, {o2:.2}",
+            fine.contact_time,
+            tc,
+            (fine.contact_time / tc - 1.0).abs(),
+            fine.peak_overlap,
+            dmax,
+            (fine.peak_overlap / dmax - 1.0).abs(),
+            fine.restitution
+        );
+        // 2.868 is the Hertz constant to 4 digits; 400 steps per contact leave ~1e-5
+        assert!((fine.contact_time / tc - 1.0).abs() < 5e-4, "t_c");
+        assert!((fine.peak_overlap / dmax - 1.0).abs() < 1e-3, "delta_max");
+        assert!((fine.restitution - 1.0).abs() < 1e-4, "restitution 1 without damping");
+        assert!((1.8..=2.2).contains(&o2), "order of t_c {o1} {o2}");
+    }
+}
