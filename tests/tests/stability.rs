@@ -100,7 +100,7 @@ fn rigorous_bound_is_never_below_the_true_highest_frequency() {
     // The true ω_max comes from a dense eigen-solve of M^{-1/2} K M^{-1/2} (Jacobi, relative
     // accuracy ~1e-14); the kernel's bound is an upper bound by construction, so it may not
     // be below the truth by more than round-off (1e-10 relative).
-    let worst = std::cell::Cell::new(f64::INFINITY);
+    let worst = core::cell::Cell::new(f64::INFINITY);
     runner(64)
         .run(&assembly(), |(side, spheres, frictional)| {
             let Some(w) = world_at_rest(side, &spheres, if frictional { 0.5 } else { 0.0 }) else { return Ok(()) };
