@@ -5,6 +5,7 @@ use dimdem_core::{Material, Particle};
 
 pub mod eigen;
 pub mod prop;
+pub mod si_reference;
 
 /// SplitMix64: a small, fast, well-mixed deterministic generator (Steele et al. 2014).
 #[derive(Debug, Clone)]

@@ -28,7 +28,7 @@ fn identical_inputs_give_identical_bits() {
 }
 
 /// Boundary work = Δkinetic + Δelastic + damping + friction + Mindlin term, over 600 T0 of
-/// isotropic compression from a loose state. The closure error is the integration error:
+/// isotropic compression from a loose state followed by 300 T0 of drained triaxial shear. The closure error is the integration error:
 /// it must shrink as Δt̃ is halved (second order without friction; first order with it,
 /// because the tangential spring is evaluated at the end of the step), so each halving must
 /// cut it by at least 1.6 (first order, 2, less 20 % for the chaotic trajectory).
@@ -43,6 +43,8 @@ fn energy_balance_closes_as_dt_shrinks() {
             w.prepare().unwrap();
             let m0 = w.measure();
             w.run((600.0 / dt) as u64).unwrap();
+            w.set_control(CellControl::triaxial(1e-4, 1e-4, 1e-3)).unwrap();
+            w.run((300.0 / dt) as u64).unwrap();
             let m = w.measure();
             let stored = (m.kinetic - m0.kinetic) + (m.elastic - m0.elastic);
             let lost = m.damping_loss + m.friction_loss + m.mindlin_loss;
