@@ -5,6 +5,9 @@
 
 use std::collections::BTreeMap;
 
+/// A sphere as given: position (m), velocity (m/s), spin (rad/s), radius (m).
+pub type Initial = ([f64; 3], [f64; 3], [f64; 3], f64);
+
 /// One sphere in SI units.
 #[derive(Debug, Clone, Copy)]
 pub struct Body {
@@ -46,7 +49,7 @@ impl Reference {
     /// Spheres (x, v, w, r) in a periodic cell; ρ (kg/m³), E (Pa), ν, μ, ξ, Δt (s).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
-        spheres: &[([f64; 3], [f64; 3], [f64; 3], f64)],
+        spheres: &[Initial],
         cell: [f64; 3],
         rho: f64,
         e: f64,
@@ -74,7 +77,7 @@ impl Reference {
     }
 
     fn mass(&self, r: f64) -> f64 {
-        self.rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+        self.rho * 4.0 / 3.0 * core::f64::consts::PI * r * r * r
     }
 
     /// One step of Δt.
