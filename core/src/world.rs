@@ -831,6 +831,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let two_fifths = R::from_f64(0.4);
         let four = R::from_f64(4.0);
         let eight = R::from_f64(8.0);
+        let fifty = R::from_f64(50.0);
         let mut mindlin = R::ZERO;
         for i in 0..n {
             let (a, b) = self.nb.row(i);
@@ -866,7 +867,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                         let closing = -(v.dot(d)) / dist;
                         let dp = ri + rj + R::TWO * closing.max(R::ZERO) * dt_next - dist;
                         if dp > R::ZERO && dist > R::ZERO {
-                            let sr = B::sqrt(ri * rj / (ri + rj) * dp);
+                            let sr = (ri * rj / (ri + rj) * dp).sqrt_exact();
                             let (kn, kt) =
                                 (R::TWO * law.e_star * sr, if frictional { eight * law.g_star * sr } else { R::ZERO });
                             let rot = if frictional {
@@ -946,9 +947,15 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     let n2 = na[k] * na[k];
                     md[k] += d2 * n2 * (c.k_n * n2 + k_t * (R::ONE - n2));
                 }
-                // stiffness at the deepest overlap of the next step, δ + 2·closing·Δt̃:
-                // √(1 + x) ≤ 1 + x/2 keeps it an upper bound without a square root
-                let grow = R::ONE + closing.max(R::ZERO) * dt_next / c.delta;
+                // stiffness at the deepest overlap of the next step, δ + a, a = 2·closing·Δt̃:
+                // k ∝ √δ, so k·√(1 + a/δ); for a ≤ δ/50, √(1 + x) ≤ 1 + x/2 bounds it
+                // without a square root (the quasi-static case), else it is computed exactly
+                let a_next = R::TWO * closing.max(R::ZERO) * dt_next;
+                let grow = if a_next * fifty <= c.delta {
+                    R::ONE + a_next * R::HALF / c.delta
+                } else {
+                    (R::ONE + a_next / c.delta).sqrt_exact()
+                };
                 let w = stability::contact_weight(c.k_n * grow, k_t * grow, imi, p.inv_m[j], rot.0, rot.1);
                 wbi += w;
                 p.wb[j] += w;

@@ -31,6 +31,18 @@ enum Cmd {
     Scale(ScaleArgs),
     /// Generate a random loose packing in a periodic cell (CSV with a `# cell` first line).
     Pack(PackArgs),
+    /// The speed reference scene (shared/bench/REFERENCE.md), timed per stage.
+    Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+struct BenchArgs {
+    /// particles (rounded to a cube; default the reference's 16³ = 4096)
+    #[arg(long, default_value_t = 4096)]
+    n: usize,
+    /// divide both stages' step counts by this (same strains in fewer steps), for quick looks
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]
+    shorten: u64,
 }
 
 #[derive(Debug, Args)]
@@ -378,6 +390,19 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
     Ok(())
 }
 
+fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
+    let r = dimdem::bench::bench(a.n, a.shorten).map_err(Exit::Run)?;
+    println!("dimdem stage1 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[0], r.steps[0], r.n);
+    println!("dimdem stage2 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[1], r.steps[1], r.n);
+    println!("dimdem bytes_per_particle={:.1} (capacity {})", r.bytes_per_particle, r.capacity);
+    println!("dimdem peak_rss_mb={:.1}", r.peak_rss_mb);
+    println!(
+        "dimdem final p/E={:.4e} (contacts {}, pairs per particle {:.2})",
+        r.final_p, r.contacts, r.pairs_per_particle
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -406,6 +431,7 @@ fn main() -> ExitCode {
         Cmd::Units(a) => cmd_units(a),
         Cmd::Scale(a) => cmd_scale(a),
         Cmd::Pack(a) => cmd_pack(a),
+        Cmd::Bench(a) => cmd_bench(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

@@ -48,16 +48,7 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 impl Reference {
     /// Spheres (x, v, w, r) in a periodic cell; ρ (kg/m³), E (Pa), ν, μ, ξ, Δt (s).
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        spheres: &[Initial],
-        cell: [f64; 3],
-        rho: f64,
-        e: f64,
-        nu: f64,
-        mu: f64,
-        xi: f64,
-        dt: f64,
-    ) -> Self {
+    pub fn new(spheres: &[Initial], cell: [f64; 3], rho: f64, e: f64, nu: f64, mu: f64, xi: f64, dt: f64) -> Self {
         let r_min = spheres.iter().map(|s| s.3).fold(f64::INFINITY, f64::min);
         let g = e / (2.0 * (1.0 + nu));
         let mut s = Self {

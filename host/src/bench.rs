@@ -1,0 +1,155 @@
+//! `dimdem bench`: the speed reference scene of `shared/bench/REFERENCE.md`, the same scene the
+//! LAMMPS peer runs, timed stage by stage.
+//!
+//! Dimensionless units E = ρ = 1, smallest diameter 1 (L0 = 1): 16³ spheres on a simple cubic
+//! lattice of spacing (1/0.35)^{1/3} in a periodic cube, a random half of diameter 1.0 and the
+//! rest 1.3, Gaussian velocities of about 0.04 per component with zero net momentum,
+//! Hertz–Mindlin with history, ν = 0.3, μ = 0.5, mass damping α̃ = 0.05, Δt̃ = 0.2. Stage 1:
+//! each side shrinks linearly in time to 0.8 of its length over 50,000 steps. Stage 2: 20,000
+//! steps of constant-volume shear, the axial side shrinking at 1e-5 of its stage-start length
+//! per unit time, the lateral sides following to keep the volume.
+
+use std::time::Instant;
+
+use dimdem_core::{AxisControl, Backend, CellControl, Damping, Libm, Params, Particle, Real, World};
+
+use crate::packing::SplitMix64;
+
+/// What one benchmark run measured.
+#[derive(Debug, Clone)]
+pub struct BenchResult {
+    /// particles
+    pub n: usize,
+    /// particle capacity of the world type used
+    pub capacity: usize,
+    /// ns per particle-step, stage 1 and 2
+    pub ns: [f64; 2],
+    /// static footprint of the world divided by its particle capacity
+    pub bytes_per_particle: f64,
+    /// peak resident memory of the process (MB)
+    pub peak_rss_mb: f64,
+    /// p/E at the end
+    pub final_p: f64,
+    /// pairs listed at the end, per particle
+    pub pairs_per_particle: f64,
+    /// contacts at the end
+    pub contacts: usize,
+    /// steps of each stage
+    pub steps: [u64; 2],
+}
+
+/// The lattice of `m³` spheres (seeded as the peer's: the same recipe, not the same draw).
+pub fn lattice(m: usize, seed: u64) -> (f64, Vec<Particle>) {
+    let a = (1.0f64 / 0.35).cbrt();
+    let mut rng = SplitMix64(seed);
+    let mut parts = Vec::with_capacity(m * m * m);
+    for k in 0..m * m * m {
+        let (x, y, z) = ((k % m) as f64, ((k / m) % m) as f64, (k / (m * m)) as f64);
+        let r = if rng.uniform() < 0.5 { 0.5 } else { 0.65 };
+        let v = [0.04 * rng.normal(), 0.04 * rng.normal(), 0.04 * rng.normal()];
+        parts.push(Particle { position: [x * a, y * a, z * a], radius: r, velocity: v, spin: [0.0; 3] });
+    }
+    // zero net momentum
+    let mut p = [0.0; 3];
+    let mut mass = 0.0;
+    for q in &parts {
+        let mq = dimdem_core::sphere_mass(q.radius);
+        mass += mq;
+        for k in 0..3 {
+            p[k] += mq * q.velocity[k];
+        }
+    }
+    for q in &mut parts {
+        for k in 0..3 {
+            q.velocity[k] -= p[k] / mass;
+        }
+    }
+    (m as f64 * a, parts)
+}
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+/// Runs the reference scene with `m³` spheres on a world of capacity `N`, `P`; the step counts
+/// of the two stages are divided by `shorten` (the same strains over fewer steps).
+pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+    m: usize,
+    shorten: u64,
+) -> Result<BenchResult, String> {
+    let (side, parts) = lattice(m, 4321);
+    let n = parts.len();
+    let params = Params { damping: Damping::Coefficient(0.05), dt: 0.2, ..Params::default() };
+    let mut w: Box<World<R, N, P, B>> = Box::new(World::new(params, [side; 3]).map_err(|e| e.to_string())?);
+    for q in parts {
+        w.add_particle(q).map_err(|e| e.to_string())?;
+    }
+    w.prepare().map_err(|e| e.to_string())?;
+    let dt = 0.2;
+    let s1 = 50_000 / shorten;
+    let s2 = 20_000 / shorten;
+    let erate1 = 2e-5 * shorten as f64;
+    let erate2 = 1e-5 * shorten as f64;
+    // stage 1: h(t) = h0 (1 − erate1·t), linear in time: the log rate of step n
+    let t1 = Instant::now();
+    for k in 0..s1 {
+        let (a, b) = (1.0 - erate1 * dt * k as f64, 1.0 - erate1 * dt * (k + 1) as f64);
+        let rate = (a / b).ln() / dt;
+        w.set_control(CellControl { axes: [AxisControl::Rate(rate); 3] }).map_err(|e| e.to_string())?;
+        w.step().map_err(|e| format!("stage 1 step {k}: {e}"))?;
+    }
+    let e1 = t1.elapsed().as_secs_f64();
+    // stage 2: h_z(t) = h_z0 (1 − erate2·t), laterals keep the volume
+    let t2 = Instant::now();
+    for k in 0..s2 {
+        let (a, b) = (1.0 - erate2 * dt * k as f64, 1.0 - erate2 * dt * (k + 1) as f64);
+        let rate = (a / b).ln() / dt;
+        w.set_control(CellControl::constant_volume(rate)).map_err(|e| e.to_string())?;
+        w.step().map_err(|e| format!("stage 2 step {k}: {e}"))?;
+    }
+    let e2 = t2.elapsed().as_secs_f64();
+    let m = w.measure();
+    Ok(BenchResult {
+        n,
+        capacity: N,
+        ns: [e1 * 1e9 / (s1 as f64 * n as f64), e2 * 1e9 / (s2 as f64 * n as f64)],
+        bytes_per_particle: World::<R, N, P, B>::BYTES as f64 / N as f64,
+        peak_rss_mb: peak_rss_mb(),
+        final_p: m.p,
+        pairs_per_particle: m.pairs as f64 / n as f64,
+        contacts: m.contacts,
+        steps: [s1, s2],
+    })
+}
+
+/// Pair slots per particle in the benchmark worlds.
+pub const BENCH_PAIRS: usize = 6;
+
+/// Runs the benchmark for about `n` particles (rounded to a cube), f64/libm, on a thread with a
+/// stack large enough for the world.
+pub fn bench(n: usize, shorten: u64) -> Result<BenchResult, String> {
+    let m = ((n as f64).cbrt().round() as usize).max(4);
+    let count = m * m * m;
+    let go = move || -> Result<BenchResult, String> {
+        macro_rules! cap {
+            ($($c:literal),*) => {
+                $(if count <= $c { return run::<f64, $c, { $c * BENCH_PAIRS }, Libm>(m, shorten); })*
+            };
+        }
+        cap!(1000, 4096, 8000, 16384, 32768, 65536, 110592);
+        Err(format!("{count} particles: at most 110592 (48³) in the benchmark"))
+    };
+    let stack = 2 * (110_592 * (178 + 28 * BENCH_PAIRS)) + (64 << 20);
+    std::thread::Builder::new()
+        .name("dimdem-bench".into())
+        .stack_size(stack)
+        .spawn(go)
+        .map_err(|e| e.to_string())?
+        .join()
+        .unwrap_or_else(|_| Err("the benchmark thread panicked".into()))
+}
