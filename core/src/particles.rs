@@ -5,7 +5,7 @@
 //! real position is x = h ⊙ s. Velocities are relative to the affine flow (the "fluctuating"
 //! velocity u that mass damping acts on, PHYSICS §2).
 //!
-//! Footprint: 20 numbers of the precision plus 2 bytes per particle (see
+//! Footprint: 19 numbers of the precision plus 14 bytes per particle (see
 //! [`crate::World::BYTES_PER_PARTICLE_BASE`] for the whole world).
 
 use crate::Real;
@@ -57,8 +57,11 @@ pub(crate) struct Particles<R, const N: usize> {
     pub rad: [R; N],
     pub inv_m: [R; N],
     pub inv_i: [R; N],
-    /// L1 displacement since the last neighbour rebuild (L0)
-    pub disp: [R; N],
+    /// fractional positions at the last neighbour rebuild (f32 is enough: they only bound
+    /// displacements against the skin, with the rounding added to the bound)
+    pub rx: [f32; N],
+    pub ry: [f32; N],
+    pub rz: [f32; N],
     /// stability weight w_i of the last force evaluation
     pub wb: [R; N],
     /// contacts of the last force evaluation
@@ -87,9 +90,31 @@ impl<R: Real, const N: usize> Particles<R, N> {
             rad: [R::ZERO; N],
             inv_m: [R::ZERO; N],
             inv_i: [R::ZERO; N],
-            disp: [R::ZERO; N],
+            rx: [0.0; N],
+            ry: [0.0; N],
+            rz: [0.0; N],
             wb: [R::ZERO; N],
             nc: [0; N],
         }
+    }
+}
+
+impl<R: Real, const N: usize> Particles<R, N> {
+    /// Takes the current positions as the neighbour list's reference.
+    pub fn mark_reference(&mut self) {
+        for i in 0..self.n {
+            self.rx[i] = self.sx[i].to_f64() as f32;
+            self.ry[i] = self.sy[i].to_f64() as f32;
+            self.rz[i] = self.sz[i].to_f64() as f32;
+        }
+    }
+
+    /// L1 norm of h ⊙ (s − s_ref) (minimum image): how far particle i at fractional position
+    /// `s` has moved from its reference, in the metric of the cell `h` (an upper bound of the
+    /// Euclidean distance, without a square root).
+    #[inline(always)]
+    pub fn displacement_from_reference(&self, i: usize, s: [R; 3], h: [R; 3]) -> R {
+        let d = |a: R, r: f32, hk: R| crate::neighbors::wrap(a - R::from_f64(f64::from(r))).abs() * hk;
+        d(s[0], self.rx[i], h[0]) + d(s[1], self.ry[i], h[1]) + d(s[2], self.rz[i], h[2])
     }
 }

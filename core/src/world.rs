@@ -30,8 +30,8 @@ use crate::{
 /// scene comes within orders of magnitude of it.
 pub const MAX_SPEED: f64 = 1e6;
 
-/// First word of every checkpoint ("dimdem" + format version 1).
-pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0001;
+/// First word of every checkpoint ("dimdem" + format version 2).
+pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0002;
 
 /// How the mass-damping coefficient is given (paper eq. 6).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -109,13 +109,21 @@ impl Params {
 /// What the last force evaluation found.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct Stats {
-    stress: [[f64; 3]; 3],
+    /// σ̃_kk (the full tensor and the other measures are computed on demand by `measure`)
+    diag: [f64; 3],
+    /// affine stiffness M_k (evaluated only while an axis is stress-controlled)
     modulus: [f64; 3],
     omega_b: f64,
     contacts: usize,
     sliding: usize,
-    sum_fc: f64,
+}
+
+/// Sums over the contacts for [`World::measure`].
+#[derive(Debug, Clone, Copy)]
+struct ContactSums {
+    stress: [[f64; 3]; 3],
     elastic: f64,
+    sum_fc: f64,
     max_overlap: f64,
 }
 
@@ -204,7 +212,7 @@ impl<R: Real, const N: usize> PositionView<R> for Predicted<'_, R, N> {
 /// roots from backend `B`.
 ///
 /// Memory is fixed by the capacities: `size_of::<World<R, N, P>>()` is about
-/// `N·(20·size_of::<R>() + 18) + P·(4 + 3·size_of::<R>())` bytes (the `BYTES` constant is
+/// `N·(19·size_of::<R>() + 30) + P·(4 + 3·size_of::<R>())` bytes (the `BYTES` constant is
 /// exact). `P` must hold the neighbour pairs of the densest state the scene reaches (about
 /// 4–6 per particle for a dense packing with the default skin).
 #[derive(Debug, Clone)]
@@ -221,7 +229,6 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     servo: [ServoAxis; 3],
     rates: [f64; 3],
     stats: Stats,
-    kinetic: f64,
     boundary_work: f64,
     damping_loss: f64,
     friction_loss: f64,
@@ -243,7 +250,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// The exact static footprint of this world type in bytes.
     pub const BYTES: usize = core::mem::size_of::<Self>();
     /// Bytes per particle of the particle arrays and the grid, without the pair list.
-    pub const BYTES_PER_PARTICLE_BASE: usize = 20 * R::BYTES + 2 + 4 * 4;
+    pub const BYTES_PER_PARTICLE_BASE: usize = 19 * R::BYTES + 3 * 4 + 2 + 4 * 4;
     /// Bytes per neighbour pair (index and tangential history).
     pub const BYTES_PER_PAIR: usize = 4 + 3 * R::BYTES;
 
@@ -268,7 +275,6 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             servo: [ServoAxis::default(); 3],
             rates: [0.0; 3],
             stats: Stats::default(),
-            kinetic: 0.0,
             boundary_work: 0.0,
             damping_loss: 0.0,
             friction_loss: 0.0,
@@ -365,7 +371,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         p.tx[i] = R::ZERO;
         p.ty[i] = R::ZERO;
         p.tz[i] = R::ZERO;
-        p.disp[i] = R::ZERO;
+        p.rx[i] = p.sx[i].to_f64() as f32;
+        p.ry[i] = p.sy[i].to_f64() as f32;
+        p.rz[i] = p.sz[i].to_f64() as f32;
         p.n = i + 1;
         self.nb.empty_rows_from(i);
         self.r_min = self.r_min.min(q.radius);
@@ -556,13 +564,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         self.nb.count(&view, n, h, skin, self.frictional)?;
         let view = Current(&self.p);
         self.nb.commit(&view, n, h, skin, self.frictional);
-        for i in 0..n {
-            self.p.disp[i] = R::ZERO;
-        }
+        self.p.mark_reference();
         self.h_ref = self.cell.h;
         let approach = self.approach_now();
         self.force_pass(R::ZERO, R::from_f64(self.params.dt), approach);
-        self.kinetic = self.kinetic_now();
         self.ready = true;
         Ok(())
     }
@@ -655,7 +660,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     &self.params.servo,
                     &ServoInput {
                         target,
-                        stress: self.stats.stress[k][k],
+                        stress: self.stats.diag[k],
                         modulus: self.stats.modulus[k],
                         side: self.cell.h[k],
                         solid_fraction: phi,
@@ -678,6 +683,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         if let Err((axis, side, min)) = self.check_cell(h_new) {
             return Err(StepError::CellTooSmall { axis, side, min });
         }
+        let hr = Self::real_h(h_new);
         let inv_h = [
             R::from_f64(2.0 / (self.cell.h[0] + h_new[0])),
             R::from_f64(2.0 / (self.cell.h[1] + h_new[1])),
@@ -704,16 +710,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             if a.spin_du > limit || !a.spin_du.is_finite() {
                 return Err(StepError::TooFast { particle: i, displacement: a.spin_du.to_f64(), limit: self.r_min });
             }
-            max_disp = max_disp.max(self.p.disp[i] + a.du);
+            max_disp = max_disp.max(self.p.displacement_from_reference(i, a.s, hr));
             max_du = max_du.max(a.du);
         }
         let mut shrink = 0.0f64;
-        for (hn, hr) in h_new.iter().zip(self.h_ref.iter()) {
-            shrink = shrink.max(1.0 - hn / hr);
+        for (hn, href) in h_new.iter().zip(self.h_ref.iter()) {
+            shrink = shrink.max(1.0 - hn / href);
         }
         let skin = self.params.skin;
-        let rebuild = 2.0 * max_disp.to_f64() + shrink * self.cutoff_max() >= skin;
-        let hr = Self::real_h(h_new);
+        // the f32 reference positions are off by ≤ 2⁻²⁴ of a side each: add it
+        let rounding = 2.0 * h_new.iter().fold(0.0f64, |a, &x| a.max(x)) * f64::from(f32::EPSILON);
+        let rebuild = 2.0 * (max_disp.to_f64() + rounding) + shrink * self.cutoff_max() >= skin;
         let skin_r = R::from_f64(skin);
         if rebuild {
             let view = Predicted(&self.p, &kin);
@@ -743,11 +750,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             p.sx[i] = a.s[0];
             p.sy[i] = a.s[1];
             p.sz[i] = a.s[2];
-            p.disp[i] = if rebuild { R::ZERO } else { p.disp[i] + a.du };
         }
         self.damping_loss += alpha_dt.to_f64() * damp;
         let v_old = self.cell.volume();
-        let sigma_old = self.stats.stress;
+        let sigma_old = self.stats.diag;
         self.cell.h = h_new;
         self.servo = servo;
         self.rates = rates;
@@ -756,16 +762,16 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         if rebuild {
             let view = Current(&self.p);
             self.nb.commit(&view, n, hr, skin_r, self.frictional);
+            self.p.mark_reference();
             self.h_ref = h_new;
             obs.event(Event::NeighbourRebuild { step: self.step, pairs: self.nb.len });
         }
         let approach = R::from_f64(2.0 * max_du.to_f64() + self.strain_approach(rates, dt));
         self.force_pass(R::from_f64(dt), R::from_f64(dt), approach);
-        self.kinetic = self.kinetic_now();
         // boundary work, trapezoidal: V·Σ_k σ_kk·Δε_k with Δε_k = rate_k·Δt̃
         let v_mid = 0.5 * (v_old + self.cell.volume());
         for k in 0..3 {
-            self.boundary_work += v_mid * 0.5 * (sigma_old[k][k] + self.stats.stress[k][k]) * rates[k] * dt;
+            self.boundary_work += v_mid * 0.5 * (sigma_old[k] + self.stats.diag[k]) * rates[k] * dt;
         }
         self.emit(obs);
         Ok(())
@@ -787,7 +793,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         self.heuristic_unsafe = unsafe_now;
         for k in 0..3 {
             if let AxisControl::Stress { target, .. } = self.control.axes[k] {
-                let s = self.stats.stress[k][k];
+                let s = self.stats.diag[k];
                 if !self.converged[k] && (s - target).abs() <= 0.01 * target.abs() {
                     self.converged[k] = true;
                     obs.event(Event::ServoConverged { step: self.step, axis: k, stress: s });
@@ -820,15 +826,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 p.nc[i] = 0;
             }
         }
-        let mut st = [[R::ZERO; 3]; 3];
+        let mut sd = [R::ZERO; 3];
         let mut md = [R::ZERO; 3];
+        let servo = self.control.axes.iter().any(|a| matches!(a, AxisControl::Stress { .. }));
         let mut contacts = 0usize;
         let mut sliding = 0usize;
-        let mut sum_fc = R::ZERO;
-        let mut elastic = R::ZERO;
+
         let mut friction = R::ZERO;
-        let mut max_overlap = R::ZERO;
-        let two_fifths = R::from_f64(0.4);
         let four = R::from_f64(4.0);
         let eight = R::from_f64(8.0);
         let fifty = R::from_f64(50.0);
@@ -883,12 +887,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     }
                     continue;
                 };
-                let rmin_ij = ri.min(rj);
-                if c.delta > max_overlap * rmin_ij {
-                    max_overlap = c.delta / rmin_ij;
-                }
                 let mut f = c.n * (-c.f_n);
-                let mut fc2 = c.f_n * c.f_n;
                 let mut k_t = R::ZERO;
                 let mut rot = (R::ZERO, R::ZERO);
                 let uj = Vec3::new(p.ux[j], p.uy[j], p.uz[j]);
@@ -914,16 +913,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     self.nb.hy[q] = t.f_t.y;
                     self.nb.hz[q] = t.f_t.z;
                     f += t.f_t;
-                    let t2 = t.f_t.norm2();
-                    fc2 += t2;
                     let nxf = c.n.cross(t.f_t);
                     ti += nxf * ai;
                     p.tx[j] += nxf.x * aj;
                     p.ty[j] += nxf.y * aj;
                     p.tz[j] += nxf.z * aj;
-                    if t.k_t > R::ZERO {
-                        elastic += t2 / (R::TWO * t.k_t);
-                    }
                     friction += t.friction_loss;
                     if t.sliding {
                         sliding += 1;
@@ -935,17 +929,15 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 p.fx[j] -= f.x;
                 p.fy[j] -= f.y;
                 p.fz[j] -= f.z;
-                let fa = f.to_array();
-                let da = d.to_array();
-                for (row, fk) in st.iter_mut().zip(fa) {
-                    for (s_kl, dl) in row.iter_mut().zip(da) {
-                        *s_kl -= fk * dl;
+                sd[0] -= f.x * d.x;
+                sd[1] -= f.y * d.y;
+                sd[2] -= f.z * d.z;
+                if servo {
+                    let na = c.n.to_array();
+                    for k in 0..3 {
+                        let n2 = na[k] * na[k];
+                        md[k] += d2 * n2 * (c.k_n * n2 + k_t * (R::ONE - n2));
                     }
-                }
-                let na = c.n.to_array();
-                for k in 0..3 {
-                    let n2 = na[k] * na[k];
-                    md[k] += d2 * n2 * (c.k_n * n2 + k_t * (R::ONE - n2));
                 }
                 // stiffness at the deepest overlap of the next step, δ + a, a = 2·closing·Δt̃:
                 // k ∝ √δ, so k·√(1 + a/δ); for a ≤ δ/50, √(1 + x) ≤ 1 + x/2 bounds it
@@ -962,8 +954,6 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 nci = nci.saturating_add(1);
                 p.nc[j] = p.nc[j].saturating_add(1);
                 contacts += 1;
-                sum_fc += if frictional { B::sqrt(fc2) } else { c.f_n };
-                elastic += two_fifths * c.f_n * c.delta;
             }
             p.fx[i] += fi.x;
             p.fy[i] += fi.y;
@@ -977,7 +967,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let inv_v = 1.0 / self.cell.volume();
         let mut s = Stats::default();
         for k in 0..3 {
-            s.stress[k] = st[k].map(|x| x.to_f64() * inv_v);
+            s.diag[k] = sd[k].to_f64() * inv_v;
             s.modulus[k] = md[k].to_f64() * inv_v;
         }
         let mut wmax = R::ZERO;
@@ -987,12 +977,51 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         s.omega_b = crate::math::sqrt64(wmax.to_f64());
         s.contacts = contacts;
         s.sliding = sliding;
-        s.sum_fc = sum_fc.to_f64();
-        s.elastic = elastic.to_f64();
-        s.max_overlap = max_overlap.to_f64();
         self.friction_loss += friction.to_f64();
         self.mindlin_loss += mindlin.to_f64();
         self.stats = s;
+    }
+
+    /// The measures that need a pass over the contacts, computed on demand (read-only, from
+    /// the positions and the stored tangential forces, which are exactly those the last force
+    /// evaluation applied): the full stress tensor, the elastic energy, Σ|f_c| and the
+    /// largest overlap.
+    fn contact_sums(&self) -> ContactSums {
+        let p = &self.p;
+        let h = Self::real_h(self.cell.h);
+        let law = self.law;
+        let mut st = [[0.0f64; 3]; 3];
+        let (mut elastic, mut sum_fc, mut max_overlap) = (0.0f64, 0.0f64, 0.0f64);
+        for i in 0..p.n {
+            let (a, b) = self.nb.row(i);
+            for q in a..b {
+                let j = self.nb.j[q] as usize;
+                let d = Vec3::new(
+                    wrap(p.sx[j] - p.sx[i]) * h[0],
+                    wrap(p.sy[j] - p.sy[i]) * h[1],
+                    wrap(p.sz[j] - p.sz[i]) * h[2],
+                );
+                let Some(c) = normal::<R, B>(&law, d, d.norm2(), p.rad[i], p.rad[j]) else { continue };
+                let ft =
+                    if self.frictional { Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]) } else { Vec3::ZERO };
+                let f = c.n * (-c.f_n) + ft;
+                let (fa, da) = (f.to_array().map(Real::to_f64), d.to_array().map(Real::to_f64));
+                for k in 0..3 {
+                    for l in 0..3 {
+                        st[k][l] -= fa[k] * da[l];
+                    }
+                }
+                let k_t = 8.0 * law.g_star.to_f64() * c.sr.to_f64();
+                elastic += 0.4 * c.f_n.to_f64() * c.delta.to_f64();
+                if k_t > 0.0 {
+                    elastic += ft.norm2().to_f64() / (2.0 * k_t);
+                }
+                sum_fc += crate::math::sqrt64(f.norm2().to_f64());
+                max_overlap = max_overlap.max(c.delta.to_f64() / p.rad[i].min(p.rad[j]).to_f64());
+            }
+        }
+        let inv_v = 1.0 / self.cell.volume();
+        ContactSums { stress: st.map(|r| r.map(|x| x * inv_v)), elastic, sum_fc, max_overlap }
     }
 
     /// Every measure of the current state.
@@ -1014,17 +1043,15 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             }
         }
         let c = self.stats.contacts;
-        let ufr = if c > 0 && with > 0 && self.stats.sum_fc > 0.0 {
-            (sum_f / with as f64) / (self.stats.sum_fc / c as f64)
-        } else {
-            0.0
-        };
-        let (pp, q, qp) = crate::invariants(&self.stats.stress);
+        let sums = self.contact_sums();
+        let ufr =
+            if c > 0 && with > 0 && sums.sum_fc > 0.0 { (sum_f / with as f64) / (sums.sum_fc / c as f64) } else { 0.0 };
+        let (pp, q, qp) = crate::invariants(&sums.stress);
         let strain = self.cell.strain();
         Measures {
             step: self.step,
             time: self.time,
-            stress: self.stats.stress,
+            stress: sums.stress,
             p: pp,
             q,
             q_over_p: qp,
@@ -1039,8 +1066,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             solid_fraction: self.vol_particles / self.cell.volume(),
             cell: self.cell.h,
             rates: self.rates,
-            kinetic: self.kinetic,
-            elastic: self.stats.elastic,
+            kinetic: self.kinetic_now(),
+            elastic: sums.elastic,
             boundary_work: self.boundary_work,
             damping_loss: self.damping_loss,
             friction_loss: self.friction_loss,
@@ -1049,7 +1076,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             dt_crit_paper: self.dt_crit_paper(),
             dt_crit_rigorous: self.dt_crit_rigorous(),
             pairs: self.nb.len,
-            max_overlap: self.stats.max_overlap,
+            max_overlap: sums.max_overlap,
         }
     }
 
@@ -1119,11 +1146,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 &mut p.rad,
                 &mut p.inv_m,
                 &mut p.inv_i,
-                &mut p.disp,
                 &mut p.wb,
             ] {
                 for x in arr[..n].iter_mut() {
                     wr(v, x);
+                }
+            }
+            for arr in [&mut p.rx, &mut p.ry, &mut p.rz] {
+                for x in arr[..n].iter_mut() {
+                    let mut w = u64::from(x.to_bits());
+                    v.word(&mut w);
+                    *x = f32::from_bits(w as u32);
                 }
             }
             for c in p.nc[..n].iter_mut() {
@@ -1158,9 +1191,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             wf(v, &mut self.servo[k].integral);
             wb(v, &mut self.converged[k]);
             wf(v, &mut self.stats.modulus[k]);
-            for l in 0..3 {
-                wf(v, &mut self.stats.stress[k][l]);
-            }
+            wf(v, &mut self.stats.diag[k]);
             let (mut tag, mut a, mut b) = match self.control.axes[k] {
                 AxisControl::Rate(r) => (0u64, r, 0.0),
                 AxisControl::Stress { target, max_rate } => (1u64, target, max_rate),
@@ -1191,10 +1222,6 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         for x in [
             &mut self.alpha,
             &mut self.stats.omega_b,
-            &mut self.stats.sum_fc,
-            &mut self.stats.elastic,
-            &mut self.stats.max_overlap,
-            &mut self.kinetic,
             &mut self.boundary_work,
             &mut self.damping_loss,
             &mut self.friction_loss,

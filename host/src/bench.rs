@@ -11,7 +11,7 @@
 
 use std::time::Instant;
 
-use dimdem_core::{AxisControl, Backend, CellControl, Damping, Libm, Params, Particle, Real, World};
+use dimdem_core::{AxisControl, Backend, CellControl, Damping, EventCounts, Libm, Params, Particle, Real, World};
 
 use crate::packing::SplitMix64;
 
@@ -36,6 +36,8 @@ pub struct BenchResult {
     pub contacts: usize,
     /// steps of each stage
     pub steps: [u64; 2],
+    /// neighbour-list rebuilds over both stages
+    pub rebuilds: u64,
 }
 
 /// The lattice of `m³` spheres (seeded as the peer's: the same recipe, not the same draw).
@@ -96,12 +98,13 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     let erate1 = 2e-5 * shorten as f64;
     let erate2 = 1e-5 * shorten as f64;
     // stage 1: h(t) = h0 (1 − erate1·t), linear in time: the log rate of step n
+    let mut events = EventCounts::default();
     let t1 = Instant::now();
     for k in 0..s1 {
         let (a, b) = (1.0 - erate1 * dt * k as f64, 1.0 - erate1 * dt * (k + 1) as f64);
         let rate = (a / b).ln() / dt;
         w.set_control(CellControl { axes: [AxisControl::Rate(rate); 3] }).map_err(|e| e.to_string())?;
-        w.step().map_err(|e| format!("stage 1 step {k}: {e}"))?;
+        w.step_with(&mut events).map_err(|e| format!("stage 1 step {k}: {e}"))?;
     }
     let e1 = t1.elapsed().as_secs_f64();
     // stage 2: h_z(t) = h_z0 (1 − erate2·t), laterals keep the volume
@@ -110,7 +113,7 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         let (a, b) = (1.0 - erate2 * dt * k as f64, 1.0 - erate2 * dt * (k + 1) as f64);
         let rate = (a / b).ln() / dt;
         w.set_control(CellControl::constant_volume(rate)).map_err(|e| e.to_string())?;
-        w.step().map_err(|e| format!("stage 2 step {k}: {e}"))?;
+        w.step_with(&mut events).map_err(|e| format!("stage 2 step {k}: {e}"))?;
     }
     let e2 = t2.elapsed().as_secs_f64();
     let m = w.measure();
@@ -124,6 +127,7 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         pairs_per_particle: m.pairs as f64 / n as f64,
         contacts: m.contacts,
         steps: [s1, s2],
+        rebuilds: events.rebuilds,
     })
 }
 

@@ -397,8 +397,8 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
     println!("dimdem bytes_per_particle={:.1} (capacity {})", r.bytes_per_particle, r.capacity);
     println!("dimdem peak_rss_mb={:.1}", r.peak_rss_mb);
     println!(
-        "dimdem final p/E={:.4e} (contacts {}, pairs per particle {:.2})",
-        r.final_p, r.contacts, r.pairs_per_particle
+        "dimdem final p/E={:.4e} (contacts {}, pairs per particle {:.2}, {} neighbour rebuilds)",
+        r.final_p, r.contacts, r.pairs_per_particle, r.rebuilds
     );
     Ok(())
 }
