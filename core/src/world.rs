@@ -943,7 +943,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 // k ∝ √δ, so k·√(1 + a/δ); for a ≤ δ/50, √(1 + x) ≤ 1 + x/2 bounds it
                 // without a square root (the quasi-static case), else it is computed exactly
                 let a_next = R::TWO * closing.max(R::ZERO) * dt_next;
-                let grow = if a_next * fifty <= c.delta {
+                let grow = if a_next == R::ZERO {
+                    R::ONE
+                } else if a_next * fifty <= c.delta {
                     R::ONE + a_next * R::HALF / c.delta
                 } else {
                     (R::ONE + a_next / c.delta).sqrt_exact()

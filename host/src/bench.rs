@@ -132,7 +132,7 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
 }
 
 /// Pair slots per particle in the benchmark worlds.
-pub const BENCH_PAIRS: usize = 6;
+pub const BENCH_PAIRS: usize = 4;
 
 /// Runs the benchmark for about `n` particles (rounded to a cube), f64/libm, on a thread with a
 /// stack large enough for the world.
@@ -148,7 +148,7 @@ pub fn bench(n: usize, shorten: u64) -> Result<BenchResult, String> {
         cap!(1000, 4096, 8000, 16384, 32768, 65536, 110592);
         Err(format!("{count} particles: at most 110592 (48³) in the benchmark"))
     };
-    let stack = 2 * (110_592 * (178 + 28 * BENCH_PAIRS)) + (64 << 20);
+    let stack = 2 * (110_592 * (182 + 28 * BENCH_PAIRS)) + (64 << 20);
     std::thread::Builder::new()
         .name("dimdem-bench".into())
         .stack_size(stack)
