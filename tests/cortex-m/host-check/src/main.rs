@@ -1,0 +1,15 @@
+//! The same scene on the host; also prints the footprints the README quotes.
+use dimdem_core::{Libm, World};
+
+fn main() {
+    let mut w = Box::new(dimdem_cm_scene::world().expect("scene world"));
+    let o = dimdem_cm_scene::run(&mut w).expect("scene runs");
+    println!("dimdem-host checksum={:016x} steps={} p_bits={:016x}", o.checksum, o.steps, o.p_bits);
+    println!(
+        "footprint: scene world {} B; World<f32, 1000, 4000> {} B ({:.1} KiB); World<f64, 1000, 4000> {} B",
+        dimdem_cm_scene::SceneWorld::BYTES,
+        World::<f32, 1000, 4000, Libm>::BYTES,
+        World::<f32, 1000, 4000, Libm>::BYTES as f64 / 1024.0,
+        World::<f64, 1000, 4000, Libm>::BYTES
+    );
+}

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Runs the shared scene on an emulated Cortex-M4F (qemu-system-arm, mps2-an386) and on the host,
+# prints `checksum host=H qemu=Q` and exits 0 only when they are equal, bit for bit.
+# Installs what it needs: the thumbv7em-none-eabihf target and the qemu-system-arm package.
+set -euo pipefail
+cd "$(dirname "$0")"
+export CARGO_TERM_COLOR=never
+rustup target add thumbv7em-none-eabihf >/dev/null 2>&1 || rustup target add thumbv7em-none-eabihf
+if ! command -v qemu-system-arm >/dev/null 2>&1; then
+  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq qemu-system-arm) >/dev/null
+fi
+cargo build --release -q -p dimdem-cm-firmware --target thumbv7em-none-eabihf
+elf=target/thumbv7em-none-eabihf/release/dimdem-cm-firmware
+out=$(timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
+  -semihosting-config enable=on,target=native -kernel "$elf" 2>&1) || { echo "$out"; echo "qemu run failed" >&2; exit 1; }
+echo "$out"
+q=$(sed -n 's/.*dimdem-cortex-m checksum=\([0-9a-f]*\).*/\1/p' <<<"$out")
+cargo build --release -q -p dimdem-cm-host
+hout=$(./target/release/dimdem-cm-host)
+echo "$hout"
+h=$(sed -n 's/.*dimdem-host checksum=\([0-9a-f]*\).*/\1/p' <<<"$hout")
+if command -v llvm-size >/dev/null 2>&1; then
+  llvm-size -A "$elf" | awk '$1 == ".data" || $1 == ".bss" || $1 == ".uninit" || $1 == ".text" { print "firmware section " $1 ": " $2 " B" }'
+  echo "firmware static RAM (.data + .bss): $(llvm-size -A "$elf" | awk '$1 == ".data" || $1 == ".bss" { s += $2 } END { print s }') B; the world itself lives on the stack (see the footprint line)"
+fi
+echo "checksum host=${h:-missing} qemu=${q:-missing}"
+[ -n "$h" ] && [ "$h" = "$q" ]
