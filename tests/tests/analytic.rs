@@ -93,3 +93,56 @@ fn hertz_head_on_impact_duration_overlap_restitution_and_order() {
         assert!((1.8..=2.2).contains(&o2), "order of t_c {o1} {o2}");
     }
 }
+
+/// Tangential over normal impulse of an oblique impact of two equal spheres with tangential
+/// approach speed `vt` and normal approach speed `vn` (no spin at the start, no damping).
+fn impulse_ratio(vn: f64, vt: f64, dt: f64) -> f64 {
+    let params = Params { damping: Damping::Ratio(0.0), dt, ..Params::default() };
+    let mut w = Box::new(World::<f64, 2, 4>::new(params, [10.0; 3]).unwrap());
+    w.add_particle(Particle {
+        position: [3.0, 3.0, 3.0],
+        radius: 0.5,
+        velocity: [vn / 2.0, vt / 2.0, 0.0],
+        ..Default::default()
+    })
+    .unwrap();
+    w.add_particle(Particle {
+        position: [4.0 - 1e-9, 3.0, 3.0],
+        radius: 0.5,
+        velocity: [-vn / 2.0, -vt / 2.0, 0.0],
+        ..Default::default()
+    })
+    .unwrap();
+    let mut touched = false;
+    for _ in 0..200_000 {
+        w.step().unwrap();
+        let c = w.measure().contacts;
+        touched |= c > 0;
+        if touched && c == 0 {
+            break;
+        }
+    }
+    let (a0, a1) = (w.particle(0).unwrap(), w.particle(1).unwrap());
+    let m = dimdem_core::sphere_mass(0.5);
+    // impulse on sphere 0: normal along −x, tangential along +y (its motion is resisted)
+    let jn = m * (vn / 2.0 - a0.velocity[0]);
+    let jt = m * (vt / 2.0 - a0.velocity[1]);
+    assert!(a1.position[0] > a0.position[0]);
+    jt / jn
+}
+
+#[test]
+fn oblique_impact_sticks_at_low_and_slides_at_high_tangential_speed() {
+    // Mindlin with a Coulomb cap: at steep incidence the contact slides throughout, so the
+    // tangential impulse is μ times the normal one (measured in the lab frame: the line of
+    // centres turns by v_t·t_c/(2R) ≈ 3e-3 rad during the contact, and F_t builds up to the
+    // cap over the first steps, together < 1 %); at near-normal incidence it sticks for most of
+    // the contact and the ratio is well below μ.
+    let mu = 0.5;
+    let (vn, dt) = (1e-5, 0.05);
+    let grazing = impulse_ratio(vn, 10.0 * vn, dt);
+    let normal = impulse_ratio(vn, 0.02 * vn, dt);
+    eprintln!("J_t/J_n: {grazing:.6} at v_t/v_n = 10, {normal:.6} at v_t/v_n = 0.02 (mu = {mu})");
+    assert!((grazing - mu).abs() < 0.01 * mu, "gross slip: {grazing}");
+    assert!(normal > 0.0 && normal < 0.5 * mu, "stick: {normal}");
+}
