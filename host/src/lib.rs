@@ -15,4 +15,5 @@ pub mod run;
 pub mod scale;
 pub mod scene;
 pub mod shim;
+pub mod sweep;
 pub mod units;

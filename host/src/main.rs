@@ -33,6 +33,20 @@ enum Cmd {
     Pack(PackArgs),
     /// The speed reference scene (shared/bench/REFERENCE.md), timed per stage.
     Bench(BenchArgs),
+    /// Run a scene over the knobs that trade accuracy for speed; sweep.csv and two charts.
+    Sweep(SweepArgs),
+}
+
+#[derive(Debug, Args)]
+struct SweepArgs {
+    /// scene file (TOML); the built-in default scene when absent
+    scene: Option<PathBuf>,
+    /// output directory
+    #[arg(long, default_value = "out/sweep")]
+    out: PathBuf,
+    /// parallel runs (default: the cores)
+    #[arg(long)]
+    jobs: Option<usize>,
 }
 
 #[derive(Debug, Args)]
@@ -196,7 +210,8 @@ impl From<Failure> for Exit {
 }
 
 fn cmd_run(a: RunArgs) -> Result<(), Exit> {
-    let opts = RunOptions { out: a.out.clone(), progress: !a.quiet, checkpoint_every: a.checkpoint_every };
+    let opts =
+        RunOptions { out: a.out.clone(), progress: !a.quiet, checkpoint_every: a.checkpoint_every, warnings: true };
     let job = if let Some(ck) = &a.resume {
         let (header, words) = dimdem::checkpoint::read(ck)?;
         let scene = Scene::parse(&header.scene_text, &header.scene_source, PathBuf::from(&header.scene_dir))?;
@@ -272,7 +287,7 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
     for (name, sc) in [("original", scene.clone()), ("scaled", scaled)] {
         let out = a.out.join(name);
         let job = prepare(sc, text.clone())?;
-        let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None };
+        let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None, warnings: true };
         let s = execute(job, &opts)?;
         let hist = std::fs::read_to_string(out.join("history.csv")).map_err(|e| Exit::Run(e.to_string()))?;
         curves.push(shear_curve(&hist, &scene));
@@ -390,6 +405,18 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
     Ok(())
 }
 
+fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
+    let (scene, text) = load_scene(&a.scene)?;
+    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let res = dimdem::sweep::sweep(&scene, &text, &a.out, jobs).map_err(Exit::Run)?;
+    println!("knob,value,wall_s,max_dq_over_p,status");
+    for r in res.iter().filter(|r| !r.map) {
+        println!("{},{},{:.2},{:.4e},{}", r.knob, r.value, r.wall_s, r.errors[0], r.status);
+    }
+    println!("sweep.csv, speed_accuracy.svg and stability_map.svg in {}", a.out.display());
+    Ok(())
+}
+
 fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
     let r = dimdem::bench::bench(a.n, a.shorten).map_err(Exit::Run)?;
     println!("dimdem stage1 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[0], r.steps[0], r.n);
@@ -432,6 +459,7 @@ fn main() -> ExitCode {
         Cmd::Scale(a) => cmd_scale(a),
         Cmd::Pack(a) => cmd_pack(a),
         Cmd::Bench(a) => cmd_bench(a),
+        Cmd::Sweep(a) => cmd_sweep(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

@@ -37,6 +37,8 @@ pub struct RunOptions {
     pub progress: bool,
     /// write a checkpoint every K steps
     pub checkpoint_every: Option<u64>,
+    /// print the kernel's warnings (stability margin, heuristic unsafe) on stderr
+    pub warnings: bool,
 }
 
 /// A scene with its particles, ready to run.
@@ -415,14 +417,17 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             }
             if let Err(e) = w.step_with(&mut shim) {
                 break Err(match e {
-                    StepError::Unstable { .. } => format!(
+                    StepError::Unstable { bound: dimdem_core::Bound::Paper, .. } => format!(
                         "{e}; the last good state is kept (lower dt_over_dt_c, or use stability = \"rigorous\")"
                     ),
+                    StepError::Unstable { .. } => format!("{e}; the last good state is kept (lower dt_over_dt_c)"),
                     _ => e.to_string(),
                 });
             }
             for msg in shim.messages.drain(..) {
-                pb.suspend(|| eprintln!("{msg}"));
+                if opts.warnings {
+                    pb.suspend(|| eprintln!("{msg}"));
+                }
             }
             let step = w.steps();
             if step % num.output_every == 0 {

@@ -279,3 +279,37 @@ fn a_dense_stressed_packing_is_accepted_as_the_starting_state() {
     assert!(p1 > 0.5 * p0 && p1 < 1.5 * p0, "p before {p0}, after relaxing {p1}");
     assert!(s["final"]["z"].as_f64().unwrap() > 3.0);
 }
+
+#[test]
+fn sweep_writes_its_csv_and_two_charts_and_keeps_failures() {
+    let d = tmp("sweep");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let o = dimdem(&["sweep", "s.toml", "--out", "sw", "--jobs", "2"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(d.join("sw/sweep.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    let cols: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    for c in
+        ["knob", "value", "wall_s", "steps", "max_dq_over_p", "d_peak_q_over_p", "d_eps_v_end", "max_ufr", "status"]
+    {
+        assert!(cols.contains(&c), "column {c}");
+    }
+    for knob in [
+        "reference",
+        "strain_rate",
+        "dt_over_dt_c",
+        "rigorous_policy",
+        "precision_f32",
+        "math_micromath",
+        "stability_map",
+    ] {
+        assert!(rows.iter().any(|r| r.starts_with(&format!("{knob},"))), "knob {knob} missing");
+    }
+    // the reference is exact against itself; a run refused by the stability check is kept
+    let reference = rows.iter().find(|r| r.starts_with("reference,")).unwrap();
+    assert!(reference.contains(",0,0,0,") && reference.ends_with("\"ok\""), "{reference}");
+    assert!(rows.iter().any(|r| r.contains("stability bound")), "a failed run is kept as a failure");
+    for chart in ["speed_accuracy.svg", "stability_map.svg"] {
+        assert!(std::fs::read_to_string(d.join("sw").join(chart)).unwrap().starts_with("<svg"));
+    }
+}

@@ -52,7 +52,7 @@ fn history(t: &str, name: &str) -> Vec<Vec<f64>> {
     let out = std::env::temp_dir().join(format!("dimdem-scaling-{}-{name}", std::process::id()));
     let job = prepare(parse(t), t.to_string()).unwrap();
     // a failed isotropic stage (max_steps) still writes the rows compared here
-    let _ = execute(job, &RunOptions { out: out.clone(), progress: false, checkpoint_every: None });
+    let _ = execute(job, &RunOptions { out: out.clone(), progress: false, checkpoint_every: None, warnings: false });
     let text = std::fs::read_to_string(out.join("history.csv")).unwrap();
     text.lines().skip(1).map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect()).collect()
 }

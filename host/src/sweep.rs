@@ -1,0 +1,403 @@
+//! `dimdem sweep`: the knobs that trade accuracy for speed, each run against the most accurate
+//! one, in parallel over the cores; `sweep.csv`, `speed_accuracy.svg` and `stability_map.svg`.
+//!
+//! Knobs: the strain rate (×2, ×4, ×8: what density scaling by 4, 16, 64, size scaling by 2, 4, 8
+//! or stiffness scaling by 4, 16, 64 with its raised stress buy), Δt/Δt_c from 0.05 up to and past
+//! 1 (past 1 only the rigorous policy accepts it), precision f32, the micromath backend. Error is
+//! measured against the reference run (the scene's rate, Δt/Δt_c = 0.05, f64): the largest
+//! |Δ(q/p)| over ε_a of the last shear stage, and the errors in peak q/p and final ε_v. Failed runs
+//! stay in the CSV and on the charts as failures.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use dimdem_core::StabilityPolicy;
+use plotters::prelude::*;
+
+use crate::run::{execute, prepare, Failure, RunOptions};
+use crate::scale::{curve_difference, scale_scene, Technique};
+use crate::scene::{Math, Precision, Scene, StageKind};
+
+/// One run of the sweep.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// knob name
+    pub knob: &'static str,
+    /// knob value
+    pub value: f64,
+    /// the scene to run
+    pub scene: Scene,
+    /// which chart it belongs to
+    pub map: bool,
+}
+
+/// What one run gave.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// the case
+    pub knob: &'static str,
+    /// knob value
+    pub value: f64,
+    /// stability-map run
+    pub map: bool,
+    /// wall seconds
+    pub wall_s: f64,
+    /// steps
+    pub steps: u64,
+    /// max |Δ(q/p)|, |Δ peak q/p|, |Δ ε_v(end)| against the reference
+    pub errors: [f64; 3],
+    /// largest UFR in the shear stage
+    pub max_ufr: f64,
+    /// "ok" or the error
+    pub status: String,
+    /// Δt/Δt_c
+    pub dt_over_dt_c: f64,
+    /// σ̃0 of the first stage
+    pub sigma: f64,
+    /// the rigorous Δt̃_crit/Δt̃_c of the run's last state
+    pub rigorous_over_paper: f64,
+    /// the run's shear curve
+    pub curve: Vec<(f64, f64, f64)>,
+}
+
+/// The scene with other numerics; step budgets scaled by the change of Δt (same physical time).
+fn with_numerics(s: &Scene, dt: f64, policy: StabilityPolicy, precision: Precision, math: Math) -> Scene {
+    let mut s = s.clone();
+    let f = s.numerics.dt_over_dt_c / dt;
+    for st in &mut s.stages {
+        st.max_steps = ((st.max_steps as f64) * f.max(1.0)).ceil() as u64;
+    }
+    s.numerics.dt_over_dt_c = dt;
+    s.numerics.stability = policy;
+    s.numerics.precision = precision;
+    s.numerics.math = math;
+    s
+}
+
+/// The cases of a sweep of `base`; the first is the reference.
+pub fn cases(base: &Scene) -> Vec<Case> {
+    let (p, r) = (StabilityPolicy::Paper, StabilityPolicy::Rigorous);
+    let mut v = vec![Case {
+        knob: "reference",
+        value: 0.05,
+        scene: with_numerics(base, 0.05, p, Precision::F64, Math::Libm),
+        map: false,
+    }];
+    let dt0 = base.numerics.dt_over_dt_c;
+    for f in [2.0, 4.0, 8.0] {
+        let mut s = with_numerics(base, dt0, p, Precision::F64, Math::Libm);
+        for st in &mut s.stages {
+            st.strain_rate *= f;
+            st.servo_max_rate *= f;
+        }
+        v.push(Case { knob: "strain_rate", value: f, scene: s, map: false });
+    }
+    for dt in [0.1, 0.2, 0.3, 0.5, 0.8, 1.0] {
+        v.push(Case {
+            knob: "dt_over_dt_c",
+            value: dt,
+            scene: with_numerics(base, dt, p, Precision::F64, Math::Libm),
+            map: false,
+        });
+    }
+    for dt in [1.2, 1.5, 2.0] {
+        v.push(Case {
+            knob: "rigorous_policy",
+            value: dt,
+            scene: with_numerics(base, dt, r, Precision::F64, Math::Libm),
+            map: false,
+        });
+    }
+    v.push(Case {
+        knob: "precision_f32",
+        value: dt0,
+        scene: with_numerics(base, dt0, p, Precision::F32, Math::Libm),
+        map: false,
+    });
+    v.push(Case {
+        knob: "math_micromath",
+        value: dt0,
+        scene: with_numerics(base, dt0, p, Precision::F32, Math::Micromath),
+        map: false,
+    });
+    // the stability map: stiffness scaling raises σ̃; isotropic stage only, rigorous policy
+    for s in [1.0, 10.0, 100.0, 300.0] {
+        let Ok(mut sc) = scale_scene(base, Technique::Stiffness(s)) else { continue };
+        sc.stages.retain(|st| st.kind == StageKind::Isotropic);
+        // the servo's largest rate is a numerical knob, not a physical rate: keep the scene's
+        let base_rate =
+            base.stages.iter().find(|st| st.kind == StageKind::Isotropic).map_or(1e-3, |st| st.servo_max_rate);
+        for st in &mut sc.stages {
+            st.max_steps = st.max_steps.min(20_000);
+            st.servo_max_rate = base_rate;
+            st.strain_rate = base_rate;
+        }
+        if sc.stages.is_empty() {
+            continue;
+        }
+        for dt in [0.25, 0.5, 1.0, 1.5, 2.0] {
+            v.push(Case {
+                knob: "stability_map",
+                value: s,
+                scene: with_numerics(&sc, dt, r, Precision::F64, Math::Libm),
+                map: true,
+            });
+        }
+    }
+    v
+}
+
+fn curve_of(hist: &str, scene: &Scene) -> (Vec<(f64, f64, f64)>, f64, f64) {
+    let mut lines = hist.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n);
+    let (Some(cs), Some(ca), Some(cq), Some(cv), Some(cu), Some(cr)) =
+        (col("stage"), col("eps_a"), col("q_over_p"), col("eps_v"), col("ufr"), col("dt_over_dt_crit"))
+    else {
+        return (Vec::new(), 0.0, 0.0);
+    };
+    let last = scene.stages.iter().rposition(|s| s.kind.is_shear()).unwrap_or(scene.stages.len().saturating_sub(1));
+    let (mut pts, mut max_ufr, mut worst) = (Vec::new(), 0.0f64, 0.0f64);
+    for l in lines {
+        let v: Vec<&str> = l.split(',').collect();
+        let num = |c: usize| v.get(c).and_then(|x| x.parse::<f64>().ok());
+        // the bound of the last state (the run's end, at rest for an isotropic stage)
+        if let Some(x) = num(cr) {
+            worst = x;
+        }
+        if v.get(cs).and_then(|x| x.parse::<usize>().ok()) == Some(last) {
+            if let (Some(a), Some(q), Some(e)) = (num(ca), num(cq), num(cv)) {
+                pts.push((a, q, e));
+            }
+            if num(ca).unwrap_or(0.0) > 0.005 {
+                max_ufr = max_ufr.max(num(cu).unwrap_or(0.0));
+            }
+        }
+    }
+    (pts, max_ufr, worst)
+}
+
+fn run_case(c: &Case, text: &str, out: &Path) -> Outcome {
+    let dir = out.join(format!("{}-{}", c.knob, c.value));
+    let opts = RunOptions { out: dir.clone(), progress: false, checkpoint_every: None, warnings: false };
+    let (status, wall, steps) =
+        match prepare(c.scene.clone(), text.to_string()).map_err(Failure::Input).and_then(|j| execute(j, &opts)) {
+            Ok(s) => ("ok".to_string(), s.wall_s, s.steps),
+            Err(Failure::Run(e, s)) => (e.0, s.wall_s, s.steps),
+            Err(Failure::Input(e)) => (format!("refused: {}", e.0), 0.0, 0),
+        };
+    let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
+    let (curve, max_ufr, worst) = curve_of(&hist, &c.scene);
+    let sigma =
+        c.scene.stages.first().map_or(0.0, |s| if s.kind == StageKind::Triaxial { s.lateral_stress } else { s.stress });
+    let dt = c.scene.numerics.dt_over_dt_c;
+    Outcome {
+        knob: c.knob,
+        value: c.value,
+        map: c.map,
+        wall_s: wall,
+        steps,
+        errors: [f64::NAN; 3],
+        max_ufr,
+        status,
+        dt_over_dt_c: dt,
+        sigma,
+        rigorous_over_paper: if worst > 0.0 { dt / worst } else { f64::INFINITY },
+        curve,
+    }
+}
+
+/// Runs every case on `threads` workers and writes the CSV and the charts into `out`.
+pub fn sweep(base: &Scene, text: &str, out: &Path, threads: usize) -> Result<Vec<Outcome>, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let all = cases(base);
+    // popped from the end: the reference (the longest run) first
+    let queue = Mutex::new((0..all.len()).rev().collect::<Vec<_>>());
+    let results = Mutex::new(vec![None; all.len()]);
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1) {
+            s.spawn(|| {
+                while let Some(k) = queue.lock().ok().and_then(|mut q| q.pop()) {
+                    let o = run_case(&all[k], text, out);
+                    eprintln!("sweep: {} = {} -> {} ({:.1} s)", o.knob, o.value, o.status, o.wall_s);
+                    if let Ok(mut r) = results.lock() {
+                        r[k] = Some(o);
+                    }
+                }
+            });
+        }
+    });
+    let mut res: Vec<Outcome> = results.into_inner().map_err(|e| e.to_string())?.into_iter().flatten().collect();
+    let reference = res.first().filter(|r| r.status == "ok").map(|r| r.curve.clone());
+    for r in res.iter_mut().filter(|r| !r.map) {
+        if let (Some(refc), true) = (&reference, r.status == "ok") {
+            let (a, b, c) = curve_difference(refc, &r.curve);
+            r.errors = [a, b, c];
+        }
+    }
+    write_csv(&out.join("sweep.csv"), &res)?;
+    speed_accuracy(&out.join("speed_accuracy.svg"), &res)?;
+    stability_map(&out.join("stability_map.svg"), &res)?;
+    Ok(res)
+}
+
+fn write_csv(path: &PathBuf, res: &[Outcome]) -> Result<(), String> {
+    let mut s = String::from("knob,value,wall_s,steps,max_dq_over_p,d_peak_q_over_p,d_eps_v_end,max_ufr,dt_over_dt_c,sigma,rigorous_dt_crit_over_dt_c_end,status\n");
+    for r in res {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
+            r.knob,
+            r.value,
+            r.wall_s,
+            r.steps,
+            r.errors[0],
+            r.errors[1],
+            r.errors[2],
+            r.max_ufr,
+            r.dt_over_dt_c,
+            r.sigma,
+            r.rigorous_over_paper,
+            r.status.replace('"', "'")
+        ));
+    }
+    std::fs::write(path, s).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn speed_accuracy(path: &Path, res: &[Outcome]) -> Result<(), String> {
+    let pts: Vec<&Outcome> = res.iter().filter(|r| !r.map && r.knob != "reference").collect();
+    let ok: Vec<&&Outcome> = pts.iter().filter(|r| r.status == "ok" && r.errors[0].is_finite()).collect();
+    let e = |r: &Outcome| r.errors[0].max(1e-6);
+    let (mut x0, mut x1) = (f64::INFINITY, 0.0f64);
+    let (mut y0, mut y1) = (f64::INFINITY, 0.0f64);
+    for r in &ok {
+        x0 = x0.min(e(r));
+        x1 = x1.max(e(r));
+        y0 = y0.min(r.wall_s.max(1e-3));
+        y1 = y1.max(r.wall_s.max(1e-3));
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (1e-4, 1.0, 0.1, 10.0);
+    }
+    let root = SVGBackend::new(path, (900, 650)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut ch = ChartBuilder::on(&root)
+        .caption("speed against accuracy (failed runs on the right edge)", ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0 / 2.0..x1 * 4.0).log_scale(), (y0 / 2.0..y1 * 2.0).log_scale())
+        .map_err(|e| e.to_string())?;
+    ch.configure_mesh()
+        .x_desc("max |d(q/p)| against the reference")
+        .y_desc("wall time (s)")
+        .x_label_formatter(&|x| format!("{x:.0e}"))
+        .y_label_formatter(&|y| format!("{y:.2}"))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
+    let knobs = ["strain_rate", "dt_over_dt_c", "rigorous_policy", "precision_f32", "math_micromath"];
+    for (k, knob) in knobs.iter().enumerate() {
+        let c = colors[k % colors.len()];
+        let good: Vec<(f64, f64)> = ok.iter().filter(|r| r.knob == *knob).map(|r| (e(r), r.wall_s.max(1e-3))).collect();
+        ch.draw_series(good.iter().map(|&p| Circle::new(p, 5, c.filled())))
+            .map_err(|e| e.to_string())?
+            .label(*knob)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+        let bad: Vec<(f64, f64)> =
+            pts.iter().filter(|r| r.knob == *knob && r.status != "ok").map(|r| (x1 * 3.0, r.wall_s.max(y0))).collect();
+        ch.draw_series(bad.iter().map(|&p| Cross::new(p, 6, c.stroke_width(2)))).map_err(|e| e.to_string())?;
+    }
+    // Pareto front: no other run both faster and more accurate
+    let mut front: Vec<(f64, f64)> = ok
+        .iter()
+        .filter(|a| !ok.iter().any(|b| (e(b) < e(a) && b.wall_s <= a.wall_s) || (e(b) <= e(a) && b.wall_s < a.wall_s)))
+        .map(|r| (e(r), r.wall_s.max(1e-3)))
+        .collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    ch.draw_series(LineSeries::new(front, BLACK.stroke_width(1)))
+        .map_err(|e| e.to_string())?
+        .label("Pareto front")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+fn stability_map(path: &Path, res: &[Outcome]) -> Result<(), String> {
+    let map: Vec<&Outcome> = res.iter().filter(|r| r.map).collect();
+    let (mut s0, mut s1) = (f64::INFINITY, 0.0f64);
+    for r in &map {
+        s0 = s0.min(r.sigma);
+        s1 = s1.max(r.sigma);
+    }
+    if !s0.is_finite() || s0 <= 0.0 {
+        (s0, s1) = (1e-4, 1e-1);
+    }
+    let root = SVGBackend::new(path, (900, 650)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut ch = ChartBuilder::on(&root)
+        .caption("stability map: o accepted, x refused by the kernel", ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((s0 / 2.0..s1 * 2.0).log_scale(), 0.0..3.0)
+        .map_err(|e| e.to_string())?;
+    ch.configure_mesh()
+        .x_desc("sigma0/E (stiffness scaling raises it)")
+        .y_desc("dt/dt_c (paper)")
+        .x_label_formatter(&|x| format!("{x:.0e}"))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    ch.draw_series(
+        map.iter().filter(|r| r.status == "ok").map(|r| Circle::new((r.sigma, r.dt_over_dt_c), 6, BLUE.filled())),
+    )
+    .map_err(|e| e.to_string())?
+    .label("accepted")
+    .legend(|(x, y)| Circle::new((x + 10, y), 6, BLUE.filled()));
+    let other = |r: &&&Outcome| r.status != "ok" && !r.status.contains("stability bound");
+    ch.draw_series(
+        map.iter().filter(other).map(|r| TriangleMarker::new((r.sigma, r.dt_over_dt_c), 7, MAGENTA.filled())),
+    )
+    .map_err(|e| e.to_string())?
+    .label("failed otherwise (servo, step budget)")
+    .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, MAGENTA.filled()));
+    ch.draw_series(
+        map.iter()
+            .filter(|r| r.status.contains("stability bound"))
+            .map(|r| Cross::new((r.sigma, r.dt_over_dt_c), 7, RED.stroke_width(2))),
+    )
+    .map_err(|e| e.to_string())?
+    .label("refused (instability)")
+    .legend(|(x, y)| Cross::new((x + 10, y), 7, RED.stroke_width(2)));
+    ch.draw_series(LineSeries::new(vec![(s0 / 2.0, 1.0), (s1 * 2.0, 1.0)], BLACK.stroke_width(2)))
+        .map_err(|e| e.to_string())?
+        .label("paper's bound dt = 2 R_min sqrt(rho/E)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    // the rigorous bound of the packing at each stress level: the last state of the accepted run
+    // with the smallest step
+    let mut levels: Vec<f64> = map.iter().map(|r| r.sigma).collect();
+    levels.sort_by(f64::total_cmp);
+    levels.dedup();
+    let rig: Vec<(f64, f64)> = levels
+        .iter()
+        .filter_map(|&s| {
+            map.iter()
+                .filter(|r| r.sigma == s && r.status == "ok" && r.rigorous_over_paper.is_finite())
+                .min_by(|a, b| a.dt_over_dt_c.total_cmp(&b.dt_over_dt_c))
+                .map(|r| (s, r.rigorous_over_paper.min(3.0)))
+        })
+        .collect();
+    ch.draw_series(LineSeries::new(rig, GREEN.stroke_width(2)))
+        .map_err(|e| e.to_string())?
+        .label("kernel's rigorous bound at the end of the stage")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN.stroke_width(2)));
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
