@@ -7,28 +7,7 @@ pub mod eigen;
 pub mod prop;
 pub mod si_reference;
 
-/// SplitMix64: a small, fast, well-mixed deterministic generator (Steele et al. 2014).
-#[derive(Debug, Clone)]
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Uniform in [a, b).
-    pub fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.uniform()
-    }
-}
+pub use dimdem::packing::SplitMix64;
 
 /// A loose random packing: `n` spheres with radii uniform in [r_min, r_max] in a cubic periodic
 /// cell of solid fraction `phi` (the host's generator, random sequential addition). Returns the

@@ -38,8 +38,14 @@ pub(super) fn sphere(v: &[f64], file: &str, n: usize) -> Result<Particle, InputE
     Ok(Particle { position: [v[0], v[1], v[2]], radius: v[3], velocity: vel, spin: [0.0; 3] })
 }
 
-/// Reads dimdem CSV text from `file`.
-pub fn read_csv(text: &str, file: &str) -> Result<Packing, InputError> {
+/// Reads a text packing line by line: blank lines are skipped, `#` lines are comments (a
+/// `# cell LX LY LZ` one gives the cell), every other line goes to `row`, which returns the
+/// sphere's numbers or `None` for a line to skip (a header).
+pub(super) fn read_rows(
+    text: &str,
+    file: &str,
+    mut row: impl FnMut(&str, usize) -> Result<Option<Vec<f64>>, InputError>,
+) -> Result<Packing, InputError> {
     let mut cell = None;
     let mut particles = Vec::new();
     for (k, line) in text.lines().enumerate() {
@@ -54,12 +60,25 @@ pub fn read_csv(text: &str, file: &str) -> Result<Packing, InputError> {
             }
             continue;
         }
+        if let Some(v) = row(t, n)? {
+            particles.push(sphere(&v, file, n)?);
+        }
+    }
+    if particles.is_empty() {
+        return bad(format!("{file}: no sphere in the file"));
+    }
+    Ok(Packing { cell, particles })
+}
+
+/// Reads dimdem CSV text from `file`.
+pub fn read_csv(text: &str, file: &str) -> Result<Packing, InputError> {
+    read_rows(text, file, |t, n| {
         if t.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) {
             let cols: Vec<&str> = t.split(',').map(str::trim).collect();
             if cols != ["x", "y", "z", "r"] && cols != ["x", "y", "z", "r", "vx", "vy", "vz"] {
                 return bad(format!("{file}:{n}: header must be x,y,z,r or x,y,z,r,vx,vy,vz, got {t:?}"));
             }
-            continue;
+            return Ok(None);
         }
         let v: Vec<f64> = t
             .split(',')
@@ -69,12 +88,8 @@ pub fn read_csv(text: &str, file: &str) -> Result<Packing, InputError> {
         if v.len() != 4 && v.len() != 7 {
             return bad(format!("{file}:{n}: {} columns; a row is x,y,z,r (4) or x,y,z,r,vx,vy,vz (7)", v.len()));
         }
-        particles.push(sphere(&v, file, n)?);
-    }
-    if particles.is_empty() {
-        return bad(format!("{file}: no sphere in the file"));
-    }
-    Ok(Packing { cell, particles })
+        Ok(Some(v))
+    })
 }
 
 /// Writes a packing as dimdem CSV (velocities included).

@@ -2,26 +2,13 @@
 //! `yade.export.text()`. A `# cell LX LY LZ` comment is honoured; otherwise the scene gives
 //! the cell.
 
-use super::csv::{parse_cell, sphere};
+use super::csv::read_rows;
 use super::Packing;
 use crate::error::{bad, InputError};
 
 /// Reads Yade text from `file`.
 pub fn read_yade(text: &str, file: &str) -> Result<Packing, InputError> {
-    let mut cell = None;
-    let mut particles = Vec::new();
-    for (k, line) in text.lines().enumerate() {
-        let n = k + 1;
-        let t = line.trim();
-        if t.is_empty() {
-            continue;
-        }
-        if t.starts_with('#') {
-            if let Some(c) = parse_cell(t, file, n)? {
-                cell = Some(c);
-            }
-            continue;
-        }
+    read_rows(text, file, |t, n| {
         let v: Vec<f64> = t
             .split_whitespace()
             .map(str::parse::<f64>)
@@ -30,12 +17,8 @@ pub fn read_yade(text: &str, file: &str) -> Result<Packing, InputError> {
         if v.len() != 4 {
             return bad(format!("{file}:{n}: {} numbers; a line is `x y z r`", v.len()));
         }
-        particles.push(sphere(&v, file, n)?);
-    }
-    if particles.is_empty() {
-        return bad(format!("{file}: no sphere in the file"));
-    }
-    Ok(Packing { cell, particles })
+        Ok(Some(v))
+    })
 }
 
 #[cfg(test)]
