@@ -35,6 +35,19 @@ enum Cmd {
     Bench(BenchArgs),
     /// Run a scene over the knobs that trade accuracy for speed; sweep.csv and two charts.
     Sweep(SweepArgs),
+    /// Run several scenes and chart their q/p–ε_a curves together (e.g. the same dimensionless
+    /// scene in different units: the paper's invariance).
+    Compare(CompareArgs),
+}
+
+#[derive(Debug, Args)]
+struct CompareArgs {
+    /// scene files (TOML), at least two
+    #[arg(required = true, num_args = 2..)]
+    scenes: Vec<PathBuf>,
+    /// output directory
+    #[arg(long, default_value = "out/compare")]
+    out: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -405,6 +418,29 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
     Ok(())
 }
 
+fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
+    let mut curves = Vec::new();
+    for (k, path) in a.scenes.iter().enumerate() {
+        let (scene, text) = load_scene(&Some(path.clone()))?;
+        let out = a.out.join(format!("{}-{}", k + 1, path.file_stem().map_or("scene".into(), |s| s.to_string_lossy())));
+        let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None, warnings: true };
+        let s = execute(prepare(scene.clone(), text)?, &opts)?;
+        let hist = std::fs::read_to_string(out.join("history.csv")).map_err(|e| Exit::Run(e.to_string()))?;
+        curves.push((path.display().to_string(), shear_curve(&hist, &scene), s.steps, s.wall_s));
+    }
+    println!("scene,steps,wall_s,max_dq_over_p_vs_first,d_peak_q_over_p,d_eps_v_end");
+    for (name, c, steps, wall) in &curves {
+        let (dq, dp, dv) = curve_difference(&curves[0].1, c);
+        println!("{name},{steps},{wall:.2},{dq:.3e},{dp:.3e},{dv:.3e}");
+    }
+    let series: Vec<dimdem::output::Series> =
+        curves.iter().map(|(n, c, _, _)| dimdem::output::Series { label: n.clone(), points: c.clone() }).collect();
+    let chart = a.out.join("compare.svg");
+    dimdem::output::stress_strain_chart(&chart, "q/p and eps_v against eps_a", &series).map_err(Exit::Run)?;
+    println!("chart {}", chart.display());
+    Ok(())
+}
+
 fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     let (scene, text) = load_scene(&a.scene)?;
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -460,6 +496,7 @@ fn main() -> ExitCode {
         Cmd::Pack(a) => cmd_pack(a),
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Sweep(a) => cmd_sweep(a),
+        Cmd::Compare(a) => cmd_compare(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

@@ -313,3 +313,28 @@ fn sweep_writes_its_csv_and_two_charts_and_keeps_failures() {
         assert!(std::fs::read_to_string(d.join("sw").join(chart)).unwrap().starts_with("<svg"));
     }
 }
+
+#[test]
+fn compare_charts_several_scenes_and_reports_their_differences() {
+    let d = tmp("compare");
+    std::fs::write(d.join("a.toml"), SMALL).unwrap();
+    // the same scene in SI units for glass beads: ρ = 2500, E = 70 GPa, L0 = 1 mm
+    let t0 = 1e-3 * (2500.0f64 / 70e9).sqrt();
+    let si = SMALL
+        .replace("units = \"dimensionless\"", "units = \"si\"")
+        .replace("[material]", "[material]\ndensity = 2500.0\nyoungs_modulus = 70e9")
+        .replace("radius_min = 0.5", "radius_min = 0.5e-3")
+        .replace("radius_max = 0.75", "radius_max = 0.75e-3")
+        .replace("stress = 1e-4", "stress = 7e6")
+        .replace("strain_rate = 2e-3", &format!("strain_rate = {:e}", 2e-3 / t0))
+        .replace("strain_rate = 1e-4", &format!("strain_rate = {:e}", 1e-4 / t0));
+    std::fs::write(d.join("b.toml"), si).unwrap();
+    let o = dimdem(&["compare", "a.toml", "b.toml", "--out", "c"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let row = out.lines().find(|l| l.starts_with("b.toml,")).unwrap();
+    let dq: f64 = row.split(',').nth(3).unwrap().parse().unwrap();
+    // the same dimensionless inputs up to the rounding of the unit conversions
+    assert!(dq < 1e-6, "invariance: max |d(q/p)| = {dq}");
+    assert!(std::fs::read_to_string(d.join("c/compare.svg")).unwrap().starts_with("<svg"));
+}
