@@ -126,12 +126,6 @@ pub fn tangential<R: Real, B: Backend<R>>(
     }
 }
 
-/// The tangential component v − (v·n)·n.
-#[inline(always)]
-pub fn tangential_part<R: Real>(v: Vec3<R>, n: Vec3<R>) -> Vec3<R> {
-    v - n * v.dot(n)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -31,8 +31,8 @@ pub struct Header {
     pub wall_s: f64,
     /// the history text written so far (header included)
     pub history: String,
-    /// reports of the stages already finished (JSON)
-    pub stages_done: serde_json::Value,
+    /// reports of the stages already finished
+    pub stages_done: Vec<crate::output::StageReport>,
 }
 
 const MAGIC: &[u8; 8] = b"DIMDEMCK";

@@ -7,10 +7,11 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 use dimdem::error::InputError;
+use dimdem::output::shear_curve;
 use dimdem::packing::{generate, write_csv};
 use dimdem::run::{execute, prepare, Failure, RunOptions};
-use dimdem::scale::{curve_difference, report, scale_scene, speedup, Technique};
-use dimdem::scene::{Distribution, Scene, StageKind, DEFAULT_SCENE};
+use dimdem::scale::{curve_difference, report, scale_scene, Technique};
+use dimdem::scene::{Distribution, Scene, DEFAULT_SCENE};
 use dimdem::units::{compute, text, UnitsInput};
 
 /// Discrete element method in the dimensionless form of Yousefi & Ng (2017).
@@ -303,7 +304,7 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
         let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None, warnings: true };
         let s = execute(job, &opts)?;
         let hist = std::fs::read_to_string(out.join("history.csv")).map_err(|e| Exit::Run(e.to_string()))?;
-        curves.push(shear_curve(&hist, &scene));
+        curves.push(shear_curve(&hist, &scene).points);
         costs.push((s.steps, s.wall_s));
     }
     let (dq, dpeak, dev) = curve_difference(&curves[0], &curves[1]);
@@ -325,26 +326,7 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
         dev,
         chart.display()
     );
-    let _ = speedup;
     Ok(())
-}
-
-/// (ε_a, q/p, ε_v) of the last shear stage's rows of a history.csv text.
-fn shear_curve(hist: &str, scene: &Scene) -> Vec<(f64, f64, f64)> {
-    let mut lines = hist.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n);
-    let (Some(cs), Some(ca), Some(cq), Some(cv)) = (col("stage"), col("eps_a"), col("q_over_p"), col("eps_v")) else {
-        return Vec::new();
-    };
-    let last = scene.stages.iter().rposition(|s| s.kind.is_shear() || s.kind == StageKind::Relax).unwrap_or(0);
-    lines
-        .filter_map(|l| {
-            let v: Vec<&str> = l.split(',').collect();
-            (v.get(cs)?.parse::<usize>().ok()? == last)
-                .then(|| Some((v.get(ca)?.parse().ok()?, v.get(cq)?.parse().ok()?, v.get(cv)?.parse().ok()?)))?
-        })
-        .collect()
 }
 
 fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
@@ -426,7 +408,7 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
         let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None, warnings: true };
         let s = execute(prepare(scene.clone(), text)?, &opts)?;
         let hist = std::fs::read_to_string(out.join("history.csv")).map_err(|e| Exit::Run(e.to_string()))?;
-        curves.push((path.display().to_string(), shear_curve(&hist, &scene), s.steps, s.wall_s));
+        curves.push((path.display().to_string(), shear_curve(&hist, &scene).points, s.steps, s.wall_s));
     }
     println!("scene,steps,wall_s,max_dq_over_p_vs_first,d_peak_q_over_p,d_eps_v_end");
     for (name, c, steps, wall) in &curves {

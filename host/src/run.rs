@@ -313,23 +313,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         stage_start = h.stage_start;
         peak = h.peak;
         wall0 = h.wall_s;
-        done = serde_json::from_value::<Vec<serde_json::Value>>(h.stages_done.clone())
-            .unwrap_or_default()
-            .into_iter()
-            .filter_map(|v| {
-                Some(StageReport {
-                    kind: v.get("kind")?.as_str()?.to_string(),
-                    steps: v.get("steps")?.as_u64()?,
-                    status: v.get("status")?.as_str()?.to_string(),
-                    p: v.get("p")?.as_f64()?,
-                    q_over_p: v.get("q_over_p")?.as_f64()?,
-                    ufr: v.get("ufr")?.as_f64()?,
-                    eps_a: v.get("eps_a")?.as_f64()?,
-                    eps_v: v.get("eps_v")?.as_f64()?,
-                    solid_fraction: v.get("solid_fraction")?.as_f64()?,
-                })
-            })
-            .collect();
+        done = h.stages_done.clone();
         previous_history = Some(h.history.clone());
     } else {
         w.prepare().map_err(|e| InputError(format!("{src}: {e}")))?;
@@ -454,7 +438,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                         peak,
                         wall_s: wall0 + started.elapsed().as_secs_f64(),
                         history: history.text.clone(),
-                        stages_done: serde_json::to_value(&stage_reports).unwrap_or_default(),
+                        stages_done: stage_reports.clone(),
                     };
                     let mut buf = vec![0u64; w.state_words()];
                     let path = opts.out.join(format!("checkpoint-{step:09}.bin"));

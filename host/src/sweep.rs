@@ -14,6 +14,7 @@ use std::sync::Mutex;
 use dimdem_core::StabilityPolicy;
 use plotters::prelude::*;
 
+use crate::output::{shear_curve, ShearCurve};
 use crate::run::{execute, prepare, Failure, RunOptions};
 use crate::scale::{curve_difference, scale_scene, Technique};
 use crate::scene::{Math, Precision, Scene, StageKind};
@@ -147,36 +148,6 @@ pub fn cases(base: &Scene) -> Vec<Case> {
     v
 }
 
-fn curve_of(hist: &str, scene: &Scene) -> (Vec<(f64, f64, f64)>, f64, f64) {
-    let mut lines = hist.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n);
-    let (Some(cs), Some(ca), Some(cq), Some(cv), Some(cu), Some(cr)) =
-        (col("stage"), col("eps_a"), col("q_over_p"), col("eps_v"), col("ufr"), col("dt_over_dt_crit"))
-    else {
-        return (Vec::new(), 0.0, 0.0);
-    };
-    let last = scene.stages.iter().rposition(|s| s.kind.is_shear()).unwrap_or(scene.stages.len().saturating_sub(1));
-    let (mut pts, mut max_ufr, mut worst) = (Vec::new(), 0.0f64, 0.0f64);
-    for l in lines {
-        let v: Vec<&str> = l.split(',').collect();
-        let num = |c: usize| v.get(c).and_then(|x| x.parse::<f64>().ok());
-        // the bound of the last state (the run's end, at rest for an isotropic stage)
-        if let Some(x) = num(cr) {
-            worst = x;
-        }
-        if v.get(cs).and_then(|x| x.parse::<usize>().ok()) == Some(last) {
-            if let (Some(a), Some(q), Some(e)) = (num(ca), num(cq), num(cv)) {
-                pts.push((a, q, e));
-            }
-            if num(ca).unwrap_or(0.0) > 0.005 {
-                max_ufr = max_ufr.max(num(cu).unwrap_or(0.0));
-            }
-        }
-    }
-    (pts, max_ufr, worst)
-}
-
 fn run_case(c: &Case, text: &str, out: &Path) -> Outcome {
     let dir = out.join(format!("{}-{}", c.knob, c.value));
     let opts = RunOptions { out: dir.clone(), progress: false, checkpoint_every: None, warnings: false };
@@ -187,7 +158,7 @@ fn run_case(c: &Case, text: &str, out: &Path) -> Outcome {
             Err(Failure::Input(e)) => (format!("refused: {}", e.0), 0.0, 0),
         };
     let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
-    let (curve, max_ufr, worst) = curve_of(&hist, &c.scene);
+    let ShearCurve { points: curve, max_ufr, last_dt_over_dt_crit: worst } = shear_curve(&hist, &c.scene);
     let sigma =
         c.scene.stages.first().map_or(0.0, |s| if s.kind == StageKind::Triaxial { s.lateral_stress } else { s.stress });
     let dt = c.scene.numerics.dt_over_dt_c;

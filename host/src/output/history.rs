@@ -96,3 +96,44 @@ impl History {
         Ok(())
     }
 }
+
+/// The curve of one run read back from its `history.csv` text.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ShearCurve {
+    /// (ε_a, q/p, ε_v) of the rows of the last shear stage (the last stage when there is none)
+    pub points: Vec<(f64, f64, f64)>,
+    /// the largest UFR of those rows past ε_a = 0.005
+    pub max_ufr: f64,
+    /// `dt_over_dt_crit` of the last row
+    pub last_dt_over_dt_crit: f64,
+}
+
+/// Reads the curve of the last shear stage of `scene` from a `history.csv` text.
+pub fn shear_curve(hist: &str, scene: &crate::scene::Scene) -> ShearCurve {
+    let mut lines = hist.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n);
+    let (Some(cs), Some(ca), Some(cq), Some(cv), Some(cu), Some(cr)) =
+        (col("stage"), col("eps_a"), col("q_over_p"), col("eps_v"), col("ufr"), col("dt_over_dt_crit"))
+    else {
+        return ShearCurve::default();
+    };
+    let last = scene.stages.iter().rposition(|s| s.kind.is_shear()).unwrap_or(scene.stages.len().saturating_sub(1));
+    let mut c = ShearCurve::default();
+    for l in lines {
+        let v: Vec<&str> = l.split(',').collect();
+        let num = |k: usize| v.get(k).and_then(|x| x.parse::<f64>().ok());
+        if let Some(x) = num(cr) {
+            c.last_dt_over_dt_crit = x;
+        }
+        if v.get(cs).and_then(|x| x.parse::<usize>().ok()) == Some(last) {
+            if let (Some(a), Some(q), Some(e)) = (num(ca), num(cq), num(cv)) {
+                c.points.push((a, q, e));
+            }
+            if num(ca).unwrap_or(0.0) > 0.005 {
+                c.max_ufr = c.max_ufr.max(num(cu).unwrap_or(0.0));
+            }
+        }
+    }
+    c
+}

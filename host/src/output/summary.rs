@@ -1,6 +1,6 @@
 //! `summary.json`: inputs in physical and dimensionless form, status, cost and results.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The inputs of a run.
 #[derive(Debug, Clone, Serialize)]
@@ -12,7 +12,7 @@ pub struct Inputs {
 }
 
 /// How one stage went.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageReport {
     /// stage kind
     pub kind: String,
