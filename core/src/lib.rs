@@ -32,9 +32,11 @@
 //! assert!(m.solid_fraction > 8.0 * 0.5236 / 64.0);
 //! ```
 #![no_std]
-#![forbid(unsafe_code)]
+// One `unsafe` block per x86_64 square root (math.rs), each with its proof; nothing else.
+#![deny(unsafe_code)]
 #![deny(missing_docs)]
 
+mod batch;
 mod cell;
 pub mod checkpoint;
 mod control;

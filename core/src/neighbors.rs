@@ -78,6 +78,7 @@ fn cell_coord<R: Real>(s: R, g: usize) -> usize {
 }
 
 impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
+    #[cfg(test)]
     pub const fn new() -> Self {
         Self {
             end: [0; N],
@@ -91,6 +92,43 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
             gstart: [0; N],
             gsorted: [0; N],
         }
+    }
+
+    /// Writes an empty list (the value of [`Self::new`]) into `slot` element by element.
+    ///
+    /// # Safety
+    /// As [`crate::particles::Particles::init_in_place`]: `slot` valid for writes and aligned;
+    /// on return every field is initialised.
+    #[allow(unsafe_code)]
+    pub unsafe fn init_in_place(slot: *mut Self) {
+        // SAFETY: as in `Particles::init_in_place` (field addresses by `addr_of_mut!`, array
+        // elements k < len inside their array).
+        unsafe {
+            fn fill<T: Copy, const M: usize>(a: *mut [T; M], v: T) {
+                let first = a.cast::<T>();
+                for k in 0..M {
+                    // SAFETY: k < M, inside the array
+                    unsafe { first.add(k).write(v) };
+                }
+            }
+            fill(core::ptr::addr_of_mut!((*slot).end), 0u32);
+            fill(core::ptr::addr_of_mut!((*slot).new_end), 0u32);
+            fill(core::ptr::addr_of_mut!((*slot).j), 0u32);
+            fill(core::ptr::addr_of_mut!((*slot).hx), R::ZERO);
+            fill(core::ptr::addr_of_mut!((*slot).hy), R::ZERO);
+            fill(core::ptr::addr_of_mut!((*slot).hz), R::ZERO);
+            core::ptr::addr_of_mut!((*slot).len).write(0);
+            core::ptr::addr_of_mut!((*slot).dims).write([1, 1, 1]);
+            fill(core::ptr::addr_of_mut!((*slot).gstart), 0u32);
+            fill(core::ptr::addr_of_mut!((*slot).gsorted), 0u32);
+        }
+    }
+
+    /// Never called: fails to compile when a field is added and not written by
+    /// [`Self::init_in_place`].
+    #[allow(dead_code)]
+    fn every_field_is_written_by_init_in_place(&self) {
+        let Self { end: _, new_end: _, j: _, hx: _, hy: _, hz: _, len: _, dims: _, gstart: _, gsorted: _ } = self;
     }
 
     /// Row i as a range of pair slots.

@@ -69,6 +69,7 @@ pub(crate) struct Particles<R, const N: usize> {
 }
 
 impl<R: Real, const N: usize> Particles<R, N> {
+    #[cfg(test)]
     pub const fn new() -> Self {
         Self {
             n: 0,
@@ -96,6 +97,88 @@ impl<R: Real, const N: usize> Particles<R, N> {
             wb: [R::ZERO; N],
             nc: [0; N],
         }
+    }
+}
+
+impl<R: Real, const N: usize> Particles<R, N> {
+    /// Writes an empty store (the value of [`Self::new`]) into `slot` element by element,
+    /// without building it on the stack first.
+    ///
+    /// # Safety
+    /// `slot` must be valid for writes and properly aligned. On return every field of
+    /// `*slot` is initialised.
+    #[allow(unsafe_code)]
+    pub unsafe fn init_in_place(slot: *mut Self) {
+        // SAFETY (for every write below): `slot` is valid for writes and aligned (the
+        // caller's contract); `addr_of_mut!` takes a field's address without reading it or
+        // creating a reference to uninitialised memory; an array field `[T; N]` is N
+        // consecutive, aligned `T`s, so `.cast::<T>().add(k)` for k < N stays inside it.
+        unsafe {
+            fn fill<T: Copy, const M: usize>(a: *mut [T; M], v: T) {
+                let first = a.cast::<T>();
+                for k in 0..M {
+                    // SAFETY: k < M, inside the array (see above)
+                    unsafe { first.add(k).write(v) };
+                }
+            }
+            let z = R::ZERO;
+            core::ptr::addr_of_mut!((*slot).n).write(0);
+            fill(core::ptr::addr_of_mut!((*slot).sx), z);
+            fill(core::ptr::addr_of_mut!((*slot).sy), z);
+            fill(core::ptr::addr_of_mut!((*slot).sz), z);
+            fill(core::ptr::addr_of_mut!((*slot).ux), z);
+            fill(core::ptr::addr_of_mut!((*slot).uy), z);
+            fill(core::ptr::addr_of_mut!((*slot).uz), z);
+            fill(core::ptr::addr_of_mut!((*slot).wx), z);
+            fill(core::ptr::addr_of_mut!((*slot).wy), z);
+            fill(core::ptr::addr_of_mut!((*slot).wz), z);
+            fill(core::ptr::addr_of_mut!((*slot).fx), z);
+            fill(core::ptr::addr_of_mut!((*slot).fy), z);
+            fill(core::ptr::addr_of_mut!((*slot).fz), z);
+            fill(core::ptr::addr_of_mut!((*slot).tx), z);
+            fill(core::ptr::addr_of_mut!((*slot).ty), z);
+            fill(core::ptr::addr_of_mut!((*slot).tz), z);
+            fill(core::ptr::addr_of_mut!((*slot).rad), z);
+            fill(core::ptr::addr_of_mut!((*slot).inv_m), z);
+            fill(core::ptr::addr_of_mut!((*slot).inv_i), z);
+            fill(core::ptr::addr_of_mut!((*slot).rx), 0.0f32);
+            fill(core::ptr::addr_of_mut!((*slot).ry), 0.0f32);
+            fill(core::ptr::addr_of_mut!((*slot).rz), 0.0f32);
+            fill(core::ptr::addr_of_mut!((*slot).wb), z);
+            fill(core::ptr::addr_of_mut!((*slot).nc), 0u16);
+        }
+    }
+
+    /// Never called: fails to compile when a field is added and not listed here, so that
+    /// [`Self::init_in_place`] cannot silently leave one uninitialised.
+    #[allow(dead_code)]
+    fn every_field_is_written_by_init_in_place(&self) {
+        let Self {
+            n: _,
+            sx: _,
+            sy: _,
+            sz: _,
+            ux: _,
+            uy: _,
+            uz: _,
+            wx: _,
+            wy: _,
+            wz: _,
+            fx: _,
+            fy: _,
+            fz: _,
+            tx: _,
+            ty: _,
+            tz: _,
+            rad: _,
+            inv_m: _,
+            inv_i: _,
+            rx: _,
+            ry: _,
+            rz: _,
+            wb: _,
+            nc: _,
+        } = self;
     }
 }
 

@@ -13,10 +13,12 @@
 //! Every refusal leaves the state exactly as it was.
 
 use core::marker::PhantomData;
+use core::mem::MaybeUninit;
 
+use crate::batch::{Batch, PassConsts, LANES};
 use crate::checkpoint::{CountWords, LoadFrom, SaveTo, StateVisitor};
 use crate::control::{ServoAxis, ServoInput};
-use crate::hertz_mindlin::{normal, tangential, ContactLaw};
+use crate::hertz_mindlin::{normal, ContactLaw};
 use crate::neighbors::{wrap, Neighbours, PositionView};
 use crate::particles::Particles;
 use crate::{
@@ -118,6 +120,19 @@ struct Stats {
     sliding: usize,
 }
 
+/// Sums of one force pass, accumulated in list order.
+#[derive(Debug, Clone, Copy, Default)]
+struct PassSums<R> {
+    /// Σ −f_k·d_k per axis (the diagonal stress times the volume)
+    sd: [R; 3],
+    /// the affine modulus times the volume, per axis (only while a servo runs)
+    md: [R; 3],
+    contacts: usize,
+    sliding: usize,
+    friction: R,
+    mindlin: R,
+}
+
 /// Sums over the contacts for [`World::measure`].
 #[derive(Debug, Clone, Copy)]
 struct ContactSums {
@@ -148,30 +163,43 @@ struct Advanced<R> {
 
 #[inline(always)]
 fn wrap01<R: Real>(s: R) -> R {
-    let mut s = s;
+    // three selects, no branch (so that the loops calling it vectorise); a step moves a
+    // particle by less than half a side, so s ∈ (−½, 3/2) here. The last select catches
+    // s = −ε, for which s + 1 rounds to 1.
+    let s = if s >= R::ONE { s - R::ONE } else { s };
+    let s = if s < R::ZERO { s + R::ONE } else { s };
     if s >= R::ONE {
-        s -= R::ONE;
+        R::ZERO
+    } else {
+        s
     }
-    if s < R::ZERO {
-        s += R::ONE;
-        if s >= R::ONE {
-            s = R::ZERO;
-        }
-    }
-    s
 }
 
 /// The leapfrog update of particle i (the only place it is written: the dry run, the
 /// rebuild's predicted positions and the commit all call it, so they agree bit for bit).
 #[inline(always)]
 fn advance<R: Real, const N: usize>(p: &Particles<R, N>, k: &Kin<R>, i: usize) -> Advanced<R> {
+    if k.frictional {
+        advance_with::<R, N, true>(p, k, i)
+    } else {
+        advance_with::<R, N, false>(p, k, i)
+    }
+}
+
+/// [`advance`] with the frictional switch known at compile time (no branch in the loops).
+#[inline(always)]
+fn advance_with<R: Real, const N: usize, const FRICTION: bool>(
+    p: &Particles<R, N>,
+    k: &Kin<R>,
+    i: usize,
+) -> Advanced<R> {
     let im = p.inv_m[i];
     let u = [k.lf.kick(p.ux[i], p.fx[i] * im), k.lf.kick(p.uy[i], p.fy[i] * im), k.lf.kick(p.uz[i], p.fz[i] * im)];
     let d = [k.lf.dt * u[0], k.lf.dt * u[1], k.lf.dt * u[2]];
     let s =
         [wrap01(p.sx[i] + d[0] * k.inv_h[0]), wrap01(p.sy[i] + d[1] * k.inv_h[1]), wrap01(p.sz[i] + d[2] * k.inv_h[2])];
     let du = d[0].abs() + d[1].abs() + d[2].abs();
-    let (w, spin_du) = if k.frictional {
+    let (w, spin_du) = if FRICTION {
         let ii = p.inv_i[i];
         let w = [k.lf.kick(p.wx[i], p.tx[i] * ii), k.lf.kick(p.wy[i], p.ty[i] * ii), k.lf.kick(p.wz[i], p.tz[i] * ii)];
         let sd = (w[0].abs() + w[1].abs() + w[2].abs()) * p.rad[i] * k.lf.dt;
@@ -254,43 +282,109 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// Bytes per neighbour pair (index and tangential history).
     pub const BYTES_PER_PAIR: usize = 4 + 3 * R::BYTES;
 
-    /// An empty world with `params` in a periodic cell of sides `cell` (L0).
+    /// An empty world with `params` in a periodic cell of sides `cell` (L0). The world is
+    /// returned by value, so it passes through the stack: for large capacities build it in
+    /// place with [`Self::new_in_place`] (the host does, in a `Box`).
     pub fn new(params: Params, cell: [f64; 3]) -> Result<Self, ConfigError> {
+        let mut slot = MaybeUninit::<Self>::uninit();
+        Self::new_in_place(&mut slot, params, cell)?;
+        // SAFETY: `new_in_place` returned `Ok`, which it does only after initialising every
+        // field of `slot` (see its proof).
+        #[allow(unsafe_code)]
+        Ok(unsafe { slot.assume_init() })
+    }
+
+    /// Builds an empty world directly in `slot` (for instance the memory of a
+    /// `Box::<World<..>>::new_uninit()`), writing the arrays element by element so that no
+    /// world-sized value is ever on the stack. On `Ok`, `slot` is fully initialised and the
+    /// returned reference is the world; on `Err` (invalid `params` or `cell`), nothing was
+    /// written.
+    pub fn new_in_place(
+        slot: &mut MaybeUninit<Self>,
+        params: Params,
+        cell: [f64; 3],
+    ) -> Result<&mut Self, ConfigError> {
         const {
             assert!(N >= 1, "capacity N must be at least 1");
             assert!(N < u32::MAX as usize && P < u32::MAX as usize, "capacities must fit in u32");
         }
         params.validate()?;
         let cell = Cell::new(cell)?;
-        Ok(Self {
-            p: Particles::new(),
-            nb: Neighbours::new(),
-            h_ref: cell.h,
-            cell,
-            law: ContactLaw::new(&params.material),
-            frictional: params.material.is_frictional(),
-            params,
-            alpha: 0.0,
-            control: CellControl::fixed(),
-            servo: [ServoAxis::default(); 3],
-            rates: [0.0; 3],
-            stats: Stats::default(),
-            boundary_work: 0.0,
-            damping_loss: 0.0,
-            friction_loss: 0.0,
-            mindlin_loss: 0.0,
-            step: 0,
-            time: 0.0,
-            r_min: f64::INFINITY,
-            r_max: 0.0,
-            vol_particles: 0.0,
-            ready: false,
-            poisoned: None,
-            margin_band: 0,
-            heuristic_unsafe: false,
-            converged: [false; 3],
-            _backend: PhantomData,
-        })
+        let w = slot.as_mut_ptr();
+        // SAFETY: `w` points to memory valid for writes and aligned for `Self` (it comes from
+        // a `&mut MaybeUninit<Self>`). Each field is written once through `addr_of_mut!`,
+        // which neither reads nor makes a reference to uninitialised memory; `p` and `nb` are
+        // written by their own `init_in_place`, whose contracts are met by the same argument.
+        // `every_field_is_written_by_new_in_place` below lists every field exhaustively, so
+        // adding a field without writing it here fails to compile. After the writes every
+        // field is initialised, so the `&mut Self` made from `slot` is valid.
+        #[allow(unsafe_code)]
+        unsafe {
+            use core::ptr::addr_of_mut;
+            Particles::init_in_place(addr_of_mut!((*w).p));
+            Neighbours::init_in_place(addr_of_mut!((*w).nb));
+            addr_of_mut!((*w).h_ref).write(cell.h);
+            addr_of_mut!((*w).cell).write(cell);
+            addr_of_mut!((*w).law).write(ContactLaw::new(&params.material));
+            addr_of_mut!((*w).frictional).write(params.material.is_frictional());
+            addr_of_mut!((*w).params).write(params);
+            addr_of_mut!((*w).alpha).write(0.0);
+            addr_of_mut!((*w).control).write(CellControl::fixed());
+            addr_of_mut!((*w).servo).write([ServoAxis::default(); 3]);
+            addr_of_mut!((*w).rates).write([0.0; 3]);
+            addr_of_mut!((*w).stats).write(Stats::default());
+            addr_of_mut!((*w).boundary_work).write(0.0);
+            addr_of_mut!((*w).damping_loss).write(0.0);
+            addr_of_mut!((*w).friction_loss).write(0.0);
+            addr_of_mut!((*w).mindlin_loss).write(0.0);
+            addr_of_mut!((*w).step).write(0);
+            addr_of_mut!((*w).time).write(0.0);
+            addr_of_mut!((*w).r_min).write(f64::INFINITY);
+            addr_of_mut!((*w).r_max).write(0.0);
+            addr_of_mut!((*w).vol_particles).write(0.0);
+            addr_of_mut!((*w).ready).write(false);
+            addr_of_mut!((*w).poisoned).write(None);
+            addr_of_mut!((*w).margin_band).write(0);
+            addr_of_mut!((*w).heuristic_unsafe).write(false);
+            addr_of_mut!((*w).converged).write([false; 3]);
+            addr_of_mut!((*w)._backend).write(PhantomData);
+            Ok(slot.assume_init_mut())
+        }
+    }
+
+    /// Never called: fails to compile when a field is added to the world and not listed
+    /// here, which is the reminder to write it in [`Self::new_in_place`].
+    #[allow(dead_code)]
+    fn every_field_is_written_by_new_in_place(&self) {
+        let Self {
+            p: _,
+            nb: _,
+            cell: _,
+            h_ref: _,
+            params: _,
+            law: _,
+            alpha: _,
+            frictional: _,
+            control: _,
+            servo: _,
+            rates: _,
+            stats: _,
+            boundary_work: _,
+            damping_loss: _,
+            friction_loss: _,
+            mindlin_loss: _,
+            step: _,
+            time: _,
+            r_min: _,
+            r_max: _,
+            vol_particles: _,
+            ready: _,
+            poisoned: _,
+            margin_band: _,
+            heuristic_unsafe: _,
+            converged: _,
+            _backend: _,
+        } = self;
     }
 
     /// Adds a sphere; returns its index. Its position is wrapped into the cell.
@@ -692,27 +786,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let kin = Kin { lf: Leapfrog::new(dt, self.alpha), inv_h, frictional: self.frictional };
         // dry run
         let n = self.p.n;
-        let limit = R::from_f64(self.r_min);
-        let mut max_disp = R::ZERO;
-        let mut max_du = R::ZERO;
-        for i in 0..n {
-            let a = advance(&self.p, &kin, i);
-            let fin = |v: [R; 3]| v[0].is_finite() && v[1].is_finite() && v[2].is_finite();
-            if !fin(a.u) {
-                return Err(StepError::NonFinite { what: "velocity", particle: i });
-            }
-            if !fin(a.w) {
-                return Err(StepError::NonFinite { what: "spin", particle: i });
-            }
-            if a.du > limit || !a.du.is_finite() {
-                return Err(StepError::TooFast { particle: i, displacement: a.du.to_f64(), limit: self.r_min });
-            }
-            if a.spin_du > limit || !a.spin_du.is_finite() {
-                return Err(StepError::TooFast { particle: i, displacement: a.spin_du.to_f64(), limit: self.r_min });
-            }
-            max_disp = max_disp.max(self.p.displacement_from_reference(i, a.s, hr));
-            max_du = max_du.max(a.du);
-        }
+        let (max_disp, max_du) = self.dry_run(&kin, hr)?;
         let mut shrink = 0.0f64;
         for (hn, href) in h_new.iter().zip(self.h_ref.iter()) {
             shrink = shrink.max(1.0 - hn / href);
@@ -729,28 +803,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         // commit
         let alpha_dt = R::from_f64(self.alpha * dt);
-        let mut damp = 0.0f64;
-        for i in 0..n {
-            let a = advance(&self.p, &kin, i);
-            let p = &mut self.p;
-            if alpha_dt > R::ZERO {
-                let r = p.rad[i].to_f64();
-                let ub = [(p.ux[i] + a.u[0]) * R::HALF, (p.uy[i] + a.u[1]) * R::HALF, (p.uz[i] + a.u[2]) * R::HALF];
-                let wb = [(p.wx[i] + a.w[0]) * R::HALF, (p.wy[i] + a.w[1]) * R::HALF, (p.wz[i] + a.w[2]) * R::HALF];
-                let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
-                let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
-                damp += crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2;
-            }
-            p.ux[i] = a.u[0];
-            p.uy[i] = a.u[1];
-            p.uz[i] = a.u[2];
-            p.wx[i] = a.w[0];
-            p.wy[i] = a.w[1];
-            p.wz[i] = a.w[2];
-            p.sx[i] = a.s[0];
-            p.sy[i] = a.s[1];
-            p.sz[i] = a.s[2];
-        }
+        let damp = self.commit_kinematics(&kin, alpha_dt > R::ZERO);
         self.damping_loss += alpha_dt.to_f64() * damp;
         let v_old = self.cell.volume();
         let sigma_old = self.stats.diag;
@@ -775,6 +828,118 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         self.emit(obs);
         Ok(())
+    }
+
+    /// The kinematics of the step, computed without writing anything: refuses non-finite
+    /// velocities or spins and particles moving more than R̃_min, and returns the largest
+    /// displacement from the neighbour reference and the largest L1 step of any particle.
+    /// Written over fixed groups of lanes with no early exit, so that it vectorises; the
+    /// first offending particle is found by a second, scalar scan only when one exists.
+    fn dry_run(&self, kin: &Kin<R>, hr: [R; 3]) -> Result<(R, R), StepError> {
+        if kin.frictional {
+            self.dry_run_with::<true>(kin, hr)
+        } else {
+            self.dry_run_with::<false>(kin, hr)
+        }
+    }
+
+    #[inline(always)]
+    fn dry_run_with<const FRICTION: bool>(&self, kin: &Kin<R>, hr: [R; 3]) -> Result<(R, R), StepError> {
+        let n = self.p.n.min(N);
+        let limit = R::from_f64(self.r_min);
+        // maxima of values ≥ 0 taken on their bit patterns (the order of IEEE numbers ≥ 0 is
+        // that of their bits), which vectorises where a float max reduction does not
+        let (mut bad, mut md, mut mu) = (false, 0u64, 0u64);
+        for i in 0..n {
+            let a = advance_with::<R, N, FRICTION>(&self.p, kin, i);
+            let fin = |v: [R; 3]| v[0].is_finite() & v[1].is_finite() & v[2].is_finite();
+            // `&`, not `&&`: no branch; `x <= limit` is false for NaN
+            let ok = fin(a.u) & fin(a.w) & (a.du <= limit) & (a.spin_du <= limit);
+            bad |= !ok;
+            md = md.max(self.p.displacement_from_reference(i, a.s, hr).to_bits_u64());
+            mu = mu.max(a.du.to_bits_u64());
+        }
+        if bad {
+            return Err(self.first_refusal(kin));
+        }
+        Ok((R::from_bits_u64(md), R::from_bits_u64(mu)))
+    }
+
+    /// The refusal of the first particle (in index order) whose step the dry run rejects.
+    #[cold]
+    fn first_refusal(&self, kin: &Kin<R>) -> StepError {
+        let limit = R::from_f64(self.r_min);
+        for i in 0..self.p.n.min(N) {
+            let a = advance(&self.p, kin, i);
+            let fin = |v: [R; 3]| v[0].is_finite() && v[1].is_finite() && v[2].is_finite();
+            if !fin(a.u) {
+                return StepError::NonFinite { what: "velocity", particle: i };
+            }
+            if !fin(a.w) {
+                return StepError::NonFinite { what: "spin", particle: i };
+            }
+            if a.du > limit || !a.du.is_finite() {
+                return StepError::TooFast { particle: i, displacement: a.du.to_f64(), limit: self.r_min };
+            }
+            if a.spin_du > limit || !a.spin_du.is_finite() {
+                return StepError::TooFast { particle: i, displacement: a.spin_du.to_f64(), limit: self.r_min };
+            }
+        }
+        // unreachable when called after a failed dry run (same function, same bits); a
+        // typed error rather than a panic all the same
+        StepError::NonFinite { what: "velocity", particle: 0 }
+    }
+
+    /// Writes the step's velocities, spins and positions; returns Σ m̃|ū|² + Ĩ|ω̄|² over the
+    /// particles (ū the step's mean velocity) when `damped`, for the damping loss. The terms
+    /// go through the stability weights `wb` as scratch (dead until the force pass that
+    /// follows rewrites them), so that the loop is a pure map and vectorises; the sum is then
+    /// taken in index order, in `f64`.
+    fn commit_kinematics(&mut self, kin: &Kin<R>, damped: bool) -> f64 {
+        match (damped, kin.frictional) {
+            (true, true) => self.commit_with::<true, true>(kin),
+            (true, false) => self.commit_with::<true, false>(kin),
+            (false, true) => self.commit_with::<false, true>(kin),
+            (false, false) => self.commit_with::<false, false>(kin),
+        }
+    }
+
+    #[inline(always)]
+    fn commit_with<const DAMPED: bool, const FRICTION: bool>(&mut self, kin: &Kin<R>) -> f64 {
+        let damped = DAMPED;
+        let n = self.p.n.min(N);
+        let p = &mut self.p;
+        let mass = R::from_f64(4.0 / 3.0 * core::f64::consts::PI);
+        let two_fifths = R::from_f64(0.4);
+        for i in 0..n {
+            let a = advance_with::<R, N, FRICTION>(p, kin, i);
+            if damped {
+                let r = p.rad[i];
+                let ub = [(p.ux[i] + a.u[0]) * R::HALF, (p.uy[i] + a.u[1]) * R::HALF, (p.uz[i] + a.u[2]) * R::HALF];
+                let wb = [(p.wx[i] + a.w[0]) * R::HALF, (p.wy[i] + a.w[1]) * R::HALF, (p.wz[i] + a.w[2]) * R::HALF];
+                let u2 = ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2];
+                let w2 = wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2];
+                // m̃ = 4/3·π·r³, Ĩ = 2/5·m̃·r²
+                let m = mass * r * r * r;
+                p.wb[i] = m * u2 + two_fifths * m * r * r * w2;
+            }
+            p.ux[i] = a.u[0];
+            p.uy[i] = a.u[1];
+            p.uz[i] = a.u[2];
+            p.wx[i] = a.w[0];
+            p.wy[i] = a.w[1];
+            p.wz[i] = a.w[2];
+            p.sx[i] = a.s[0];
+            p.sy[i] = a.s[1];
+            p.sz[i] = a.s[2];
+        }
+        let mut damp = 0.0f64;
+        if damped {
+            for i in 0..n {
+                damp += p.wb[i].to_f64();
+            }
+        }
+        damp
     }
 
     fn emit<O: Observer>(&mut self, obs: &mut O) {
@@ -826,146 +991,68 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 p.nc[i] = 0;
             }
         }
-        let mut sd = [R::ZERO; 3];
-        let mut md = [R::ZERO; 3];
         let servo = self.control.axes.iter().any(|a| matches!(a, AxisControl::Stress { .. }));
-        let mut contacts = 0usize;
-        let mut sliding = 0usize;
-
-        let mut friction = R::ZERO;
-        let four = R::from_f64(4.0);
-        let eight = R::from_f64(8.0);
-        let fifty = R::from_f64(50.0);
-        let mut mindlin = R::ZERO;
+        let consts = PassConsts { e_star: law.e_star, g_star: law.g_star, friction: law.friction, dt_hist, dt_next };
+        let mut acc = PassSums::<R>::default();
+        let mut batch = Batch::<R>::new();
+        let grad_v = Vec3::from_array(grad);
         for i in 0..n {
             let (a, b) = self.nb.row(i);
-            let p = &mut self.p;
+            let p = &self.p;
             let si = [p.sx[i], p.sy[i], p.sz[i]];
             let ri = p.rad[i];
             let ui = Vec3::new(p.ux[i], p.uy[i], p.uz[i]);
-            let wi = Vec3::new(p.wx[i], p.wy[i], p.wz[i]);
-            let (imi, iii) = (p.inv_m[i], p.inv_i[i]);
-            let mut fi = Vec3::ZERO;
-            let mut ti = Vec3::ZERO;
-            let mut wbi = R::ZERO;
-            let mut nci = 0u16;
             for q in a..b {
                 let j = self.nb.j[q] as usize;
+                let p = &self.p;
                 let d =
                     Vec3::new(wrap(p.sx[j] - si[0]) * h[0], wrap(p.sy[j] - si[1]) * h[1], wrap(p.sz[j] - si[2]) * h[2]);
                 let d2 = d.norm2();
                 let rj = p.rad[j];
-                let Some(c) = normal::<R, B>(&law, d, d2, ri, rj) else {
-                    if frictional {
-                        self.nb.hx[q] = R::ZERO;
-                        self.nb.hy[q] = R::ZERO;
-                        self.nb.hz[q] = R::ZERO;
-                    }
-                    // a pair that may touch during the next step: its stiffness at the
-                    // deepest overlap it can reach enters the bound
-                    let reach = ri + rj + approach;
-                    if approach > R::ZERO && d2 < reach * reach {
-                        // closing speed along the line of centres, twice over the step
-                        let dist = d2.sqrt_exact();
-                        let v = Vec3::new(p.ux[j], p.uy[j], p.uz[j]) - ui + d.hadamard(Vec3::from_array(grad));
-                        let closing = -(v.dot(d)) / dist;
-                        let dp = ri + rj + R::TWO * closing.max(R::ZERO) * dt_next - dist;
-                        if dp > R::ZERO && dist > R::ZERO {
-                            let sr = (ri * rj / (ri + rj) * dp).sqrt_exact();
-                            let (kn, kt) =
-                                (R::TWO * law.e_star * sr, if frictional { eight * law.g_star * sr } else { R::ZERO });
-                            let rot = if frictional {
-                                let (ai, aj) = (ri - dp * R::HALF, rj - dp * R::HALF);
-                                (ai * ai * iii, aj * aj * p.inv_i[j])
-                            } else {
-                                (R::ZERO, R::ZERO)
-                            };
-                            let w = stability::contact_weight(kn, kt, imi, p.inv_m[j], rot.0, rot.1);
-                            wbi += w;
-                            p.wb[j] += w;
-                        }
-                    }
+                let rsum = ri + rj;
+                if d2 >= rsum * rsum {
+                    self.apart(q, i, j, d, d2, approach, dt_next, grad_v);
                     continue;
-                };
-                let mut f = c.n * (-c.f_n);
-                let mut k_t = R::ZERO;
-                let mut rot = (R::ZERO, R::ZERO);
-                let uj = Vec3::new(p.ux[j], p.uy[j], p.uz[j]);
-                let v_aff = uj - ui + d.hadamard(Vec3::from_array(grad));
-                let mut closing = -v_aff.dot(c.n);
+                }
+                let v = Vec3::new(p.ux[j], p.uy[j], p.uz[j]) - ui + d.hadamard(grad_v);
+                let l = batch.len;
+                batch.slot[l] = q as u32;
+                batch.pi[l] = i as u32;
+                batch.pj[l] = j as u32;
+                batch.dx[l] = d.x;
+                batch.dy[l] = d.y;
+                batch.dz[l] = d.z;
+                batch.d2[l] = d2;
+                batch.ri[l] = ri;
+                batch.rj[l] = rj;
+                batch.vx[l] = v.x;
+                batch.vy[l] = v.y;
+                batch.vz[l] = v.z;
+                batch.imi[l] = p.inv_m[i];
+                batch.imj[l] = p.inv_m[j];
                 if frictional {
-                    let half_delta = c.delta * R::HALF;
-                    let (ai, aj) = (ri - half_delta, rj - half_delta);
-                    let wj = Vec3::new(p.wx[j], p.wy[j], p.wz[j]);
-                    let v = v_aff - (wi * ai + wj * aj).cross(c.n);
-                    let vn = v.dot(c.n);
-                    closing = -vn;
-                    let du = (v - c.n * vn) * dt_hist;
-                    let old = Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]);
-                    let t = tangential::<R, B>(&law, &c, old, du);
-                    // incremental Mindlin: F·du = dU + U·dk_t/k_t with U = |F|²/(2k_t) and
-                    // dk_t/k_t = dδ/(2δ); book U·dk_t/k_t so that the balance closes
-                    let old2 = old.norm2();
-                    if old2 > R::ZERO && t.k_t > R::ZERO {
-                        mindlin -= old2 * vn * dt_hist / (four * t.k_t * c.delta);
-                    }
-                    self.nb.hx[q] = t.f_t.x;
-                    self.nb.hy[q] = t.f_t.y;
-                    self.nb.hz[q] = t.f_t.z;
-                    f += t.f_t;
-                    let nxf = c.n.cross(t.f_t);
-                    ti += nxf * ai;
-                    p.tx[j] += nxf.x * aj;
-                    p.ty[j] += nxf.y * aj;
-                    p.tz[j] += nxf.z * aj;
-                    friction += t.friction_loss;
-                    if t.sliding {
-                        sliding += 1;
-                    }
-                    k_t = t.k_t;
-                    rot = (ai * ai * iii, aj * aj * p.inv_i[j]);
+                    batch.wix[l] = p.wx[i];
+                    batch.wiy[l] = p.wy[i];
+                    batch.wiz[l] = p.wz[i];
+                    batch.wjx[l] = p.wx[j];
+                    batch.wjy[l] = p.wy[j];
+                    batch.wjz[l] = p.wz[j];
+                    batch.iii[l] = p.inv_i[i];
+                    batch.iij[l] = p.inv_i[j];
+                    batch.hx[l] = self.nb.hx[q];
+                    batch.hy[l] = self.nb.hy[q];
+                    batch.hz[l] = self.nb.hz[q];
                 }
-                fi += f;
-                p.fx[j] -= f.x;
-                p.fy[j] -= f.y;
-                p.fz[j] -= f.z;
-                sd[0] -= f.x * d.x;
-                sd[1] -= f.y * d.y;
-                sd[2] -= f.z * d.z;
-                if servo {
-                    let na = c.n.to_array();
-                    for k in 0..3 {
-                        let n2 = na[k] * na[k];
-                        md[k] += d2 * n2 * (c.k_n * n2 + k_t * (R::ONE - n2));
-                    }
+                batch.len = l + 1;
+                if batch.len == LANES {
+                    self.flush(&mut batch, &consts, servo, approach, grad_v, &mut acc);
                 }
-                // stiffness at the deepest overlap of the next step, δ + a, a = 2·closing·Δt̃:
-                // k ∝ √δ, so k·√(1 + a/δ); for a ≤ δ/50, √(1 + x) ≤ 1 + x/2 bounds it
-                // without a square root (the quasi-static case), else it is computed exactly
-                let a_next = R::TWO * closing.max(R::ZERO) * dt_next;
-                let grow = if a_next == R::ZERO {
-                    R::ONE
-                } else if a_next * fifty <= c.delta {
-                    R::ONE + a_next * R::HALF / c.delta
-                } else {
-                    (R::ONE + a_next / c.delta).sqrt_exact()
-                };
-                let w = stability::contact_weight(c.k_n * grow, k_t * grow, imi, p.inv_m[j], rot.0, rot.1);
-                wbi += w;
-                p.wb[j] += w;
-                nci = nci.saturating_add(1);
-                p.nc[j] = p.nc[j].saturating_add(1);
-                contacts += 1;
             }
-            p.fx[i] += fi.x;
-            p.fy[i] += fi.y;
-            p.fz[i] += fi.z;
-            p.tx[i] += ti.x;
-            p.ty[i] += ti.y;
-            p.tz[i] += ti.z;
-            p.wb[i] += wbi;
-            p.nc[i] = p.nc[i].saturating_add(nci);
         }
+        if batch.len > 0 {
+            self.flush(&mut batch, &consts, servo, approach, grad_v, &mut acc);
+        }
+        let PassSums { sd, md, contacts, sliding, friction, mindlin } = acc;
         let inv_v = 1.0 / self.cell.volume();
         let mut s = Stats::default();
         for k in 0..3 {
@@ -982,6 +1069,120 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         self.friction_loss += friction.to_f64();
         self.mindlin_loss += mindlin.to_f64();
         self.stats = s;
+    }
+
+    /// A listed pair that does not touch: its history (if any) is dropped, and if it may
+    /// touch during the next step its stiffness at the deepest overlap it can reach enters
+    /// the stability bound.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn apart(&mut self, q: usize, i: usize, j: usize, d: Vec3<R>, d2: R, approach: R, dt_next: R, grad: Vec3<R>) {
+        let frictional = self.frictional;
+        if frictional {
+            self.nb.hx[q] = R::ZERO;
+            self.nb.hy[q] = R::ZERO;
+            self.nb.hz[q] = R::ZERO;
+        }
+        let p = &mut self.p;
+        let (ri, rj) = (p.rad[i], p.rad[j]);
+        let reach = ri + rj + approach;
+        if !(approach > R::ZERO && d2 < reach * reach) {
+            return;
+        }
+        // closing speed along the line of centres, twice over the step
+        let dist = d2.sqrt_exact();
+        let v = Vec3::new(p.ux[j] - p.ux[i], p.uy[j] - p.uy[i], p.uz[j] - p.uz[i]) + d.hadamard(grad);
+        let closing = -(v.dot(d)) / dist;
+        let dp = ri + rj + R::TWO * closing.max(R::ZERO) * dt_next - dist;
+        if dp > R::ZERO && dist > R::ZERO {
+            let law = self.law;
+            let sr = (ri * rj / (ri + rj) * dp).sqrt_exact();
+            let (kn, kt) =
+                (R::TWO * law.e_star * sr, if frictional { R::from_f64(8.0) * law.g_star * sr } else { R::ZERO });
+            let rot = if frictional {
+                let (ai, aj) = (ri - dp * R::HALF, rj - dp * R::HALF);
+                (ai * ai * p.inv_i[i], aj * aj * p.inv_i[j])
+            } else {
+                (R::ZERO, R::ZERO)
+            };
+            let w = stability::contact_weight(kn, kt, p.inv_m[i], p.inv_m[j], rot.0, rot.1);
+            p.wb[i] += w;
+            p.wb[j] += w;
+        }
+    }
+
+    /// Evaluates a batch of touching pairs and adds the results to the particles, the list
+    /// and the sums, in batch order (the order of the list).
+    #[inline(never)]
+    fn flush(
+        &mut self,
+        batch: &mut Batch<R>,
+        consts: &PassConsts<R>,
+        servo: bool,
+        approach: R,
+        grad: Vec3<R>,
+        acc: &mut PassSums<R>,
+    ) {
+        if self.frictional {
+            batch.evaluate::<B, true>(consts);
+        } else {
+            batch.evaluate::<B, false>(consts);
+        }
+        let frictional = self.frictional;
+        // the sums live in registers over the batch (through `acc` they would be a chain of
+        // stores and reloads, one per contact)
+        let PassSums { mut sd, mut md, mut contacts, mut sliding, mut friction, mut mindlin } = *acc;
+        for l in 0..batch.len.min(LANES) {
+            let (q, i, j) = (batch.slot[l] as usize, batch.pi[l] as usize, batch.pj[l] as usize);
+            if !batch.valid[l] {
+                // touching before rounding, apart after it
+                let d = Vec3::new(batch.dx[l], batch.dy[l], batch.dz[l]);
+                self.apart(q, i, j, d, batch.d2[l], approach, consts.dt_next, grad);
+                continue;
+            }
+            let p = &mut self.p;
+            let (fx, fy, fz) = (batch.fx[l], batch.fy[l], batch.fz[l]);
+            p.fx[i] += fx;
+            p.fy[i] += fy;
+            p.fz[i] += fz;
+            p.fx[j] -= fx;
+            p.fy[j] -= fy;
+            p.fz[j] -= fz;
+            if frictional {
+                let (nx, ny, nz) = (batch.nfx[l], batch.nfy[l], batch.nfz[l]);
+                let (ai, aj) = (batch.ai[l], batch.aj[l]);
+                p.tx[i] += nx * ai;
+                p.ty[i] += ny * ai;
+                p.tz[i] += nz * ai;
+                p.tx[j] += nx * aj;
+                p.ty[j] += ny * aj;
+                p.tz[j] += nz * aj;
+                self.nb.hx[q] = batch.hx[l];
+                self.nb.hy[q] = batch.hy[l];
+                self.nb.hz[q] = batch.hz[l];
+                friction += batch.loss[l];
+                mindlin += batch.mindlin[l];
+                sliding += usize::from(batch.sliding[l]);
+            }
+            let w = batch.weight[l];
+            p.wb[i] += w;
+            p.wb[j] += w;
+            p.nc[i] = p.nc[i].saturating_add(1);
+            p.nc[j] = p.nc[j].saturating_add(1);
+            sd[0] -= fx * batch.dx[l];
+            sd[1] -= fy * batch.dy[l];
+            sd[2] -= fz * batch.dz[l];
+            if servo {
+                let na = [batch.nx[l], batch.ny[l], batch.nz[l]];
+                for k in 0..3 {
+                    let n2 = na[k] * na[k];
+                    md[k] += batch.d2[l] * n2 * (batch.kn[l] * n2 + batch.kt[l] * (R::ONE - n2));
+                }
+            }
+            contacts += 1;
+        }
+        *acc = PassSums { sd, md, contacts, sliding, friction, mindlin };
+        batch.len = 0;
     }
 
     /// The measures that need a pass over the contacts, computed on demand (read-only, from
@@ -1343,6 +1544,33 @@ mod tests {
         w.add_particle(Particle { position: [4.0, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
         w.add_particle(Particle { position: [5.0 + gap, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
         w
+    }
+
+    #[test]
+    fn built_in_place_equals_the_const_empty_stores() {
+        extern crate std;
+        use std::format;
+        // `new_in_place` writes each array element by element: the result must equal the
+        // const-constructed empty stores field for field (Debug prints every element), and a
+        // world built in place in uninitialised heap memory must step like one built by
+        // value (this test also runs under Miri, which checks that nothing uninitialised is
+        // read).
+        let mut slot = MaybeUninit::<World<f64, 5, 7>>::uninit();
+        let w = World::new_in_place(&mut slot, Params::default(), [10.0; 3]).unwrap();
+        assert_eq!(format!("{:?}", w.p), format!("{:?}", Particles::<f64, 5>::new()));
+        assert_eq!(format!("{:?}", w.nb), format!("{:?}", Neighbours::<f64, 5, 7>::new()));
+        let mut a = pair(Params::default(), -0.01);
+        let mut slot = MaybeUninit::<World<f64, 2, 4>>::uninit();
+        let b = World::new_in_place(&mut slot, Params::default(), [10.0; 3]).unwrap();
+        b.add_particle(Particle { position: [4.0, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+        b.add_particle(Particle { position: [4.99, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+        a.run(20).unwrap();
+        b.run(20).unwrap();
+        assert_eq!(a.checksum(), b.checksum());
+        // invalid input: an error, and nothing written
+        let mut slot = MaybeUninit::<World<f64, 2, 4>>::uninit();
+        let bad = Params { dt: -1.0, ..Params::default() };
+        assert!(World::new_in_place(&mut slot, bad, [10.0; 3]).is_err());
     }
 
     #[test]

@@ -92,7 +92,7 @@ fuzz_target!(|c: Case| {
     }
     let m0 = w.measure();
     let e0 = m0.kinetic + m0.elastic;
-    let hertz_regime = m0.max_overlap <= 0.1;
+    let mut hertz_regime = m0.max_overlap <= 0.1;
     for _ in 0..c.steps.min(200) {
         let before = w.checksum();
         match w.step() {
@@ -111,17 +111,18 @@ fuzz_target!(|c: Case| {
                 }
                 let m = w.measure();
                 assert!(m.p.is_finite() && m.ufr.is_finite() && m.kinetic.is_finite() && m.elastic.is_finite());
-                if free {
+                hertz_regime &= m.max_overlap <= 0.1;
+                if free && hertz_regime {
                     // No applied strain, no damping: an accepted run may lose energy to
                     // friction and gain a little from the Mindlin term, and the leapfrog's
                     // energy error is bounded at a stable step, O((ωΔt)²) of the energy in
                     // contacts: at most doubling it while overlaps stay in the Hertz regime
-                    // (δ ≤ 0.1 R). From deeper, meaningless overlaps (centres almost
-                    // coincident) the error is O(1) but still bounded: a blow-up grows
-                    // without bound, so 10× catches it.
+                    // (δ ≤ 0.1 R). Deeper overlaps are not checked: near coincident centres
+                    // the potential has a cone point (the force flips direction within a
+                    // step), where no explicit step has a bounded energy error; finiteness
+                    // and the refusals are still checked there.
                     let e = m.kinetic + m.elastic;
-                    let limit = if hertz_regime { 2.0 * e0 } else { 10.0 * e0 };
-                    assert!(e <= limit + 1e-12, "energy grew from {e0} to {e} in accepted steps");
+                    assert!(e <= 2.0 * e0 + 1e-12, "energy grew from {e0} to {e} in accepted steps");
                 }
             }
         }

@@ -87,7 +87,9 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     let (side, parts) = lattice(m, 4321);
     let n = parts.len();
     let params = Params { damping: Damping::Coefficient(0.05), dt: 0.2, ..Params::default() };
-    let mut w: Box<World<R, N, P, B>> = Box::new(World::new(params, [side; 3]).map_err(|e| e.to_string())?);
+    // built in place on the heap: no world-sized value on the stack
+    let mut slot = Box::<World<R, N, P, B>>::new_uninit();
+    let w = World::new_in_place(&mut slot, params, [side; 3]).map_err(|e| e.to_string())?;
     for q in parts {
         w.add_particle(q).map_err(|e| e.to_string())?;
     }
@@ -148,12 +150,32 @@ pub fn bench(n: usize, shorten: u64) -> Result<BenchResult, String> {
         cap!(1000, 4096, 8000, 16384, 32768, 65536, 110592);
         Err(format!("{count} particles: at most 110592 (48³) in the benchmark"))
     };
-    let stack = 2 * (110_592 * (182 + 28 * BENCH_PAIRS)) + (64 << 20);
     std::thread::Builder::new()
         .name("dimdem-bench".into())
-        .stack_size(stack)
+        .stack_size(crate::run::RUN_STACK)
         .spawn(go)
         .map_err(|e| e.to_string())?
         .join()
         .unwrap_or_else(|_| Err("the benchmark thread panicked".into()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_world_of_the_largest_capacity_needs_no_large_stack() {
+        // World<f64, 110592, 442368> is ≈ 32 MB; built in place on the heap it runs on a
+        // thread with a 256 KiB stack (a world built by value would overflow it at once).
+        let big = World::<f64, 110_592, { 110_592 * BENCH_PAIRS }, Libm>::BYTES;
+        assert!(big > 30_000_000, "{big}");
+        let r = std::thread::Builder::new()
+            .stack_size(256 << 10)
+            .spawn(|| run::<f64, 110_592, { 110_592 * BENCH_PAIRS }, Libm>(4, 1000))
+            .unwrap()
+            .join()
+            .expect("the run thread must not overflow its stack");
+        let r = r.unwrap();
+        assert_eq!((r.n, r.capacity), (64, 110_592));
+    }
 }

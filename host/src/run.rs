@@ -127,7 +127,7 @@ pub fn prepare(mut scene: Scene, scene_text: String) -> Result<Job, InputError> 
     Ok(Job { scene, scene_text, particles: packing.particles, cell, resume: None })
 }
 
-/// Runs a job to the end (in a thread with a stack large enough for the world).
+/// Runs a job to the end (in a thread of its own; the world is on the heap).
 pub fn execute(job: Job, opts: &RunOptions) -> Result<Summary, Failure> {
     match (job.scene.numerics.precision, job.scene.numerics.math) {
         (Precision::F64, Math::Libm) => by_size::<f64, Libm>(job, opts),
@@ -159,16 +159,20 @@ fn on_thread<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     job: Job,
     opts: &RunOptions,
 ) -> Result<Summary, Failure> {
-    let stack = 3 * core::mem::size_of::<World<R, N, P, B>>() + (64 << 20);
+    // The world is built in place on the heap (`simulate`), so the run needs no large stack:
+    // the thread only keeps the driver's modest frames off the caller's stack.
     let opts = opts.clone();
     std::thread::Builder::new()
         .name("dimdem-run".into())
-        .stack_size(stack)
+        .stack_size(RUN_STACK)
         .spawn(move || simulate::<R, N, P, B>(job, &opts))
         .map_err(|e| Failure::Input(InputError(format!("cannot start the run thread: {e}"))))?
         .join()
         .unwrap_or_else(|_| Err(Failure::Input(InputError("the run thread panicked".into()))))
 }
+
+/// Stack of the run thread: the same whatever the capacity (the world lives on the heap).
+pub const RUN_STACK: usize = 1 << 20;
 
 fn inputs(job: &Job, dt: f64, r_min: f64, r_max: f64, alpha: f64) -> Inputs {
     let s = &job.scene;
@@ -293,8 +297,9 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         skin: num.skin,
         ..Params::default()
     };
-    let mut w: Box<World<R, N, P, B>> =
-        Box::new(World::new(params, job.cell).map_err(|e| InputError(format!("{src}: {e}")))?);
+    // built in place on the heap: no world-sized value on the stack, whatever the capacity
+    let mut slot = Box::<World<R, N, P, B>>::new_uninit();
+    let w = World::new_in_place(&mut slot, params, job.cell).map_err(|e| InputError(format!("{src}: {e}")))?;
     for (i, q) in job.particles.iter().enumerate() {
         match w.add_particle(*q) {
             Ok(_) => {}

@@ -1,0 +1,457 @@
+//! A batch of touching pairs evaluated lane by lane (the force pass's inner kernel).
+//!
+//! The force pass walks the neighbour list, and every pair that overlaps (|d|² < (R_i + R_j)²)
+//! is copied into a [`Batch`] of [`LANES`] slots. A full batch is evaluated by
+//! [`Batch::evaluate`]: the simplified Hertz–Mindlin law of [`crate::hertz_mindlin`], its
+//! tangential history, torques, the energy terms and each contact's weight in the rigorous
+//! stability bound ([`crate::stability`]). Every statement there is a loop over the lanes with
+//! no branch, call or early exit (conditions are selects), so the compiler turns each into
+//! vector instructions where the target has them; the square roots are loops of their own
+//! (the correctly rounded root is an `sqrtsd`/`vsqrt` per lane). The force pass then adds the
+//! results to the particles **in batch order**, the order of the neighbour list, so the sums
+//! are the same on every target and every run.
+//!
+//! The formulas are exactly those of [`crate::hertz_mindlin::normal`] and
+//! [`crate::hertz_mindlin::tangential`] (the unit tests there are the specification; a test
+//! below checks the lanes against them).
+
+use crate::{Backend, Real};
+
+/// Slots in a batch. 16 fills four AVX2 registers of `f64` or two of `f32`; the batch costs
+/// ≈ 40·16 numbers of stack (5 KiB at `f64`).
+pub(crate) const LANES: usize = 16;
+
+/// Constants of one force pass.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PassConsts<R> {
+    pub e_star: R,
+    pub g_star: R,
+    pub friction: R,
+    /// Δt̃ over which the tangential displacement is integrated (0 for the first evaluation)
+    pub dt_hist: R,
+    /// the next step Δt̃ (the stiffness growth of the stability bound)
+    pub dt_next: R,
+}
+
+/// Inputs and results of up to [`LANES`] touching pairs (structure of arrays).
+#[derive(Debug, Clone)]
+pub(crate) struct Batch<R> {
+    pub len: usize,
+    // ---- inputs, written by the force pass
+    /// slot in the neighbour list, and the two particles
+    pub slot: [u32; LANES],
+    pub pi: [u32; LANES],
+    pub pj: [u32; LANES],
+    /// branch vector d = x_j − x_i (minimum image) and |d|²
+    pub dx: [R; LANES],
+    pub dy: [R; LANES],
+    pub dz: [R; LANES],
+    pub d2: [R; LANES],
+    pub ri: [R; LANES],
+    pub rj: [R; LANES],
+    /// relative velocity of the centres with the affine flow, u_j − u_i + d ⊙ ∇v
+    pub vx: [R; LANES],
+    pub vy: [R; LANES],
+    pub vz: [R; LANES],
+    pub wix: [R; LANES],
+    pub wiy: [R; LANES],
+    pub wiz: [R; LANES],
+    pub wjx: [R; LANES],
+    pub wjy: [R; LANES],
+    pub wjz: [R; LANES],
+    pub imi: [R; LANES],
+    pub imj: [R; LANES],
+    pub iii: [R; LANES],
+    pub iij: [R; LANES],
+    /// stored tangential force on i; replaced by the new one
+    pub hx: [R; LANES],
+    pub hy: [R; LANES],
+    pub hz: [R; LANES],
+    // ---- results
+    /// the overlap is positive after rounding (else the pair is not a contact)
+    pub valid: [bool; LANES],
+    /// force on i (−f on j)
+    pub fx: [R; LANES],
+    pub fy: [R; LANES],
+    pub fz: [R; LANES],
+    /// n × F_t: the torque on i is a_i·(n × F_t), on j a_j·(n × F_t)
+    pub nfx: [R; LANES],
+    pub nfy: [R; LANES],
+    pub nfz: [R; LANES],
+    /// lever arms a = R − δ/2
+    pub ai: [R; LANES],
+    pub aj: [R; LANES],
+    /// unit normal, and the stiffnesses (for the servo's affine modulus)
+    pub nx: [R; LANES],
+    pub ny: [R; LANES],
+    pub nz: [R; LANES],
+    pub kn: [R; LANES],
+    pub kt: [R; LANES],
+    /// the contact's weight in the rigorous bound, at its stiffness after the next step
+    pub weight: [R; LANES],
+    /// sliding work dissipated, and the Mindlin term U·Δk_t/k_t booked
+    pub loss: [R; LANES],
+    pub mindlin: [R; LANES],
+    pub sliding: [bool; LANES],
+    // ---- scratch
+    dist: [R; LANES],
+    delta: [R; LANES],
+    sr: [R; LANES],
+    tmp: [R; LANES],
+}
+
+impl<R: Real> Batch<R> {
+    pub const fn new() -> Self {
+        let z = [R::ZERO; LANES];
+        Self {
+            len: 0,
+            slot: [0; LANES],
+            pi: [0; LANES],
+            pj: [0; LANES],
+            dx: z,
+            dy: z,
+            dz: z,
+            d2: z,
+            ri: z,
+            rj: z,
+            vx: z,
+            vy: z,
+            vz: z,
+            wix: z,
+            wiy: z,
+            wiz: z,
+            wjx: z,
+            wjy: z,
+            wjz: z,
+            imi: z,
+            imj: z,
+            iii: z,
+            iij: z,
+            hx: z,
+            hy: z,
+            hz: z,
+            valid: [false; LANES],
+            fx: z,
+            fy: z,
+            fz: z,
+            nfx: z,
+            nfy: z,
+            nfz: z,
+            ai: z,
+            aj: z,
+            nx: z,
+            ny: z,
+            nz: z,
+            kn: z,
+            kt: z,
+            weight: z,
+            loss: z,
+            mindlin: z,
+            sliding: [false; LANES],
+            dist: z,
+            delta: z,
+            sr: z,
+            tmp: z,
+        }
+    }
+
+    /// Evaluates all [`LANES`] slots (slots past `len` hold stale but finite inputs, or
+    /// zeros; their results are ignored). `FRICTION` selects the frictional law (tangential
+    /// history, torques); without it the tangential and rotational results are zero.
+    #[inline(always)]
+    pub fn evaluate<B: Backend<R>, const FRICTION: bool>(&mut self, c: &PassConsts<R>) {
+        let two_thirds = R::from_f64(2.0 / 3.0);
+        let fifty = R::from_f64(50.0);
+        for l in 0..LANES {
+            self.dist[l] = self.d2[l];
+        }
+        for l in 0..LANES {
+            self.dist[l] = self.dist[l].sqrt_exact();
+        }
+        for l in 0..LANES {
+            // n = d/|d|; coincident centres take the fixed normal +x (never NaN)
+            let apart = self.d2[l] > R::ZERO;
+            let inv = R::ONE / self.dist[l];
+            self.nx[l] = if apart { self.dx[l] * inv } else { R::ONE };
+            self.ny[l] = if apart { self.dy[l] * inv } else { R::ZERO };
+            self.nz[l] = if apart { self.dz[l] * inv } else { R::ZERO };
+            let dist = if apart { self.dist[l] } else { R::ZERO };
+            let rsum = self.ri[l] + self.rj[l];
+            let delta = rsum - dist;
+            self.valid[l] = delta > R::ZERO;
+            let delta = if delta > R::ZERO { delta } else { R::ZERO };
+            self.delta[l] = delta;
+            let r_star = self.ri[l] * self.rj[l] / rsum;
+            self.sr[l] = r_star * delta;
+        }
+        for l in 0..LANES {
+            self.sr[l] = B::sqrt(self.sr[l]);
+        }
+        for l in 0..LANES {
+            let k_n = R::TWO * c.e_star * self.sr[l];
+            self.kn[l] = k_n;
+            // F_n = 4/3 E* √R* δ^{3/2} = (2/3) k_n δ, repulsive: the force on i is −F_n·n
+            let f_n = k_n * self.delta[l] * two_thirds;
+            self.fx[l] = -(self.nx[l] * f_n);
+            self.fy[l] = -(self.ny[l] * f_n);
+            self.fz[l] = -(self.nz[l] * f_n);
+            // closing speed along the normal (translation and affine flow)
+            let vn = self.vx[l] * self.nx[l] + self.vy[l] * self.ny[l] + self.vz[l] * self.nz[l];
+            self.tmp[l] = -vn;
+        }
+        if FRICTION {
+            self.tangential::<B>(c);
+        } else {
+            for l in 0..LANES {
+                self.kt[l] = R::ZERO;
+                self.nfx[l] = R::ZERO;
+                self.nfy[l] = R::ZERO;
+                self.nfz[l] = R::ZERO;
+                self.loss[l] = R::ZERO;
+                self.mindlin[l] = R::ZERO;
+                self.sliding[l] = false;
+                self.ai[l] = R::ZERO;
+                self.aj[l] = R::ZERO;
+            }
+        }
+        // stiffness at the deepest overlap of the next step, δ + a, a = 2·closing·Δt̃: k ∝ √δ,
+        // so k·√(1 + a/δ); for a ≤ δ/50, √(1 + x) ≤ 1 + x/2 bounds it without a root (the
+        // quasi-static case), else it is computed exactly. `tmp` holds the closing speed.
+        for l in 0..LANES {
+            let a_next = R::TWO * self.tmp[l].max(R::ZERO) * c.dt_next;
+            self.tmp[l] = a_next;
+            self.dist[l] = R::ONE + a_next / self.delta[l];
+        }
+        for l in 0..LANES {
+            self.dist[l] = self.dist[l].sqrt_exact();
+        }
+        for l in 0..LANES {
+            let a_next = self.tmp[l];
+            let delta = self.delta[l];
+            let grow = if a_next == R::ZERO {
+                R::ONE
+            } else if a_next * fifty <= delta {
+                R::ONE + a_next * R::HALF / delta
+            } else {
+                self.dist[l]
+            };
+            let s_n = self.imi[l] + self.imj[l];
+            let wn = self.kn[l] * grow * s_n;
+            let w = if FRICTION {
+                let s_t = s_n + self.ai[l] * self.ai[l] * self.iii[l] + self.aj[l] * self.aj[l] * self.iij[l];
+                wn.max(self.kt[l] * grow * s_t)
+            } else {
+                wn
+            };
+            self.weight[l] = w;
+        }
+    }
+
+    /// The tangential part: rotate the stored force into the tangent plane (magnitude kept),
+    /// add k_t·Δu_t, cap at μ·F_n; torques, friction loss and the Mindlin term. On entry
+    /// `tmp` holds the closing speed of the centres; on exit, that of the contact points.
+    #[inline(always)]
+    fn tangential<B: Backend<R>>(&mut self, c: &PassConsts<R>) {
+        let four = R::from_f64(4.0);
+        let eight = R::from_f64(8.0);
+        // scratch use: `dist` for |F_old|²/|proj|², then |trial|²
+        let mut px = [R::ZERO; LANES];
+        let mut py = [R::ZERO; LANES];
+        let mut pz = [R::ZERO; LANES];
+        let mut ux = [R::ZERO; LANES];
+        let mut uy = [R::ZERO; LANES];
+        let mut uz = [R::ZERO; LANES];
+        let mut old2 = [R::ZERO; LANES];
+        for l in 0..LANES {
+            let (nx, ny, nz) = (self.nx[l], self.ny[l], self.nz[l]);
+            let half_delta = self.delta[l] * R::HALF;
+            let (ai, aj) = (self.ri[l] - half_delta, self.rj[l] - half_delta);
+            self.ai[l] = ai;
+            self.aj[l] = aj;
+            // relative velocity of the contact points: v − (ω_i a_i + ω_j a_j) × n
+            let sx = self.wix[l] * ai + self.wjx[l] * aj;
+            let sy = self.wiy[l] * ai + self.wjy[l] * aj;
+            let sz = self.wiz[l] * ai + self.wjz[l] * aj;
+            let vx = self.vx[l] - (sy * nz - sz * ny);
+            let vy = self.vy[l] - (sz * nx - sx * nz);
+            let vz = self.vz[l] - (sx * ny - sy * nx);
+            let vn = vx * nx + vy * ny + vz * nz;
+            self.tmp[l] = -vn;
+            ux[l] = (vx - nx * vn) * c.dt_hist;
+            uy[l] = (vy - ny * vn) * c.dt_hist;
+            uz[l] = (vz - nz * vn) * c.dt_hist;
+            let (hx, hy, hz) = (self.hx[l], self.hy[l], self.hz[l]);
+            let o2 = hx * hx + hy * hy + hz * hz;
+            old2[l] = o2;
+            let hn = hx * nx + hy * ny + hz * nz;
+            px[l] = hx - nx * hn;
+            py[l] = hy - ny * hn;
+            pz[l] = hz - nz * hn;
+            let p2 = px[l] * px[l] + py[l] * py[l] + pz[l] * pz[l];
+            let ratio = o2 / p2;
+            self.dist[l] = if o2 > R::ZERO && p2 > R::ZERO { ratio } else { R::ZERO };
+        }
+        for l in 0..LANES {
+            self.dist[l] = B::sqrt(self.dist[l]);
+        }
+        let mut tx = [R::ZERO; LANES];
+        let mut ty = [R::ZERO; LANES];
+        let mut tz = [R::ZERO; LANES];
+        for l in 0..LANES {
+            let k_t = eight * c.g_star * self.sr[l];
+            self.kt[l] = k_t;
+            // rotated old force (zero when there was none, or when it was along n)
+            let s = self.dist[l];
+            let o = old2[l] > R::ZERO;
+            tx[l] = if o { px[l] * s } else { self.hx[l] } + ux[l] * k_t;
+            ty[l] = if o { py[l] * s } else { self.hy[l] } + uy[l] * k_t;
+            tz[l] = if o { pz[l] * s } else { self.hz[l] } + uz[l] * k_t;
+            self.dist[l] = tx[l] * tx[l] + ty[l] * ty[l] + tz[l] * tz[l];
+            // incremental Mindlin: F·du = dU + U·dk_t/k_t with U = |F|²/(2k_t) and
+            // dk_t/k_t = dδ/(2δ); book U·dk_t/k_t so that the balance closes
+            let m = -(old2[l] * -self.tmp[l] * c.dt_hist / (four * k_t * self.delta[l]));
+            self.mindlin[l] = if old2[l] > R::ZERO && k_t > R::ZERO { m } else { R::ZERO };
+        }
+        let mut mag = [R::ZERO; LANES];
+        for l in 0..LANES {
+            mag[l] = B::sqrt(self.dist[l]);
+        }
+        for l in 0..LANES {
+            let k_t = self.kt[l];
+            let f_n = self.kn[l] * self.delta[l] * R::from_f64(2.0 / 3.0);
+            let cap = c.friction * f_n;
+            let slide = self.dist[l] > cap * cap;
+            let m = mag[l];
+            let scale = if m > R::ZERO { cap / m } else { R::ZERO };
+            let loss = if k_t > R::ZERO { cap * (m - cap).max(R::ZERO) / k_t } else { R::ZERO };
+            let s = if slide { scale } else { R::ONE };
+            let (ftx, fty, ftz) = (tx[l] * s, ty[l] * s, tz[l] * s);
+            self.sliding[l] = slide;
+            self.loss[l] = if slide { loss } else { R::ZERO };
+            self.hx[l] = ftx;
+            self.hy[l] = fty;
+            self.hz[l] = ftz;
+            self.fx[l] += ftx;
+            self.fy[l] += fty;
+            self.fz[l] += ftz;
+            let (nx, ny, nz) = (self.nx[l], self.ny[l], self.nz[l]);
+            self.nfx[l] = ny * ftz - nz * fty;
+            self.nfy[l] = nz * ftx - nx * ftz;
+            self.nfz[l] = nx * fty - ny * ftx;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hertz_mindlin::{normal, tangential, ContactLaw};
+    use crate::{Libm, Material, Vec3};
+
+    /// A deterministic generator of values in [lo, hi).
+    struct Gen(u64);
+    impl Gen {
+        fn next(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+        }
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_law_bit_for_bit() {
+        // The scalar functions of `hertz_mindlin` are the specification; the lanes evaluate the
+        // same operations in the same order, so every result must have the same bits. Cases:
+        // overlaps from 1e-6 to 0.5 R, stick and slip, no history, history along n, coincident
+        // centres.
+        let law: ContactLaw<f64> = ContactLaw::new(&Material { poisson: 0.3, friction: 0.5 });
+        let c =
+            PassConsts { e_star: law.e_star, g_star: law.g_star, friction: law.friction, dt_hist: 0.1, dt_next: 0.1 };
+        let mut g = Gen(7);
+        let mut b = Batch::<f64>::new();
+        let mut cases = 0;
+        for round in 0..40 {
+            for l in 0..LANES {
+                let (ri, rj) = (g.next(0.4, 0.8), g.next(0.4, 0.8));
+                let dir = Vec3::new(g.next(-1.0, 1.0), g.next(-1.0, 1.0), g.next(-1.0, 1.0));
+                let dir = dir * (1.0 / dir.norm2().sqrt());
+                let overlap = (ri + rj) * libm::pow(10.0, g.next(-6.0, -0.3));
+                let d = if round == 0 && l == 0 { Vec3::ZERO } else { dir * (ri + rj - overlap) };
+                b.dx[l] = d.x;
+                b.dy[l] = d.y;
+                b.dz[l] = d.z;
+                b.d2[l] = d.norm2();
+                b.ri[l] = ri;
+                b.rj[l] = rj;
+                b.vx[l] = g.next(-0.01, 0.01);
+                b.vy[l] = g.next(-0.01, 0.01);
+                b.vz[l] = g.next(-0.01, 0.01);
+                for w in [&mut b.wix, &mut b.wiy, &mut b.wiz, &mut b.wjx, &mut b.wjy, &mut b.wjz] {
+                    w[l] = g.next(-0.02, 0.02);
+                }
+                b.imi[l] = 1.0 / crate::sphere_mass(ri);
+                b.imj[l] = 1.0 / crate::sphere_mass(rj);
+                b.iii[l] = 1.0 / crate::sphere_inertia(ri);
+                b.iij[l] = 1.0 / crate::sphere_inertia(rj);
+                // history: none, large (slides), small, or along the normal
+                let scale = [0.0, 1.0, 1e-4, 1e-2][l % 4];
+                let h = if l % 8 == 7 {
+                    dir * 1e-3
+                } else {
+                    Vec3::new(g.next(-1.0, 1.0), g.next(-1.0, 1.0), g.next(-1.0, 1.0)) * scale
+                };
+                b.hx[l] = h.x;
+                b.hy[l] = h.y;
+                b.hz[l] = h.z;
+            }
+            let input = b.clone();
+            b.evaluate::<Libm, true>(&c);
+            for l in 0..LANES {
+                let d = Vec3::new(input.dx[l], input.dy[l], input.dz[l]);
+                let nc = normal::<f64, Libm>(&law, d, input.d2[l], input.ri[l], input.rj[l]).expect("touching");
+                assert!(b.valid[l]);
+                let half = nc.delta * 0.5;
+                let (ai, aj) = (input.ri[l] - half, input.rj[l] - half);
+                let wi = Vec3::new(input.wix[l], input.wiy[l], input.wiz[l]);
+                let wj = Vec3::new(input.wjx[l], input.wjy[l], input.wjz[l]);
+                let v = Vec3::new(input.vx[l], input.vy[l], input.vz[l]) - (wi * ai + wj * aj).cross(nc.n);
+                let vn = v.dot(nc.n);
+                let du = (v - nc.n * vn) * c.dt_hist;
+                let old = Vec3::new(input.hx[l], input.hy[l], input.hz[l]);
+                let t = tangential::<f64, Libm>(&law, &nc, old, du);
+                let f = nc.n * (-nc.f_n) + t.f_t;
+                let bits = |x: f64| x.to_bits();
+                assert_eq!([b.fx[l], b.fy[l], b.fz[l]].map(bits), f.to_array().map(bits), "force, lane {l}");
+                assert_eq!([b.hx[l], b.hy[l], b.hz[l]].map(bits), t.f_t.to_array().map(bits), "history, lane {l}");
+                assert_eq!((bits(b.kn[l]), bits(b.kt[l])), (bits(nc.k_n), bits(t.k_t)));
+                assert_eq!(b.sliding[l], t.sliding);
+                assert_eq!(bits(b.loss[l]), bits(t.friction_loss));
+                let nxf = nc.n.cross(t.f_t);
+                assert_eq!([b.nfx[l], b.nfy[l], b.nfz[l]].map(bits), nxf.to_array().map(bits));
+                // the weight: the stiffness after closing for the next step, as the module says
+                let a = 2.0 * (-vn).max(0.0) * c.dt_next;
+                let grow = if a == 0.0 {
+                    1.0
+                } else if a * 50.0 <= nc.delta {
+                    1.0 + a * 0.5 / nc.delta
+                } else {
+                    (1.0 + a / nc.delta).sqrt()
+                };
+                let w = crate::stability::contact_weight(
+                    nc.k_n * grow,
+                    t.k_t * grow,
+                    input.imi[l],
+                    input.imj[l],
+                    ai * ai * input.iii[l],
+                    aj * aj * input.iij[l],
+                );
+                assert_eq!(bits(b.weight[l]), bits(w), "weight, lane {l}");
+                cases += 1;
+                if t.sliding {
+                    cases += 1000;
+                }
+            }
+        }
+        // both regimes were exercised
+        assert!(cases % 1000 > 100 && cases / 1000 > 20, "{cases}");
+    }
+}
