@@ -192,12 +192,13 @@ impl<R: Real, const N: usize> Particles<R, N> {
         }
     }
 
-    /// L1 norm of h ⊙ (s − s_ref) (minimum image): how far particle i at fractional position
-    /// `s` has moved from its reference, in the metric of the cell `h` (an upper bound of the
-    /// Euclidean distance, without a square root).
+    /// |h ⊙ (s − s_ref)|² (minimum image): the square of how far particle i at fractional
+    /// position `s` has moved from its reference, in the metric of the cell `h` (squared, so
+    /// that the per-particle work needs no square root; the largest is rooted once).
     #[inline(always)]
-    pub fn displacement_from_reference(&self, i: usize, s: [R; 3], h: [R; 3]) -> R {
-        let d = |a: R, r: f32, hk: R| crate::neighbors::wrap(a - R::from_f64(f64::from(r))).abs() * hk;
-        d(s[0], self.rx[i], h[0]) + d(s[1], self.ry[i], h[1]) + d(s[2], self.rz[i], h[2])
+    pub fn displacement2_from_reference(&self, i: usize, s: [R; 3], h: [R; 3]) -> R {
+        let d = |a: R, r: f32, hk: R| crate::neighbors::wrap(a - R::from_f64(f64::from(r))) * hk;
+        let (x, y, z) = (d(s[0], self.rx[i], h[0]), d(s[1], self.ry[i], h[1]), d(s[2], self.rz[i], h[2]));
+        x * x + y * y + z * z
     }
 }

@@ -786,7 +786,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let kin = Kin { lf: Leapfrog::new(dt, self.alpha), inv_h, frictional: self.frictional };
         // dry run
         let n = self.p.n;
-        let (max_disp, max_du) = self.dry_run(&kin, hr)?;
+        let (max_disp2, max_du) = self.dry_run(&kin, hr)?;
+        let max_disp = crate::math::sqrt64(max_disp2.to_f64());
         let mut shrink = 0.0f64;
         for (hn, href) in h_new.iter().zip(self.h_ref.iter()) {
             shrink = shrink.max(1.0 - hn / href);
@@ -794,7 +795,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let skin = self.params.skin;
         // the f32 reference positions are off by ≤ 2⁻²⁴ of a side each: add it
         let rounding = 2.0 * h_new.iter().fold(0.0f64, |a, &x| a.max(x)) * f64::from(f32::EPSILON);
-        let rebuild = 2.0 * (max_disp.to_f64() + rounding) + shrink * self.cutoff_max() >= skin;
+        let rebuild = 2.0 * (max_disp + rounding) + shrink * self.cutoff_max() >= skin;
         let skin_r = R::from_f64(skin);
         if rebuild {
             let view = Predicted(&self.p, &kin);
@@ -832,9 +833,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
 
     /// The kinematics of the step, computed without writing anything: refuses non-finite
     /// velocities or spins and particles moving more than R̃_min, and returns the largest
-    /// displacement from the neighbour reference and the largest L1 step of any particle.
-    /// Written over fixed groups of lanes with no early exit, so that it vectorises; the
-    /// first offending particle is found by a second, scalar scan only when one exists.
+    /// squared (Euclidean) displacement from the neighbour reference and the largest L1 step
+    /// of any particle. One branch-free loop, so that it vectorises; the first offending
+    /// particle is found by a second, scalar scan only when one exists.
     fn dry_run(&self, kin: &Kin<R>, hr: [R; 3]) -> Result<(R, R), StepError> {
         if kin.frictional {
             self.dry_run_with::<true>(kin, hr)
@@ -856,7 +857,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             // `&`, not `&&`: no branch; `x <= limit` is false for NaN
             let ok = fin(a.u) & fin(a.w) & (a.du <= limit) & (a.spin_du <= limit);
             bad |= !ok;
-            md = md.max(self.p.displacement_from_reference(i, a.s, hr).to_bits_u64());
+            md = md.max(self.p.displacement2_from_reference(i, a.s, hr).to_bits_u64());
             mu = mu.max(a.du.to_bits_u64());
         }
         if bad {
