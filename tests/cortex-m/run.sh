@@ -23,5 +23,14 @@ if command -v llvm-size >/dev/null 2>&1; then
   llvm-size -A "$elf" | awk '$1 == ".data" || $1 == ".bss" || $1 == ".uninit" || $1 == ".text" { print "firmware section " $1 ": " $2 " B" }'
   echo "firmware static RAM (.data + .bss): $(llvm-size -A "$elf" | awk '$1 == ".data" || $1 == ".bss" { s += $2 } END { print s }') B; the world itself lives on the stack (see the footprint line)"
 fi
+# The same host scene built for AVX2 (x86-64-v3): the kernel's results must not depend on the
+# instruction set the compiler was allowed (wider vectors, no FMA contraction in Rust).
+a=$h
+if grep -qw avx2 /proc/cpuinfo 2>/dev/null; then
+  RUSTFLAGS="-C target-cpu=x86-64-v3" cargo build --release -q -p dimdem-cm-host --target-dir target/x86-64-v3
+  aout=$(./target/x86-64-v3/release/dimdem-cm-host)
+  a=$(sed -n 's/.*dimdem-host checksum=\([0-9a-f]*\).*/\1/p' <<<"$aout")
+  echo "checksum host-avx2=${a:-missing}"
+fi
 echo "checksum host=${h:-missing} qemu=${q:-missing}"
-[ -n "$h" ] && [ "$h" = "$q" ]
+[ -n "$h" ] && [ "$h" = "$q" ] && [ "$h" = "$a" ]
