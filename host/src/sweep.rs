@@ -148,8 +148,19 @@ pub fn cases(base: &Scene) -> Vec<Case> {
     v
 }
 
+/// The output directory of one case. The map's cases share a knob value (the stiffness
+/// scale) and differ in the step: each needs its own directory, or runs in parallel would read
+/// each other's history.
+fn case_dir(c: &Case, out: &Path) -> PathBuf {
+    if c.map {
+        out.join(format!("{}-{}-dt{}", c.knob, c.value, c.scene.numerics.dt_over_dt_c))
+    } else {
+        out.join(format!("{}-{}", c.knob, c.value))
+    }
+}
+
 fn run_case(c: &Case, text: &str, out: &Path) -> Outcome {
-    let dir = out.join(format!("{}-{}", c.knob, c.value));
+    let dir = case_dir(c, out);
     let opts = RunOptions { out: dir.clone(), progress: false, checkpoint_every: None, warnings: false };
     let (status, wall, steps) =
         match prepare(c.scene.clone(), text.to_string()).map_err(Failure::Input).and_then(|j| execute(j, &opts)) {
@@ -371,4 +382,18 @@ fn stability_map(path: &Path, res: &[Outcome]) -> Result<(), String> {
         .draw()
         .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_case_writes_to_its_own_directory() {
+        // runs go in parallel: two cases sharing a directory would read each other's history
+        let base = Scene::default_scene();
+        let all = cases(&base);
+        let dirs: std::collections::BTreeSet<PathBuf> = all.iter().map(|c| case_dir(c, Path::new("out"))).collect();
+        assert_eq!(dirs.len(), all.len());
+    }
 }
