@@ -42,6 +42,7 @@ pub mod checkpoint;
 mod control;
 mod error;
 pub mod hertz_mindlin;
+mod in_place;
 mod integrate;
 mod material;
 mod math;

@@ -101,16 +101,11 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     /// on return every field is initialised.
     #[allow(unsafe_code)]
     pub unsafe fn init_in_place(slot: *mut Self) {
-        // SAFETY: as in `Particles::init_in_place` (field addresses by `addr_of_mut!`, array
-        // elements k < len inside their array).
+        // SAFETY: as in `Particles::init_in_place`: field addresses by `addr_of_mut!` (no read,
+        // no reference to uninitialised memory), each valid for writes of its whole field and
+        // aligned, which is `in_place::fill`'s contract.
         unsafe {
-            fn fill<T: Copy, const M: usize>(a: *mut [T; M], v: T) {
-                let first = a.cast::<T>();
-                for k in 0..M {
-                    // SAFETY: k < M, inside the array
-                    unsafe { first.add(k).write(v) };
-                }
-            }
+            use crate::in_place::fill;
             fill(core::ptr::addr_of_mut!((*slot).end), 0u32);
             fill(core::ptr::addr_of_mut!((*slot).new_end), 0u32);
             fill(core::ptr::addr_of_mut!((*slot).j), 0u32);

@@ -111,16 +111,10 @@ impl<R: Real, const N: usize> Particles<R, N> {
     pub unsafe fn init_in_place(slot: *mut Self) {
         // SAFETY (for every write below): `slot` is valid for writes and aligned (the
         // caller's contract); `addr_of_mut!` takes a field's address without reading it or
-        // creating a reference to uninitialised memory; an array field `[T; N]` is N
-        // consecutive, aligned `T`s, so `.cast::<T>().add(k)` for k < N stays inside it.
+        // creating a reference to uninitialised memory; an array field's address is valid for
+        // writes of that whole array and aligned, which is `in_place::fill`'s contract.
         unsafe {
-            fn fill<T: Copy, const M: usize>(a: *mut [T; M], v: T) {
-                let first = a.cast::<T>();
-                for k in 0..M {
-                    // SAFETY: k < M, inside the array (see above)
-                    unsafe { first.add(k).write(v) };
-                }
-            }
+            use crate::in_place::fill;
             let z = R::ZERO;
             core::ptr::addr_of_mut!((*slot).n).write(0);
             fill(core::ptr::addr_of_mut!((*slot).sx), z);
