@@ -1548,6 +1548,54 @@ mod tests {
     }
 
     #[test]
+    fn the_dry_run_names_the_first_particle_that_moves_too_far() {
+        // (particle, velocity, spin) -> which refusal; the others are at rest, apart
+        let params = Params { dt: 0.5, damping: Damping::Ratio(0.0), ..Params::default() };
+        // (the moving particle, its velocity, its spin, the particle refused or none)
+        type Case = (usize, [f64; 3], [f64; 3], Option<usize>);
+        let cases: [Case; 5] = [
+            (1, [0.9, 0.0, 0.0], [0.0; 3], None),     // 0.45 < R_min = 0.5: accepted
+            (1, [1.1, 0.0, 0.0], [0.0; 3], Some(1)),  // 0.55 > 0.5: refused
+            (2, [0.6, -0.6, 0.0], [0.0; 3], Some(2)), // L1 step 0.6
+            (0, [0.0; 3], [0.0, 0.0, 2.2], Some(0)),  // surface 2.2·0.5·0.5 = 0.55
+            (2, [0.0; 3], [0.0, 1.9, 0.0], None),     // 0.475: accepted
+        ];
+        for (k, v, w, expect) in cases {
+            let mut world = World::<f64, 3, 8>::new(params, [10.0; 3]).unwrap();
+            for i in 0..3 {
+                let (velocity, spin) = if i == k { (v, w) } else { ([0.0; 3], [0.0; 3]) };
+                let q = Particle { position: [1.0 + 3.0 * i as f64, 5.0, 5.0], radius: 0.5, velocity, spin };
+                world.add_particle(q).unwrap();
+            }
+            world.prepare().unwrap();
+            let before = world.checksum();
+            match (world.step(), expect) {
+                (Ok(()), None) => {}
+                (Err(StepError::TooFast { particle, displacement, limit }), Some(i)) => {
+                    assert_eq!(particle, i, "case {k} {v:?} {w:?}");
+                    assert!(displacement > limit && limit == 0.5);
+                    assert_eq!(world.checksum(), before, "a refused step changed the state");
+                }
+                (r, e) => panic!("case {k} {v:?} {w:?}: {r:?}, expected {e:?}"),
+            }
+        }
+        // two offenders: the lower index is named (the scalar scan runs in index order)
+        let mut world = World::<f64, 3, 8>::new(params, [10.0; 3]).unwrap();
+        for i in 0..3 {
+            let velocity = if i == 0 { [0.0; 3] } else { [0.0, 0.0, 1.5] };
+            world
+                .add_particle(Particle {
+                    position: [1.0 + 3.0 * i as f64, 5.0, 5.0],
+                    radius: 0.5,
+                    velocity,
+                    spin: [0.0; 3],
+                })
+                .unwrap();
+        }
+        assert!(matches!(world.step(), Err(StepError::TooFast { particle: 1, .. })));
+    }
+
+    #[test]
     fn built_in_place_equals_the_const_empty_stores() {
         extern crate std;
         use std::format;
