@@ -8,7 +8,8 @@
 //! 4. if the neighbour list must be rebuilt, bin and count it on those new positions, and
 //!    refuse the step if it would not fit;
 //! 5. commit the kinematics and the cell, rebuild the list, evaluate the contact forces,
-//!    the stress, the servo stiffness, the rigorous bound and the energy terms.
+//!    the stress, the servo stiffness, the rigorous bound and the energy terms (the touching
+//!    pairs in batches of [`crate::batch`] lanes, their results added in list order).
 //!
 //! Every refusal leaves the state exactly as it was.
 
@@ -972,6 +973,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// the tangential displacement is integrated (0 for the initial evaluation); `approach`
     /// is a cheap upper estimate of how much closer any listed pair can come during the next
     /// step of `dt_next` (L0), used to skip pairs that cannot touch.
+    ///
+    /// The list is walked row by row; a touching pair is copied into the batch, a pair apart
+    /// loses its history (and enters the bound if it may touch next step); a full batch is
+    /// evaluated and added to the particles by [`Self::flush`].
     fn force_pass(&mut self, dt_hist: R, dt_next: R, approach: R) {
         let n = self.p.n;
         let frictional = self.frictional;
