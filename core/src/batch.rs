@@ -15,6 +15,7 @@
 //! [`crate::hertz_mindlin::tangential`] (the unit tests there are the specification; a test
 //! below checks the lanes against them).
 
+use crate::hertz_mindlin::ContactLaw;
 use crate::{Backend, Real};
 
 /// Slots in a batch. 16 fills four AVX2 registers of `f64` or two of `f32`; the batch costs
@@ -24,9 +25,8 @@ pub(crate) const LANES: usize = 16;
 /// Constants of one force pass.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct PassConsts<R> {
-    pub e_star: R,
-    pub g_star: R,
-    pub friction: R,
+    /// E*, G*, μ
+    pub law: ContactLaw<R>,
     /// Δt̃ over which the tangential displacement is integrated (0 for the first evaluation)
     pub dt_hist: R,
     /// the next step Δt̃ (the stiffness growth of the stability bound)
@@ -163,10 +163,7 @@ impl<R: Real> Batch<R> {
         let two_thirds = R::from_f64(2.0 / 3.0);
         let fifty = R::from_f64(50.0);
         for l in 0..LANES {
-            self.dist[l] = self.d2[l];
-        }
-        for l in 0..LANES {
-            self.dist[l] = self.dist[l].sqrt_exact();
+            self.dist[l] = self.d2[l].sqrt_exact();
         }
         for l in 0..LANES {
             // n = d/|d|; coincident centres take the fixed normal +x (never NaN)
@@ -188,7 +185,7 @@ impl<R: Real> Batch<R> {
             self.sr[l] = B::sqrt(self.sr[l]);
         }
         for l in 0..LANES {
-            let k_n = R::TWO * c.e_star * self.sr[l];
+            let k_n = R::TWO * c.law.e_star * self.sr[l];
             self.kn[l] = k_n;
             // F_n = 4/3 E* √R* δ^{3/2} = (2/3) k_n δ, repulsive: the force on i is −F_n·n
             let f_n = k_n * self.delta[l] * two_thirds;
@@ -235,15 +232,20 @@ impl<R: Real> Batch<R> {
             } else {
                 self.dist[l]
             };
-            let s_n = self.imi[l] + self.imj[l];
-            let wn = self.kn[l] * grow * s_n;
-            let w = if FRICTION {
-                let s_t = s_n + self.ai[l] * self.ai[l] * self.iii[l] + self.aj[l] * self.aj[l] * self.iij[l];
-                wn.max(self.kt[l] * grow * s_t)
+            // without friction k_t and the lever arms are zero: the weight is k_n·S_n
+            let (rot_i, rot_j) = if FRICTION {
+                (self.ai[l] * self.ai[l] * self.iii[l], self.aj[l] * self.aj[l] * self.iij[l])
             } else {
-                wn
+                (R::ZERO, R::ZERO)
             };
-            self.weight[l] = w;
+            self.weight[l] = crate::stability::contact_weight(
+                self.kn[l] * grow,
+                self.kt[l] * grow,
+                self.imi[l],
+                self.imj[l],
+                rot_i,
+                rot_j,
+            );
         }
     }
 
@@ -298,7 +300,7 @@ impl<R: Real> Batch<R> {
         let mut ty = [R::ZERO; LANES];
         let mut tz = [R::ZERO; LANES];
         for l in 0..LANES {
-            let k_t = eight * c.g_star * self.sr[l];
+            let k_t = eight * c.law.g_star * self.sr[l];
             self.kt[l] = k_t;
             // rotated old force (zero when there was none, or when it was along n)
             let s = self.dist[l];
@@ -319,7 +321,7 @@ impl<R: Real> Batch<R> {
         for l in 0..LANES {
             let k_t = self.kt[l];
             let f_n = self.kn[l] * self.delta[l] * R::from_f64(2.0 / 3.0);
-            let cap = c.friction * f_n;
+            let cap = c.law.friction * f_n;
             let slide = self.dist[l] > cap * cap;
             let m = mag[l];
             let scale = if m > R::ZERO { cap / m } else { R::ZERO };
@@ -364,8 +366,7 @@ mod tests {
         // overlaps from 1e-6 to 0.5 R, stick and slip, no history, history along n, coincident
         // centres.
         let law: ContactLaw<f64> = ContactLaw::new(&Material { poisson: 0.3, friction: 0.5 });
-        let c =
-            PassConsts { e_star: law.e_star, g_star: law.g_star, friction: law.friction, dt_hist: 0.1, dt_next: 0.1 };
+        let c = PassConsts { law, dt_hist: 0.1, dt_next: 0.1 };
         let mut g = Gen(7);
         let mut b = Batch::<f64>::new();
         let mut cases = 0;

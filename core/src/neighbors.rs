@@ -94,7 +94,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         }
     }
 
-    /// Writes an empty list (the value of [`Self::new`]) into `slot` element by element.
+    /// Writes an empty list (zeros, a grid of one cell) into `slot` element by element.
     ///
     /// # Safety
     /// As [`crate::particles::Particles::init_in_place`]: `slot` valid for writes and aligned;

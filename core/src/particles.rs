@@ -101,7 +101,7 @@ impl<R: Real, const N: usize> Particles<R, N> {
 }
 
 impl<R: Real, const N: usize> Particles<R, N> {
-    /// Writes an empty store (the value of [`Self::new`]) into `slot` element by element,
+    /// Writes an empty store (all zeros) into `slot` element by element,
     /// without building it on the stack first.
     ///
     /// # Safety

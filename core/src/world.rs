@@ -162,6 +162,17 @@ struct Advanced<R> {
     spin_du: R,
 }
 
+impl<R: Real> Advanced<R> {
+    /// The step may be taken for this particle: finite velocity and spin, and neither its
+    /// translation nor the surface motion of its spin beyond `limit` (R̃_min). `&`, not `&&`,
+    /// so that it is branch-free in the dry run; `x <= limit` is false for NaN.
+    #[inline(always)]
+    fn acceptable(&self, limit: R) -> bool {
+        let fin = |v: [R; 3]| v[0].is_finite() & v[1].is_finite() & v[2].is_finite();
+        fin(self.u) & fin(self.w) & (self.du <= limit) & (self.spin_du <= limit)
+    }
+}
+
 #[inline(always)]
 fn wrap01<R: Real>(s: R) -> R {
     // three selects, no branch (so that the loops calling it vectorise); a step moves a
@@ -854,10 +865,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let (mut bad, mut md, mut mu) = (false, 0u64, 0u64);
         for i in 0..n {
             let a = advance_with::<R, N, FRICTION>(&self.p, kin, i);
-            let fin = |v: [R; 3]| v[0].is_finite() & v[1].is_finite() & v[2].is_finite();
-            // `&`, not `&&`: no branch; `x <= limit` is false for NaN
-            let ok = fin(a.u) & fin(a.w) & (a.du <= limit) & (a.spin_du <= limit);
-            bad |= !ok;
+            bad |= !a.acceptable(limit);
             md = md.max(self.p.displacement2_from_reference(i, a.s, hr).to_bits_u64());
             mu = mu.max(a.du.to_bits_u64());
         }
@@ -867,25 +875,26 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         Ok((R::from_bits_u64(md), R::from_bits_u64(mu)))
     }
 
-    /// The refusal of the first particle (in index order) whose step the dry run rejects.
+    /// The refusal of the first particle (in index order) whose step the dry run rejects:
+    /// the same test, [`Advanced::acceptable`], then which part of it failed.
     #[cold]
     fn first_refusal(&self, kin: &Kin<R>) -> StepError {
         let limit = R::from_f64(self.r_min);
         for i in 0..self.p.n.min(N) {
             let a = advance(&self.p, kin, i);
+            if a.acceptable(limit) {
+                continue;
+            }
             let fin = |v: [R; 3]| v[0].is_finite() && v[1].is_finite() && v[2].is_finite();
-            if !fin(a.u) {
-                return StepError::NonFinite { what: "velocity", particle: i };
-            }
-            if !fin(a.w) {
-                return StepError::NonFinite { what: "spin", particle: i };
-            }
-            if a.du > limit || !a.du.is_finite() {
-                return StepError::TooFast { particle: i, displacement: a.du.to_f64(), limit: self.r_min };
-            }
-            if a.spin_du > limit || !a.spin_du.is_finite() {
-                return StepError::TooFast { particle: i, displacement: a.spin_du.to_f64(), limit: self.r_min };
-            }
+            return if !fin(a.u) {
+                StepError::NonFinite { what: "velocity", particle: i }
+            } else if !fin(a.w) {
+                StepError::NonFinite { what: "spin", particle: i }
+            } else if a.du > limit || !a.du.is_finite() {
+                StepError::TooFast { particle: i, displacement: a.du.to_f64(), limit: self.r_min }
+            } else {
+                StepError::TooFast { particle: i, displacement: a.spin_du.to_f64(), limit: self.r_min }
+            };
         }
         // unreachable when called after a failed dry run (same function, same bits); a
         // typed error rather than a panic all the same
@@ -908,22 +917,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
 
     #[inline(always)]
     fn commit_with<const DAMPED: bool, const FRICTION: bool>(&mut self, kin: &Kin<R>) -> f64 {
-        let damped = DAMPED;
         let n = self.p.n.min(N);
         let p = &mut self.p;
-        let mass = R::from_f64(4.0 / 3.0 * core::f64::consts::PI);
-        let two_fifths = R::from_f64(0.4);
         for i in 0..n {
             let a = advance_with::<R, N, FRICTION>(p, kin, i);
-            if damped {
-                let r = p.rad[i];
+            if DAMPED {
+                let r = p.rad[i].to_f64();
                 let ub = [(p.ux[i] + a.u[0]) * R::HALF, (p.uy[i] + a.u[1]) * R::HALF, (p.uz[i] + a.u[2]) * R::HALF];
                 let wb = [(p.wx[i] + a.w[0]) * R::HALF, (p.wy[i] + a.w[1]) * R::HALF, (p.wz[i] + a.w[2]) * R::HALF];
-                let u2 = ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2];
-                let w2 = wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2];
-                // m̃ = 4/3·π·r³, Ĩ = 2/5·m̃·r²
-                let m = mass * r * r * r;
-                p.wb[i] = m * u2 + two_fifths * m * r * r * w2;
+                let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
+                let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
+                p.wb[i] = R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2);
             }
             p.ux[i] = a.u[0];
             p.uy[i] = a.u[1];
@@ -936,7 +940,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             p.sz[i] = a.s[2];
         }
         let mut damp = 0.0f64;
-        if damped {
+        if DAMPED {
             for i in 0..n {
                 damp += p.wb[i].to_f64();
             }
@@ -998,7 +1002,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             }
         }
         let servo = self.control.axes.iter().any(|a| matches!(a, AxisControl::Stress { .. }));
-        let consts = PassConsts { e_star: law.e_star, g_star: law.g_star, friction: law.friction, dt_hist, dt_next };
+        let consts = PassConsts { law, dt_hist, dt_next };
         let mut acc = PassSums::<R>::default();
         let mut batch = Batch::<R>::new();
         let grad_v = Vec3::from_array(grad);
