@@ -14,9 +14,9 @@
 //!
 //! ## Footprint
 //! Memory is fixed by the type: `World::<R, N, P>::BYTES` bytes, about
-//! `N·(19·size_of::<R>() + 30) + P·(4 + 3·size_of::<R>())`. With `P = 4·N` (a dense packing
-//! needs ≈ 3.5 pairs per sphere with the default skin) that is **294 B per particle at f64**
-//! and **170 B per particle at f32**: a 1,000-sphere f32 world takes 166.5 KiB.
+//! `N·(20·size_of::<R>() + 24) + P·(4 + 3·size_of::<R>())`. With `P = 4·N` (a dense packing
+//! needs ≈ 3.5 pairs per sphere with the default skin) that is **296 B per particle at f64**
+//! and **168 B per particle at f32**: a 1,000-sphere f32 world takes 164.6 KiB.
 //!
 //! ```
 //! use dimdem_core::{CellControl, Params, Particle, World};

@@ -35,67 +35,74 @@ pub fn sphere_inertia(r: f64) -> f64 {
     0.4 * sphere_mass(r) * r * r
 }
 
-/// The particle arrays.
+/// Slot of the radius in `sr`, of 1/m̃ in `um`, of 1/Ĩ in `wi` and of the stability
+/// weight in `ft`.
+pub(crate) const LAST: usize = 3;
+/// Slot of the torque's first component in `ft`.
+pub(crate) const T: usize = 4;
+/// Slot of the contact count in `ft`.
+pub(crate) const NC: usize = 7;
+
+/// The order in which checkpoints store the components: (group, slot) with the groups
+/// 0 `sr`, 1 `um`, 2 `wi`, 3 `ft` — positions, velocities, spins, forces, torques, radii,
+/// 1/m̃, 1/Ĩ, weights (the order of the earlier one-array-per-component layout).
+pub(crate) const CHECKPOINT_ORDER: [(u8, usize); 19] = [
+    (0, 0),
+    (0, 1),
+    (0, 2),
+    (1, 0),
+    (1, 1),
+    (1, 2),
+    (2, 0),
+    (2, 1),
+    (2, 2),
+    (3, 0),
+    (3, 1),
+    (3, 2),
+    (3, T),
+    (3, T + 1),
+    (3, T + 2),
+    (0, LAST),
+    (1, LAST),
+    (2, LAST),
+    (3, LAST),
+];
+
+/// The particle arrays: what one contact reads of a particle, and what it adds to it, sits
+/// together (one group of 4 or 8 numbers per particle: 32 or 64 bytes at `f64`, aligned so
+/// that a group never straddles two cache lines). One array per component would spread a
+/// particle over 20 cache lines, and with a capacity of a power of two every array starts on
+/// the same cache set, so that the lines of one particle evict each other (measured: 3.7×
+/// the L1 misses of a padded layout at N = 4096, ≈ 10 % of the step).
 #[derive(Debug, Clone)]
+#[repr(C, align(64))]
 pub(crate) struct Particles<R, const N: usize> {
+    /// f̃ (3), stability weight w_i, t̃ (3), contact count, of the last force evaluation
+    /// (the count as a number: exact below 2²⁴ in `f32`)
+    pub ft: [[R; 8]; N],
+    /// fractional centre s (3), radius r̃
+    pub sr: [[R; 4]; N],
+    /// velocity relative to the affine flow ũ (3), 1/m̃
+    pub um: [[R; 4]; N],
+    /// spin ω̃ (3), 1/Ĩ
+    pub wi: [[R; 4]; N],
+    /// fractional position at the last neighbour rebuild, as three 21-bit fixed-point
+    /// numbers in one word ([`REF_BITS`]): it only bounds displacements against the skin,
+    /// so ⌊s·2²¹⌋ is enough, with its rounding (< 2⁻²¹ of a side per axis) added to the bound
+    pub rf: [u64; N],
     pub n: usize,
-    pub sx: [R; N],
-    pub sy: [R; N],
-    pub sz: [R; N],
-    pub ux: [R; N],
-    pub uy: [R; N],
-    pub uz: [R; N],
-    pub wx: [R; N],
-    pub wy: [R; N],
-    pub wz: [R; N],
-    pub fx: [R; N],
-    pub fy: [R; N],
-    pub fz: [R; N],
-    pub tx: [R; N],
-    pub ty: [R; N],
-    pub tz: [R; N],
-    pub rad: [R; N],
-    pub inv_m: [R; N],
-    pub inv_i: [R; N],
-    /// fractional positions at the last neighbour rebuild (f32 is enough: they only bound
-    /// displacements against the skin, with the rounding added to the bound)
-    pub rx: [f32; N],
-    pub ry: [f32; N],
-    pub rz: [f32; N],
-    /// stability weight w_i of the last force evaluation
-    pub wb: [R; N],
-    /// contacts of the last force evaluation
-    pub nc: [u16; N],
 }
 
 impl<R: Real, const N: usize> Particles<R, N> {
     #[cfg(test)]
     pub const fn new() -> Self {
         Self {
+            ft: [[R::ZERO; 8]; N],
+            sr: [[R::ZERO; 4]; N],
+            um: [[R::ZERO; 4]; N],
+            wi: [[R::ZERO; 4]; N],
+            rf: [0; N],
             n: 0,
-            sx: [R::ZERO; N],
-            sy: [R::ZERO; N],
-            sz: [R::ZERO; N],
-            ux: [R::ZERO; N],
-            uy: [R::ZERO; N],
-            uz: [R::ZERO; N],
-            wx: [R::ZERO; N],
-            wy: [R::ZERO; N],
-            wz: [R::ZERO; N],
-            fx: [R::ZERO; N],
-            fy: [R::ZERO; N],
-            fz: [R::ZERO; N],
-            tx: [R::ZERO; N],
-            ty: [R::ZERO; N],
-            tz: [R::ZERO; N],
-            rad: [R::ZERO; N],
-            inv_m: [R::ZERO; N],
-            inv_i: [R::ZERO; N],
-            rx: [0.0; N],
-            ry: [0.0; N],
-            rz: [0.0; N],
-            wb: [R::ZERO; N],
-            nc: [0; N],
         }
     }
 }
@@ -116,30 +123,12 @@ impl<R: Real, const N: usize> Particles<R, N> {
         unsafe {
             use crate::in_place::fill;
             let z = R::ZERO;
+            fill(core::ptr::addr_of_mut!((*slot).ft), [z; 8]);
+            fill(core::ptr::addr_of_mut!((*slot).sr), [z; 4]);
+            fill(core::ptr::addr_of_mut!((*slot).um), [z; 4]);
+            fill(core::ptr::addr_of_mut!((*slot).wi), [z; 4]);
+            fill(core::ptr::addr_of_mut!((*slot).rf), 0u64);
             core::ptr::addr_of_mut!((*slot).n).write(0);
-            fill(core::ptr::addr_of_mut!((*slot).sx), z);
-            fill(core::ptr::addr_of_mut!((*slot).sy), z);
-            fill(core::ptr::addr_of_mut!((*slot).sz), z);
-            fill(core::ptr::addr_of_mut!((*slot).ux), z);
-            fill(core::ptr::addr_of_mut!((*slot).uy), z);
-            fill(core::ptr::addr_of_mut!((*slot).uz), z);
-            fill(core::ptr::addr_of_mut!((*slot).wx), z);
-            fill(core::ptr::addr_of_mut!((*slot).wy), z);
-            fill(core::ptr::addr_of_mut!((*slot).wz), z);
-            fill(core::ptr::addr_of_mut!((*slot).fx), z);
-            fill(core::ptr::addr_of_mut!((*slot).fy), z);
-            fill(core::ptr::addr_of_mut!((*slot).fz), z);
-            fill(core::ptr::addr_of_mut!((*slot).tx), z);
-            fill(core::ptr::addr_of_mut!((*slot).ty), z);
-            fill(core::ptr::addr_of_mut!((*slot).tz), z);
-            fill(core::ptr::addr_of_mut!((*slot).rad), z);
-            fill(core::ptr::addr_of_mut!((*slot).inv_m), z);
-            fill(core::ptr::addr_of_mut!((*slot).inv_i), z);
-            fill(core::ptr::addr_of_mut!((*slot).rx), 0.0f32);
-            fill(core::ptr::addr_of_mut!((*slot).ry), 0.0f32);
-            fill(core::ptr::addr_of_mut!((*slot).rz), 0.0f32);
-            fill(core::ptr::addr_of_mut!((*slot).wb), z);
-            fill(core::ptr::addr_of_mut!((*slot).nc), 0u16);
         }
     }
 
@@ -147,52 +136,49 @@ impl<R: Real, const N: usize> Particles<R, N> {
     /// [`Self::init_in_place`] cannot silently leave one uninitialised.
     #[allow(dead_code)]
     fn every_field_is_written_by_init_in_place(&self) {
-        let Self {
-            n: _,
-            sx: _,
-            sy: _,
-            sz: _,
-            ux: _,
-            uy: _,
-            uz: _,
-            wx: _,
-            wy: _,
-            wz: _,
-            fx: _,
-            fy: _,
-            fz: _,
-            tx: _,
-            ty: _,
-            tz: _,
-            rad: _,
-            inv_m: _,
-            inv_i: _,
-            rx: _,
-            ry: _,
-            rz: _,
-            wb: _,
-            nc: _,
-        } = self;
+        let Self { ft: _, sr: _, um: _, wi: _, rf: _, n: _ } = self;
     }
 }
 
 impl<R: Real, const N: usize> Particles<R, N> {
     /// Takes the current positions as the neighbour list's reference.
     pub fn mark_reference(&mut self) {
-        for i in 0..self.n {
-            self.rx[i] = self.sx[i].to_f64() as f32;
-            self.ry[i] = self.sy[i].to_f64() as f32;
-            self.rz[i] = self.sz[i].to_f64() as f32;
+        for i in 0..self.n.min(N) {
+            self.rf[i] = pack_reference(self.sr[i]);
         }
     }
 
-    /// |h ⊙ (s − s_ref)|² (minimum image): the square of how far particle i at fractional
+    /// |h ⊙ (s − s_ref)|² (minimum image; the fourth lane of `s` is ignored): the square of how far particle i at fractional
     /// position `s` has moved from its reference, in the metric of the cell `h` (squared, so
-    /// that the per-particle work needs no square root; the largest is rooted once).
+    /// that the per-particle work needs no square root; the largest is rooted once). The
+    /// reference is the packed one, so this is within √3·2⁻²¹·max(h) of the true distance
+    /// ([`REFERENCE_ERROR`]).
     #[inline(always)]
-    pub fn displacement2_from_reference(&self, i: usize, s: [R; 3], h: [R; 3]) -> R {
-        let d = |a: R, r: f32, hk: R| crate::neighbors::wrap(a - R::from_f64(f64::from(r))) * hk;
-        let (x, y, z) = (d(s[0], self.rx[i], h[0]), d(s[1], self.ry[i], h[1]), d(s[2], self.rz[i], h[2]));
+    pub fn displacement2_from_reference(&self, i: usize, s: [R; 4], h: [R; 3]) -> R {
+        let r = self.rf[i];
+        let d = |a: R, shift: u32, hk: R| {
+            // < 2²¹, so exact through i32 (which vectorises where u64 → float does not)
+            let q = ((r >> shift) & REF_MASK) as i32;
+            crate::neighbors::wrap(a - R::from_f64(f64::from(q) * REF_STEP)) * hk
+        };
+        let (x, y, z) = (d(s[0], 0, h[0]), d(s[1], REF_BITS, h[1]), d(s[2], 2 * REF_BITS, h[2]));
         x * x + y * y + z * z
     }
+}
+
+/// Bits per axis of a packed reference position.
+pub(crate) const REF_BITS: u32 = 21;
+const REF_MASK: u64 = (1 << REF_BITS) - 1;
+/// 2⁻²¹: one step of the packed reference.
+const REF_STEP: f64 = 1.0 / (1u64 << REF_BITS) as f64;
+/// The packed reference is below the position by less than 2⁻²¹ of a side on each axis: the
+/// displacement it gives is off by less than √3·2⁻²¹ < 2⁻²⁰ sides.
+pub(crate) const REFERENCE_ERROR: f64 = 2.0 * REF_STEP;
+
+/// ⌊s·2²¹⌋ of each axis (s ∈ [0, 1), so each is below 2²¹; anything else saturates into
+/// range, which only makes the next rebuild come sooner), x in the low bits.
+#[inline(always)]
+pub(crate) fn pack_reference<R: Real>(sr: [R; 4]) -> u64 {
+    let q = |s: R| ((s.to_f64() * (1u64 << REF_BITS) as f64) as u64).min(REF_MASK);
+    q(sr[0]) | (q(sr[1]) << REF_BITS) | (q(sr[2]) << (2 * REF_BITS))
 }

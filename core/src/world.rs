@@ -21,7 +21,7 @@ use crate::checkpoint::{CountWords, LoadFrom, SaveTo, StateVisitor};
 use crate::control::{ServoAxis, ServoInput};
 use crate::hertz_mindlin::{normal, ContactLaw};
 use crate::neighbors::{wrap, Neighbours, PositionView};
-use crate::particles::Particles;
+use crate::particles::{Particles, CHECKPOINT_ORDER, LAST, NC, T};
 use crate::{
     alpha_tilde, dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError, Cell, CellControl,
     ConfigError, Event, Leapfrog, Libm, Material, Measures, NoObserver, Observer, Particle, Real, ServoGains,
@@ -33,8 +33,9 @@ use crate::{
 /// scene comes within orders of magnitude of it.
 pub const MAX_SPEED: f64 = 1e6;
 
-/// First word of every checkpoint ("dimdem" + format version 2).
-pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0002;
+/// First word of every checkpoint ("dimdem" + format version 3: the neighbour reference
+/// packed in one word per particle).
+pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0003;
 
 /// How the mass-damping coefficient is given (paper eq. 6).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -147,15 +148,19 @@ struct ContactSums {
 #[derive(Debug, Clone, Copy)]
 struct Kin<R> {
     lf: Leapfrog<R>,
-    inv_h: [R; 3],
+    /// 2/(h_old + h_new) per axis, and 0 in the padding lane
+    inv_h: [R; 4],
     frictional: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
 struct Advanced<R> {
-    u: [R; 3],
-    w: [R; 3],
-    s: [R; 3],
+    /// ũ (3) and 1/m̃
+    u: [R; 4],
+    /// ω̃ (3) and 1/Ĩ
+    w: [R; 4],
+    /// s (3) and r̃
+    s: [R; 4],
     /// L1 norm of the translation this step (L0)
     du: R,
     /// L1 norm of the surface displacement by spin this step (L0)
@@ -168,8 +173,18 @@ impl<R: Real> Advanced<R> {
     /// so that it is branch-free in the dry run; `x <= limit` is false for NaN.
     #[inline(always)]
     fn acceptable(&self, limit: R) -> bool {
-        let fin = |v: [R; 3]| v[0].is_finite() & v[1].is_finite() & v[2].is_finite();
+        let fin = |v: [R; 4]| v[0].is_finite() & v[1].is_finite() & v[2].is_finite();
         fin(self.u) & fin(self.w) & (self.du <= limit) & (self.spin_du <= limit)
+    }
+}
+
+/// `a[AT..AT + 4] += v` (AT is 0 or 4), written as one operation on the group so that it
+/// vectorises.
+#[inline(always)]
+fn add4<R: Real, const AT: usize>(a: &mut [R; 8], v: [R; 4]) {
+    const { assert!(AT == 0 || AT == T) };
+    for c in 0..4 {
+        a[AT + c] += v[c];
     }
 }
 
@@ -205,19 +220,39 @@ fn advance_with<R: Real, const N: usize, const FRICTION: bool>(
     k: &Kin<R>,
     i: usize,
 ) -> Advanced<R> {
-    let im = p.inv_m[i];
-    let u = [k.lf.kick(p.ux[i], p.fx[i] * im), k.lf.kick(p.uy[i], p.fy[i] * im), k.lf.kick(p.uz[i], p.fz[i] * im)];
-    let d = [k.lf.dt * u[0], k.lf.dt * u[1], k.lf.dt * u[2]];
-    let s =
-        [wrap01(p.sx[i] + d[0] * k.inv_h[0]), wrap01(p.sy[i] + d[1] * k.inv_h[1]), wrap01(p.sz[i] + d[2] * k.inv_h[2])];
-    let du = d[0].abs() + d[1].abs() + d[2].abs();
+    // whole groups of four, the last lane carrying 1/m̃, 1/Ĩ or r̃ through unchanged, so that
+    // each line is one vector operation on the group (the padding lane's arithmetic is
+    // discarded by the selects)
+    let (um, ft, sr) = (p.um[i], p.ft[i], p.sr[i]);
+    let im = um[LAST];
+    let mut u = [R::ZERO; 4];
+    let mut s = [R::ZERO; 4];
+    let mut du = R::ZERO;
+    for c in 0..4 {
+        let uc = k.lf.kick(um[c], ft[c] * im);
+        let d = k.lf.dt * uc;
+        let sc = wrap01(sr[c] + d * k.inv_h[c]);
+        u[c] = if c == LAST { um[c] } else { uc };
+        s[c] = if c == LAST { sr[c] } else { sc };
+        if c != LAST {
+            du += d.abs();
+        }
+    }
     let (w, spin_du) = if FRICTION {
-        let ii = p.inv_i[i];
-        let w = [k.lf.kick(p.wx[i], p.tx[i] * ii), k.lf.kick(p.wy[i], p.ty[i] * ii), k.lf.kick(p.wz[i], p.tz[i] * ii)];
-        let sd = (w[0].abs() + w[1].abs() + w[2].abs()) * p.rad[i] * k.lf.dt;
-        (w, sd)
+        let wi = p.wi[i];
+        let ii = wi[LAST];
+        let mut w = [R::ZERO; 4];
+        let mut sum = R::ZERO;
+        for c in 0..4 {
+            let wc = k.lf.kick(wi[c], ft[T + c] * ii);
+            w[c] = if c == LAST { wi[c] } else { wc };
+            if c != LAST {
+                sum += wc.abs();
+            }
+        }
+        (w, sum * sr[LAST] * k.lf.dt)
     } else {
-        ([p.wx[i], p.wy[i], p.wz[i]], R::ZERO)
+        (p.wi[i], R::ZERO)
     };
     Advanced { u, w, s, du, spin_du }
 }
@@ -227,11 +262,11 @@ struct Current<'a, R, const N: usize>(&'a Particles<R, N>);
 impl<R: Real, const N: usize> PositionView<R> for Current<'_, R, N> {
     #[inline(always)]
     fn s(&self, i: usize) -> [R; 3] {
-        [self.0.sx[i], self.0.sy[i], self.0.sz[i]]
+        [self.0.sr[i][0], self.0.sr[i][1], self.0.sr[i][2]]
     }
     #[inline(always)]
     fn r(&self, i: usize) -> R {
-        self.0.rad[i]
+        self.0.sr[i][3]
     }
 }
 
@@ -240,11 +275,12 @@ struct Predicted<'a, R, const N: usize>(&'a Particles<R, N>, &'a Kin<R>);
 impl<R: Real, const N: usize> PositionView<R> for Predicted<'_, R, N> {
     #[inline(always)]
     fn s(&self, i: usize) -> [R; 3] {
-        advance(self.0, self.1, i).s
+        let s = advance(self.0, self.1, i).s;
+        [s[0], s[1], s[2]]
     }
     #[inline(always)]
     fn r(&self, i: usize) -> R {
-        self.0.rad[i]
+        self.0.sr[i][3]
     }
 }
 
@@ -252,7 +288,7 @@ impl<R: Real, const N: usize> PositionView<R> for Predicted<'_, R, N> {
 /// roots from backend `B`.
 ///
 /// Memory is fixed by the capacities: `size_of::<World<R, N, P>>()` is about
-/// `N·(19·size_of::<R>() + 30) + P·(4 + 3·size_of::<R>())` bytes (the `BYTES` constant is
+/// `N·(20·size_of::<R>() + 24) + P·(4 + 3·size_of::<R>())` bytes (the `BYTES` constant is
 /// exact). `P` must hold the neighbour pairs of the densest state the scene reaches (about
 /// 4–6 per particle for a dense packing with the default skin).
 #[derive(Debug, Clone)]
@@ -290,7 +326,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// The exact static footprint of this world type in bytes.
     pub const BYTES: usize = core::mem::size_of::<Self>();
     /// Bytes per particle of the particle arrays and the grid, without the pair list.
-    pub const BYTES_PER_PARTICLE_BASE: usize = 19 * R::BYTES + 3 * 4 + 2 + 4 * 4;
+    pub const BYTES_PER_PARTICLE_BASE: usize = 20 * R::BYTES + 8 + 4 * 4;
     /// Bytes per neighbour pair (index and tangential history).
     pub const BYTES_PER_PAIR: usize = 4 + 3 * R::BYTES;
 
@@ -459,27 +495,25 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         };
         let h = self.cell.h;
         let p = &mut self.p;
-        p.sx[i] = s(q.position[0], h[0]);
-        p.sy[i] = s(q.position[1], h[1]);
-        p.sz[i] = s(q.position[2], h[2]);
-        p.ux[i] = R::from_f64(q.velocity[0]);
-        p.uy[i] = R::from_f64(q.velocity[1]);
-        p.uz[i] = R::from_f64(q.velocity[2]);
-        p.wx[i] = R::from_f64(q.spin[0]);
-        p.wy[i] = R::from_f64(q.spin[1]);
-        p.wz[i] = R::from_f64(q.spin[2]);
-        p.rad[i] = R::from_f64(q.radius);
-        p.inv_m[i] = R::from_f64(1.0 / m);
-        p.inv_i[i] = R::from_f64(1.0 / inertia);
-        p.fx[i] = R::ZERO;
-        p.fy[i] = R::ZERO;
-        p.fz[i] = R::ZERO;
-        p.tx[i] = R::ZERO;
-        p.ty[i] = R::ZERO;
-        p.tz[i] = R::ZERO;
-        p.rx[i] = p.sx[i].to_f64() as f32;
-        p.ry[i] = p.sy[i].to_f64() as f32;
-        p.rz[i] = p.sz[i].to_f64() as f32;
+        p.sr[i][0] = s(q.position[0], h[0]);
+        p.sr[i][1] = s(q.position[1], h[1]);
+        p.sr[i][2] = s(q.position[2], h[2]);
+        p.um[i][0] = R::from_f64(q.velocity[0]);
+        p.um[i][1] = R::from_f64(q.velocity[1]);
+        p.um[i][2] = R::from_f64(q.velocity[2]);
+        p.wi[i][0] = R::from_f64(q.spin[0]);
+        p.wi[i][1] = R::from_f64(q.spin[1]);
+        p.wi[i][2] = R::from_f64(q.spin[2]);
+        p.sr[i][3] = R::from_f64(q.radius);
+        p.um[i][3] = R::from_f64(1.0 / m);
+        p.wi[i][3] = R::from_f64(1.0 / inertia);
+        p.ft[i][0] = R::ZERO;
+        p.ft[i][1] = R::ZERO;
+        p.ft[i][2] = R::ZERO;
+        p.ft[i][4] = R::ZERO;
+        p.ft[i][5] = R::ZERO;
+        p.ft[i][6] = R::ZERO;
+        p.rf[i] = crate::particles::pack_reference(p.sr[i]);
         p.n = i + 1;
         self.nb.empty_rows_from(i);
         self.r_min = self.r_min.min(q.radius);
@@ -555,27 +589,27 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let p = &self.p;
         let h = self.cell.h;
         Some(Particle {
-            position: [p.sx[i].to_f64() * h[0], p.sy[i].to_f64() * h[1], p.sz[i].to_f64() * h[2]],
-            radius: p.rad[i].to_f64(),
-            velocity: [p.ux[i].to_f64(), p.uy[i].to_f64(), p.uz[i].to_f64()],
-            spin: [p.wx[i].to_f64(), p.wy[i].to_f64(), p.wz[i].to_f64()],
+            position: [p.sr[i][0].to_f64() * h[0], p.sr[i][1].to_f64() * h[1], p.sr[i][2].to_f64() * h[2]],
+            radius: p.sr[i][3].to_f64(),
+            velocity: [p.um[i][0].to_f64(), p.um[i][1].to_f64(), p.um[i][2].to_f64()],
+            spin: [p.wi[i][0].to_f64(), p.wi[i][1].to_f64(), p.wi[i][2].to_f64()],
         })
     }
     /// Fractional position s ∈ [0, 1)³ of particle i.
     pub fn fractional(&self, i: usize) -> Option<Vec3<R>> {
-        (i < self.p.n).then(|| Vec3::new(self.p.sx[i], self.p.sy[i], self.p.sz[i]))
+        (i < self.p.n).then(|| Vec3::new(self.p.sr[i][0], self.p.sr[i][1], self.p.sr[i][2]))
     }
     /// Contact force on particle i at the last force evaluation.
     pub fn force(&self, i: usize) -> Option<Vec3<R>> {
-        (i < self.p.n).then(|| Vec3::new(self.p.fx[i], self.p.fy[i], self.p.fz[i]))
+        (i < self.p.n).then(|| Vec3::new(self.p.ft[i][0], self.p.ft[i][1], self.p.ft[i][2]))
     }
     /// Contact torque on particle i at the last force evaluation.
     pub fn torque(&self, i: usize) -> Option<Vec3<R>> {
-        (i < self.p.n).then(|| Vec3::new(self.p.tx[i], self.p.ty[i], self.p.tz[i]))
+        (i < self.p.n).then(|| Vec3::new(self.p.ft[i][4], self.p.ft[i][5], self.p.ft[i][6]))
     }
     /// Contacts of particle i at the last force evaluation.
     pub fn contacts_of(&self, i: usize) -> Option<usize> {
-        (i < self.p.n).then(|| usize::from(self.p.nc[i]))
+        (i < self.p.n).then(|| self.p.ft[i][NC].to_f64() as usize)
     }
 
     /// Changes Δt̃ (> 0, finite). Stability is checked at the next step.
@@ -686,7 +720,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let dt = R::from_f64(self.params.dt);
         let mut m = R::ZERO;
         for i in 0..p.n {
-            m = m.max((p.ux[i].abs() + p.uy[i].abs() + p.uz[i].abs()) * dt);
+            m = m.max((p.um[i][0].abs() + p.um[i][1].abs() + p.um[i][2].abs()) * dt);
         }
         R::from_f64(2.0 * m.to_f64() + self.strain_approach(self.rates, self.params.dt))
     }
@@ -706,25 +740,25 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let den = 1.0 + 0.5 * self.alpha * dt;
         let mut ke = 0.0f64;
         for i in 0..p.n {
-            let r = p.rad[i].to_f64();
+            let r = p.sr[i][3].to_f64();
             let m = crate::sphere_mass(r);
             let inertia = crate::sphere_inertia(r);
             let sync = |v: R, f: R, inv: R| (v.to_f64() + half * f.to_f64() * inv.to_f64()) / den;
             let u = [
-                sync(p.ux[i], p.fx[i], p.inv_m[i]),
-                sync(p.uy[i], p.fy[i], p.inv_m[i]),
-                sync(p.uz[i], p.fz[i], p.inv_m[i]),
+                sync(p.um[i][0], p.ft[i][0], p.um[i][3]),
+                sync(p.um[i][1], p.ft[i][1], p.um[i][3]),
+                sync(p.um[i][2], p.ft[i][2], p.um[i][3]),
             ];
             let u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
             let w2 = if self.frictional {
                 let w = [
-                    sync(p.wx[i], p.tx[i], p.inv_i[i]),
-                    sync(p.wy[i], p.ty[i], p.inv_i[i]),
-                    sync(p.wz[i], p.tz[i], p.inv_i[i]),
+                    sync(p.wi[i][0], p.ft[i][4], p.wi[i][3]),
+                    sync(p.wi[i][1], p.ft[i][5], p.wi[i][3]),
+                    sync(p.wi[i][2], p.ft[i][6], p.wi[i][3]),
                 ];
                 w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
             } else {
-                let w = [p.wx[i].to_f64(), p.wy[i].to_f64(), p.wz[i].to_f64()];
+                let w = [p.wi[i][0].to_f64(), p.wi[i][1].to_f64(), p.wi[i][2].to_f64()];
                 w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
             };
             ke += 0.5 * m * u2 + 0.5 * inertia * w2;
@@ -794,6 +828,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             R::from_f64(2.0 / (self.cell.h[0] + h_new[0])),
             R::from_f64(2.0 / (self.cell.h[1] + h_new[1])),
             R::from_f64(2.0 / (self.cell.h[2] + h_new[2])),
+            R::ZERO,
         ];
         let kin = Kin { lf: Leapfrog::new(dt, self.alpha), inv_h, frictional: self.frictional };
         // dry run
@@ -805,8 +840,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             shrink = shrink.max(1.0 - hn / href);
         }
         let skin = self.params.skin;
-        // the f32 reference positions are off by ≤ 2⁻²⁴ of a side each: add it
-        let rounding = 2.0 * h_new.iter().fold(0.0f64, |a, &x| a.max(x)) * f64::from(f32::EPSILON);
+        // the packed reference positions are off by < 2⁻²⁰ of a side: add it
+        let rounding = h_new.iter().fold(0.0f64, |a, &x| a.max(x)) * crate::particles::REFERENCE_ERROR;
         let rebuild = 2.0 * (max_disp + rounding) + shrink * self.cutoff_max() >= skin;
         let skin_r = R::from_f64(skin);
         if rebuild {
@@ -885,7 +920,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             if a.acceptable(limit) {
                 continue;
             }
-            let fin = |v: [R; 3]| v[0].is_finite() && v[1].is_finite() && v[2].is_finite();
+            let fin = |v: [R; 4]| v[0].is_finite() && v[1].is_finite() && v[2].is_finite();
             return if !fin(a.u) {
                 StepError::NonFinite { what: "velocity", particle: i }
             } else if !fin(a.w) {
@@ -922,27 +957,23 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         for i in 0..n {
             let a = advance_with::<R, N, FRICTION>(p, kin, i);
             if DAMPED {
-                let r = p.rad[i].to_f64();
-                let ub = [(p.ux[i] + a.u[0]) * R::HALF, (p.uy[i] + a.u[1]) * R::HALF, (p.uz[i] + a.u[2]) * R::HALF];
-                let wb = [(p.wx[i] + a.w[0]) * R::HALF, (p.wy[i] + a.w[1]) * R::HALF, (p.wz[i] + a.w[2]) * R::HALF];
+                let r = p.sr[i][3].to_f64();
+                let ub =
+                    [(p.um[i][0] + a.u[0]) * R::HALF, (p.um[i][1] + a.u[1]) * R::HALF, (p.um[i][2] + a.u[2]) * R::HALF];
+                let wb =
+                    [(p.wi[i][0] + a.w[0]) * R::HALF, (p.wi[i][1] + a.w[1]) * R::HALF, (p.wi[i][2] + a.w[2]) * R::HALF];
                 let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
                 let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
-                p.wb[i] = R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2);
+                p.ft[i][3] = R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2);
             }
-            p.ux[i] = a.u[0];
-            p.uy[i] = a.u[1];
-            p.uz[i] = a.u[2];
-            p.wx[i] = a.w[0];
-            p.wy[i] = a.w[1];
-            p.wz[i] = a.w[2];
-            p.sx[i] = a.s[0];
-            p.sy[i] = a.s[1];
-            p.sz[i] = a.s[2];
+            p.um[i] = a.u;
+            p.wi[i] = a.w;
+            p.sr[i] = a.s;
         }
         let mut damp = 0.0f64;
         if DAMPED {
             for i in 0..n {
-                damp += p.wb[i].to_f64();
+                damp += p.ft[i][3].to_f64();
             }
         }
         damp
@@ -991,14 +1022,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         {
             let p = &mut self.p;
             for i in 0..n {
-                p.fx[i] = R::ZERO;
-                p.fy[i] = R::ZERO;
-                p.fz[i] = R::ZERO;
-                p.tx[i] = R::ZERO;
-                p.ty[i] = R::ZERO;
-                p.tz[i] = R::ZERO;
-                p.wb[i] = R::ZERO;
-                p.nc[i] = 0;
+                p.ft[i] = [R::ZERO; 8];
             }
         }
         let servo = self.control.axes.iter().any(|a| matches!(a, AxisControl::Stress { .. }));
@@ -1009,22 +1033,25 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         for i in 0..n {
             let (a, b) = self.nb.row(i);
             let p = &self.p;
-            let si = [p.sx[i], p.sy[i], p.sz[i]];
-            let ri = p.rad[i];
-            let ui = Vec3::new(p.ux[i], p.uy[i], p.uz[i]);
+            let si = [p.sr[i][0], p.sr[i][1], p.sr[i][2]];
+            let ri = p.sr[i][3];
+            let ui = Vec3::new(p.um[i][0], p.um[i][1], p.um[i][2]);
             for q in a..b {
                 let j = self.nb.j[q] as usize;
                 let p = &self.p;
-                let d =
-                    Vec3::new(wrap(p.sx[j] - si[0]) * h[0], wrap(p.sy[j] - si[1]) * h[1], wrap(p.sz[j] - si[2]) * h[2]);
+                let d = Vec3::new(
+                    wrap(p.sr[j][0] - si[0]) * h[0],
+                    wrap(p.sr[j][1] - si[1]) * h[1],
+                    wrap(p.sr[j][2] - si[2]) * h[2],
+                );
                 let d2 = d.norm2();
-                let rj = p.rad[j];
+                let rj = p.sr[j][3];
                 let rsum = ri + rj;
                 if d2 >= rsum * rsum {
                     self.apart(q, i, j, d, d2, approach, dt_next, grad_v);
                     continue;
                 }
-                let v = Vec3::new(p.ux[j], p.uy[j], p.uz[j]) - ui + d.hadamard(grad_v);
+                let v = Vec3::new(p.um[j][0], p.um[j][1], p.um[j][2]) - ui + d.hadamard(grad_v);
                 let l = batch.len;
                 batch.slot[l] = q as u32;
                 batch.pi[l] = i as u32;
@@ -1038,17 +1065,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 batch.vx[l] = v.x;
                 batch.vy[l] = v.y;
                 batch.vz[l] = v.z;
-                batch.imi[l] = p.inv_m[i];
-                batch.imj[l] = p.inv_m[j];
+                batch.imi[l] = p.um[i][3];
+                batch.imj[l] = p.um[j][3];
                 if frictional {
-                    batch.wix[l] = p.wx[i];
-                    batch.wiy[l] = p.wy[i];
-                    batch.wiz[l] = p.wz[i];
-                    batch.wjx[l] = p.wx[j];
-                    batch.wjy[l] = p.wy[j];
-                    batch.wjz[l] = p.wz[j];
-                    batch.iii[l] = p.inv_i[i];
-                    batch.iij[l] = p.inv_i[j];
+                    batch.wix[l] = p.wi[i][0];
+                    batch.wiy[l] = p.wi[i][1];
+                    batch.wiz[l] = p.wi[i][2];
+                    batch.wjx[l] = p.wi[j][0];
+                    batch.wjy[l] = p.wi[j][1];
+                    batch.wjz[l] = p.wi[j][2];
+                    batch.iii[l] = p.wi[i][3];
+                    batch.iij[l] = p.wi[j][3];
                     batch.hx[l] = self.nb.hx[q];
                     batch.hy[l] = self.nb.hy[q];
                     batch.hz[l] = self.nb.hz[q];
@@ -1071,7 +1098,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         let mut wmax = R::ZERO;
         for i in 0..n {
-            wmax = wmax.max(self.p.wb[i]);
+            wmax = wmax.max(self.p.ft[i][3]);
         }
         s.omega_b = crate::math::sqrt64(wmax.to_f64());
         s.contacts = contacts;
@@ -1094,14 +1121,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             self.nb.hz[q] = R::ZERO;
         }
         let p = &mut self.p;
-        let (ri, rj) = (p.rad[i], p.rad[j]);
+        let (ri, rj) = (p.sr[i][3], p.sr[j][3]);
         let reach = ri + rj + approach;
         if !(approach > R::ZERO && d2 < reach * reach) {
             return;
         }
         // closing speed along the line of centres, twice over the step
         let dist = d2.sqrt_exact();
-        let v = Vec3::new(p.ux[j] - p.ux[i], p.uy[j] - p.uy[i], p.uz[j] - p.uz[i]) + d.hadamard(grad);
+        let v = Vec3::new(p.um[j][0] - p.um[i][0], p.um[j][1] - p.um[i][1], p.um[j][2] - p.um[i][2]) + d.hadamard(grad);
         let closing = -(v.dot(d)) / dist;
         let dp = ri + rj + R::TWO * closing.max(R::ZERO) * dt_next - dist;
         if dp > R::ZERO && dist > R::ZERO {
@@ -1111,13 +1138,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 (R::TWO * law.e_star * sr, if frictional { R::from_f64(8.0) * law.g_star * sr } else { R::ZERO });
             let rot = if frictional {
                 let (ai, aj) = (ri - dp * R::HALF, rj - dp * R::HALF);
-                (ai * ai * p.inv_i[i], aj * aj * p.inv_i[j])
+                (ai * ai * p.wi[i][3], aj * aj * p.wi[j][3])
             } else {
                 (R::ZERO, R::ZERO)
             };
-            let w = stability::contact_weight(kn, kt, p.inv_m[i], p.inv_m[j], rot.0, rot.1);
-            p.wb[i] += w;
-            p.wb[j] += w;
+            let w = stability::contact_weight(kn, kt, p.um[i][3], p.um[j][3], rot.0, rot.1);
+            p.ft[i][3] += w;
+            p.ft[j][3] += w;
         }
     }
 
@@ -1152,33 +1179,26 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             }
             let p = &mut self.p;
             let (fx, fy, fz) = (batch.fx[l], batch.fy[l], batch.fz[l]);
-            p.fx[i] += fx;
-            p.fy[i] += fy;
-            p.fz[i] += fz;
-            p.fx[j] -= fx;
-            p.fy[j] -= fy;
-            p.fz[j] -= fz;
+            let w = batch.weight[l];
+            // force and weight as one group of four (x − f ≡ x + (−f) bit for bit)
+            add4::<R, 0>(&mut p.ft[i], [fx, fy, fz, w]);
+            add4::<R, 0>(&mut p.ft[j], [-fx, -fy, -fz, w]);
             if frictional {
                 let (nx, ny, nz) = (batch.nfx[l], batch.nfy[l], batch.nfz[l]);
                 let (ai, aj) = (batch.ai[l], batch.aj[l]);
-                p.tx[i] += nx * ai;
-                p.ty[i] += ny * ai;
-                p.tz[i] += nz * ai;
-                p.tx[j] += nx * aj;
-                p.ty[j] += ny * aj;
-                p.tz[j] += nz * aj;
+                // torque and contact count
+                add4::<R, T>(&mut p.ft[i], [nx * ai, ny * ai, nz * ai, R::ONE]);
+                add4::<R, T>(&mut p.ft[j], [nx * aj, ny * aj, nz * aj, R::ONE]);
                 self.nb.hx[q] = batch.hx[l];
                 self.nb.hy[q] = batch.hy[l];
                 self.nb.hz[q] = batch.hz[l];
                 friction += batch.loss[l];
                 mindlin += batch.mindlin[l];
                 sliding += usize::from(batch.sliding[l]);
+            } else {
+                p.ft[i][NC] += R::ONE;
+                p.ft[j][NC] += R::ONE;
             }
-            let w = batch.weight[l];
-            p.wb[i] += w;
-            p.wb[j] += w;
-            p.nc[i] = p.nc[i].saturating_add(1);
-            p.nc[j] = p.nc[j].saturating_add(1);
             sd[0] -= fx * batch.dx[l];
             sd[1] -= fy * batch.dy[l];
             sd[2] -= fz * batch.dz[l];
@@ -1210,11 +1230,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             for q in a..b {
                 let j = self.nb.j[q] as usize;
                 let d = Vec3::new(
-                    wrap(p.sx[j] - p.sx[i]) * h[0],
-                    wrap(p.sy[j] - p.sy[i]) * h[1],
-                    wrap(p.sz[j] - p.sz[i]) * h[2],
+                    wrap(p.sr[j][0] - p.sr[i][0]) * h[0],
+                    wrap(p.sr[j][1] - p.sr[i][1]) * h[1],
+                    wrap(p.sr[j][2] - p.sr[i][2]) * h[2],
                 );
-                let Some(c) = normal::<R, B>(&law, d, d.norm2(), p.rad[i], p.rad[j]) else { continue };
+                let Some(c) = normal::<R, B>(&law, d, d.norm2(), p.sr[i][3], p.sr[j][3]) else { continue };
                 let ft =
                     if self.frictional { Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]) } else { Vec3::ZERO };
                 let f = c.n * (-c.f_n) + ft;
@@ -1230,7 +1250,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     elastic += ft.norm2().to_f64() / (2.0 * k_t);
                 }
                 sum_fc += crate::math::sqrt64(f.norm2().to_f64());
-                max_overlap = max_overlap.max(c.delta.to_f64() / p.rad[i].min(p.rad[j]).to_f64());
+                max_overlap = max_overlap.max(c.delta.to_f64() / p.sr[i][3].min(p.sr[j][3]).to_f64());
             }
         }
         let inv_v = 1.0 / self.cell.volume();
@@ -1244,14 +1264,15 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let (mut n0, mut n1, mut with) = (0usize, 0usize, 0usize);
         let mut sum_f = 0.0f64;
         for i in 0..n {
-            match p.nc[i] {
-                0 => n0 += 1,
-                1 => n1 += 1,
-                _ => {}
+            let nc = p.ft[i][NC].to_f64();
+            if nc == 0.0 {
+                n0 += 1;
+            } else if nc == 1.0 {
+                n1 += 1;
             }
-            if p.nc[i] > 0 {
+            if nc > 0.0 {
                 with += 1;
-                let f2 = (p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]).to_f64();
+                let f2 = (p.ft[i][0] * p.ft[i][0] + p.ft[i][1] * p.ft[i][1] + p.ft[i][2] * p.ft[i][2]).to_f64();
                 sum_f += crate::math::sqrt64(f2);
             }
         }
@@ -1340,42 +1361,27 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let n = self.p.n;
         {
             let p = &mut self.p;
-            for arr in [
-                &mut p.sx,
-                &mut p.sy,
-                &mut p.sz,
-                &mut p.ux,
-                &mut p.uy,
-                &mut p.uz,
-                &mut p.wx,
-                &mut p.wy,
-                &mut p.wz,
-                &mut p.fx,
-                &mut p.fy,
-                &mut p.fz,
-                &mut p.tx,
-                &mut p.ty,
-                &mut p.tz,
-                &mut p.rad,
-                &mut p.inv_m,
-                &mut p.inv_i,
-                &mut p.wb,
-            ] {
-                for x in arr[..n].iter_mut() {
+            // component by component, in the order of the earlier structure-of-arrays layout
+            // (so the format does not depend on how the arrays are grouped)
+            for &(group, k) in &CHECKPOINT_ORDER {
+                for i in 0..n {
+                    let x = match group {
+                        0 => &mut p.sr[i][k],
+                        1 => &mut p.um[i][k],
+                        2 => &mut p.wi[i][k],
+                        _ => &mut p.ft[i][k],
+                    };
                     wr(v, x);
                 }
             }
-            for arr in [&mut p.rx, &mut p.ry, &mut p.rz] {
-                for x in arr[..n].iter_mut() {
-                    let mut w = u64::from(x.to_bits());
-                    v.word(&mut w);
-                    *x = f32::from_bits(w as u32);
-                }
+            for x in p.rf[..n].iter_mut() {
+                v.word(x);
             }
-            for c in p.nc[..n].iter_mut() {
-                let mut w = u64::from(*c);
+            // the contact counts as integers
+            for f in p.ft[..n].iter_mut() {
+                let mut w = f[NC].to_f64() as u64;
                 v.word(&mut w);
-                *c = u16::try_from(w).unwrap_or(u16::MAX);
+                f[NC] = R::from_f64(w.min(u64::from(u16::MAX)) as f64);
             }
         }
         wu(v, &mut self.nb.len);
@@ -1499,7 +1505,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 }
             }
             prev = e;
-            let r = self.p.rad[i];
+            let r = self.p.sr[i][3];
             if !(r > R::ZERO && r.is_finite()) {
                 return Err(bad);
             }
@@ -1531,7 +1537,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         let p = &self.p;
         for i in 0..p.n {
-            for v in [p.sx[i], p.sy[i], p.sz[i], p.ux[i], p.uy[i], p.uz[i], p.wx[i], p.wy[i], p.wz[i]] {
+            for v in [
+                p.sr[i][0], p.sr[i][1], p.sr[i][2], p.um[i][0], p.um[i][1], p.um[i][2], p.wi[i][0], p.wi[i][1],
+                p.wi[i][2],
+            ] {
                 eat(v.to_bits_u64());
             }
         }
@@ -1737,9 +1746,9 @@ mod tests {
         params.material.friction = 0.0;
         let mut w = pair(params, -0.01);
         w.nb.hx[0] = 0.0;
-        w.p.wx[0] = 0.0;
+        w.p.wi[0][0] = 0.0;
         // give the pair a shearing velocity: with μ = 0 nothing tangential may appear
-        w.p.uy[0] = 1e-3;
+        w.p.um[0][1] = 1e-3;
         w.run(10).unwrap();
         assert_eq!((w.nb.hx[0], w.nb.hy[0], w.nb.hz[0]), (0.0, 0.0, 0.0));
         assert_eq!(w.particle(0).unwrap().spin, [0.0; 3]);
@@ -1749,7 +1758,7 @@ mod tests {
     #[test]
     fn frictional_shear_builds_history_spin_and_equal_opposite_forces() {
         let mut w = pair(Params { damping: Damping::Ratio(0.0), ..Params::default() }, -0.01);
-        w.p.uy[1] = 1e-4;
+        w.p.um[1][1] = 1e-4;
         w.run(5).unwrap();
         let (f0, f1) = (w.force(0).unwrap(), w.force(1).unwrap());
         assert!((f0 + f1).norm2() < 1e-30, "Newton's third law");
