@@ -40,6 +40,13 @@ pub enum ConfigError {
     },
     /// The world holds no particle.
     Empty,
+    /// The named choice is not available on this machine (or in this build).
+    Unsupported {
+        /// parameter name
+        name: &'static str,
+        /// the value asked for
+        value: &'static str,
+    },
 }
 
 impl fmt::Display for ConfigError {
@@ -59,6 +66,7 @@ impl fmt::Display for ConfigError {
                 ["x", "y", "z"][axis % 3]
             ),
             Self::Empty => write!(f, "the world holds no particle"),
+            Self::Unsupported { name, value } => write!(f, "`{name}` = {value} is not available on this machine"),
         }
     }
 }

@@ -32,7 +32,8 @@
 //! assert!(m.solid_fraction > 8.0 * 0.5236 / 64.0);
 //! ```
 #![no_std]
-// One `unsafe` block per x86_64 square root (math.rs), each with its proof; nothing else.
+// `unsafe` only where a comment proves it sound: the x86_64 square roots (math.rs), the
+// in-place construction (in_place.rs, world.rs) and the AVX2 dispatch (isa.rs, world.rs).
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
 
@@ -44,6 +45,7 @@ mod error;
 pub mod hertz_mindlin;
 mod in_place;
 mod integrate;
+mod isa;
 mod material;
 mod math;
 mod measure;
@@ -60,6 +62,7 @@ pub use cell::*;
 pub use control::*;
 pub use error::*;
 pub use integrate::*;
+pub use isa::Isa;
 pub use material::*;
 pub use math::{Backend, ExactSqrt, Libm, Micromath};
 pub use measure::*;

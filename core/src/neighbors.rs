@@ -147,6 +147,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     }
 
     /// Bins the `n` particles of `v` into a grid of cells at least `cutoff` wide.
+    #[inline(always)]
     pub fn build_grid<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [f64; 3], cutoff: f64) {
         let cap = N.saturating_sub(1).max(1);
         let mut g = [1usize; 3];
@@ -203,6 +204,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     }
 
     /// Sorted partners j > i of particle i within R_i + R_j + skin, into `buf`.
+    #[inline(always)]
     fn candidates<V: PositionView<R>>(
         &self,
         v: &V,
@@ -267,6 +269,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     /// First half of a rebuild, read-only on the list: counts the new rows (the union of the
     /// candidates and the old pairs with history) into the scratch `new_end`. Fails, with
     /// nothing changed, when the list would not fit.
+    #[inline(always)]
     pub fn count<V: PositionView<R>>(
         &mut self,
         v: &V,
@@ -327,6 +330,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
 
     /// Second half of a rebuild, after [`Self::count`] on the same positions: writes the new
     /// rows and carries every history over.
+    #[inline(always)]
     pub fn commit<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [R; 3], skin: R, history: bool) {
         if history {
             // compact the histories to the front (moves left only: safe in ascending order)

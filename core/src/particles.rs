@@ -142,6 +142,7 @@ impl<R: Real, const N: usize> Particles<R, N> {
 
 impl<R: Real, const N: usize> Particles<R, N> {
     /// Takes the current positions as the neighbour list's reference.
+    #[inline(always)]
     pub fn mark_reference(&mut self) {
         for i in 0..self.n.min(N) {
             self.rf[i] = pack_reference(self.sr[i]);

@@ -20,6 +20,7 @@ use crate::batch::{Batch, PassConsts, LANES};
 use crate::checkpoint::{CountWords, LoadFrom, SaveTo, StateVisitor};
 use crate::control::{ServoAxis, ServoInput};
 use crate::hertz_mindlin::{normal, ContactLaw};
+use crate::isa::Isa;
 use crate::neighbors::{wrap, Neighbours, PositionView};
 use crate::particles::{Particles, CHECKPOINT_ORDER, LAST, NC, T};
 use crate::{
@@ -315,6 +316,8 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     r_max: f64,
     vol_particles: f64,
     ready: bool,
+    /// the copy of the step that runs ([`Isa::Avx2`] only where it is available)
+    isa: Isa,
     poisoned: Option<StepError>,
     margin_band: u8,
     heuristic_unsafe: bool,
@@ -391,6 +394,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             addr_of_mut!((*w).r_max).write(0.0);
             addr_of_mut!((*w).vol_particles).write(0.0);
             addr_of_mut!((*w).ready).write(false);
+            addr_of_mut!((*w).isa).write(Isa::best());
             addr_of_mut!((*w).poisoned).write(None);
             addr_of_mut!((*w).margin_band).write(0);
             addr_of_mut!((*w).heuristic_unsafe).write(false);
@@ -427,6 +431,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             r_max: _,
             vol_particles: _,
             ready: _,
+            isa: _,
             poisoned: _,
             margin_band: _,
             heuristic_unsafe: _,
@@ -780,7 +785,46 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     }
 
     /// One step of Δt̃, reporting events to `obs`. On `Err`, nothing changed.
+    ///
+    /// Runs the copy of the step compiled for [`Self::isa`]; the results do not depend on it.
     pub fn step_with<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
+        #[cfg(target_arch = "x86_64")]
+        if self.isa == Isa::Avx2 {
+            // SAFETY: `isa` is `Avx2` only where `Isa::Avx2.available()` found AVX2 on this
+            // processor and its state saved by the operating system: `new_in_place` and
+            // `set_isa`, the only writers of the field, both check it.
+            #[allow(unsafe_code)]
+            return unsafe { self.step_avx2(obs) };
+        }
+        self.step_body(obs)
+    }
+
+    /// [`Self::step_body`] compiled for AVX2 (everything it calls on the hot path is inlined
+    /// into it, so all of it is).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline(never)]
+    fn step_avx2<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
+        self.step_body(obs)
+    }
+
+    /// The instruction set the step runs with (by default [`Isa::best`] of this machine).
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// Chooses the instruction set of the step; refuses one this machine lacks. The results
+    /// are bit-identical either way: this is for measuring and for checking that claim.
+    pub fn set_isa(&mut self, isa: Isa) -> Result<(), ConfigError> {
+        if !isa.available() {
+            return Err(ConfigError::Unsupported { name: "isa", value: isa.name() });
+        }
+        self.isa = isa;
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn step_body<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
         self.prepare()?;
         let dt = self.params.dt;
         if let Err(e) = stability::check(self.params.policy, dt, self.dt_crit_paper(), self.stats.omega_b) {
@@ -883,6 +927,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// squared (Euclidean) displacement from the neighbour reference and the largest L1 step
     /// of any particle. One branch-free loop, so that it vectorises; the first offending
     /// particle is found by a second, scalar scan only when one exists.
+    #[inline(always)]
     fn dry_run(&self, kin: &Kin<R>, hr: [R; 3]) -> Result<(R, R), StepError> {
         if kin.frictional {
             self.dry_run_with::<true>(kin, hr)
@@ -941,6 +986,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// go through the stability weights `wb` as scratch (dead until the force pass that
     /// follows rewrites them), so that the loop is a pure map and vectorises; the sum is then
     /// taken in index order, in `f64`.
+    #[inline(always)]
     fn commit_kinematics(&mut self, kin: &Kin<R>, damped: bool) -> f64 {
         match (damped, kin.frictional) {
             (true, true) => self.commit_with::<true, true>(kin),
@@ -979,6 +1025,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         damp
     }
 
+    #[inline(always)]
     fn emit<O: Observer>(&mut self, obs: &mut O) {
         let dt = self.params.dt;
         let ratio = dt * self.stats.omega_b / 2.0;
@@ -1012,6 +1059,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// The list is walked row by row; a touching pair is copied into the batch, a pair apart
     /// loses its history (and enters the bound if it may touch next step); a full batch is
     /// evaluated and added to the particles by [`Self::flush`].
+    #[inline(always)]
     fn force_pass(&mut self, dt_hist: R, dt_next: R, approach: R) {
         let n = self.p.n;
         let frictional = self.frictional;
@@ -1150,7 +1198,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
 
     /// Evaluates a batch of touching pairs and adds the results to the particles, the list
     /// and the sums, in batch order (the order of the list).
-    #[inline(never)]
+    #[inline(always)]
     fn flush(
         &mut self,
         batch: &mut Batch<R>,
@@ -1611,6 +1659,56 @@ mod tests {
                 .unwrap();
         }
         assert!(matches!(world.step(), Err(StepError::TooFast { particle: 1, .. })));
+    }
+
+    /// 216 spheres of random radii and velocities on a loose lattice, frictional.
+    fn lattice_world() -> World<f64, 216, 2048> {
+        let mut w = World::new(Params::default(), [6.3, 6.3, 6.3]).unwrap();
+        let mut seed = 0x2017_0319_u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for k in 0..216 {
+            let (x, y, z) = ((k % 6) as f64, ((k / 6) % 6) as f64, (k / 36) as f64);
+            let q = Particle {
+                position: [1.05 * x, 1.05 * y, 1.05 * z],
+                radius: 0.45 + 0.1 * uniform(),
+                velocity: [0.05 * (uniform() - 0.5), 0.05 * (uniform() - 0.5), 0.05 * (uniform() - 0.5)],
+                spin: [0.1 * (uniform() - 0.5), 0.0, 0.0],
+            };
+            w.add_particle(q).unwrap();
+        }
+        w.set_control(CellControl::isotropic(1e-3, 1e-3)).unwrap();
+        w
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        let mut base = lattice_world();
+        base.set_isa(Isa::Baseline).unwrap();
+        base.run(600).unwrap();
+        assert!(base.measure().contacts > 100, "the test must exercise contacts");
+        if !Isa::Avx2.available() {
+            assert_eq!(Isa::best(), Isa::Baseline);
+            assert!(base.clone().set_isa(Isa::Avx2).is_err(), "an unavailable set is refused");
+            return;
+        }
+        let mut avx = lattice_world();
+        avx.set_isa(Isa::Avx2).unwrap();
+        avx.run(600).unwrap();
+        assert_eq!(base.checksum(), avx.checksum());
+        for i in 0..base.len() {
+            assert_eq!(
+                base.force(i).unwrap().to_array().map(f64::to_bits),
+                avx.force(i).unwrap().to_array().map(f64::to_bits)
+            );
+            assert_eq!(
+                base.torque(i).unwrap().to_array().map(f64::to_bits),
+                avx.torque(i).unwrap().to_array().map(f64::to_bits)
+            );
+        }
+        assert_eq!(base.measure().p.to_bits(), avx.measure().p.to_bits());
     }
 
     #[test]

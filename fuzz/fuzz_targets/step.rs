@@ -2,10 +2,12 @@
 //! failure must be a typed error that leaves the state unchanged, no non-finite value may
 //! escape a step, and — the check of the stability bound — with no applied strain and no
 //! damping, the energy of an accepted run may not grow beyond a bound of its initial value.
+//! And the step on the best instruction set (AVX2 where there is one) must give the same
+//! bits, and the same refusals, as on the baseline.
 #![no_main]
 
 use arbitrary::Arbitrary;
-use dimdem_core::{AxisControl, CellControl, Damping, Material, Params, Particle, StabilityPolicy, World};
+use dimdem_core::{AxisControl, CellControl, Damping, Isa, Material, Params, Particle, StabilityPolicy, World};
 use libfuzzer_sys::fuzz_target;
 
 /// A number: either mapped into a meaningful range (most cases) or raw (to test rejection).
@@ -90,12 +92,20 @@ fuzz_target!(|c: Case| {
     if w.prepare().is_err() {
         return;
     }
+    // a twin on the baseline instruction set (where `w` runs AVX2) must stay bit-identical
+    let mut twin = w.clone();
+    twin.set_isa(Isa::Baseline).expect("the baseline is always available");
     let m0 = w.measure();
     let e0 = m0.kinetic + m0.elastic;
     let mut hertz_regime = m0.max_overlap <= 0.1;
     for _ in 0..c.steps.min(200) {
         let before = w.checksum();
-        match w.step() {
+        let result = w.step();
+        let twin_result = twin.step();
+        assert_eq!(w.checksum(), twin.checksum(), "{} and baseline disagree", w.isa().name());
+        // compared as text: a refusal may carry a NaN, which is not equal to itself
+        assert_eq!(format!("{result:?}"), format!("{twin_result:?}"), "{} and baseline disagree", w.isa().name());
+        match result {
             Err(e) => {
                 assert_eq!(w.checksum(), before, "refused step changed the state: {e}");
                 let _ = format!("{e}");

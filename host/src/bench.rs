@@ -11,7 +11,7 @@
 
 use std::time::Instant;
 
-use dimdem_core::{AxisControl, Backend, CellControl, Damping, EventCounts, Libm, Params, Particle, Real, World};
+use dimdem_core::{AxisControl, Backend, CellControl, Damping, EventCounts, Isa, Libm, Params, Particle, Real, World};
 
 use crate::packing::SplitMix64;
 
@@ -38,6 +38,10 @@ pub struct BenchResult {
     pub steps: [u64; 2],
     /// neighbour-list rebuilds over both stages
     pub rebuilds: u64,
+    /// the instruction set the step ran with
+    pub isa: Isa,
+    /// digest of the final state ([`World::checksum`]): equal for every instruction set
+    pub checksum: u64,
 }
 
 /// The lattice of `m³` spheres (seeded as the peer's: the same recipe, not the same draw).
@@ -83,6 +87,7 @@ fn peak_rss_mb() -> f64 {
 pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     m: usize,
     shorten: u64,
+    isa: Isa,
 ) -> Result<BenchResult, String> {
     let (side, parts) = lattice(m, 4321);
     let n = parts.len();
@@ -90,6 +95,7 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     // built in place on the heap: no world-sized value on the stack
     let mut slot = Box::<World<R, N, P, B>>::new_uninit();
     let w = World::new_in_place(&mut slot, params, [side; 3]).map_err(|e| e.to_string())?;
+    w.set_isa(isa).map_err(|e| format!("--isa: {e}"))?;
     for q in parts {
         w.add_particle(q).map_err(|e| e.to_string())?;
     }
@@ -130,21 +136,23 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         contacts: m.contacts,
         steps: [s1, s2],
         rebuilds: events.rebuilds,
+        isa,
+        checksum: w.checksum(),
     })
 }
 
 /// Pair slots per particle in the benchmark worlds.
 pub const BENCH_PAIRS: usize = 4;
 
-/// Runs the benchmark for about `n` particles (rounded to a cube), f64/libm, on a thread with a
-/// stack large enough for the world.
-pub fn bench(n: usize, shorten: u64) -> Result<BenchResult, String> {
+/// Runs the benchmark for about `n` particles (rounded to a cube), f64/libm, with the step
+/// compiled for `isa`, on a thread with a stack large enough for the world.
+pub fn bench(n: usize, shorten: u64, isa: Isa) -> Result<BenchResult, String> {
     let m = ((n as f64).cbrt().round() as usize).max(4);
     let count = m * m * m;
     let go = move || -> Result<BenchResult, String> {
         macro_rules! cap {
             ($($c:literal),*) => {
-                $(if count <= $c { return run::<f64, $c, { $c * BENCH_PAIRS }, Libm>(m, shorten); })*
+                $(if count <= $c { return run::<f64, $c, { $c * BENCH_PAIRS }, Libm>(m, shorten, isa); })*
             };
         }
         cap!(1000, 4096, 8000, 16384, 32768, 65536, 110592);
@@ -171,7 +179,7 @@ mod tests {
         assert!(big > 30_000_000, "{big}");
         let r = std::thread::Builder::new()
             .stack_size(256 << 10)
-            .spawn(|| run::<f64, 110_592, { 110_592 * BENCH_PAIRS }, Libm>(4, 1000))
+            .spawn(|| run::<f64, 110_592, { 110_592 * BENCH_PAIRS }, Libm>(4, 1000, Isa::Baseline))
             .unwrap()
             .join()
             .expect("the run thread must not overflow its stack");

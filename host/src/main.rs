@@ -71,6 +71,27 @@ struct BenchArgs {
     /// divide both stages' step counts by this (same strains in fewer steps), for quick looks
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]
     shorten: u64,
+    /// instruction set of the step: the best this machine has, or one named (bit-identical
+    /// results either way)
+    #[arg(long, value_enum, default_value_t = IsaArg::Auto)]
+    isa: IsaArg,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum IsaArg {
+    Auto,
+    Baseline,
+    Avx2,
+}
+
+impl IsaArg {
+    fn isa(self) -> dimdem_core::Isa {
+        match self {
+            Self::Auto => dimdem_core::Isa::best(),
+            Self::Baseline => dimdem_core::Isa::Baseline,
+            Self::Avx2 => dimdem_core::Isa::Avx2,
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -436,7 +457,7 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
 }
 
 fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
-    let r = dimdem::bench::bench(a.n, a.shorten).map_err(Exit::Run)?;
+    let r = dimdem::bench::bench(a.n, a.shorten, a.isa.isa()).map_err(Exit::Run)?;
     println!("dimdem stage1 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[0], r.steps[0], r.n);
     println!("dimdem stage2 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[1], r.steps[1], r.n);
     println!("dimdem bytes_per_particle={:.1} (capacity {})", r.bytes_per_particle, r.capacity);
@@ -445,6 +466,7 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
         "dimdem final p/E={:.4e} (contacts {}, pairs per particle {:.2}, {} neighbour rebuilds)",
         r.final_p, r.contacts, r.pairs_per_particle, r.rebuilds
     );
+    println!("dimdem isa={} checksum={:016x}", r.isa.name(), r.checksum);
     Ok(())
 }
 

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Runs the shared scene on an emulated Cortex-M4F (qemu-system-arm, mps2-an386) and on the host,
-# prints `checksum host=H qemu=Q` and exits 0 only when they are equal, bit for bit.
+# prints `checksum host=H qemu=Q` and exits 0 only when they are equal, bit for bit (the host
+# runs it on the baseline instruction set, on the best one it dispatches to at run time, and
+# built for x86-64-v3).
 # Installs what it needs: the thumbv7em-none-eabihf target and the qemu-system-arm package.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -19,6 +21,8 @@ cargo build --release -q -p dimdem-cm-host
 hout=$(./target/release/dimdem-cm-host)
 echo "$hout"
 h=$(sed -n 's/.*dimdem-host checksum=\([0-9a-f]*\).*/\1/p' <<<"$hout")
+# the step dispatched at run time to the best instruction set (AVX2 on most x86_64)
+d=$(sed -n 's/.*dimdem-host-[a-z0-9]* checksum=\([0-9a-f]*\).*/\1/p' <<<"$hout")
 if command -v llvm-size >/dev/null 2>&1; then
   llvm-size -A "$elf" | awk '$1 == ".data" || $1 == ".bss" || $1 == ".uninit" || $1 == ".text" { print "firmware section " $1 ": " $2 " B" }'
   echo "firmware static RAM (.data + .bss): $(llvm-size -A "$elf" | awk '$1 == ".data" || $1 == ".bss" { s += $2 } END { print s }') B; the world itself lives on the stack (see the footprint line)"
@@ -33,4 +37,4 @@ if grep -qw avx2 /proc/cpuinfo 2>/dev/null; then
   echo "checksum host-avx2=${a:-missing}"
 fi
 echo "checksum host=${h:-missing} qemu=${q:-missing}"
-[ -n "$h" ] && [ "$h" = "$q" ] && [ "$h" = "$a" ]
+[ -n "$h" ] && [ "$h" = "$q" ] && [ "$h" = "$a" ] && [ "$h" = "$d" ]
