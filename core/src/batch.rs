@@ -185,7 +185,7 @@ impl<R: Real> Batch<R> {
             self.sr[l] = B::sqrt(self.sr[l]);
         }
         for l in 0..LANES {
-            let k_n = R::TWO * c.law.e_star * self.sr[l];
+            let k_n = c.law.k_n(self.sr[l]);
             self.kn[l] = k_n;
             // F_n = 4/3 E* √R* δ^{3/2} = (2/3) k_n δ, repulsive: the force on i is −F_n·n
             let f_n = k_n * self.delta[l] * two_thirds;
@@ -255,7 +255,6 @@ impl<R: Real> Batch<R> {
     #[inline(always)]
     fn tangential<B: Backend<R>>(&mut self, c: &PassConsts<R>) {
         let four = R::from_f64(4.0);
-        let eight = R::from_f64(8.0);
         // scratch use: `dist` for |F_old|²/|proj|², then |trial|²
         let mut px = [R::ZERO; LANES];
         let mut py = [R::ZERO; LANES];
@@ -300,7 +299,7 @@ impl<R: Real> Batch<R> {
         let mut ty = [R::ZERO; LANES];
         let mut tz = [R::ZERO; LANES];
         for l in 0..LANES {
-            let k_t = eight * c.law.g_star * self.sr[l];
+            let k_t = c.law.k_t(self.sr[l]);
             self.kt[l] = k_t;
             // rotated old force (zero when there was none, or when it was along n)
             let s = self.dist[l];

@@ -37,6 +37,18 @@ impl<R: Real> ContactLaw<R> {
     pub fn new(m: &crate::Material) -> Self {
         Self { e_star: R::from_f64(m.e_star()), g_star: R::from_f64(m.g_star()), friction: R::from_f64(m.friction) }
     }
+
+    /// Normal stiffness k_n = dF_n/dδ = 2·E*·√(R*·δ) (units of E·L0), from `sr` = √(R*·δ).
+    #[inline(always)]
+    pub fn k_n(&self, sr: R) -> R {
+        R::TWO * self.e_star * sr
+    }
+
+    /// Tangential (Mindlin) stiffness k_t = 8·G*·√(R*·δ) (units of E·L0), from `sr` = √(R*·δ).
+    #[inline(always)]
+    pub fn k_t(&self, sr: R) -> R {
+        R::from_f64(8.0) * self.g_star * sr
+    }
 }
 
 /// The normal part of a contact: geometry, force and stiffness.
@@ -76,7 +88,7 @@ pub fn normal<R: Real, B: Backend<R>>(law: &ContactLaw<R>, d: Vec3<R>, dist2: R,
     }
     let r_star = ri * rj / rsum;
     let sr = B::sqrt(r_star * delta);
-    let k_n = R::TWO * law.e_star * sr;
+    let k_n = law.k_n(sr);
     // F_n = 4/3 E* √R* δ^{3/2} = (2/3) k_n δ
     let f_n = k_n * delta * R::from_f64(2.0 / 3.0);
     Some(Normal { n, dist, delta, sr, f_n, k_n })
@@ -104,7 +116,7 @@ pub fn tangential<R: Real, B: Backend<R>>(
     f_old: Vec3<R>,
     du_t: Vec3<R>,
 ) -> Tangential<R> {
-    let k_t = R::from_f64(8.0) * law.g_star * nc.sr;
+    let k_t = law.k_t(nc.sr);
     let n = nc.n;
     let old2 = f_old.norm2();
     let mut f = f_old;

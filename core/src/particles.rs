@@ -149,9 +149,10 @@ impl<R: Real, const N: usize> Particles<R, N> {
         }
     }
 
-    /// |h ⊙ (s − s_ref)|² (minimum image; the fourth lane of `s` is ignored): the square of how far particle i at fractional
-    /// position `s` has moved from its reference, in the metric of the cell `h` (squared, so
-    /// that the per-particle work needs no square root; the largest is rooted once). The
+    /// |h ⊙ (s − s_ref)|² (minimum image; the fourth lane of `s` is ignored): the square of
+    /// how far particle i at fractional position `s` has moved from its reference, in the
+    /// metric of the cell `h` (squared, so that the per-particle work needs no square root;
+    /// the largest is rooted once). The
     /// reference is the packed one, so this is within √3·2⁻²¹·max(h) of the true distance
     /// ([`REFERENCE_ERROR`]).
     #[inline(always)]

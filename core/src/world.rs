@@ -174,9 +174,14 @@ impl<R: Real> Advanced<R> {
     /// so that it is branch-free in the dry run; `x <= limit` is false for NaN.
     #[inline(always)]
     fn acceptable(&self, limit: R) -> bool {
-        let fin = |v: [R; 4]| v[0].is_finite() & v[1].is_finite() & v[2].is_finite();
-        fin(self.u) & fin(self.w) & (self.du <= limit) & (self.spin_du <= limit)
+        finite3(self.u) & finite3(self.w) & (self.du <= limit) & (self.spin_du <= limit)
     }
+}
+
+/// The first three lanes of a group are finite (`&`: branch-free).
+#[inline(always)]
+fn finite3<R: Real>(v: [R; 4]) -> bool {
+    v[0].is_finite() & v[1].is_finite() & v[2].is_finite()
 }
 
 /// `a[AT..AT + 4] += v` (AT is 0 or 4), written as one operation on the group so that it
@@ -267,7 +272,7 @@ impl<R: Real, const N: usize> PositionView<R> for Current<'_, R, N> {
     }
     #[inline(always)]
     fn r(&self, i: usize) -> R {
-        self.0.sr[i][3]
+        self.0.sr[i][LAST]
     }
 }
 
@@ -281,7 +286,7 @@ impl<R: Real, const N: usize> PositionView<R> for Predicted<'_, R, N> {
     }
     #[inline(always)]
     fn r(&self, i: usize) -> R {
-        self.0.sr[i][3]
+        self.0.sr[i][LAST]
     }
 }
 
@@ -509,15 +514,15 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         p.wi[i][0] = R::from_f64(q.spin[0]);
         p.wi[i][1] = R::from_f64(q.spin[1]);
         p.wi[i][2] = R::from_f64(q.spin[2]);
-        p.sr[i][3] = R::from_f64(q.radius);
-        p.um[i][3] = R::from_f64(1.0 / m);
-        p.wi[i][3] = R::from_f64(1.0 / inertia);
+        p.sr[i][LAST] = R::from_f64(q.radius);
+        p.um[i][LAST] = R::from_f64(1.0 / m);
+        p.wi[i][LAST] = R::from_f64(1.0 / inertia);
         p.ft[i][0] = R::ZERO;
         p.ft[i][1] = R::ZERO;
         p.ft[i][2] = R::ZERO;
-        p.ft[i][4] = R::ZERO;
-        p.ft[i][5] = R::ZERO;
-        p.ft[i][6] = R::ZERO;
+        p.ft[i][T] = R::ZERO;
+        p.ft[i][T + 1] = R::ZERO;
+        p.ft[i][T + 2] = R::ZERO;
         p.rf[i] = crate::particles::pack_reference(p.sr[i]);
         p.n = i + 1;
         self.nb.empty_rows_from(i);
@@ -595,7 +600,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let h = self.cell.h;
         Some(Particle {
             position: [p.sr[i][0].to_f64() * h[0], p.sr[i][1].to_f64() * h[1], p.sr[i][2].to_f64() * h[2]],
-            radius: p.sr[i][3].to_f64(),
+            radius: p.sr[i][LAST].to_f64(),
             velocity: [p.um[i][0].to_f64(), p.um[i][1].to_f64(), p.um[i][2].to_f64()],
             spin: [p.wi[i][0].to_f64(), p.wi[i][1].to_f64(), p.wi[i][2].to_f64()],
         })
@@ -610,7 +615,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     }
     /// Contact torque on particle i at the last force evaluation.
     pub fn torque(&self, i: usize) -> Option<Vec3<R>> {
-        (i < self.p.n).then(|| Vec3::new(self.p.ft[i][4], self.p.ft[i][5], self.p.ft[i][6]))
+        (i < self.p.n).then(|| Vec3::new(self.p.ft[i][T], self.p.ft[i][T + 1], self.p.ft[i][T + 2]))
     }
     /// Contacts of particle i at the last force evaluation.
     pub fn contacts_of(&self, i: usize) -> Option<usize> {
@@ -745,21 +750,21 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let den = 1.0 + 0.5 * self.alpha * dt;
         let mut ke = 0.0f64;
         for i in 0..p.n {
-            let r = p.sr[i][3].to_f64();
+            let r = p.sr[i][LAST].to_f64();
             let m = crate::sphere_mass(r);
             let inertia = crate::sphere_inertia(r);
             let sync = |v: R, f: R, inv: R| (v.to_f64() + half * f.to_f64() * inv.to_f64()) / den;
             let u = [
-                sync(p.um[i][0], p.ft[i][0], p.um[i][3]),
-                sync(p.um[i][1], p.ft[i][1], p.um[i][3]),
-                sync(p.um[i][2], p.ft[i][2], p.um[i][3]),
+                sync(p.um[i][0], p.ft[i][0], p.um[i][LAST]),
+                sync(p.um[i][1], p.ft[i][1], p.um[i][LAST]),
+                sync(p.um[i][2], p.ft[i][2], p.um[i][LAST]),
             ];
             let u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
             let w2 = if self.frictional {
                 let w = [
-                    sync(p.wi[i][0], p.ft[i][4], p.wi[i][3]),
-                    sync(p.wi[i][1], p.ft[i][5], p.wi[i][3]),
-                    sync(p.wi[i][2], p.ft[i][6], p.wi[i][3]),
+                    sync(p.wi[i][0], p.ft[i][T], p.wi[i][LAST]),
+                    sync(p.wi[i][1], p.ft[i][T + 1], p.wi[i][LAST]),
+                    sync(p.wi[i][2], p.ft[i][T + 2], p.wi[i][LAST]),
                 ];
                 w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
             } else {
@@ -965,10 +970,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             if a.acceptable(limit) {
                 continue;
             }
-            let fin = |v: [R; 4]| v[0].is_finite() && v[1].is_finite() && v[2].is_finite();
-            return if !fin(a.u) {
+            return if !finite3(a.u) {
                 StepError::NonFinite { what: "velocity", particle: i }
-            } else if !fin(a.w) {
+            } else if !finite3(a.w) {
                 StepError::NonFinite { what: "spin", particle: i }
             } else if a.du > limit || !a.du.is_finite() {
                 StepError::TooFast { particle: i, displacement: a.du.to_f64(), limit: self.r_min }
@@ -1003,14 +1007,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         for i in 0..n {
             let a = advance_with::<R, N, FRICTION>(p, kin, i);
             if DAMPED {
-                let r = p.sr[i][3].to_f64();
+                let r = p.sr[i][LAST].to_f64();
                 let ub =
                     [(p.um[i][0] + a.u[0]) * R::HALF, (p.um[i][1] + a.u[1]) * R::HALF, (p.um[i][2] + a.u[2]) * R::HALF];
                 let wb =
                     [(p.wi[i][0] + a.w[0]) * R::HALF, (p.wi[i][1] + a.w[1]) * R::HALF, (p.wi[i][2] + a.w[2]) * R::HALF];
                 let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
                 let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
-                p.ft[i][3] = R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2);
+                p.ft[i][LAST] = R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2);
             }
             p.um[i] = a.u;
             p.wi[i] = a.w;
@@ -1019,7 +1023,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let mut damp = 0.0f64;
         if DAMPED {
             for i in 0..n {
-                damp += p.ft[i][3].to_f64();
+                damp += p.ft[i][LAST].to_f64();
             }
         }
         damp
@@ -1082,7 +1086,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let (a, b) = self.nb.row(i);
             let p = &self.p;
             let si = [p.sr[i][0], p.sr[i][1], p.sr[i][2]];
-            let ri = p.sr[i][3];
+            let ri = p.sr[i][LAST];
             let ui = Vec3::new(p.um[i][0], p.um[i][1], p.um[i][2]);
             for q in a..b {
                 let j = self.nb.j[q] as usize;
@@ -1093,7 +1097,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     wrap(p.sr[j][2] - si[2]) * h[2],
                 );
                 let d2 = d.norm2();
-                let rj = p.sr[j][3];
+                let rj = p.sr[j][LAST];
                 let rsum = ri + rj;
                 if d2 >= rsum * rsum {
                     self.apart(q, i, j, d, d2, approach, dt_next, grad_v);
@@ -1113,8 +1117,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 batch.vx[l] = v.x;
                 batch.vy[l] = v.y;
                 batch.vz[l] = v.z;
-                batch.imi[l] = p.um[i][3];
-                batch.imj[l] = p.um[j][3];
+                batch.imi[l] = p.um[i][LAST];
+                batch.imj[l] = p.um[j][LAST];
                 if frictional {
                     batch.wix[l] = p.wi[i][0];
                     batch.wiy[l] = p.wi[i][1];
@@ -1122,8 +1126,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     batch.wjx[l] = p.wi[j][0];
                     batch.wjy[l] = p.wi[j][1];
                     batch.wjz[l] = p.wi[j][2];
-                    batch.iii[l] = p.wi[i][3];
-                    batch.iij[l] = p.wi[j][3];
+                    batch.iii[l] = p.wi[i][LAST];
+                    batch.iij[l] = p.wi[j][LAST];
                     batch.hx[l] = self.nb.hx[q];
                     batch.hy[l] = self.nb.hy[q];
                     batch.hz[l] = self.nb.hz[q];
@@ -1146,7 +1150,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         let mut wmax = R::ZERO;
         for i in 0..n {
-            wmax = wmax.max(self.p.ft[i][3]);
+            wmax = wmax.max(self.p.ft[i][LAST]);
         }
         s.omega_b = crate::math::sqrt64(wmax.to_f64());
         s.contacts = contacts;
@@ -1169,7 +1173,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             self.nb.hz[q] = R::ZERO;
         }
         let p = &mut self.p;
-        let (ri, rj) = (p.sr[i][3], p.sr[j][3]);
+        let (ri, rj) = (p.sr[i][LAST], p.sr[j][LAST]);
         let reach = ri + rj + approach;
         if !(approach > R::ZERO && d2 < reach * reach) {
             return;
@@ -1182,17 +1186,16 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         if dp > R::ZERO && dist > R::ZERO {
             let law = self.law;
             let sr = (ri * rj / (ri + rj) * dp).sqrt_exact();
-            let (kn, kt) =
-                (R::TWO * law.e_star * sr, if frictional { R::from_f64(8.0) * law.g_star * sr } else { R::ZERO });
+            let (kn, kt) = (law.k_n(sr), if frictional { law.k_t(sr) } else { R::ZERO });
             let rot = if frictional {
                 let (ai, aj) = (ri - dp * R::HALF, rj - dp * R::HALF);
-                (ai * ai * p.wi[i][3], aj * aj * p.wi[j][3])
+                (ai * ai * p.wi[i][LAST], aj * aj * p.wi[j][LAST])
             } else {
                 (R::ZERO, R::ZERO)
             };
-            let w = stability::contact_weight(kn, kt, p.um[i][3], p.um[j][3], rot.0, rot.1);
-            p.ft[i][3] += w;
-            p.ft[j][3] += w;
+            let w = stability::contact_weight(kn, kt, p.um[i][LAST], p.um[j][LAST], rot.0, rot.1);
+            p.ft[i][LAST] += w;
+            p.ft[j][LAST] += w;
         }
     }
 
@@ -1282,7 +1285,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     wrap(p.sr[j][1] - p.sr[i][1]) * h[1],
                     wrap(p.sr[j][2] - p.sr[i][2]) * h[2],
                 );
-                let Some(c) = normal::<R, B>(&law, d, d.norm2(), p.sr[i][3], p.sr[j][3]) else { continue };
+                let Some(c) = normal::<R, B>(&law, d, d.norm2(), p.sr[i][LAST], p.sr[j][LAST]) else { continue };
                 let ft =
                     if self.frictional { Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]) } else { Vec3::ZERO };
                 let f = c.n * (-c.f_n) + ft;
@@ -1298,7 +1301,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                     elastic += ft.norm2().to_f64() / (2.0 * k_t);
                 }
                 sum_fc += crate::math::sqrt64(f.norm2().to_f64());
-                max_overlap = max_overlap.max(c.delta.to_f64() / p.sr[i][3].min(p.sr[j][3]).to_f64());
+                max_overlap = max_overlap.max(c.delta.to_f64() / p.sr[i][LAST].min(p.sr[j][LAST]).to_f64());
             }
         }
         let inv_v = 1.0 / self.cell.volume();
@@ -1553,7 +1556,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 }
             }
             prev = e;
-            let r = self.p.sr[i][3];
+            let r = self.p.sr[i][LAST];
             if !(r > R::ZERO && r.is_finite()) {
                 return Err(bad);
             }
