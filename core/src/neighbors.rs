@@ -33,13 +33,12 @@ pub(crate) trait PositionView<R> {
 /// Minimum image of a fractional difference in (−1, 1): the result is in [−½, ½].
 #[inline(always)]
 pub(crate) fn wrap<R: Real>(d: R) -> R {
-    if d > R::HALF {
-        d - R::ONE
-    } else if d < -R::HALF {
-        d + R::ONE
-    } else {
-        d
-    }
+    // two selects of a constant, not branches: which pairs cross the boundary is not
+    // predictable. Exact: d − 1 for d ∈ (½, 1) and d + 1 for d ∈ (−1, −½) are exact
+    // (Sterbenz), and adding or subtracting zero changes nothing but the sign of a zero.
+    let up = if d > R::HALF { R::ONE } else { R::ZERO };
+    let down = if d < -R::HALF { R::ONE } else { R::ZERO };
+    d - up + down
 }
 
 #[derive(Debug, Clone)]

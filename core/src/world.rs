@@ -290,6 +290,22 @@ impl<R: Real, const N: usize> PositionView<R> for Predicted<'_, R, N> {
     }
 }
 
+/// Listed pairs found apart by the force pass's walk, handled [`LANES`] at a time.
+struct Gap<R> {
+    len: usize,
+    slot: [u32; LANES],
+    pi: [u32; LANES],
+    pj: [u32; LANES],
+    /// branch vector and |d|²
+    d: [[R; 4]; LANES],
+}
+
+impl<R: Real> Gap<R> {
+    fn new() -> Self {
+        Self { len: 0, slot: [0; LANES], pi: [0; LANES], pj: [0; LANES], d: [[R::ZERO; 4]; LANES] }
+    }
+}
+
 /// A DEM world of at most `N` spheres and `P` neighbour pairs, in precision `R` with square
 /// roots from backend `B`.
 ///
@@ -1060,13 +1076,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// is a cheap upper estimate of how much closer any listed pair can come during the next
     /// step of `dt_next` (L0), used to skip pairs that cannot touch.
     ///
-    /// The list is walked row by row; a touching pair is copied into the batch, a pair apart
-    /// loses its history (and enters the bound if it may touch next step); a full batch is
-    /// evaluated and added to the particles by [`Self::flush`].
+    /// The list is walked row by row; a touching pair goes into the batch, a pair apart into
+    /// the gap buffer. A full gap buffer is handled by [`Self::gaps`] (the pairs lose their
+    /// history, and enter the bound if they may touch next step); a full batch is completed
+    /// by [`Self::gather`], evaluated and added to the particles by [`Self::flush`].
     #[inline(always)]
     fn force_pass(&mut self, dt_hist: R, dt_next: R, approach: R) {
         let n = self.p.n;
-        let frictional = self.frictional;
         let h = Self::real_h(self.cell.h);
         // velocity gradient of the cell (extension positive)
         let grad = [R::from_f64(-self.rates[0]), R::from_f64(-self.rates[1]), R::from_f64(-self.rates[2])];
@@ -1082,28 +1098,23 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let mut acc = PassSums::<R>::default();
         let mut batch = Batch::<R>::new();
         let grad_v = Vec3::from_array(grad);
+        let mut gap = Gap::<R>::new();
         for i in 0..n {
             let (a, b) = self.nb.row(i);
             let p = &self.p;
             let si = [p.sr[i][0], p.sr[i][1], p.sr[i][2]];
             let ri = p.sr[i][LAST];
-            let ui = Vec3::new(p.um[i][0], p.um[i][1], p.um[i][2]);
             for q in a..b {
+                // branch-free: the pair is written to both the batch and the gap buffer, and
+                // only the count of the one it belongs to moves on (which of the two it is
+                // follows the packing's geometry, and a branch on it was mispredicted often)
                 let j = self.nb.j[q] as usize;
-                let p = &self.p;
-                let d = Vec3::new(
-                    wrap(p.sr[j][0] - si[0]) * h[0],
-                    wrap(p.sr[j][1] - si[1]) * h[1],
-                    wrap(p.sr[j][2] - si[2]) * h[2],
-                );
+                let sj = self.p.sr[j];
+                let d = Vec3::new(wrap(sj[0] - si[0]) * h[0], wrap(sj[1] - si[1]) * h[1], wrap(sj[2] - si[2]) * h[2]);
                 let d2 = d.norm2();
-                let rj = p.sr[j][LAST];
+                let rj = sj[LAST];
                 let rsum = ri + rj;
-                if d2 >= rsum * rsum {
-                    self.apart(q, i, j, d, d2, approach, dt_next, grad_v);
-                    continue;
-                }
-                let v = Vec3::new(p.um[j][0], p.um[j][1], p.um[j][2]) - ui + d.hadamard(grad_v);
+                let touching = !(d2 >= rsum * rsum);
                 let l = batch.len;
                 batch.slot[l] = q as u32;
                 batch.pi[l] = i as u32;
@@ -1114,29 +1125,23 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 batch.d2[l] = d2;
                 batch.ri[l] = ri;
                 batch.rj[l] = rj;
-                batch.vx[l] = v.x;
-                batch.vy[l] = v.y;
-                batch.vz[l] = v.z;
-                batch.imi[l] = p.um[i][LAST];
-                batch.imj[l] = p.um[j][LAST];
-                if frictional {
-                    batch.wix[l] = p.wi[i][0];
-                    batch.wiy[l] = p.wi[i][1];
-                    batch.wiz[l] = p.wi[i][2];
-                    batch.wjx[l] = p.wi[j][0];
-                    batch.wjy[l] = p.wi[j][1];
-                    batch.wjz[l] = p.wi[j][2];
-                    batch.iii[l] = p.wi[i][LAST];
-                    batch.iij[l] = p.wi[j][LAST];
-                    batch.hx[l] = self.nb.hx[q];
-                    batch.hy[l] = self.nb.hy[q];
-                    batch.hz[l] = self.nb.hz[q];
-                }
-                batch.len = l + 1;
+                batch.len = l + usize::from(touching);
+                let m = gap.len;
+                gap.slot[m] = q as u32;
+                gap.pi[m] = i as u32;
+                gap.pj[m] = j as u32;
+                gap.d[m] = [d.x, d.y, d.z, d2];
+                gap.len = m + usize::from(!touching);
                 if batch.len == LANES {
                     self.flush(&mut batch, &consts, servo, approach, grad_v, &mut acc);
                 }
+                if gap.len == LANES {
+                    self.gaps(&mut gap, approach, dt_next, grad_v);
+                }
             }
+        }
+        if gap.len > 0 {
+            self.gaps(&mut gap, approach, dt_next, grad_v);
         }
         if batch.len > 0 {
             self.flush(&mut batch, &consts, servo, approach, grad_v, &mut acc);
@@ -1199,6 +1204,51 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
     }
 
+    /// The rest of a batch's inputs, read from the particles and the list by index: the
+    /// relative velocity u_j − u_i + d ⊙ ∇v, the inverse masses and, with friction, the spins,
+    /// inverse inertias and stored tangential forces.
+    #[inline(always)]
+    fn gather(&self, batch: &mut Batch<R>, grad: Vec3<R>) {
+        let p = &self.p;
+        let frictional = self.frictional;
+        for l in 0..batch.len.min(LANES) {
+            let (q, i, j) = (batch.slot[l] as usize, batch.pi[l] as usize, batch.pj[l] as usize);
+            let (ui, uj) = (p.um[i], p.um[j]);
+            let d = Vec3::new(batch.dx[l], batch.dy[l], batch.dz[l]);
+            let v = Vec3::new(uj[0], uj[1], uj[2]) - Vec3::new(ui[0], ui[1], ui[2]) + d.hadamard(grad);
+            batch.vx[l] = v.x;
+            batch.vy[l] = v.y;
+            batch.vz[l] = v.z;
+            batch.imi[l] = ui[LAST];
+            batch.imj[l] = uj[LAST];
+            if frictional {
+                let (wi, wj) = (p.wi[i], p.wi[j]);
+                batch.wix[l] = wi[0];
+                batch.wiy[l] = wi[1];
+                batch.wiz[l] = wi[2];
+                batch.wjx[l] = wj[0];
+                batch.wjy[l] = wj[1];
+                batch.wjz[l] = wj[2];
+                batch.iii[l] = wi[LAST];
+                batch.iij[l] = wj[LAST];
+                batch.hx[l] = self.nb.hx[q];
+                batch.hy[l] = self.nb.hy[q];
+                batch.hz[l] = self.nb.hz[q];
+            }
+        }
+    }
+
+    /// The listed pairs of a gap buffer, which do not touch: see [`Self::apart`].
+    #[inline(always)]
+    fn gaps(&mut self, gap: &mut Gap<R>, approach: R, dt_next: R, grad: Vec3<R>) {
+        for m in 0..gap.len.min(LANES) {
+            let (q, i, j) = (gap.slot[m] as usize, gap.pi[m] as usize, gap.pj[m] as usize);
+            let [dx, dy, dz, d2] = gap.d[m];
+            self.apart(q, i, j, Vec3::new(dx, dy, dz), d2, approach, dt_next, grad);
+        }
+        gap.len = 0;
+    }
+
     /// Evaluates a batch of touching pairs and adds the results to the particles, the list
     /// and the sums, in batch order (the order of the list).
     #[inline(always)]
@@ -1211,6 +1261,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         grad: Vec3<R>,
         acc: &mut PassSums<R>,
     ) {
+        self.gather(batch, grad);
         if self.frictional {
             batch.evaluate::<B, true>(consts);
         } else {
