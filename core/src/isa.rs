@@ -1,9 +1,10 @@
 //! Which vector instructions the step runs with.
 //!
 //! The kernel is compiled for its target's baseline (on x86_64: SSE2, two `f64` lanes). On
-//! x86_64 it carries a second copy of the step compiled for AVX2 (four `f64` lanes), which a
-//! world uses when the processor and the operating system support it ([`Isa::best`], checked
-//! once, when the world is built). The two copies do the same IEEE operations in the same
+//! x86_64 it carries two more copies of the step, compiled for AVX2 (four `f64` lanes) and
+//! for AVX-512 (F, VL, DQ, BW, CD: eight lanes), of which a world uses the widest the
+//! processor and the operating system support ([`Isa::best`], checked once, when the world is
+//! built). The copies do the same IEEE operations in the same
 //! order — the compiler never contracts `a·b + c` into a fused multiply-add, the square roots
 //! are correctly rounded in both, and every sum is taken in a fixed order — so the results are
 //! **bit-identical**: the choice changes the speed only (a test steps the same world with both
@@ -18,12 +19,17 @@ pub enum Isa {
     Baseline,
     /// x86_64 with AVX2 (run-time detected; the same results as [`Isa::Baseline`]).
     Avx2,
+    /// x86_64 with AVX-512 F, VL, DQ, BW and CD, the x86-64-v4 level (run-time detected; the
+    /// same results as [`Isa::Baseline`]).
+    Avx512,
 }
 
 impl Isa {
     /// The fastest instruction set this machine supports.
     pub fn best() -> Self {
-        if Self::Avx2.available() {
+        if Self::Avx512.available() {
+            Self::Avx512
+        } else if Self::Avx2.available() {
             Self::Avx2
         } else {
             Self::Baseline
@@ -35,16 +41,21 @@ impl Isa {
         match self {
             Self::Baseline => true,
             Self::Avx2 => avx2_available(),
+            Self::Avx512 => avx2_available() && avx512_available(),
         }
     }
 
-    /// Its name: `"baseline"` or `"avx2"`.
+    /// Its name: `"baseline"`, `"avx2"` or `"avx512"`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Baseline => "baseline",
             Self::Avx2 => "avx2",
+            Self::Avx512 => "avx512",
         }
     }
+
+    /// Every instruction set, narrowest first.
+    pub const ALL: [Isa; 3] = [Isa::Baseline, Isa::Avx2, Isa::Avx512];
 }
 
 /// CPUID and XCR0: the processor has AVX and AVX2 and the operating system saves the YMM
@@ -65,8 +76,31 @@ fn avx2_available() -> bool {
     xcr0 & XMM_YMM == XMM_YMM && __cpuid_count(7, 0).ebx & AVX2 != 0
 }
 
+/// CPUID and XCR0: the processor has AVX-512 F, DQ, CD, BW and VL and the operating system
+/// saves the opmask and ZMM registers (XCR0 bits 5–7) as well as XMM and YMM. Checked after
+/// [`avx2_available`], which has tested CPUID.1:ECX.OSXSAVE.
+#[cfg(all(target_arch = "x86_64", not(miri)))]
+fn avx512_available() -> bool {
+    use core::arch::x86_64::{__cpuid, __cpuid_count, _xgetbv};
+    const OSXSAVE: u32 = 1 << 27;
+    const STATE: u64 = 0b1110_0110;
+    const F_DQ_CD_BW_VL: u32 = (1 << 16) | (1 << 17) | (1 << 28) | (1 << 30) | (1 << 31);
+    if __cpuid(0).eax < 7 || __cpuid(1).ecx & OSXSAVE == 0 {
+        return false;
+    }
+    // SAFETY: as in `avx2_available`: OSXSAVE was tested just above.
+    #[allow(unsafe_code)]
+    let xcr0 = unsafe { _xgetbv(0) };
+    xcr0 & STATE == STATE && __cpuid_count(7, 0).ebx & F_DQ_CD_BW_VL == F_DQ_CD_BW_VL
+}
+
 #[cfg(not(all(target_arch = "x86_64", not(miri))))]
 fn avx2_available() -> bool {
+    false
+}
+
+#[cfg(not(all(target_arch = "x86_64", not(miri))))]
+fn avx512_available() -> bool {
     false
 }
 
@@ -80,5 +114,13 @@ mod tests {
         assert!(Isa::best().available());
         assert_eq!(Isa::Baseline.name(), "baseline");
         assert_eq!(Isa::Avx2.name(), "avx2");
+        assert_eq!(Isa::Avx512.name(), "avx512");
+        // a wider set implies the narrower ones, so `best` is the widest available
+        for (k, isa) in Isa::ALL.iter().enumerate() {
+            if isa.available() {
+                assert!(Isa::ALL[..k].iter().all(|n| n.available()), "{isa:?}");
+            }
+        }
+        assert!(Isa::ALL.iter().rev().find(|i| i.available()) == Some(&Isa::best()));
     }
 }

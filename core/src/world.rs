@@ -337,7 +337,7 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     r_max: f64,
     vol_particles: f64,
     ready: bool,
-    /// the copy of the step that runs ([`Isa::Avx2`] only where it is available)
+    /// the copy of the step that runs ([`Isa::Avx2`], [`Isa::Avx512`] only where available)
     isa: Isa,
     poisoned: Option<StepError>,
     margin_band: u8,
@@ -809,14 +809,25 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     ///
     /// Runs the copy of the step compiled for [`Self::isa`]; the results do not depend on it.
     pub fn step_with<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
+        // SAFETY (both calls): `isa` is `Avx2` or `Avx512` only where `Isa::available()` found
+        // those instructions on this processor and their registers saved by the operating
+        // system: `new_in_place` and `set_isa`, the only writers of the field, both check it.
         #[cfg(target_arch = "x86_64")]
-        if self.isa == Isa::Avx2 {
-            // SAFETY: `isa` is `Avx2` only where `Isa::Avx2.available()` found AVX2 on this
-            // processor and its state saved by the operating system: `new_in_place` and
-            // `set_isa`, the only writers of the field, both check it.
+        match self.isa {
             #[allow(unsafe_code)]
-            return unsafe { self.step_avx2(obs) };
+            Isa::Avx2 => return unsafe { self.step_avx2(obs) },
+            #[allow(unsafe_code)]
+            Isa::Avx512 => return unsafe { self.step_avx512(obs) },
+            Isa::Baseline => {}
         }
+        self.step_body(obs)
+    }
+
+    /// [`Self::step_body`] compiled for AVX-512 (the x86-64-v4 set).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512dq,avx512bw,avx512cd")]
+    #[inline(never)]
+    fn step_avx512<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
         self.step_body(obs)
     }
 
@@ -1114,7 +1125,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 let d2 = d.norm2();
                 let rj = sj[LAST];
                 let rsum = ri + rj;
-                let touching = !(d2 >= rsum * rsum);
+                // (a NaN distance goes to the batch, which refuses it as a contact)
+                let apart = d2 >= rsum * rsum;
                 let l = batch.len;
                 batch.slot[l] = q as u32;
                 batch.pi[l] = i as u32;
@@ -1125,13 +1137,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 batch.d2[l] = d2;
                 batch.ri[l] = ri;
                 batch.rj[l] = rj;
-                batch.len = l + usize::from(touching);
+                batch.len = l + usize::from(!apart);
                 let m = gap.len;
                 gap.slot[m] = q as u32;
                 gap.pi[m] = i as u32;
                 gap.pj[m] = j as u32;
                 gap.d[m] = [d.x, d.y, d.z, d2];
-                gap.len = m + usize::from(!touching);
+                gap.len = m + usize::from(apart);
                 if batch.len == LANES {
                     self.flush(&mut batch, &consts, servo, approach, grad_v, &mut acc);
                 }
@@ -1743,26 +1755,27 @@ mod tests {
         base.set_isa(Isa::Baseline).unwrap();
         base.run(600).unwrap();
         assert!(base.measure().contacts > 100, "the test must exercise contacts");
-        if !Isa::Avx2.available() {
-            assert_eq!(Isa::best(), Isa::Baseline);
-            assert!(base.clone().set_isa(Isa::Avx2).is_err(), "an unavailable set is refused");
-            return;
+        for isa in &Isa::ALL[1..] {
+            if !isa.available() {
+                assert!(base.clone().set_isa(*isa).is_err(), "an unavailable set is refused");
+                continue;
+            }
+            let mut other = lattice_world();
+            other.set_isa(*isa).unwrap();
+            other.run(600).unwrap();
+            assert_eq!(base.checksum(), other.checksum(), "{isa:?}");
+            for i in 0..base.len() {
+                assert_eq!(
+                    base.force(i).unwrap().to_array().map(f64::to_bits),
+                    other.force(i).unwrap().to_array().map(f64::to_bits)
+                );
+                assert_eq!(
+                    base.torque(i).unwrap().to_array().map(f64::to_bits),
+                    other.torque(i).unwrap().to_array().map(f64::to_bits)
+                );
+            }
+            assert_eq!(base.measure().p.to_bits(), other.measure().p.to_bits());
         }
-        let mut avx = lattice_world();
-        avx.set_isa(Isa::Avx2).unwrap();
-        avx.run(600).unwrap();
-        assert_eq!(base.checksum(), avx.checksum());
-        for i in 0..base.len() {
-            assert_eq!(
-                base.force(i).unwrap().to_array().map(f64::to_bits),
-                avx.force(i).unwrap().to_array().map(f64::to_bits)
-            );
-            assert_eq!(
-                base.torque(i).unwrap().to_array().map(f64::to_bits),
-                avx.torque(i).unwrap().to_array().map(f64::to_bits)
-            );
-        }
-        assert_eq!(base.measure().p.to_bits(), avx.measure().p.to_bits());
     }
 
     #[test]

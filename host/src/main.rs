@@ -82,6 +82,7 @@ enum IsaArg {
     Auto,
     Baseline,
     Avx2,
+    Avx512,
 }
 
 impl IsaArg {
@@ -90,6 +91,7 @@ impl IsaArg {
             Self::Auto => dimdem_core::Isa::best(),
             Self::Baseline => dimdem_core::Isa::Baseline,
             Self::Avx2 => dimdem_core::Isa::Avx2,
+            Self::Avx512 => dimdem_core::Isa::Avx512,
         }
     }
 }

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs the shared scene on an emulated Cortex-M4F (qemu-system-arm, mps2-an386) and on the host,
 # prints `checksum host=H qemu=Q` and exits 0 only when they are equal, bit for bit (the host
-# runs it on the baseline instruction set, on the best one it dispatches to at run time, and
+# runs it on the baseline instruction set, on every other one it dispatches to at run time, and
 # built for x86-64-v3).
 # Installs what it needs: the thumbv7em-none-eabihf target and the qemu-system-arm package.
 set -euo pipefail
@@ -21,8 +21,12 @@ cargo build --release -q -p dimdem-cm-host
 hout=$(./target/release/dimdem-cm-host)
 echo "$hout"
 h=$(sed -n 's/.*dimdem-host checksum=\([0-9a-f]*\).*/\1/p' <<<"$hout")
-# the step dispatched at run time to the best instruction set (AVX2 on most x86_64)
-d=$(sed -n 's/.*dimdem-host-[a-z0-9]* checksum=\([0-9a-f]*\).*/\1/p' <<<"$hout")
+# the step dispatched at run time to every other instruction set the machine has (AVX2,
+# AVX-512): each must give the baseline's checksum ($d is the first that differs, else $h)
+d=$h
+for c in $(sed -n 's/.*dimdem-host-[a-z0-9]* checksum=\([0-9a-f]*\).*/\1/p' <<<"$hout"); do
+  [ "$c" = "$h" ] || { d=$c; break; }
+done
 if command -v llvm-size >/dev/null 2>&1; then
   llvm-size -A "$elf" | awk '$1 == ".data" || $1 == ".bss" || $1 == ".uninit" || $1 == ".text" { print "firmware section " $1 ": " $2 " B" }'
   echo "firmware static RAM (.data + .bss): $(llvm-size -A "$elf" | awk '$1 == ".data" || $1 == ".bss" { s += $2 } END { print s }') B; the world itself lives on the stack (see the footprint line)"

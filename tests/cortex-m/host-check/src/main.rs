@@ -1,5 +1,5 @@
-//! The same scene on the host, with the step on the baseline instruction set and on the best
-//! this machine has (AVX2 where there is one); also prints the footprints the README quotes.
+//! The same scene on the host, with the step on the baseline instruction set and on every
+//! other one this machine has (AVX2, AVX-512); also prints the footprints the README quotes.
 use dimdem_core::{Isa, Libm, World};
 
 fn main() {
@@ -7,10 +7,13 @@ fn main() {
     w.set_isa(Isa::Baseline).expect("the baseline is always available");
     let o = dimdem_cm_scene::run(&mut w).expect("scene runs");
     println!("dimdem-host checksum={:016x} steps={} p_bits={:016x}", o.checksum, o.steps, o.p_bits);
-    let mut b = Box::new(dimdem_cm_scene::world().expect("scene world"));
-    let best = b.isa();
-    let ob = dimdem_cm_scene::run(&mut b).expect("scene runs");
-    println!("dimdem-host-{} checksum={:016x}", best.name(), ob.checksum);
+    // every other instruction set this machine has (the world's default, `Isa::best`, last)
+    for isa in Isa::ALL.into_iter().skip(1).filter(|i| i.available()) {
+        let mut b = Box::new(dimdem_cm_scene::world().expect("scene world"));
+        b.set_isa(isa).expect("available");
+        let ob = dimdem_cm_scene::run(&mut b).expect("scene runs");
+        println!("dimdem-host-{} checksum={:016x}", isa.name(), ob.checksum);
+    }
     println!(
         "footprint: scene world {} B; World<f32, 1000, 4000> {} B ({:.1} KiB); World<f64, 1000, 4000> {} B",
         dimdem_cm_scene::SceneWorld::BYTES,
