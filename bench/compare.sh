@@ -3,7 +3,7 @@
 # (../shared/bench/REFERENCE.md) and prints the cost ratio of each stage. A benchmark, not a
 # test: the machine is shared and noisy, so only ratios measured in the same run count.
 # dimdem is the portable build (`cargo build --release`) and runs twice: with the step it
-# picks at run time (`--isa auto`: AVX2 where the processor has it) and with the x86_64
+# picks at run time (`--isa auto`: AVX-512 or AVX2 where the processor has them) and with the x86_64
 # baseline forced (`--isa baseline`: SSE2). The two must end in the same state (the checksum
 # lines are compared). LAMMPS is Debian's generic build.
 # Usage: bench/compare.sh [--n N]   (LAMMPS always runs the reference 4096 spheres)
