@@ -2,8 +2,8 @@
 //! failure must be a typed error that leaves the state unchanged, no non-finite value may
 //! escape a step, and — the check of the stability bound — with no applied strain and no
 //! damping, the energy of an accepted run may not grow beyond a bound of its initial value.
-//! And the step on the best instruction set (AVX2 where there is one) must give the same
-//! bits, and the same refusals, as on the baseline.
+//! And the step on a wider instruction set (AVX2 or AVX-512, whichever the case picks among
+//! those the machine has) must give the same bits, and the same refusals, as on the baseline.
 #![no_main]
 
 use arbitrary::Arbitrary;
@@ -52,6 +52,9 @@ struct Case {
     skin: Num,
     axes: Option<[Axis; 3]>,
     steps: u8,
+    /// which wider instruction set the world runs (the twin runs the baseline); last, so
+    /// that the inputs of the corpus written before it decode as they did
+    isa: u8,
 }
 
 const N: usize = 12;
@@ -92,7 +95,12 @@ fuzz_target!(|c: Case| {
     if w.prepare().is_err() {
         return;
     }
-    // a twin on the baseline instruction set (where `w` runs AVX2) must stay bit-identical
+    // a twin on the baseline instruction set (where `w` runs AVX2 or AVX-512) must stay
+    // bit-identical
+    let wide: Vec<Isa> = Isa::ALL.into_iter().skip(1).filter(|i| i.available()).collect();
+    if !wide.is_empty() {
+        w.set_isa(wide[usize::from(c.isa) % wide.len()]).expect("available");
+    }
     let mut twin = w.clone();
     twin.set_isa(Isa::Baseline).expect("the baseline is always available");
     let m0 = w.measure();
