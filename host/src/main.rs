@@ -2,6 +2,16 @@
 #![forbid(unsafe_code)]
 #![allow(clippy::std_instead_of_core, clippy::alloc_instead_of_core)]
 
+/// `println!` that does not panic when stdout is closed (`dimdem bench | head -2`): the lines
+/// that cannot be written are dropped and the command goes on, so that files it writes and its
+/// exit code are not lost to a closed pipe.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -265,7 +275,7 @@ fn cmd_run(a: RunArgs) -> Result<(), Exit> {
     };
     match execute(job, &opts) {
         Ok(s) => {
-            println!(
+            out!(
                 "ok: {} steps in {:.1} s ({}); peak q/p = {:.4} at eps_a = {:.4}; outputs in {}",
                 s.steps,
                 s.wall_s,
@@ -299,7 +309,7 @@ fn cmd_units(a: UnitsArgs) -> Result<(), Exit> {
     };
     let o = compute(&i)?;
     if a.json {
-        println!("{}", serde_json::to_string(&o).map_err(|e| Exit::Input(e.to_string()))?);
+        out!("{}", serde_json::to_string(&o).map_err(|e| Exit::Input(e.to_string()))?);
     } else {
         print!("{}", text(&i, &o));
     }
@@ -337,7 +347,7 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
     ];
     let chart = a.out.join("scaling.svg");
     dimdem::output::stress_strain_chart(&chart, &t.describe(), &series).map_err(Exit::Run)?;
-    println!(
+    out!(
         "measured: steps {} -> {} (speed-up {:.3}), wall {:.2} s -> {:.2} s; max |d(q/p)| = {:.4}, |d peak q/p| = {:.4}, |d eps_v(end)| = {:.5}; chart {}",
         costs[0].0,
         costs[1].0,
@@ -433,16 +443,16 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
         let hist = std::fs::read_to_string(out.join("history.csv")).map_err(|e| Exit::Run(e.to_string()))?;
         curves.push((path.display().to_string(), shear_curve(&hist, &scene).points, s.steps, s.wall_s));
     }
-    println!("scene,steps,wall_s,max_dq_over_p_vs_first,d_peak_q_over_p,d_eps_v_end");
+    out!("scene,steps,wall_s,max_dq_over_p_vs_first,d_peak_q_over_p,d_eps_v_end");
     for (name, c, steps, wall) in &curves {
         let (dq, dp, dv) = curve_difference(&curves[0].1, c);
-        println!("{name},{steps},{wall:.2},{dq:.3e},{dp:.3e},{dv:.3e}");
+        out!("{name},{steps},{wall:.2},{dq:.3e},{dp:.3e},{dv:.3e}");
     }
     let series: Vec<dimdem::output::Series> =
         curves.iter().map(|(n, c, _, _)| dimdem::output::Series { label: n.clone(), points: c.clone() }).collect();
     let chart = a.out.join("compare.svg");
     dimdem::output::stress_strain_chart(&chart, "q/p and eps_v against eps_a", &series).map_err(Exit::Run)?;
-    println!("chart {}", chart.display());
+    out!("chart {}", chart.display());
     Ok(())
 }
 
@@ -450,25 +460,28 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     let (scene, text) = load_scene(&a.scene)?;
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let res = dimdem::sweep::sweep(&scene, &text, &a.out, jobs).map_err(Exit::Run)?;
-    println!("knob,value,wall_s,max_dq_over_p,status");
+    out!("knob,value,wall_s,max_dq_over_p,status");
     for r in res.iter().filter(|r| !r.map) {
-        println!("{},{},{:.2},{:.4e},{}", r.knob, r.value, r.wall_s, r.errors[0], r.status);
+        out!("{},{},{:.2},{:.4e},{}", r.knob, r.value, r.wall_s, r.errors[0], r.status);
     }
-    println!("sweep.csv, speed_accuracy.svg and stability_map.svg in {}", a.out.display());
+    out!("sweep.csv, speed_accuracy.svg and stability_map.svg in {}", a.out.display());
     Ok(())
 }
 
 fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
     let r = dimdem::bench::bench(a.n, a.shorten, a.isa.isa()).map_err(Exit::Run)?;
-    println!("dimdem stage1 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[0], r.steps[0], r.n);
-    println!("dimdem stage2 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[1], r.steps[1], r.n);
-    println!("dimdem bytes_per_particle={:.1} (capacity {})", r.bytes_per_particle, r.capacity);
-    println!("dimdem peak_rss_mb={:.1}", r.peak_rss_mb);
-    println!(
+    out!("dimdem stage1 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[0], r.steps[0], r.n);
+    out!("dimdem stage2 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[1], r.steps[1], r.n);
+    out!("dimdem bytes_per_particle={:.1} (capacity {})", r.bytes_per_particle, r.capacity);
+    out!("dimdem peak_rss_mb={:.1}", r.peak_rss_mb);
+    out!(
         "dimdem final p/E={:.4e} (contacts {}, pairs per particle {:.2}, {} neighbour rebuilds)",
-        r.final_p, r.contacts, r.pairs_per_particle, r.rebuilds
+        r.final_p,
+        r.contacts,
+        r.pairs_per_particle,
+        r.rebuilds
     );
-    println!("dimdem isa={} checksum={:016x}", r.isa.name(), r.checksum);
+    out!("dimdem isa={} checksum={:016x}", r.isa.name(), r.checksum);
     Ok(())
 }
 

@@ -338,3 +338,20 @@ fn compare_charts_several_scenes_and_reports_their_differences() {
     assert!(dq < 1e-6, "invariance: max |d(q/p)| = {dq}");
     assert!(std::fs::read_to_string(d.join("c/compare.svg")).unwrap().starts_with("<svg"));
 }
+
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    // `dimdem bench | head -1` once head has gone: stdout is a pipe whose reader is already
+    // closed, so every write fails (EPIPE; Rust ignores SIGPIPE). The lines are dropped and
+    // the command ends normally, instead of panicking in `println!`.
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_dimdem"))
+        .args(["bench", "--n", "64", "--shorten", "100"])
+        .stdout(writer)
+        .output()
+        .expect("dimdem runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(out.status.success(), "{:?}: {err}", out.status);
+}
