@@ -1,7 +1,9 @@
 //! A batch of touching pairs evaluated lane by lane (the force pass's inner kernel).
 //!
 //! The force pass walks the neighbour list, and every pair that overlaps (|d|² < (R_i + R_j)²)
-//! is copied into a [`Batch`] of [`LANES`] slots. A full batch is evaluated by
+//! goes into a [`Batch`] of [`LANES`] slots: its geometry from the walk, the rest of its inputs
+//! (velocities, spins, masses, stored tangential force) gathered by index once the batch is
+//! full. A full batch is evaluated by
 //! [`Batch::evaluate`]: the simplified Hertz–Mindlin law of [`crate::hertz_mindlin`], its
 //! tangential history, torques, the energy terms and each contact's weight in the rigorous
 //! stability bound ([`crate::stability`]). Every statement there is a loop over the lanes with
