@@ -7,8 +7,8 @@
 //! built). The copies do the same IEEE operations in the same
 //! order — the compiler never contracts `a·b + c` into a fused multiply-add, the square roots
 //! are correctly rounded in both, and every sum is taken in a fixed order — so the results are
-//! **bit-identical**: the choice changes the speed only (a test steps the same world with both
-//! and compares the state's checksum; `tests/cortex-m/run.sh` compares both with a
+//! **bit-identical**: the choice changes the speed only (a test steps the same world with each
+//! and compares the state's checksum; `tests/cortex-m/run.sh` compares each with a
 //! Cortex-M4F).
 
 /// An instruction set the step can run with.
@@ -58,40 +58,41 @@ impl Isa {
     pub const ALL: [Isa; 3] = [Isa::Baseline, Isa::Avx2, Isa::Avx512];
 }
 
-/// CPUID and XCR0: the processor has AVX and AVX2 and the operating system saves the YMM
-/// registers (without that, AVX instructions fault even where the processor has them).
+/// What CPUID and XCR0 report for the checks below: CPUID.1:ECX, XCR0 (the register state
+/// the operating system saves) and CPUID.(7,0):EBX; `None` where the processor lacks leaf 7 or
+/// the operating system has not enabled XSAVE (then no AVX state is saved at all).
 #[cfg(all(target_arch = "x86_64", not(miri)))]
-fn avx2_available() -> bool {
+fn features() -> Option<(u32, u64, u32)> {
     use core::arch::x86_64::{__cpuid, __cpuid_count, _xgetbv};
-    const OSXSAVE_AVX: u32 = (1 << 27) | (1 << 28);
-    const XMM_YMM: u64 = 0b110;
-    const AVX2: u32 = 1 << 5;
-    if __cpuid(0).eax < 7 || __cpuid(1).ecx & OSXSAVE_AVX != OSXSAVE_AVX {
-        return false;
+    const OSXSAVE: u32 = 1 << 27;
+    let ecx1 = __cpuid(1).ecx;
+    if __cpuid(0).eax < 7 || ecx1 & OSXSAVE == 0 {
+        return None;
     }
     // SAFETY: `xgetbv` needs XSAVE enabled by the operating system, which is what
     // CPUID.1:ECX.OSXSAVE (bit 27, tested just above) reports.
     #[allow(unsafe_code)]
     let xcr0 = unsafe { _xgetbv(0) };
-    xcr0 & XMM_YMM == XMM_YMM && __cpuid_count(7, 0).ebx & AVX2 != 0
+    Some((ecx1, xcr0, __cpuid_count(7, 0).ebx))
 }
 
-/// CPUID and XCR0: the processor has AVX-512 F, DQ, CD, BW and VL and the operating system
-/// saves the opmask and ZMM registers (XCR0 bits 5–7) as well as XMM and YMM. Checked after
-/// [`avx2_available`], which has tested CPUID.1:ECX.OSXSAVE.
+/// The processor has AVX and AVX2 and the operating system saves the YMM registers (without
+/// that, AVX instructions fault even where the processor has them).
+#[cfg(all(target_arch = "x86_64", not(miri)))]
+fn avx2_available() -> bool {
+    const AVX: u32 = 1 << 28;
+    const XMM_YMM: u64 = 0b110;
+    const AVX2: u32 = 1 << 5;
+    features().is_some_and(|(ecx1, xcr0, ebx7)| ecx1 & AVX != 0 && xcr0 & XMM_YMM == XMM_YMM && ebx7 & AVX2 != 0)
+}
+
+/// The processor has AVX-512 F, DQ, CD, BW and VL and the operating system saves the opmask
+/// and ZMM registers (XCR0 bits 5–7) as well as XMM and YMM.
 #[cfg(all(target_arch = "x86_64", not(miri)))]
 fn avx512_available() -> bool {
-    use core::arch::x86_64::{__cpuid, __cpuid_count, _xgetbv};
-    const OSXSAVE: u32 = 1 << 27;
     const STATE: u64 = 0b1110_0110;
     const F_DQ_CD_BW_VL: u32 = (1 << 16) | (1 << 17) | (1 << 28) | (1 << 30) | (1 << 31);
-    if __cpuid(0).eax < 7 || __cpuid(1).ecx & OSXSAVE == 0 {
-        return false;
-    }
-    // SAFETY: as in `avx2_available`: OSXSAVE was tested just above.
-    #[allow(unsafe_code)]
-    let xcr0 = unsafe { _xgetbv(0) };
-    xcr0 & STATE == STATE && __cpuid_count(7, 0).ebx & F_DQ_CD_BW_VL == F_DQ_CD_BW_VL
+    features().is_some_and(|(_, xcr0, ebx7)| xcr0 & STATE == STATE && ebx7 & F_DQ_CD_BW_VL == F_DQ_CD_BW_VL)
 }
 
 #[cfg(not(all(target_arch = "x86_64", not(miri))))]

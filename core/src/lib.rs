@@ -33,7 +33,8 @@
 //! ```
 #![no_std]
 // `unsafe` only where a comment proves it sound: the x86_64 square roots (math.rs), the
-// in-place construction (in_place.rs, world.rs) and the AVX2 dispatch (isa.rs, world.rs).
+// in-place construction (in_place.rs, world.rs) and the AVX2/AVX-512 dispatch (isa.rs,
+// world.rs).
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
 
