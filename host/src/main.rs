@@ -81,29 +81,22 @@ struct BenchArgs {
     /// divide both stages' step counts by this (same strains in fewer steps), for quick looks
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]
     shorten: u64,
-    /// instruction set of the step: the best this machine has, or one named (bit-identical
-    /// results either way)
-    #[arg(long, value_enum, default_value_t = IsaArg::Auto)]
-    isa: IsaArg,
+    /// instruction set of the step: `auto` (the best this machine has) or one of the kernel's
+    /// (`baseline`, `avx2`, `avx512`; bit-identical results either way)
+    #[arg(long, default_value = "auto", value_parser = parse_isa)]
+    isa: dimdem_core::Isa,
 }
 
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum IsaArg {
-    Auto,
-    Baseline,
-    Avx2,
-    Avx512,
-}
-
-impl IsaArg {
-    fn isa(self) -> dimdem_core::Isa {
-        match self {
-            Self::Auto => dimdem_core::Isa::best(),
-            Self::Baseline => dimdem_core::Isa::Baseline,
-            Self::Avx2 => dimdem_core::Isa::Avx2,
-            Self::Avx512 => dimdem_core::Isa::Avx512,
-        }
+/// `--isa`: `auto`, or the name of one of the kernel's instruction sets (`Isa::ALL`).
+fn parse_isa(s: &str) -> Result<dimdem_core::Isa, String> {
+    use dimdem_core::Isa;
+    if s == "auto" {
+        return Ok(Isa::best());
     }
+    Isa::ALL.into_iter().find(|i| i.name() == s).ok_or_else(|| {
+        let names: Vec<&str> = Isa::ALL.iter().map(|i| i.name()).collect();
+        format!("allowed: auto, {}", names.join(", "))
+    })
 }
 
 #[derive(Debug, Args)]
@@ -469,7 +462,7 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
 }
 
 fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
-    let r = dimdem::bench::bench(a.n, a.shorten, a.isa.isa()).map_err(Exit::Run)?;
+    let r = dimdem::bench::bench(a.n, a.shorten, a.isa).map_err(Exit::Run)?;
     out!("dimdem stage1 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[0], r.steps[0], r.n);
     out!("dimdem stage2 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[1], r.steps[1], r.n);
     out!("dimdem bytes_per_particle={:.1} (capacity {})", r.bytes_per_particle, r.capacity);

@@ -202,6 +202,7 @@ fn bad_input_is_one_line_and_exit_code_2() {
         vec!["units", "--density", "abc", "--youngs", "1", "--r-min", "1"],
         vec!["pack", "--count", "10", "--radius-min", "0.5", "--radius-max", "3"],
         vec!["run", "nope.toml"],
+        vec!["bench", "--isa", "sse9"],
         vec!["frobnicate"],
     ] {
         let o = dimdem(&args, &d);
