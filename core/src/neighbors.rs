@@ -15,7 +15,7 @@
 //! grid only costs speed). Any size ratio up to [`MAX_SIZE_RATIO`] is supported; one particle
 //! may have at most [`MAX_NEIGHBOURS`] listed partners of higher index.
 
-use crate::{Real, StepError};
+use crate::{Real, StepError, Vec3};
 
 /// The largest number of listed neighbours j > i of one particle (the rebuild's fixed buffer).
 pub const MAX_NEIGHBOURS: usize = 128;
@@ -39,6 +39,14 @@ pub(crate) fn wrap<R: Real>(d: R) -> R {
     let up = if d > R::HALF { R::ONE } else { R::ZERO };
     let down = if d < -R::HALF { R::ONE } else { R::ZERO };
     d - up + down
+}
+
+/// Branch vector d = h ⊙ wrap(s_j − s_i) (L0, minimum image) from the fractional centres of
+/// i and j and the cell's sides: the one formula of the rebuild, the force pass's walk and the
+/// contact sums, so that they agree bit for bit on which pairs touch and how far apart.
+#[inline(always)]
+pub(crate) fn branch<R: Real>(si: [R; 3], sj: [R; 3], h: [R; 3]) -> Vec3<R> {
+    Vec3::new(wrap(sj[0] - si[0]) * h[0], wrap(sj[1] - si[1]) * h[1], wrap(sj[2] - si[2]) * h[2])
 }
 
 #[derive(Debug, Clone)]
@@ -251,11 +259,8 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
                             continue;
                         }
                         let sj = v.s(j);
-                        let ddx = wrap(sj[0] - si[0]) * h[0];
-                        let ddy = wrap(sj[1] - si[1]) * h[1];
-                        let ddz = wrap(sj[2] - si[2]) * h[2];
                         let cut = ri + v.r(j) + skin;
-                        if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut {
+                        if branch(si, sj, h).norm2() < cut * cut {
                             if m == MAX_NEIGHBOURS {
                                 return Err(StepError::NeighbourOverflow { particle: i, limit: MAX_NEIGHBOURS });
                             }

@@ -21,7 +21,7 @@ use crate::checkpoint::{CountWords, LoadFrom, SaveTo, StateVisitor};
 use crate::control::{ServoAxis, ServoInput};
 use crate::hertz_mindlin::{normal, ContactLaw};
 use crate::isa::Isa;
-use crate::neighbors::{wrap, Neighbours, PositionView};
+use crate::neighbors::{branch, Neighbours, PositionView};
 use crate::particles::{Particles, CHECKPOINT_ORDER, LAST, NC, T};
 use crate::{
     alpha_tilde, dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError, Cell, CellControl,
@@ -1113,7 +1113,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         for i in 0..n {
             let (a, b) = self.nb.row(i);
             let p = &self.p;
-            let si = [p.sr[i][0], p.sr[i][1], p.sr[i][2]];
+            let si = Current(p).s(i);
             let ri = p.sr[i][LAST];
             for q in a..b {
                 // branch-free: the pair is written to both the batch and the gap buffer, and
@@ -1121,7 +1121,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 // follows the packing's geometry, and a branch on it was mispredicted often)
                 let j = self.nb.j[q] as usize;
                 let sj = self.p.sr[j];
-                let d = Vec3::new(wrap(sj[0] - si[0]) * h[0], wrap(sj[1] - si[1]) * h[1], wrap(sj[2] - si[2]) * h[2]);
+                let d = branch(si, [sj[0], sj[1], sj[2]], h);
                 let d2 = d.norm2();
                 let rj = sj[LAST];
                 let rsum = ri + rj;
@@ -1343,11 +1343,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let (a, b) = self.nb.row(i);
             for q in a..b {
                 let j = self.nb.j[q] as usize;
-                let d = Vec3::new(
-                    wrap(p.sr[j][0] - p.sr[i][0]) * h[0],
-                    wrap(p.sr[j][1] - p.sr[i][1]) * h[1],
-                    wrap(p.sr[j][2] - p.sr[i][2]) * h[2],
-                );
+                let d = branch(Current(p).s(i), Current(p).s(j), h);
                 let Some(c) = normal::<R, B>(&law, d, d.norm2(), p.sr[i][LAST], p.sr[j][LAST]) else { continue };
                 let ft =
                     if self.frictional { Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]) } else { Vec3::ZERO };
