@@ -40,8 +40,8 @@ impl Isa {
     pub fn available(self) -> bool {
         match self {
             Self::Baseline => true,
-            Self::Avx2 => avx2_available(),
-            Self::Avx512 => avx2_available() && avx512_available(),
+            Self::Avx2 => features().is_some_and(avx2),
+            Self::Avx512 => features().is_some_and(|f| avx2(f) && avx512(f)),
         }
     }
 
@@ -76,33 +76,28 @@ fn features() -> Option<(u32, u64, u32)> {
     Some((ecx1, xcr0, __cpuid_count(7, 0).ebx))
 }
 
-/// The processor has AVX and AVX2 and the operating system saves the YMM registers (without
-/// that, AVX instructions fault even where the processor has them).
-#[cfg(all(target_arch = "x86_64", not(miri)))]
-fn avx2_available() -> bool {
+/// `None` where there is no CPUID to read (other targets, and Miri, which runs no vector
+/// copy of the step).
+#[cfg(not(all(target_arch = "x86_64", not(miri))))]
+fn features() -> Option<(u32, u64, u32)> {
+    None
+}
+
+/// From [`features`]: the processor has AVX and AVX2 and the operating system saves the YMM
+/// registers (without that, AVX instructions fault even where the processor has them).
+fn avx2((ecx1, xcr0, ebx7): (u32, u64, u32)) -> bool {
     const AVX: u32 = 1 << 28;
     const XMM_YMM: u64 = 0b110;
     const AVX2: u32 = 1 << 5;
-    features().is_some_and(|(ecx1, xcr0, ebx7)| ecx1 & AVX != 0 && xcr0 & XMM_YMM == XMM_YMM && ebx7 & AVX2 != 0)
+    ecx1 & AVX != 0 && xcr0 & XMM_YMM == XMM_YMM && ebx7 & AVX2 != 0
 }
 
-/// The processor has AVX-512 F, DQ, CD, BW and VL and the operating system saves the opmask
-/// and ZMM registers (XCR0 bits 5–7) as well as XMM and YMM.
-#[cfg(all(target_arch = "x86_64", not(miri)))]
-fn avx512_available() -> bool {
+/// From [`features`]: the processor has AVX-512 F, DQ, CD, BW and VL and the operating system
+/// saves the opmask and ZMM registers (XCR0 bits 5–7) as well as XMM and YMM.
+fn avx512((_, xcr0, ebx7): (u32, u64, u32)) -> bool {
     const STATE: u64 = 0b1110_0110;
     const F_DQ_CD_BW_VL: u32 = (1 << 16) | (1 << 17) | (1 << 28) | (1 << 30) | (1 << 31);
-    features().is_some_and(|(_, xcr0, ebx7)| xcr0 & STATE == STATE && ebx7 & F_DQ_CD_BW_VL == F_DQ_CD_BW_VL)
-}
-
-#[cfg(not(all(target_arch = "x86_64", not(miri))))]
-fn avx2_available() -> bool {
-    false
-}
-
-#[cfg(not(all(target_arch = "x86_64", not(miri))))]
-fn avx512_available() -> bool {
-    false
+    xcr0 & STATE == STATE && ebx7 & F_DQ_CD_BW_VL == F_DQ_CD_BW_VL
 }
 
 #[cfg(test)]
@@ -123,5 +118,24 @@ mod tests {
             }
         }
         assert!(Isa::ALL.iter().rev().find(|i| i.available()) == Some(&Isa::best()));
+    }
+
+    #[test]
+    fn the_checks_need_both_the_instructions_and_the_saved_registers() {
+        const AVX: u32 = 1 << 28;
+        const AVX2: u32 = 1 << 5;
+        const V4: u32 = (1 << 16) | (1 << 17) | (1 << 28) | (1 << 30) | (1 << 31);
+        // (CPUID.1:ECX, XCR0, CPUID.(7,0):EBX) → (AVX2 usable, AVX-512 usable)
+        let cases = [
+            ((AVX, 0b110, AVX2), (true, false)),
+            ((AVX, 0b010, AVX2), (false, false)),
+            ((0, 0b110, AVX2), (false, false)),
+            ((AVX, 0b1110_0110, AVX2 | V4), (true, true)),
+            ((AVX, 0b0110_0110, AVX2 | V4), (true, false)),
+            ((AVX, 0b1110_0110, AVX2 | (V4 & !(1 << 30))), (true, false)),
+        ];
+        for (f, (a2, a512)) in cases {
+            assert_eq!((avx2(f), avx512(f)), (a2, a512), "{f:?}");
+        }
     }
 }
