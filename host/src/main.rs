@@ -120,37 +120,37 @@ struct RunArgs {
 #[derive(Debug, Args)]
 struct UnitsArgs {
     /// particle density rho (kg/m^3)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     density: f64,
     /// Young's modulus E (Pa)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     youngs: f64,
     /// Poisson ratio
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.3)]
     poisson: f64,
     /// smallest radius R_min (m)
-    #[arg(long = "r-min")]
+    #[arg(long = "r-min", allow_negative_numbers = true)]
     r_min: f64,
     /// characteristic length L0 (m), default 2 R_min
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     l0: Option<f64>,
     /// strain rate (1/s)
-    #[arg(long = "strain-rate", allow_hyphen_values = true)]
+    #[arg(long = "strain-rate", allow_negative_numbers = true)]
     strain_rate: Option<f64>,
     /// confining stress (Pa)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     stress: Option<f64>,
     /// damping ratio xi
-    #[arg(long, conflicts_with = "alpha")]
+    #[arg(long, allow_negative_numbers = true, conflicts_with = "alpha")]
     xi: Option<f64>,
     /// mass-damping coefficient alpha (1/s)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     alpha: Option<f64>,
     /// target strain (to count steps)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     strain: Option<f64>,
     /// dt/dt_c (default 1)
-    #[arg(long = "dt-fraction")]
+    #[arg(long = "dt-fraction", allow_negative_numbers = true)]
     dt_fraction: Option<f64>,
     /// print one JSON object
     #[arg(long)]
@@ -161,13 +161,13 @@ struct UnitsArgs {
 #[command(group(clap::ArgGroup::new("technique").required(true).args(["density", "stiffness", "size"])))]
 struct ScaleArgs {
     /// density scaling: rho -> S rho
-    #[arg(long, value_name = "S")]
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
     density: Option<f64>,
     /// stiffness scaling: E -> E/S
-    #[arg(long, value_name = "S")]
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
     stiffness: Option<f64>,
     /// size scaling: radii -> S radii
-    #[arg(long, value_name = "S")]
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
     size: Option<f64>,
     /// scene file (TOML); the built-in default scene when absent
     scene: Option<PathBuf>,
@@ -188,25 +188,25 @@ struct PackArgs {
     #[arg(long, default_value = "uniform")]
     distribution: String,
     /// smallest radius (uniform, lognormal truncation)
-    #[arg(long = "radius-min", default_value_t = 0.5)]
+    #[arg(long = "radius-min", allow_negative_numbers = true, default_value_t = 0.5)]
     radius_min: f64,
     /// largest radius (uniform, lognormal truncation)
-    #[arg(long = "radius-max", default_value_t = 0.75)]
+    #[arg(long = "radius-max", allow_negative_numbers = true, default_value_t = 0.75)]
     radius_max: f64,
     /// radii of a discrete distribution, comma-separated
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, allow_negative_numbers = true, value_delimiter = ',')]
     radii: Vec<f64>,
     /// number fractions of the discrete radii, comma-separated
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, allow_negative_numbers = true, value_delimiter = ',')]
     fractions: Vec<f64>,
     /// median radius (lognormal)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     median: Option<f64>,
     /// standard deviation of ln r (lognormal)
-    #[arg(long = "log-sigma")]
+    #[arg(long = "log-sigma", allow_negative_numbers = true)]
     log_sigma: Option<f64>,
     /// solid fraction of the loose packing (at most 0.35)
-    #[arg(long = "solid-fraction", default_value_t = 0.3)]
+    #[arg(long = "solid-fraction", allow_negative_numbers = true, default_value_t = 0.3)]
     solid_fraction: f64,
     /// seed
     #[arg(long, default_value_t = 1)]
@@ -407,7 +407,11 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
     };
     let ratio = dist.r_max() / dist.r_min();
     if ratio > dimdem_core::MAX_SIZE_RATIO {
-        return Err(Exit::Input(format!("size ratio {ratio} exceeds the supported {}", dimdem_core::MAX_SIZE_RATIO)));
+        let flags = if matches!(dist, Distribution::Discrete { .. }) { "--radii" } else { "--radius-max/--radius-min" };
+        return Err(Exit::Input(format!(
+            "{flags}: size ratio R_max/R_min = {ratio} exceeds the supported {}",
+            dimdem_core::MAX_SIZE_RATIO
+        )));
     }
     if !(a.solid_fraction > 0.0 && a.solid_fraction <= 0.35) {
         return Err(Exit::Input(format!(

@@ -109,6 +109,7 @@ pub fn compute(i: &UnitsInput) -> Result<UnitsOutput, InputError> {
         None => 1.0,
     };
     let steps = match (i.strain, rate) {
+        (Some(eps), Some(_)) if !eps.is_finite() => return bad(format!("--strain = {eps}: must be a finite number")),
         (Some(eps), Some(rt)) => Some((eps / (rt * frac * dt_c_t)).abs()),
         (Some(_), None) => return bad("--strain needs --strain-rate to count steps"),
         _ => None,
@@ -124,6 +125,16 @@ pub fn compute(i: &UnitsInput) -> Result<UnitsOutput, InputError> {
         inertial_number: inertial,
         steps_to_strain: steps,
     })
+}
+
+/// A step count as an integer while it reads as one (below 10¹⁵), else in scientific notation
+/// (a 300-digit integer tells nobody anything).
+fn steps_text(n: f64) -> String {
+    if n < 1e15 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:.3e}")
+    }
 }
 
 /// The human-readable report.
@@ -147,7 +158,7 @@ pub fn text(i: &UnitsInput, o: &UnitsOutput) -> String {
         o.xi.map_or("-".into(), |x| format!("{x:.6}")),
         opt(o.stress_dimensionless),
         opt(o.inertial_number),
-        o.steps_to_strain.map_or("-".into(), |x| format!("{x:.0}")),
+        o.steps_to_strain.map_or("-".into(), steps_text),
         m.e_star(),
         m.g_star()
     )
@@ -200,8 +211,17 @@ mod tests {
             (UnitsInput { poisson: 0.5, ..glass() }, "--poisson"),
             (UnitsInput { alpha: Some(1.0), ..glass() }, "give one"),
             (UnitsInput { strain_rate: None, ..glass() }, "--strain needs"),
+            (UnitsInput { strain: Some(f64::NAN), ..glass() }, "--strain = NaN"),
+            (UnitsInput { strain: Some(f64::INFINITY), ..glass() }, "--strain = inf"),
         ] {
             assert!(compute(&f).unwrap_err().0.contains(want));
+        }
+    }
+
+    #[test]
+    fn step_counts_read_as_integers_until_they_are_astronomical() {
+        for (n, want) in [(0.0, "0"), (31622.8, "31623"), (9.99e14, "999000000000000"), (3.16e305, "3.160e305")] {
+            assert_eq!(steps_text(n), want);
         }
     }
 }

@@ -197,18 +197,30 @@ fn bad_input_is_one_line_and_exit_code_2() {
         assert_eq!(e.trim_end().lines().count(), 1, "one line: {e:?}");
         assert!(!e.contains("panicked") && !e.contains("backtrace"));
     }
-    for args in [
-        vec!["units", "--density", "-1", "--youngs", "1", "--r-min", "1"],
-        vec!["units", "--density", "abc", "--youngs", "1", "--r-min", "1"],
-        vec!["pack", "--count", "10", "--radius-min", "0.5", "--radius-max", "3"],
-        vec!["run", "nope.toml"],
-        vec!["bench", "--isa", "sse9"],
-        vec!["frobnicate"],
+    // (a negative number is read as a value and judged by its range, not taken for a flag)
+    for (args, want) in [
+        (vec!["units", "--density", "-1", "--youngs", "1", "--r-min", "1"], "--density = -1: must be"),
+        (vec!["units", "--density", "abc", "--youngs", "1", "--r-min", "1"], "'abc'"),
+        (vec!["units", "--density", "1", "--youngs", "1", "--r-min", "1", "--poisson", "-1"], "-1 < poisson"),
+        (
+            vec!["units", "--density", "1", "--youngs", "1", "--r-min", "1", "--strain-rate", "1", "--strain", "nan"],
+            "--strain = NaN",
+        ),
+        (vec!["pack", "--count", "10", "--radius-min", "0.5", "--radius-max", "3"], "--radius-max"),
+        (vec!["pack", "--count", "10", "--radius-min", "-0.5"], "--radius-min"),
+        (vec!["run", "nope.toml"], "nope.toml"),
+        (vec!["bench", "--isa", "sse9"], "sse9"),
+        (vec!["frobnicate"], "frobnicate"),
     ] {
         let o = dimdem(&args, &d);
-        assert_eq!(o.status.code(), Some(2), "{args:?}");
-        assert_eq!(stderr(&o).trim_end().lines().count(), 1, "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert_eq!(e.trim_end().lines().count(), 1, "{args:?}: {e}");
+        assert!(e.contains(want), "{args:?}: {e:?} should contain {want:?}");
     }
+    // a negative Poisson ratio is allowed (auxetic materials): `--poisson -0.2` is a value
+    let o = dimdem(&["units", "--density", "1", "--youngs", "1", "--r-min", "1", "--poisson", "-0.2"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 #[test]
