@@ -1,6 +1,7 @@
 //! Typed errors. Each names the parameter or quantity at fault and, where it helps, what is
 //! allowed. None of the kernel's functions panics; every failure is one of these.
 
+use crate::Number;
 use core::fmt;
 
 /// A configuration value, particle or cell the kernel cannot accept.
@@ -55,15 +56,17 @@ impl fmt::Display for ConfigError {
             Self::NonPositive(n) => write!(f, "`{n}` must be a finite number greater than 0"),
             Self::NonFinite(n) => write!(f, "`{n}` must be a finite number"),
             Self::OutOfRange { name, value, min, max } => {
-                write!(f, "`{name}` = {value} is out of range: allowed {min} to {max}")
+                write!(f, "`{name}` = {} is out of range: allowed {} to {}", Number(value), Number(min), Number(max))
             }
             Self::SizeRatio { ratio, max } => {
-                write!(f, "size ratio R_max/R_min = {ratio} exceeds the supported maximum {max}")
+                write!(f, "size ratio R_max/R_min = {} exceeds the supported maximum {max}", Number(ratio))
             }
             Self::CellTooSmall { axis, side, min } => write!(
                 f,
-                "cell side {} = {side} (L0) is below the minimum-image limit {min} = 2·(2·R_max + skin)",
-                ["x", "y", "z"][axis % 3]
+                "cell side {} = {} (L0) is below the minimum-image limit {} = 2·(2·R_max + skin)",
+                ["x", "y", "z"][axis % 3],
+                Number(side),
+                Number(min)
             ),
             Self::Empty => write!(f, "the world holds no particle"),
             Self::Unsupported { name, value } => write!(f, "`{name}` = {value} is not available on this machine"),
@@ -103,14 +106,15 @@ pub enum StepError {
         /// particle index
         particle: usize,
     },
-    /// A particle would move farther in one step than the neighbour list can follow
-    /// (half the skin): the dynamics has blown up or the step is far too large.
+    /// A particle would move farther in one step than R̃_min, the smallest radius (the L1 norm
+    /// of its translation, or of its surface's motion by spin): the dynamics has blown up or
+    /// the step is far too large.
     TooFast {
         /// particle index
         particle: usize,
         /// displacement this step (L0)
         displacement: f64,
-        /// the limit, skin/2 (L0)
+        /// the limit, R̃_min (L0)
         limit: f64,
     },
     /// The deforming cell would become shorter than the minimum-image limit.
@@ -145,24 +149,30 @@ impl fmt::Display for StepError {
         match *self {
             Self::Unstable { dt, dt_crit, bound } => write!(
                 f,
-                "step dt = {dt} exceeds the {} stability bound dt_crit = {dt_crit} (dt/dt_crit = {})",
+                "step dt = {} exceeds the {} stability bound dt_crit = {} (dt/dt_crit = {})",
+                Number(dt),
                 match bound {
                     Bound::Paper => "paper's",
                     Bound::Rigorous => "rigorous contact-based",
                 },
-                dt / dt_crit
+                Number(dt_crit),
+                Number(dt / dt_crit)
             ),
             Self::NonFinite { what, particle } => {
                 write!(f, "non-finite {what} at particle {particle}; state kept at the last good step")
             }
             Self::TooFast { particle, displacement, limit } => write!(
                 f,
-                "particle {particle} would move {displacement} in one step, more than skin/2 = {limit}: the run is blowing up"
+                "particle {particle} would move {} in one step, more than R_min = {}: the run is blowing up",
+                Number(displacement),
+                Number(limit)
             ),
             Self::CellTooSmall { axis, side, min } => write!(
                 f,
-                "cell side {} would shrink to {side}, below the minimum-image limit {min}",
-                ["x", "y", "z"][axis % 3]
+                "cell side {} would shrink to {}, below the minimum-image limit {}",
+                ["x", "y", "z"][axis % 3],
+                Number(side),
+                Number(min)
             ),
             Self::PairCapacity { needed, capacity } => {
                 write!(f, "neighbour list needs {needed} pair slots but capacity P = {capacity}")

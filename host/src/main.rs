@@ -23,6 +23,7 @@ use dimdem::run::{execute, prepare, Failure, RunOptions};
 use dimdem::scale::{curve_difference, report, scale_scene, Technique};
 use dimdem::scene::{Distribution, Scene, DEFAULT_SCENE};
 use dimdem::units::{compute, text, UnitsInput};
+use dimdem_core::Number;
 
 /// Discrete element method in the dimensionless form of Yousefi & Ng (2017).
 #[derive(Debug, Parser)]
@@ -360,14 +361,18 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
-            Err(Exit::Input(format!("--{n} = {v}: must be a finite number > 0")))
+            Err(Exit::Input(format!("--{n} = {}: must be a finite number > 0", Number(v))))
         }
     };
     let dist = match a.distribution.as_str() {
         "uniform" => {
             let (lo, hi) = (pos("radius-min", a.radius_min)?, pos("radius-max", a.radius_max)?);
             if hi < lo {
-                return Err(Exit::Input(format!("--radius-max = {hi} must be >= --radius-min = {lo}")));
+                return Err(Exit::Input(format!(
+                    "--radius-max = {} must be >= --radius-min = {}",
+                    Number(hi),
+                    Number(lo)
+                )));
             }
             Distribution::Uniform { min: lo, max: hi }
         }
@@ -409,7 +414,8 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
     if ratio > dimdem_core::MAX_SIZE_RATIO {
         let flags = if matches!(dist, Distribution::Discrete { .. }) { "--radii" } else { "--radius-max/--radius-min" };
         return Err(Exit::Input(format!(
-            "{flags}: size ratio R_max/R_min = {ratio} exceeds the supported {}",
+            "{flags}: size ratio R_max/R_min = {} exceeds the supported {}",
+            Number(ratio),
             dimdem_core::MAX_SIZE_RATIO
         )));
     }

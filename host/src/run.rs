@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use dimdem_core::{
-    dt_crit_paper_tilde, stability, AddError, Backend, CellControl, Damping, Libm, Measures, Micromath, Params,
+    dt_crit_paper_tilde, stability, AddError, Backend, CellControl, Damping, Libm, Measures, Micromath, Number, Params,
     Particle, Real, StepError, World,
 };
 use indicatif::{ProgressBar, ProgressStyle};
@@ -105,8 +105,9 @@ pub fn prepare(mut scene: Scene, scene_text: String) -> Result<Job, InputError> 
             let ratio = p.r_max() / p.r_min();
             if ratio > dimdem_core::MAX_SIZE_RATIO {
                 return Err(InputError(format!(
-                    "{}: size ratio R_max/R_min = {ratio:.3} exceeds the supported {}",
+                    "{}: size ratio R_max/R_min = {} exceeds the supported {}",
                     full.display(),
+                    Number(ratio),
                     dimdem_core::MAX_SIZE_RATIO
                 )));
             }

@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-use dimdem_core::{KgPerM3, Material, Meters, Pascals, PerSecond, Scales, StabilityPolicy};
+use dimdem_core::{KgPerM3, Material, Meters, Number, Pascals, PerSecond, Scales, StabilityPolicy};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{bad, InputError};
@@ -334,7 +334,7 @@ impl Ctx<'_> {
     fn positive(&self, table: &str, i: usize, key: &str, v: Option<f64>) -> Result<Option<f64>, InputError> {
         match v {
             Some(x) if !(x.is_finite() && x > 0.0) => {
-                self.err(table, i, key, format!("= {x}: must be a finite number > 0"))
+                self.err(table, i, key, format!("= {}: must be a finite number > 0", Number(x)))
             }
             v => Ok(v),
         }
@@ -396,10 +396,15 @@ impl Scene {
         };
         let material = Material { poisson: m.poisson.unwrap_or(0.3), friction: m.friction.unwrap_or(0.5) };
         if !(material.poisson.is_finite() && material.poisson > -1.0 && material.poisson < 0.5) {
-            return c.err("material", 0, "poisson", format!("= {}: allowed -1 < poisson < 0.5", material.poisson));
+            return c.err(
+                "material",
+                0,
+                "poisson",
+                format!("= {}: allowed -1 < poisson < 0.5", Number(material.poisson)),
+            );
         }
         if !(material.friction.is_finite() && material.friction >= 0.0) {
-            return c.err("material", 0, "friction", format!("= {}: allowed friction >= 0", material.friction));
+            return c.err("material", 0, "friction", format!("= {}: allowed friction >= 0", Number(material.friction)));
         }
 
         // particles (in file units first)
@@ -445,7 +450,12 @@ impl Scene {
                     let min = c.require("particles", 0, "radius_min", p.radius_min)?;
                     let max = c.positive("particles", 0, "radius_max", p.radius_max)?.unwrap_or(min);
                     if max < min {
-                        return c.err("particles", 0, "radius_max", format!("= {max}: must be >= radius_min = {min}"));
+                        return c.err(
+                            "particles",
+                            0,
+                            "radius_max",
+                            format!("= {}: must be >= radius_min = {}", Number(max), Number(min)),
+                        );
                     }
                     Distribution::Uniform { min, max }
                 }
@@ -494,7 +504,7 @@ impl Scene {
                     "particles",
                     0,
                     "radius_max",
-                    format!("gives a size ratio {ratio}: at most {}", dimdem_core::MAX_SIZE_RATIO),
+                    format!("gives a size ratio {}: at most {}", Number(ratio), dimdem_core::MAX_SIZE_RATIO),
                 );
             }
             let seed = match p.seed {
@@ -508,7 +518,7 @@ impl Scene {
                     "particles",
                     0,
                     "solid_fraction",
-                    format!("= {phi}: a generated loose packing needs 0 < solid_fraction <= 0.35"),
+                    format!("= {}: a generated loose packing needs 0 < solid_fraction <= 0.35", Number(phi)),
                 );
             }
             source_units = Some(dist.r_min());
@@ -543,7 +553,7 @@ impl Scene {
         let n = raw.numerics.unwrap_or_default();
         let damping_ratio = n.damping_ratio.unwrap_or(0.1);
         if !(damping_ratio.is_finite() && damping_ratio >= 0.0) {
-            return c.err("numerics", 0, "damping_ratio", format!("= {damping_ratio}: must be >= 0"));
+            return c.err("numerics", 0, "damping_ratio", format!("= {}: must be >= 0", Number(damping_ratio)));
         }
         let dt_over_dt_c = c.positive("numerics", 0, "dt_over_dt_c", n.dt_over_dt_c)?.unwrap_or(0.3);
         let stability = match n.stability.as_deref().unwrap_or("paper") {
@@ -556,7 +566,7 @@ impl Scene {
                 "numerics",
                 0,
                 "dt_over_dt_c",
-                format!("= {dt_over_dt_c}: exceeds the paper's stability bound dt_c = 2 R_min sqrt(rho/E) (allowed <= 1 with stability = \"paper\"; \"rigorous\" checks the contacts instead)"),
+                format!("= {}: exceeds the paper's stability bound dt_c = 2 R_min sqrt(rho/E) (allowed <= 1 with stability = \"paper\"; \"rigorous\" checks the contacts instead)", Number(dt_over_dt_c)),
             );
         }
         let precision = match n.precision.as_deref().unwrap_or("f64") {
@@ -612,7 +622,7 @@ impl Scene {
             };
             let ufr_below = match s.ufr_below {
                 Some(u) if !(u.is_finite() && u > 0.0 && u < 1.0) => {
-                    return c.err("stage", i, "ufr_below", format!("= {u}: allowed 0 < ufr_below < 1"))
+                    return c.err("stage", i, "ufr_below", format!("= {}: allowed 0 < ufr_below < 1", Number(u)))
                 }
                 u => u,
             };
@@ -661,7 +671,7 @@ impl Scene {
                                 "stage",
                                 i,
                                 "until_axial_strain",
-                                format!("= {e}: must have the sign of strain_rate and |e| < 1"),
+                                format!("= {}: must have the sign of strain_rate and |e| < 1", Number(e)),
                             )
                         }
                         None => return c.err("stage", i, "until_axial_strain", "is required for a shear stage"),

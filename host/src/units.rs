@@ -1,6 +1,6 @@
 //! `dimdem units`: the paper's dimensionless calculator (Yousefi & Ng 2017, section 2).
 
-use dimdem_core::{inertial_number, KgPerM3, Meters, Pascals, PerSecond, Scales};
+use dimdem_core::{inertial_number, KgPerM3, Meters, Number, Pascals, PerSecond, Scales};
 use serde::Serialize;
 
 use crate::error::{bad, InputError};
@@ -59,7 +59,7 @@ fn pos(name: &str, v: f64) -> Result<f64, InputError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        bad(format!("--{name} = {v}: must be a finite number > 0"))
+        bad(format!("--{name} = {}: must be a finite number > 0", Number(v)))
     }
 }
 
@@ -69,7 +69,7 @@ pub fn compute(i: &UnitsInput) -> Result<UnitsOutput, InputError> {
     let e = pos("youngs", i.youngs)?;
     let r = pos("r-min", i.r_min)?;
     if !(i.poisson.is_finite() && i.poisson > -1.0 && i.poisson < 0.5) {
-        return bad(format!("--poisson = {}: allowed -1 < poisson < 0.5", i.poisson));
+        return bad(format!("--poisson = {}: allowed -1 < poisson < 0.5", Number(i.poisson)));
     }
     let l0 = match i.l0 {
         Some(l) => pos("l0", l)?,
@@ -87,13 +87,13 @@ pub fn compute(i: &UnitsInput) -> Result<UnitsOutput, InputError> {
     let (alpha, xi) = match (i.xi, i.alpha) {
         (Some(x), None) => {
             if !(x.is_finite() && x >= 0.0) {
-                return bad(format!("--xi = {x}: must be >= 0"));
+                return bad(format!("--xi = {}: must be >= 0", Number(x)));
             }
             (Some(s.rate(s.alpha_from_xi(x, r_min))), Some(x))
         }
         (None, Some(a)) => {
             if !(a.is_finite() && a >= 0.0) {
-                return bad(format!("--alpha = {a}: must be >= 0"));
+                return bad(format!("--alpha = {}: must be >= 0", Number(a)));
             }
             (Some(s.rate(PerSecond(a))), Some(s.xi_from_alpha(PerSecond(a), r_min)))
         }
@@ -109,7 +109,9 @@ pub fn compute(i: &UnitsInput) -> Result<UnitsOutput, InputError> {
         None => 1.0,
     };
     let steps = match (i.strain, rate) {
-        (Some(eps), Some(_)) if !eps.is_finite() => return bad(format!("--strain = {eps}: must be a finite number")),
+        (Some(eps), Some(_)) if !eps.is_finite() => {
+            return bad(format!("--strain = {}: must be a finite number", Number(eps)))
+        }
         (Some(eps), Some(rt)) => Some((eps / (rt * frac * dt_c_t)).abs()),
         (Some(_), None) => return bad("--strain needs --strain-rate to count steps"),
         _ => None,
