@@ -279,17 +279,19 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> InputError {
 }
 
 fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
-    job: Job,
+    mut job: Job,
     opts: &RunOptions,
 ) -> Result<Summary, Failure> {
+    let r_min = job.particles.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
+    let r_min = if r_min.is_finite() { r_min } else { 0.5 };
+    let dt = job.scene.numerics.dt_over_dt_c * dt_crit_paper_tilde(r_min);
+    // a rate the kernel would refuse at its first step is bad input, found before any output
+    job.scene.check_rates(&job.scene_text, dt)?;
     let scene = &job.scene;
     let num = scene.numerics;
     let src = &scene.source;
     std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
     // the world
-    let r_min = job.particles.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
-    let r_min = if r_min.is_finite() { r_min } else { 0.5 };
-    let dt = num.dt_over_dt_c * dt_crit_paper_tilde(r_min);
     let params = Params {
         material: scene.material,
         damping: Damping::Ratio(num.damping_ratio),

@@ -10,10 +10,12 @@
 
 use std::path::{Path, PathBuf};
 
-use dimdem_core::{KgPerM3, Material, Meters, Number, Pascals, PerSecond, Scales, StabilityPolicy};
+use dimdem_core::{
+    KgPerM3, Material, Meters, Number, Pascals, PerSecond, Scales, StabilityPolicy, MAX_STRAIN_PER_STEP,
+};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{bad, InputError};
+use crate::error::InputError;
 
 /// The built-in default scene (also shipped as `scenes/default.toml`).
 pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");
@@ -194,6 +196,10 @@ pub struct Stage {
     pub strain_rate: f64,
     /// the servo's largest rate (lateral axes of triaxial stages)
     pub servo_max_rate: f64,
+    /// `servo_max_rate` is the triaxial default (10·|strain_rate|, at least 1e-3), not written
+    /// in the file: [`Scene::check_rates`] lowers it to what the kernel takes instead of
+    /// refusing it
+    pub servo_max_rate_default: bool,
     /// target ε_a (shear stages)
     pub until_axial_strain: f64,
     /// step budget
@@ -319,6 +325,10 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err<T>(&self, table: &str, index: usize, key: &str, msg: impl std::fmt::Display) -> Result<T, InputError> {
+        Err(self.error(table, index, key, msg))
+    }
+    /// `FILE:LINE: [table] `key` msg` (the line where the key is written, when it is).
+    fn error(&self, table: &str, index: usize, key: &str, msg: impl std::fmt::Display) -> InputError {
         let shown = if table == "stage" {
             format!("[[stage]] #{} ", index + 1)
         } else if table.is_empty() {
@@ -327,8 +337,8 @@ impl Ctx<'_> {
             format!("[{table}] ")
         };
         match locate(self.text, table, index, key) {
-            Some(line) => bad(format!("{}:{line}: {shown}`{key}` {msg}", self.file)),
-            None => bad(format!("{}: {shown}`{key}` {msg}", self.file)),
+            Some(line) => InputError(format!("{}:{line}: {shown}`{key}` {msg}", self.file)),
+            None => InputError(format!("{}: {shown}`{key}` {msg}", self.file)),
         }
     }
     fn positive(&self, table: &str, i: usize, key: &str, v: Option<f64>) -> Result<Option<f64>, InputError> {
@@ -638,6 +648,7 @@ impl Scene {
                 lateral_stress: 0.0,
                 strain_rate: 0.0,
                 servo_max_rate: 1e-3,
+                servo_max_rate_default: false,
                 until_axial_strain: 0.0,
                 max_steps,
                 ufr_below,
@@ -692,6 +703,7 @@ impl Scene {
                             },
                         };
                         st.servo_max_rate = servo.unwrap_or((10.0 * st.strain_rate.abs()).max(1e-3));
+                        st.servo_max_rate_default = servo.is_none();
                     }
                 }
                 StageKind::Relax => {
@@ -736,6 +748,57 @@ impl Scene {
         Ok(())
     }
 
+    /// Checks every stage's strain rates against the kernel's limit of
+    /// [`MAX_STRAIN_PER_STEP`] per step at the step `dt` (T0), before any step is taken: a rate
+    /// written in the file (`text`) beyond it is refused, naming the file, line and key, in the
+    /// file's units; the triaxial servo's default largest rate is lowered to the limit.
+    pub fn check_rates(&mut self, text: &str, dt: f64) -> Result<(), InputError> {
+        let limit = MAX_STRAIN_PER_STEP / dt;
+        let c = Ctx { file: &self.source, text };
+        let (per, unit) = match self.units {
+            Units::Dimensionless => (1.0, "per T0"),
+            Units::Si(s) => (1.0 / s.t0().0, "1/s"),
+        };
+        for (i, st) in self.stages.iter_mut().enumerate() {
+            // the rates the stage's control applies: a fixed axial rate, a servo's largest rate
+            let (fixed, servo) = match st.kind {
+                StageKind::Isotropic => (None, Some(("strain_rate", st.servo_max_rate))),
+                StageKind::Triaxial => (Some(st.strain_rate), Some(("servo_max_rate", st.servo_max_rate))),
+                StageKind::ConstantVolume | StageKind::Oedometric => (Some(st.strain_rate), None),
+                StageKind::Relax => (None, None),
+            };
+            let refuse = |key: &str, r: f64| {
+                c.error(
+                    "stage",
+                    i,
+                    key,
+                    format!(
+                        "= {} {unit}: moves the cell by {} per step at dt = {} T0; the kernel takes at most {MAX_STRAIN_PER_STEP} per step (|rate| <= {} {unit})",
+                        Number(r * per),
+                        Number(r.abs() * dt),
+                        Number(dt),
+                        Number(limit * per)
+                    ),
+                )
+            };
+            if let Some(r) = fixed {
+                if r.abs() > limit {
+                    return Err(refuse("strain_rate", r));
+                }
+            }
+            if let Some((key, r)) = servo {
+                if r > limit {
+                    if st.servo_max_rate_default {
+                        st.servo_max_rate = limit;
+                    } else {
+                        return Err(refuse(key, r));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Length factor from file units to L0.
     pub fn length_factor(&self) -> f64 {
         match self.units {
@@ -768,6 +831,42 @@ mod tests {
         let s = Scene::default_scene();
         assert_eq!(s.stages.len(), 2);
         assert!(matches!(s.particles, ParticleSource::Generate { count: 1000, .. }));
+    }
+
+    #[test]
+    fn rates_beyond_the_kernel_limit_are_refused_where_written_and_defaults_lowered() {
+        // dt = 0.5 T0: the kernel takes |rate|·dt <= 0.01, so |rate| <= 0.02 per T0
+        let dt = 0.5;
+        let shear = "[[stage]]\nkind = \"triaxial\"\nstrain_rate = RATE\nuntil_axial_strain = 0.1\n";
+        // (scene text, Ok(lowered servo rate of the last stage) or Err(message fragment))
+        let table: Vec<(String, Result<f64, &str>)> = vec![
+            (OK.to_string(), Ok(1e-3)),
+            (
+                OK.replace("stress = 1e-4", "stress = 1e-4\nstrain_rate = 0.03"),
+                Err("s.toml:9: [[stage]] #1 `strain_rate` = 0.03 per T0: moves the cell by 0.015 per step"),
+            ),
+            (OK.to_string() + &shear.replace("RATE", "0.019"), Ok(0.02)),
+            (
+                OK.to_string() + &shear.replace("RATE", "-0.021").replace("= 0.1", "= -0.1"),
+                Err("#2 `strain_rate` = -0.021 per T0"),
+            ),
+            (
+                OK.to_string() + &shear.replace("RATE", "1e-3") + "servo_max_rate = 0.05\n",
+                Err("#2 `servo_max_rate` = 0.05 per T0"),
+            ),
+            (OK.to_string() + &shear.replace("RATE", "1e-3") + "servo_max_rate = 0.02\n", Ok(0.02)),
+        ];
+        for (text, want) in table {
+            let mut sc = parse(&text).expect(&text);
+            match (sc.check_rates(&text, dt), want) {
+                (Ok(()), Ok(servo)) => assert_eq!(sc.stages.last().map(|s| s.servo_max_rate), Some(servo), "{text}"),
+                (Err(e), Err(frag)) => {
+                    assert!(e.0.contains(frag), "{:?} does not contain {frag:?}", e.0);
+                    assert!(e.0.contains("at most 0.01 per step (|rate| <= 0.02 per T0)"), "{:?}", e.0);
+                }
+                (r, w) => panic!("{text}: {r:?}, expected {w:?}"),
+            }
+        }
     }
 
     #[test]

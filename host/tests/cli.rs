@@ -172,6 +172,10 @@ fn bad_input_is_one_line_and_exit_code_2() {
         (SMALL.replace("[material]", "[material]\ndensity = 0.0"), "`density` has no meaning"),
         (SMALL.replace("dt_over_dt_c = 0.4", "dt_over_dt_c = 1.5"), "stability bound"),
         (SMALL.replace("count = 64", "count = 200000"), "exceed the largest capacity"),
+        (
+            SMALL.replace("strain_rate = 2e-3", "strain_rate = 1e9"),
+            "s.toml:17: [[stage]] #1 `strain_rate` = 1000000000 per T0: moves the cell by",
+        ),
         (SMALL.replace("seed = 5", "seed = 5\nbogus = 1"), "unknown field `bogus`"),
         (SMALL.replace("kind = \"triaxial\"", "kind = \"shear\""), "`kind` = \"shear\""),
         (

@@ -33,14 +33,16 @@ strain_rate = TX_RATE
 until_axial_strain = 0.002
 "#;
 
-/// Glass beads: ρ = 2500, E = 70 GPa, R = 0.5–0.75 mm, σ0 = 7 MPa, rates 5291.5 and 529.15 /s.
+/// Glass beads: ρ = 2500, E = 70 GPa, R = 0.5–0.75 mm, σ0 = 7 MPa, rates 1058.3 and 529.15 /s
+/// (2e-4 and 1e-4 per T0: at a hundred times these, the fastest case below, the kernel's limit
+/// of 0.01 strain per step at Δt̃ = 0.4 is not exceeded).
 fn scene(density: f64, youngs: f64, size: f64, stress: f64, rate: f64) -> String {
     BASE.replace("DENSITY", &format!("{density:e}"))
         .replace("YOUNGS", &format!("{youngs:e}"))
         .replace("RMIN", &format!("{:e}", 0.5e-3 * size))
         .replace("RMAX", &format!("{:e}", 0.75e-3 * size))
         .replace("STRESS", &format!("{stress:e}"))
-        .replace("ISO_RATE", &format!("{:e}", 5291.502622129182 * rate))
+        .replace("ISO_RATE", &format!("{:e}", 1058.3005244258363 * rate))
         .replace("TX_RATE", &format!("{:e}", 529.1502622129182 * rate))
 }
 
@@ -51,6 +53,7 @@ fn parse(t: &str) -> Scene {
 fn history(t: &str, name: &str) -> Vec<Vec<f64>> {
     let out = std::env::temp_dir().join(format!("dimdem-scaling-{}-{name}", std::process::id()));
     let job = prepare(parse(t), t.to_string()).unwrap();
+    let _ = std::fs::remove_dir_all(&out);
     // a failed isotropic stage (max_steps) still writes the rows compared here
     let _ = execute(job, &RunOptions { out: out.clone(), progress: false, checkpoint_every: None, warnings: false });
     let text = std::fs::read_to_string(out.join("history.csv")).unwrap();
@@ -79,6 +82,8 @@ fn scaled_scenes_are_the_unscaled_scene_at_the_equivalent_rate_and_stress() {
             // and so do the runs, row by row, to the round-off those conversions leave
             let (ha, hb) = (history(&scaled, &format!("{name}{s}a")), history(&equivalent, &format!("{name}{s}b")));
             assert_eq!(ha.len(), hb.len(), "{name} s={s}");
+            // (a run refused at its first step would leave nothing to compare)
+            assert!(ha.len() > 10, "{name} s={s}: {} rows", ha.len());
             let mut worst = 0.0f64;
             for (ra, rb) in ha.iter().zip(&hb) {
                 // columns: step, t, stage, eps_a, eps_v, s11, s22, s33, p, q, q_over_p, ...
