@@ -1633,13 +1633,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// A 64-bit FNV-1a digest of the full state's bits (cell, step, positions, velocities,
     /// spins, pair list and histories), for determinism checks.
     pub fn checksum(&self) -> u64 {
-        let mut hsh = 0xcbf2_9ce4_8422_2325u64;
-        let mut eat = |x: u64| {
-            for b in x.to_le_bytes() {
-                hsh ^= u64::from(b);
-                hsh = hsh.wrapping_mul(0x0000_0100_0000_01b3);
-            }
-        };
+        let mut hsh = crate::checkpoint::Digest::new();
+        let mut eat = |x: u64| hsh.word(x);
         eat(self.p.n as u64);
         eat(self.step);
         for k in 0..3 {
@@ -1660,7 +1655,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 eat(v.to_bits_u64());
             }
         }
-        hsh
+        hsh.finish()
     }
 }
 

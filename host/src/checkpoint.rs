@@ -2,8 +2,10 @@
 //!
 //! Layout: the 8 bytes `DIMDEMCK`, a little-endian u64 length and that many bytes of JSON
 //! (the scene text, the stage bookkeeping, the history written so far), then a u64 count
-//! and that many little-endian u64 words of the kernel's state (`World::save`).
+//! and that many little-endian u64 words of the kernel's state (`World::save`), then the
+//! u64 [`Digest`] (FNV-1a) of every byte before it: a damaged file is refused, not resumed.
 
+use dimdem_core::checkpoint::Digest;
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
@@ -48,6 +50,9 @@ pub fn write(path: &std::path::Path, header: &Header, words: &[u64]) -> std::io:
     for w in words {
         buf.extend_from_slice(&w.to_le_bytes());
     }
+    let mut d = Digest::new();
+    d.bytes(&buf);
+    buf.extend_from_slice(&d.finish().to_le_bytes());
     let tmp = path.with_extension("tmp");
     std::fs::write(&tmp, &buf)?;
     std::fs::rename(&tmp, path)
@@ -58,8 +63,19 @@ pub fn read(path: &std::path::Path) -> Result<(Header, Vec<u64>), InputError> {
     let name = path.display();
     let b = std::fs::read(path).map_err(|e| InputError(format!("{name}: cannot read: {e}")))?;
     let corrupt = |what: &str| InputError(format!("{name}: not a dimdem checkpoint ({what})"));
-    if b.len() < 16 || &b[..8] != MAGIC {
+    if b.len() < 24 || &b[..8] != MAGIC {
         return Err(corrupt("bad magic"));
+    }
+    let (b, tail) = b.split_at(b.len() - 8);
+    let stored = u64::from_le_bytes(tail.try_into().map_err(|_| corrupt("checksum"))?);
+    let mut d = Digest::new();
+    d.bytes(b);
+    if d.finish() != stored {
+        return Err(InputError(format!(
+            "{name}: damaged checkpoint: its checksum is {:016x}, its contents give {:016x} (truncated, altered, or written by an older dimdem without one)",
+            stored,
+            d.finish()
+        )));
     }
     let n = u64::from_le_bytes(b[8..16].try_into().map_err(|_| corrupt("header length"))?) as usize;
     let json_end = 16usize.checked_add(n).filter(|&e| e + 8 <= b.len()).ok_or_else(|| corrupt("truncated header"))?;
@@ -71,4 +87,51 @@ pub fn read(path: &std::path::Path) -> Result<(Header, Vec<u64>), InputError> {
     }
     let words = body.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect();
     Ok((header, words))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header() -> Header {
+        Header {
+            scene_text: "units = \"dimensionless\"\n".into(),
+            scene_source: "s.toml".into(),
+            scene_dir: ".".into(),
+            count: 2,
+            cell: [4.0; 3],
+            stage: 0,
+            stage_start: 0,
+            peak: [0.0; 2],
+            wall_s: 0.5,
+            history: "step\n0\n".into(),
+            stages_done: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_checkpoint_reads_back_and_any_damage_is_refused() {
+        let dir = std::env::temp_dir().join(format!("dimdem-ck-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("c.bin");
+        let words = [1u64, f64::to_bits(0.25), u64::MAX, 0];
+        write(&path, &header(), &words).unwrap();
+        assert_eq!(read(&path).unwrap(), (header(), words.to_vec()));
+        let good = std::fs::read(&path).unwrap();
+        // one changed byte anywhere (header, state, checksum), or a byte short: refused
+        let bad = dir.join("bad.bin");
+        for at in [0, 9, 20, good.len() / 2, good.len() - 20, good.len() - 1] {
+            let mut b = good.clone();
+            b[at] ^= 0x10;
+            std::fs::write(&bad, &b).unwrap();
+            let e = read(&bad).expect_err("damaged");
+            assert!(e.0.contains("checksum") || e.0.contains("not a dimdem checkpoint"), "byte {at}: {}", e.0);
+            assert!(!e.0.contains('\n'));
+        }
+        std::fs::write(&bad, &good[..good.len() - 1]).unwrap();
+        assert!(read(&bad).is_err());
+        std::fs::write(&bad, &good[..good.len() - 8]).unwrap();
+        assert!(read(&bad).expect_err("no checksum").0.contains("damaged checkpoint"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
