@@ -69,8 +69,8 @@ struct SweepArgs {
     /// output directory
     #[arg(long, default_value = "out/sweep")]
     out: PathBuf,
-    /// parallel runs (default: the cores)
-    #[arg(long)]
+    /// parallel runs, at least 1 (default: the cores)
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     jobs: Option<usize>,
 }
 
@@ -437,12 +437,18 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
 }
 
 fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
-    let mut curves = Vec::new();
-    for (k, path) in a.scenes.iter().enumerate() {
+    // every scene is read and checked before the first run (a bad last file is not found
+    // after the others have run)
+    let mut jobs = Vec::new();
+    for path in &a.scenes {
         let (scene, text) = load_scene(&Some(path.clone()))?;
+        jobs.push((path, scene.clone(), prepare(scene, text)?));
+    }
+    let mut curves = Vec::new();
+    for (k, (path, scene, job)) in jobs.into_iter().enumerate() {
         let out = a.out.join(format!("{}-{}", k + 1, path.file_stem().map_or("scene".into(), |s| s.to_string_lossy())));
         let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None, warnings: true };
-        let s = execute(prepare(scene.clone(), text)?, &opts)?;
+        let s = execute(job, &opts)?;
         let hist = std::fs::read_to_string(out.join("history.csv")).map_err(|e| Exit::Run(e.to_string()))?;
         curves.push((path.display().to_string(), shear_curve(&hist, &scene).points, s.steps, s.wall_s));
     }

@@ -99,10 +99,10 @@ pub fn report(original: &Scene, scaled: &Scene, t: Technique) -> String {
             b.strain_rate
         ));
     }
-    s.push_str(&format!(
-        "step-count speed-up: {:.6} (the steps to a strain fall as 1/rate~; dt/dt_c unchanged)\n",
-        speedup(original, scaled)
-    ));
+    // six decimals while they read as a number, an exponent for extreme factors
+    let v = speedup(original, scaled);
+    let shown = if (1e-4..1e15).contains(&v.abs()) { format!("{v:.6}") } else { format!("{v:.6e}") };
+    s.push_str(&format!("step-count speed-up: {shown} (the steps to a strain fall as 1/rate~; dt/dt_c unchanged)\n"));
     s
 }
 

@@ -201,8 +201,11 @@ fn bad_input_is_one_line_and_exit_code_2() {
         assert_eq!(e.trim_end().lines().count(), 1, "one line: {e:?}");
         assert!(!e.contains("panicked") && !e.contains("backtrace"));
     }
+    std::fs::write(d.join("ok.toml"), SMALL).unwrap();
     // (a negative number is read as a value and judged by its range, not taken for a flag)
     for (args, want) in [
+        (vec!["compare", "ok.toml", "missing.toml"], "missing.toml: cannot read"),
+        (vec!["sweep", "ok.toml", "--jobs", "0"], "--jobs"),
         (vec!["units", "--density", "-1", "--youngs", "1", "--r-min", "1"], "--density = -1: must be"),
         (vec!["units", "--density", "abc", "--youngs", "1", "--r-min", "1"], "'abc'"),
         (vec!["units", "--density", "1", "--youngs", "1", "--r-min", "1", "--poisson", "-1"], "-1 < poisson"),
@@ -222,6 +225,8 @@ fn bad_input_is_one_line_and_exit_code_2() {
         assert_eq!(e.trim_end().lines().count(), 1, "{args:?}: {e}");
         assert!(e.contains(want), "{args:?}: {e:?} should contain {want:?}");
     }
+    // compare reads every scene before it runs any: nothing ran for the first one
+    assert!(!d.join("out/compare").exists(), "compare ran a scene before finding the missing one");
     // a negative Poisson ratio is allowed (auxetic materials): `--poisson -0.2` is a value
     let o = dimdem(&["units", "--density", "1", "--youngs", "1", "--r-min", "1", "--poisson", "-0.2"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
