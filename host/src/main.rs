@@ -222,8 +222,7 @@ fn load_scene(path: &Option<PathBuf>) -> Result<(Scene, String), InputError> {
     match path {
         None => Ok((Scene::default_scene(), DEFAULT_SCENE.to_string())),
         Some(p) => {
-            let text =
-                std::fs::read_to_string(p).map_err(|e| InputError(format!("{}: cannot read: {e}", p.display())))?;
+            let text = dimdem::error::read_input(p)?;
             let dir = p.parent().map(PathBuf::from).unwrap_or_default();
             Ok((Scene::parse(&text, &p.display().to_string(), dir)?, text))
         }

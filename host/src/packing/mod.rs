@@ -47,8 +47,7 @@ impl Packing {
     }
     /// Reads a packing: `.csv` as dimdem CSV, anything else as Yade text.
     pub fn read(path: &std::path::Path) -> Result<Self, crate::error::InputError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| crate::error::InputError(format!("{}: cannot read: {e}", path.display())))?;
+        let text = crate::error::read_input(path)?;
         let name = path.display().to_string();
         if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
             read_csv(&text, &name)
