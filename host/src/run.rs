@@ -397,14 +397,14 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                 break Err(match st.kind {
                     StageKind::Isotropic => format!(
                         "the servo did not reach stress {} with UFR < {} within max_steps = {} (p = {:.5e}, UFR = {:.4})",
-                        st.stress,
-                        st.ufr_below.unwrap_or(0.01),
+                        Number(st.stress),
+                        Number(st.ufr_below.unwrap_or(0.01)),
                         st.max_steps,
                         m.p,
                         m.ufr
                     ),
-                    StageKind::Relax => format!("UFR did not fall below {} within max_steps = {} (UFR = {:.4})", st.ufr_below.unwrap_or(0.0), st.max_steps, m.ufr),
-                    _ => format!("axial strain {} not reached within max_steps = {} (eps_a = {:.5})", st.until_axial_strain, st.max_steps, m.eps_a),
+                    StageKind::Relax => format!("UFR did not fall below {} within max_steps = {} (UFR = {:.4})", Number(st.ufr_below.unwrap_or(0.0)), st.max_steps, m.ufr),
+                    _ => format!("axial strain {} not reached within max_steps = {} (eps_a = {:.5})", Number(st.until_axial_strain), st.max_steps, m.eps_a),
                 });
             }
             if let Err(e) = w.step_with(&mut shim) {

@@ -7,7 +7,7 @@
 //! are taken back to physical units with the old scales and made dimensionless again with the
 //! scaled ones (a dimensionless scene counts as ρ = E = L0 = 1).
 
-use dimdem_core::{KgPerM3, Meters, Pascals, Scales};
+use dimdem_core::{KgPerM3, Meters, Number, Pascals, Scales};
 
 use crate::scene::{Scene, Units};
 
@@ -26,9 +26,9 @@ impl Technique {
     /// Name and factor.
     pub fn describe(&self) -> String {
         match self {
-            Self::Density(s) => format!("density scaling rho -> {s} rho"),
-            Self::Stiffness(s) => format!("stiffness scaling E -> E/{s}"),
-            Self::Size(s) => format!("size scaling R -> {s} R"),
+            Self::Density(s) => format!("density scaling rho -> {} rho", Number(*s)),
+            Self::Stiffness(s) => format!("stiffness scaling E -> E/{}", Number(*s)),
+            Self::Size(s) => format!("size scaling R -> {} R", Number(*s)),
         }
     }
     /// The factor s.
@@ -43,7 +43,7 @@ impl Technique {
 pub fn scale_scene(scene: &Scene, t: Technique) -> Result<Scene, String> {
     let s = t.factor();
     if !(s.is_finite() && s > 0.0) {
-        return Err(format!("scaling factor {s}: must be a finite number > 0"));
+        return Err(format!("scaling factor {}: must be a finite number > 0", Number(s)));
     }
     let old = match scene.units {
         Units::Si(sc) => sc,
