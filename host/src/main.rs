@@ -468,6 +468,8 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
 fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     let (scene, text) = load_scene(&a.scene)?;
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    // an output directory that cannot be made is bad input (exit 2), as for `run`
+    std::fs::create_dir_all(&a.out).map_err(|e| Exit::Input(format!("{}: cannot write: {e}", a.out.display())))?;
     let res = dimdem::sweep::sweep(&scene, &text, &a.out, jobs).map_err(Exit::Run)?;
     out!("knob,value,wall_s,max_dq_over_p,status");
     for r in res.iter().filter(|r| !r.map) {

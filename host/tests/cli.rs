@@ -206,6 +206,8 @@ fn bad_input_is_one_line_and_exit_code_2() {
     for (args, want) in [
         (vec!["compare", "ok.toml", "missing.toml"], "missing.toml: cannot read"),
         (vec!["sweep", "ok.toml", "--jobs", "0"], "--jobs"),
+        (vec!["sweep", "ok.toml", "--out", "ok.toml"], "ok.toml: cannot write"),
+        (vec!["run", "ok.toml", "--out", "ok.toml", "--quiet"], "ok.toml: cannot write"),
         (vec!["bench", "--n", "0"], "--n"),
         (vec!["bench", "--n", "1000000000"], "--n"),
         (vec!["units", "--density", "-1", "--youngs", "1", "--r-min", "1"], "--density = -1: must be"),
