@@ -519,6 +519,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // Ctrl-C: the runs stop after their current step and keep everything (a checkpoint there,
+    // the history, the summary); a second Ctrl-C quits at once
+    let _ = ctrlc::set_handler(|| {
+        if dimdem::run::STOP.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+    });
     let r = match cli.cmd {
         Cmd::Run(a) => cmd_run(a),
         Cmd::Units(a) => cmd_units(a),
@@ -528,15 +535,18 @@ fn main() -> ExitCode {
         Cmd::Sweep(a) => cmd_sweep(a),
         Cmd::Compare(a) => cmd_compare(a),
     };
+    let interrupted = dimdem::run::STOP.load(std::sync::atomic::Ordering::Relaxed);
     match r {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) if !interrupted => ExitCode::SUCCESS,
+        Ok(()) => ExitCode::from(130),
         Err(Exit::Input(m)) => {
             eprintln!("error: {m}");
             ExitCode::from(2)
         }
         Err(Exit::Run(m)) => {
             eprintln!("error: {m}");
-            ExitCode::from(1)
+            // 128 + SIGINT, the shell's code for a run stopped by Ctrl-C
+            ExitCode::from(if interrupted { 130 } else { 1 })
         }
     }
 }

@@ -3,6 +3,7 @@
 //! the chart are written as the run goes, so a failed run keeps everything it computed.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use dimdem_core::{
@@ -10,6 +11,10 @@ use dimdem_core::{
     Particle, Real, StepError, World,
 };
 use indicatif::{ProgressBar, ProgressStyle};
+
+/// Set by the command line's Ctrl-C handler: every running simulation stops after its current
+/// step, writes a checkpoint there and its outputs (status "interrupted …"), and returns.
+pub static STOP: AtomicBool = AtomicBool::new(false);
 
 use crate::checkpoint::{self, Header};
 use crate::error::{InputError, RunFailed};
@@ -433,29 +438,31 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                 pb.set_position(step - stage_start);
                 pb.set_message(format!("p={:.4e} q/p={:.4} eps_a={:.4} ufr={:.4}", m.p, m.q_over_p, m.eps_a, m.ufr));
             }
-            if let Some(kc) = opts.checkpoint_every {
-                if step % kc == 0 {
-                    let hdr = Header {
-                        scene_text: job.scene_text.clone(),
-                        scene_source: scene.source.clone(),
-                        scene_dir: scene.dir.display().to_string(),
-                        count: w.len(),
-                        cell: job.cell,
-                        stage: si,
-                        stage_start,
-                        peak,
-                        wall_s: wall0 + started.elapsed().as_secs_f64(),
-                        history: history.text.clone(),
-                        stages_done: stage_reports.clone(),
-                    };
-                    let mut buf = vec![0u64; w.state_words()];
-                    let path = opts.out.join(format!("checkpoint-{step:09}.bin"));
-                    if w.save(&mut buf).is_none() {
-                        break Err("checkpoint: state did not fit its own size".into());
-                    }
-                    if let Err(e) = checkpoint::write(&path, &hdr, &buf) {
-                        break Err(format!("{}: {e}", path.display()));
-                    }
+            let stop = STOP.load(Ordering::Relaxed);
+            if stop || opts.checkpoint_every.is_some_and(|kc| step % kc == 0) {
+                let hdr = Header {
+                    scene_text: job.scene_text.clone(),
+                    scene_source: scene.source.clone(),
+                    scene_dir: scene.dir.display().to_string(),
+                    count: w.len(),
+                    cell: job.cell,
+                    stage: si,
+                    stage_start,
+                    peak,
+                    wall_s: wall0 + started.elapsed().as_secs_f64(),
+                    history: history.text.clone(),
+                    stages_done: stage_reports.clone(),
+                };
+                let mut buf = vec![0u64; w.state_words()];
+                let path = opts.out.join(format!("checkpoint-{step:09}.bin"));
+                if w.save(&mut buf).is_none() {
+                    break Err("checkpoint: state did not fit its own size".into());
+                }
+                if let Err(e) = checkpoint::write(&path, &hdr, &buf) {
+                    break Err(format!("{}: {e}", path.display()));
+                }
+                if stop {
+                    break Err(format!("interrupted (Ctrl-C); resume with `dimdem run --resume {}`", path.display()));
                 }
             }
         };

@@ -381,3 +381,48 @@ fn a_closed_stdout_is_not_a_panic() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(out.status.success(), "{:?}: {err}", out.status);
 }
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_after_a_step_keeps_everything_and_the_run_resumes_bit_identically() {
+    let d = tmp("interrupt");
+    // long enough to be interrupted mid-way (several seconds)
+    let scene =
+        SMALL.replace("count = 64", "count = 1000").replace("until_axial_strain = 0.02", "until_axial_strain = 0.1");
+    let scene = scene.replace("strain_rate = 1e-4", "strain_rate = 1e-5");
+    std::fs::write(d.join("s.toml"), &scene).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dimdem"))
+        .args(["run", "s.toml", "--out", "cut", "--quiet"])
+        .current_dir(&d)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("dimdem starts");
+    // wait until it is stepping (a few history rows), then Ctrl-C
+    let hist = d.join("cut/history.csv");
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&hist).map_or(0, |h| h.lines().count()) < 4 {
+        assert!(t0.elapsed().as_secs() < 60, "no history after 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().expect("kill runs");
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(130), "{e}");
+    assert!(e.contains("interrupted (Ctrl-C); resume with `dimdem run --resume"), "{e}");
+    let summary = std::fs::read_to_string(d.join("cut/summary.json")).unwrap();
+    assert!(summary.contains("interrupted"), "{summary}");
+    let ck: Vec<PathBuf> = std::fs::read_dir(d.join("cut"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("checkpoint-"))
+        .collect();
+    assert_eq!(ck.len(), 1, "one checkpoint, at the step of the interrupt: {ck:?}");
+    // resumed, the run ends exactly as one never interrupted
+    let o = dimdem(&["run", "--resume", ck[0].to_str().unwrap(), "--out", "rest", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = dimdem(&["run", "s.toml", "--out", "whole", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let whole = std::fs::read_to_string(d.join("whole/history.csv")).unwrap();
+    assert_eq!(std::fs::read_to_string(d.join("rest/history.csv")).unwrap(), whole);
+}
