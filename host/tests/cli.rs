@@ -391,7 +391,7 @@ fn ctrl_c_stops_after_a_step_keeps_everything_and_the_run_resumes_bit_identicall
         SMALL.replace("count = 64", "count = 1000").replace("until_axial_strain = 0.02", "until_axial_strain = 0.1");
     let scene = scene.replace("strain_rate = 1e-4", "strain_rate = 1e-5");
     std::fs::write(d.join("s.toml"), &scene).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_dimdem"))
+    let child = Command::new(env!("CARGO_BIN_EXE_dimdem"))
         .args(["run", "s.toml", "--out", "cut", "--quiet"])
         .current_dir(&d)
         .stderr(std::process::Stdio::piped())
@@ -402,7 +402,7 @@ fn ctrl_c_stops_after_a_step_keeps_everything_and_the_run_resumes_bit_identicall
     let t0 = std::time::Instant::now();
     while std::fs::read_to_string(&hist).map_or(0, |h| h.lines().count()) < 4 {
         assert!(t0.elapsed().as_secs() < 60, "no history after 60 s");
-        std::thread::sleep(std::time::Duration::from_millis(20));
+        std::thread::sleep(core::time::Duration::from_millis(20));
     }
     let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().expect("kill runs");
     assert!(kill.success());
