@@ -9,13 +9,14 @@
 //! stay in the CSV and on the charts as failures.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
 use std::sync::Mutex;
 
 use dimdem_core::StabilityPolicy;
 use plotters::prelude::*;
 
 use crate::output::{shear_curve, ShearCurve};
-use crate::run::{execute, prepare, Failure, RunOptions};
+use crate::run::{execute, prepare, Failure, RunOptions, STOP};
 use crate::scale::{curve_difference, scale_scene, Technique};
 use crate::scene::{Math, Precision, Scene, StageKind};
 
@@ -169,7 +170,12 @@ fn run_case(c: &Case, text: &str, out: &Path) -> Outcome {
             Err(Failure::Input(e)) => (format!("refused: {}", e.0), 0.0, 0),
         };
     let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
-    let ShearCurve { points: curve, max_ufr, last_dt_over_dt_crit: worst } = shear_curve(&hist, &c.scene);
+    outcome(c, status, wall, steps, &hist)
+}
+
+/// The row of one case from how its run ended and its history text.
+fn outcome(c: &Case, status: String, wall: f64, steps: u64, hist: &str) -> Outcome {
+    let ShearCurve { points: curve, max_ufr, last_dt_over_dt_crit: worst } = shear_curve(hist, &c.scene);
     let sigma =
         c.scene.stages.first().map_or(0.0, |s| if s.kind == StageKind::Triaxial { s.lateral_stress } else { s.stress });
     let dt = c.scene.numerics.dt_over_dt_c;
@@ -199,7 +205,10 @@ pub fn sweep(base: &Scene, text: &str, out: &Path, threads: usize) -> Result<Vec
     std::thread::scope(|s| {
         for _ in 0..threads.max(1) {
             s.spawn(|| {
-                while let Some(k) = queue.lock().ok().and_then(|mut q| q.pop()) {
+                // after a Ctrl-C no case is started (the running ones stop after their step)
+                while let Some(k) =
+                    queue.lock().ok().filter(|_| !STOP.load(Ordering::Relaxed)).and_then(|mut q| q.pop())
+                {
                     let o = run_case(&all[k], text, out);
                     eprintln!("sweep: {} = {} -> {} ({:.1} s)", o.knob, o.value, o.status, o.wall_s);
                     if let Ok(mut r) = results.lock() {
@@ -209,7 +218,14 @@ pub fn sweep(base: &Scene, text: &str, out: &Path, threads: usize) -> Result<Vec
             });
         }
     });
-    let mut res: Vec<Outcome> = results.into_inner().map_err(|e| e.to_string())?.into_iter().flatten().collect();
+    // cases never started are kept as such, not dropped
+    let mut res: Vec<Outcome> = results
+        .into_inner()
+        .map_err(|e| e.to_string())?
+        .into_iter()
+        .zip(&all)
+        .map(|(r, c)| r.unwrap_or_else(|| outcome(c, "not run: interrupted (Ctrl-C)".into(), 0.0, 0, "")))
+        .collect();
     let reference = res.first().filter(|r| r.status == "ok").map(|r| r.curve.clone());
     for r in res.iter_mut().filter(|r| !r.map) {
         if let (Some(refc), true) = (&reference, r.status == "ok") {
