@@ -7,8 +7,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use dimdem_core::{
-    dt_crit_paper_tilde, stability, AddError, Backend, CellControl, Damping, Libm, Measures, Micromath, Number, Params,
-    Particle, Real, StepError, World,
+    dt_crit_paper_tilde, stability, AddError, Backend, Damping, Libm, Measures, Micromath, Number, Params, Particle,
+    Real, StepError, World,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -20,7 +20,7 @@ use crate::checkpoint::{self, Header};
 use crate::error::{InputError, RunFailed};
 use crate::output::{stress_strain_chart, History, Inputs, Row, Series, StageReport, Summary};
 use crate::packing::{generate, Packing};
-use crate::scene::{Math, ParticleSource, Precision, Scene, Stage, StageKind, Units};
+use crate::scene::{Math, ParticleSource, Precision, Scene, StageKind, Units};
 use crate::shim::Shim;
 
 /// The largest overlap δ/min(R_i, R_j) accepted in a starting packing (10 %: a packing
@@ -237,16 +237,6 @@ fn inputs(job: &Job, dt: f64, r_min: f64, r_max: f64, alpha: f64) -> Inputs {
     Inputs { dimensionless, physical }
 }
 
-fn control(st: &Stage) -> CellControl {
-    match st.kind {
-        StageKind::Isotropic => CellControl::isotropic(st.stress, st.servo_max_rate),
-        StageKind::Triaxial => CellControl::triaxial(st.strain_rate, st.lateral_stress, st.servo_max_rate),
-        StageKind::ConstantVolume => CellControl::constant_volume(st.strain_rate),
-        StageKind::Oedometric => CellControl::oedometric(st.strain_rate),
-        StageKind::Relax => CellControl::fixed(),
-    }
-}
-
 fn report(kind: StageKind, steps: u64, status: &str, m: &Measures) -> StageReport {
     StageReport {
         kind: kind.name().into(),
@@ -348,7 +338,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     'stages: for (si, st) in scene.stages.iter().enumerate().skip(stage0) {
         let resuming_here = job.resume.is_some() && si == stage0;
         if !resuming_here {
-            if let Err(e) = w.set_control(control(st)) {
+            if let Err(e) = w.set_control(st.control()) {
                 status = Err(format!("stage {} ({}): {e}", si + 1, st.kind.name()));
                 break;
             }

@@ -11,7 +11,8 @@
 use std::path::{Path, PathBuf};
 
 use dimdem_core::{
-    KgPerM3, Material, Meters, Number, Pascals, PerSecond, Scales, StabilityPolicy, MAX_STRAIN_PER_STEP,
+    AxisControl, CellControl, KgPerM3, Material, Meters, Number, Pascals, PerSecond, Scales, StabilityPolicy,
+    MAX_STRAIN_PER_STEP,
 };
 use serde::{Deserialize, Serialize};
 
@@ -206,6 +207,19 @@ pub struct Stage {
     pub max_steps: u64,
     /// UFR to reach (isotropic, relax)
     pub ufr_below: Option<f64>,
+}
+
+impl Stage {
+    /// How the stage drives the cell's three axes (the kernel's [`CellControl`]).
+    pub fn control(&self) -> CellControl {
+        match self.kind {
+            StageKind::Isotropic => CellControl::isotropic(self.stress, self.servo_max_rate),
+            StageKind::Triaxial => CellControl::triaxial(self.strain_rate, self.lateral_stress, self.servo_max_rate),
+            StageKind::ConstantVolume => CellControl::constant_volume(self.strain_rate),
+            StageKind::Oedometric => CellControl::oedometric(self.strain_rate),
+            StageKind::Relax => CellControl::fixed(),
+        }
+    }
 }
 
 /// A validated, dimensionless scene.
@@ -759,13 +773,6 @@ impl Scene {
             Units::Si(s) => (1.0 / s.t0().0, "1/s"),
         };
         for (i, st) in self.stages.iter_mut().enumerate() {
-            // the rates the stage's control applies: a fixed axial rate, a servo's largest rate
-            let (fixed, servo) = match st.kind {
-                StageKind::Isotropic => (None, Some(("strain_rate", st.servo_max_rate))),
-                StageKind::Triaxial => (Some(st.strain_rate), Some(("servo_max_rate", st.servo_max_rate))),
-                StageKind::ConstantVolume | StageKind::Oedometric => (Some(st.strain_rate), None),
-                StageKind::Relax => (None, None),
-            };
             let refuse = |key: &str, r: f64| {
                 c.error(
                     "stage",
@@ -780,17 +787,23 @@ impl Scene {
                     ),
                 )
             };
-            if let Some(r) = fixed {
-                if r.abs() > limit {
-                    return Err(refuse("strain_rate", r));
-                }
+            // the rates the stage's control applies, axis by axis, as the kernel will see them:
+            // fixed rates all follow `strain_rate`; a servo's largest rate is `strain_rate` for
+            // an isotropic stage and `servo_max_rate` otherwise
+            let axes = st.control().axes;
+            if axes.iter().any(|a| matches!(a, AxisControl::Rate(r) if r.abs() > limit)) {
+                return Err(refuse("strain_rate", st.strain_rate));
             }
-            if let Some((key, r)) = servo {
-                if r > limit {
+            for axis in axes {
+                if let AxisControl::Stress { max_rate, .. } = axis {
+                    if max_rate <= limit {
+                        continue;
+                    }
                     if st.servo_max_rate_default {
                         st.servo_max_rate = limit;
                     } else {
-                        return Err(refuse(key, r));
+                        let key = if st.kind == StageKind::Isotropic { "strain_rate" } else { "servo_max_rate" };
+                        return Err(refuse(key, max_rate));
                     }
                 }
             }
