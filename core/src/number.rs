@@ -3,20 +3,24 @@
 //! `f64`'s `Display` never switches to an exponent: 1e300 prints as 301 digits and 1e-300 as
 //! 300 zeros. [`Number`] prints the shortest representation that reads back to the same bits,
 //! positional for magnitudes in [10⁻⁴, 10¹⁵) (and 0, NaN, ±∞), with an exponent otherwise.
+//! A precision applies to either form: `{:.6}` gives `2.000000` or `1.000000e150`.
 
 use core::fmt;
 
-/// An `f64` as messages show it: `0.35`, `1e9`, `1e300`, `5e-324` (see the module docs).
+/// An `f64` as messages show it: `0.35`, `1000000000`, `1e300`, `5e-324` (see the module
+/// docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Number(pub f64);
 
 impl fmt::Display for Number {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let a = self.0.abs();
-        if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
-            write!(f, "{}", self.0)
-        } else {
-            write!(f, "{:e}", self.0)
+        let positional = a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a);
+        match (positional, f.precision()) {
+            (true, None) => write!(f, "{}", self.0),
+            (true, Some(p)) => write!(f, "{:.*}", p, self.0),
+            (false, None) => write!(f, "{:e}", self.0),
+            (false, Some(p)) => write!(f, "{:.*e}", p, self.0),
         }
     }
 }
@@ -54,6 +58,12 @@ mod tests {
         ] {
             let mut b = Buf([0; 64], 0);
             fmt::write(&mut b, format_args!("{}", Number(x))).expect("fits");
+            assert_eq!(core::str::from_utf8(&b.0[..b.1]), Ok(want), "{x:e}");
+        }
+        // with a precision, in either form
+        for (x, want) in [(2.0, "2.000000"), (1e150, "1.000000e150"), (1e-150, "1.000000e-150"), (0.0, "0.000000")] {
+            let mut b = Buf([0; 64], 0);
+            fmt::write(&mut b, format_args!("{:.6}", Number(x))).expect("fits");
             assert_eq!(core::str::from_utf8(&b.0[..b.1]), Ok(want), "{x:e}");
         }
     }

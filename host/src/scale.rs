@@ -99,10 +99,11 @@ pub fn report(original: &Scene, scaled: &Scene, t: Technique) -> String {
             b.strain_rate
         ));
     }
-    // six decimals while they read as a number, an exponent for extreme factors
-    let v = speedup(original, scaled);
-    let shown = if (1e-4..1e15).contains(&v.abs()) { format!("{v:.6}") } else { format!("{v:.6e}") };
-    s.push_str(&format!("step-count speed-up: {shown} (the steps to a strain fall as 1/rate~; dt/dt_c unchanged)\n"));
+    // six decimals, with an exponent for extreme factors
+    s.push_str(&format!(
+        "step-count speed-up: {:.6} (the steps to a strain fall as 1/rate~; dt/dt_c unchanged)\n",
+        Number(speedup(original, scaled))
+    ));
     s
 }
 
