@@ -1634,11 +1634,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// spins, pair list and histories), for determinism checks.
     pub fn checksum(&self) -> u64 {
         let mut hsh = crate::checkpoint::Digest::new();
-        let mut eat = |x: u64| hsh.word(x);
-        eat(self.p.n as u64);
-        eat(self.step);
+        hsh.word(self.p.n as u64);
+        hsh.word(self.step);
         for k in 0..3 {
-            eat(self.cell.h[k].to_bits());
+            hsh.word(self.cell.h[k].to_bits());
         }
         let p = &self.p;
         for i in 0..p.n {
@@ -1646,13 +1645,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 p.sr[i][0], p.sr[i][1], p.sr[i][2], p.um[i][0], p.um[i][1], p.um[i][2], p.wi[i][0], p.wi[i][1],
                 p.wi[i][2],
             ] {
-                eat(v.to_bits_u64());
+                hsh.word(v.to_bits_u64());
             }
         }
         for q in 0..self.nb.len {
-            eat(u64::from(self.nb.j[q]));
+            hsh.word(u64::from(self.nb.j[q]));
             for v in [self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]] {
-                eat(v.to_bits_u64());
+                hsh.word(v.to_bits_u64());
             }
         }
         hsh.finish()

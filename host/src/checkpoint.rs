@@ -70,11 +70,10 @@ pub fn read(path: &std::path::Path) -> Result<(Header, Vec<u64>), InputError> {
     let stored = u64::from_le_bytes(tail.try_into().map_err(|_| corrupt("checksum"))?);
     let mut d = Digest::new();
     d.bytes(b);
-    if d.finish() != stored {
+    let computed = d.finish();
+    if computed != stored {
         return Err(InputError(format!(
-            "{name}: damaged checkpoint: its checksum is {:016x}, its contents give {:016x} (truncated, altered, or written by an older dimdem without one)",
-            stored,
-            d.finish()
+            "{name}: damaged checkpoint: its checksum is {stored:016x}, its contents give {computed:016x} (truncated, altered, or written by an older dimdem without one)"
         )));
     }
     let n = u64::from_le_bytes(b[8..16].try_into().map_err(|_| corrupt("header length"))?) as usize;

@@ -195,9 +195,9 @@ fn outcome(c: &Case, status: String, wall: f64, steps: u64, hist: &str) -> Outco
     }
 }
 
-/// Runs every case on `threads` workers and writes the CSV and the charts into `out`.
+/// Runs every case on `threads` workers and writes the CSV and the charts into `out`, which
+/// the caller has made (the command line refuses one it cannot make as bad input).
 pub fn sweep(base: &Scene, text: &str, out: &Path, threads: usize) -> Result<Vec<Outcome>, String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let all = cases(base);
     // popped from the end: the reference (the longest run) first
     let queue = Mutex::new((0..all.len()).rev().collect::<Vec<_>>());
