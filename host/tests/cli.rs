@@ -19,6 +19,17 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// The `checkpoint-STEP.bin` files of an output directory, in step order.
+fn checkpoints(dir: &Path) -> Vec<PathBuf> {
+    let mut cks: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("checkpoint-"))
+        .collect();
+    cks.sort();
+    cks
+}
+
 /// A small scene: 64 spheres, isotropic to 1e-4, a short triaxial stage.
 const SMALL: &str = r#"units = "dimensionless"
 [material]
@@ -261,12 +272,7 @@ fn resume_from_a_checkpoint_is_bit_identical() {
     std::fs::write(d.join("s.toml"), SMALL).unwrap();
     let o = dimdem(&["run", "s.toml", "--out", "full", "--quiet", "--checkpoint-every", "700"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
-    let mut cks: Vec<PathBuf> = std::fs::read_dir(d.join("full"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("checkpoint-"))
-        .collect();
-    cks.sort();
+    let cks = checkpoints(&d.join("full"));
     assert!(cks.len() >= 2, "{cks:?}");
     let full = std::fs::read_to_string(d.join("full/history.csv")).unwrap();
     // one checkpoint in the isotropic stage, the last one wherever it fell
@@ -412,11 +418,7 @@ fn ctrl_c_stops_after_a_step_keeps_everything_and_the_run_resumes_bit_identicall
     assert!(e.contains("interrupted (Ctrl-C); resume with `dimdem run --resume"), "{e}");
     let summary = std::fs::read_to_string(d.join("cut/summary.json")).unwrap();
     assert!(summary.contains("interrupted"), "{summary}");
-    let ck: Vec<PathBuf> = std::fs::read_dir(d.join("cut"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("checkpoint-"))
-        .collect();
+    let ck = checkpoints(&d.join("cut"));
     assert_eq!(ck.len(), 1, "one checkpoint, at the step of the interrupt: {ck:?}");
     // resumed, the run ends exactly as one never interrupted
     let o = dimdem(&["run", "--resume", ck[0].to_str().unwrap(), "--out", "rest", "--quiet"], &d);
