@@ -33,8 +33,8 @@
 //! ```
 #![no_std]
 // `unsafe` only where a comment proves it sound: the x86_64 square roots (math.rs), the
-// in-place construction (in_place.rs, world.rs) and the AVX2/AVX-512 dispatch (isa.rs,
-// world.rs).
+// in-place construction (in_place.rs, world/mod.rs) and the AVX2/AVX-512 dispatch (isa.rs,
+// world/dispatch.rs).
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
 
@@ -53,6 +53,7 @@ mod measure;
 mod neighbors;
 mod number;
 mod observer;
+mod params;
 mod particles;
 mod real;
 mod scales;
@@ -71,6 +72,7 @@ pub use measure::*;
 pub use neighbors::{MAX_NEIGHBOURS, MAX_SIZE_RATIO};
 pub use number::Number;
 pub use observer::*;
+pub use params::*;
 pub use particles::{sphere_inertia, sphere_mass, Particle};
 pub use real::*;
 pub use scales::*;

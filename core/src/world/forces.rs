@@ -1,0 +1,299 @@
+//! The force pass: the walk of the neighbour list, the batches of touching pairs gathered,
+//! evaluated by [`crate::batch`] and added back in list order, and the listed pairs apart
+//! (their history dropped, their possible contact entered in the stability bound).
+
+use crate::batch::{Batch, PassConsts, LANES};
+use crate::neighbors::{branch, PositionView};
+use crate::particles::{LAST, NC, T};
+use crate::{stability, AxisControl, Backend, Real, Vec3};
+
+use super::kinematics::Current;
+use super::{Stats, World};
+
+/// Sums of one force pass, accumulated in list order.
+#[derive(Debug, Clone, Copy, Default)]
+struct PassSums<R> {
+    /// Σ −f_k·d_k per axis (the diagonal stress times the volume)
+    sd: [R; 3],
+    /// the affine modulus times the volume, per axis (only while a servo runs)
+    md: [R; 3],
+    contacts: usize,
+    sliding: usize,
+    friction: R,
+    mindlin: R,
+}
+
+/// Listed pairs found apart by the force pass's walk, handled [`LANES`] at a time.
+struct Gap<R> {
+    len: usize,
+    slot: [u32; LANES],
+    pi: [u32; LANES],
+    pj: [u32; LANES],
+    /// branch vector and |d|²
+    d: [[R; 4]; LANES],
+}
+
+impl<R: Real> Gap<R> {
+    fn new() -> Self {
+        Self { len: 0, slot: [0; LANES], pi: [0; LANES], pj: [0; LANES], d: [[R::ZERO; 4]; LANES] }
+    }
+}
+
+/// `a[AT..AT + 4] += v` (AT is 0 or 4), written as one operation on the group so that it
+/// vectorises.
+#[inline(always)]
+fn add4<R: Real, const AT: usize>(a: &mut [R; 8], v: [R; 4]) {
+    const { assert!(AT == 0 || AT == T) };
+    for c in 0..4 {
+        a[AT + c] += v[c];
+    }
+}
+
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+    /// Evaluates every contact at the current positions; `dt_hist` is the step over which
+    /// the tangential displacement is integrated (0 for the initial evaluation); `approach`
+    /// is a cheap upper estimate of how much closer any listed pair can come during the next
+    /// step of `dt_next` (L0), used to skip pairs that cannot touch.
+    ///
+    /// The list is walked row by row; a touching pair goes into the batch, a pair apart into
+    /// the gap buffer. A full gap buffer is handled by [`Self::gaps`] (the pairs lose their
+    /// history, and enter the bound if they may touch next step); a full batch is completed
+    /// by [`Self::gather`], evaluated and added to the particles by [`Self::flush`].
+    #[inline(always)]
+    pub(super) fn force_pass(&mut self, dt_hist: R, dt_next: R, approach: R) {
+        let n = self.p.n;
+        let h = Self::real_h(self.cell.h);
+        // velocity gradient of the cell (extension positive)
+        let grad = [R::from_f64(-self.rates[0]), R::from_f64(-self.rates[1]), R::from_f64(-self.rates[2])];
+        let law = self.law;
+        {
+            let p = &mut self.p;
+            for i in 0..n {
+                p.ft[i] = [R::ZERO; 8];
+            }
+        }
+        let servo = self.control.axes.iter().any(|a| matches!(a, AxisControl::Stress { .. }));
+        let consts = PassConsts { law, dt_hist, dt_next };
+        let mut acc = PassSums::<R>::default();
+        let mut batch = Batch::<R>::new();
+        let grad_v = Vec3::from_array(grad);
+        let mut gap = Gap::<R>::new();
+        for i in 0..n {
+            let (a, b) = self.nb.row(i);
+            let p = &self.p;
+            let si = Current(p).s(i);
+            let ri = p.sr[i][LAST];
+            for q in a..b {
+                // branch-free: the pair is written to both the batch and the gap buffer, and
+                // only the count of the one it belongs to moves on (which of the two it is
+                // follows the packing's geometry, and a branch on it was mispredicted often)
+                let j = self.nb.j[q] as usize;
+                let sj = self.p.sr[j];
+                let d = branch(si, [sj[0], sj[1], sj[2]], h);
+                let d2 = d.norm2();
+                let rj = sj[LAST];
+                let rsum = ri + rj;
+                // (a NaN distance goes to the batch, which refuses it as a contact)
+                let apart = d2 >= rsum * rsum;
+                let l = batch.len;
+                batch.slot[l] = q as u32;
+                batch.pi[l] = i as u32;
+                batch.pj[l] = j as u32;
+                batch.dx[l] = d.x;
+                batch.dy[l] = d.y;
+                batch.dz[l] = d.z;
+                batch.d2[l] = d2;
+                batch.ri[l] = ri;
+                batch.rj[l] = rj;
+                batch.len = l + usize::from(!apart);
+                let m = gap.len;
+                gap.slot[m] = q as u32;
+                gap.pi[m] = i as u32;
+                gap.pj[m] = j as u32;
+                gap.d[m] = [d.x, d.y, d.z, d2];
+                gap.len = m + usize::from(apart);
+                if batch.len == LANES {
+                    self.flush(&mut batch, &consts, servo, approach, grad_v, &mut acc);
+                }
+                if gap.len == LANES {
+                    self.gaps(&mut gap, approach, dt_next, grad_v);
+                }
+            }
+        }
+        if gap.len > 0 {
+            self.gaps(&mut gap, approach, dt_next, grad_v);
+        }
+        if batch.len > 0 {
+            self.flush(&mut batch, &consts, servo, approach, grad_v, &mut acc);
+        }
+        let PassSums { sd, md, contacts, sliding, friction, mindlin } = acc;
+        let inv_v = 1.0 / self.cell.volume();
+        let mut s = Stats::default();
+        for k in 0..3 {
+            s.diag[k] = sd[k].to_f64() * inv_v;
+            s.modulus[k] = md[k].to_f64() * inv_v;
+        }
+        let mut wmax = R::ZERO;
+        for i in 0..n {
+            wmax = wmax.max(self.p.ft[i][LAST]);
+        }
+        s.omega_b = crate::math::sqrt64(wmax.to_f64());
+        s.contacts = contacts;
+        s.sliding = sliding;
+        self.friction_loss += friction.to_f64();
+        self.mindlin_loss += mindlin.to_f64();
+        self.stats = s;
+    }
+
+    /// A listed pair that does not touch: its history (if any) is dropped, and if it may
+    /// touch during the next step its stiffness at the deepest overlap it can reach enters
+    /// the stability bound.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn apart(&mut self, q: usize, i: usize, j: usize, d: Vec3<R>, d2: R, approach: R, dt_next: R, grad: Vec3<R>) {
+        let frictional = self.frictional;
+        if frictional {
+            self.nb.hx[q] = R::ZERO;
+            self.nb.hy[q] = R::ZERO;
+            self.nb.hz[q] = R::ZERO;
+        }
+        let p = &mut self.p;
+        let (ri, rj) = (p.sr[i][LAST], p.sr[j][LAST]);
+        let reach = ri + rj + approach;
+        if !(approach > R::ZERO && d2 < reach * reach) {
+            return;
+        }
+        // closing speed along the line of centres, twice over the step
+        let dist = d2.sqrt_exact();
+        let v = Vec3::new(p.um[j][0] - p.um[i][0], p.um[j][1] - p.um[i][1], p.um[j][2] - p.um[i][2]) + d.hadamard(grad);
+        let closing = -(v.dot(d)) / dist;
+        let dp = ri + rj + R::TWO * closing.max(R::ZERO) * dt_next - dist;
+        if dp > R::ZERO && dist > R::ZERO {
+            let law = self.law;
+            let sr = (ri * rj / (ri + rj) * dp).sqrt_exact();
+            let (kn, kt) = (law.k_n(sr), if frictional { law.k_t(sr) } else { R::ZERO });
+            let rot = if frictional {
+                let (ai, aj) = (ri - dp * R::HALF, rj - dp * R::HALF);
+                (ai * ai * p.wi[i][LAST], aj * aj * p.wi[j][LAST])
+            } else {
+                (R::ZERO, R::ZERO)
+            };
+            let w = stability::contact_weight(kn, kt, p.um[i][LAST], p.um[j][LAST], rot.0, rot.1);
+            p.ft[i][LAST] += w;
+            p.ft[j][LAST] += w;
+        }
+    }
+
+    /// The rest of a batch's inputs, read from the particles and the list by index: the
+    /// relative velocity u_j − u_i + d ⊙ ∇v, the inverse masses and, with friction, the spins,
+    /// inverse inertias and stored tangential forces.
+    #[inline(always)]
+    fn gather(&self, batch: &mut Batch<R>, grad: Vec3<R>) {
+        let p = &self.p;
+        let frictional = self.frictional;
+        for l in 0..batch.len.min(LANES) {
+            let (q, i, j) = (batch.slot[l] as usize, batch.pi[l] as usize, batch.pj[l] as usize);
+            let (ui, uj) = (p.um[i], p.um[j]);
+            let d = Vec3::new(batch.dx[l], batch.dy[l], batch.dz[l]);
+            let v = Vec3::new(uj[0], uj[1], uj[2]) - Vec3::new(ui[0], ui[1], ui[2]) + d.hadamard(grad);
+            batch.vx[l] = v.x;
+            batch.vy[l] = v.y;
+            batch.vz[l] = v.z;
+            batch.imi[l] = ui[LAST];
+            batch.imj[l] = uj[LAST];
+            if frictional {
+                let (wi, wj) = (p.wi[i], p.wi[j]);
+                batch.wix[l] = wi[0];
+                batch.wiy[l] = wi[1];
+                batch.wiz[l] = wi[2];
+                batch.wjx[l] = wj[0];
+                batch.wjy[l] = wj[1];
+                batch.wjz[l] = wj[2];
+                batch.iii[l] = wi[LAST];
+                batch.iij[l] = wj[LAST];
+                batch.hx[l] = self.nb.hx[q];
+                batch.hy[l] = self.nb.hy[q];
+                batch.hz[l] = self.nb.hz[q];
+            }
+        }
+    }
+
+    /// The listed pairs of a gap buffer, which do not touch: see [`Self::apart`].
+    #[inline(always)]
+    fn gaps(&mut self, gap: &mut Gap<R>, approach: R, dt_next: R, grad: Vec3<R>) {
+        for m in 0..gap.len.min(LANES) {
+            let (q, i, j) = (gap.slot[m] as usize, gap.pi[m] as usize, gap.pj[m] as usize);
+            let [dx, dy, dz, d2] = gap.d[m];
+            self.apart(q, i, j, Vec3::new(dx, dy, dz), d2, approach, dt_next, grad);
+        }
+        gap.len = 0;
+    }
+
+    /// Evaluates a batch of touching pairs and adds the results to the particles, the list
+    /// and the sums, in batch order (the order of the list).
+    #[inline(always)]
+    fn flush(
+        &mut self,
+        batch: &mut Batch<R>,
+        consts: &PassConsts<R>,
+        servo: bool,
+        approach: R,
+        grad: Vec3<R>,
+        acc: &mut PassSums<R>,
+    ) {
+        self.gather(batch, grad);
+        if self.frictional {
+            batch.evaluate::<B, true>(consts);
+        } else {
+            batch.evaluate::<B, false>(consts);
+        }
+        let frictional = self.frictional;
+        // the sums live in registers over the batch (through `acc` they would be a chain of
+        // stores and reloads, one per contact)
+        let PassSums { mut sd, mut md, mut contacts, mut sliding, mut friction, mut mindlin } = *acc;
+        for l in 0..batch.len.min(LANES) {
+            let (q, i, j) = (batch.slot[l] as usize, batch.pi[l] as usize, batch.pj[l] as usize);
+            if !batch.valid[l] {
+                // touching before rounding, apart after it
+                let d = Vec3::new(batch.dx[l], batch.dy[l], batch.dz[l]);
+                self.apart(q, i, j, d, batch.d2[l], approach, consts.dt_next, grad);
+                continue;
+            }
+            let p = &mut self.p;
+            let (fx, fy, fz) = (batch.fx[l], batch.fy[l], batch.fz[l]);
+            let w = batch.weight[l];
+            // force and weight as one group of four (x − f ≡ x + (−f) bit for bit)
+            add4::<R, 0>(&mut p.ft[i], [fx, fy, fz, w]);
+            add4::<R, 0>(&mut p.ft[j], [-fx, -fy, -fz, w]);
+            if frictional {
+                let (nx, ny, nz) = (batch.nfx[l], batch.nfy[l], batch.nfz[l]);
+                let (ai, aj) = (batch.ai[l], batch.aj[l]);
+                // torque and contact count
+                add4::<R, T>(&mut p.ft[i], [nx * ai, ny * ai, nz * ai, R::ONE]);
+                add4::<R, T>(&mut p.ft[j], [nx * aj, ny * aj, nz * aj, R::ONE]);
+                self.nb.hx[q] = batch.hx[l];
+                self.nb.hy[q] = batch.hy[l];
+                self.nb.hz[q] = batch.hz[l];
+                friction += batch.loss[l];
+                mindlin += batch.mindlin[l];
+                sliding += usize::from(batch.sliding[l]);
+            } else {
+                p.ft[i][NC] += R::ONE;
+                p.ft[j][NC] += R::ONE;
+            }
+            sd[0] -= fx * batch.dx[l];
+            sd[1] -= fy * batch.dy[l];
+            sd[2] -= fz * batch.dz[l];
+            if servo {
+                let na = [batch.nx[l], batch.ny[l], batch.nz[l]];
+                for k in 0..3 {
+                    let n2 = na[k] * na[k];
+                    md[k] += batch.d2[l] * n2 * (batch.kn[l] * n2 + batch.kt[l] * (R::ONE - n2));
+                }
+            }
+            contacts += 1;
+        }
+        *acc = PassSums { sd, md, contacts, sliding, friction, mindlin };
+        batch.len = 0;
+    }
+}

@@ -1,0 +1,252 @@
+//! Kinematics of a step: the centred-damping leapfrog update of one particle ([`advance`], the
+//! only place it is written), the dry run that refuses a step before anything is written, and
+//! the commit of the new velocities, spins and positions.
+
+use crate::neighbors::PositionView;
+use crate::particles::{Particles, LAST, T};
+use crate::{Backend, Leapfrog, Real, StepError};
+
+use super::World;
+
+/// Integration constants shared by the dry run and the commit.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Kin<R> {
+    /// the leapfrog's constants at this step's Δt̃ and α̃
+    pub(super) lf: Leapfrog<R>,
+    /// 2/(h_old + h_new) per axis, and 0 in the padding lane
+    pub(super) inv_h: [R; 4],
+    /// the scene has friction (spins move)
+    pub(super) frictional: bool,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Advanced<R> {
+    /// ũ (3) and 1/m̃
+    u: [R; 4],
+    /// ω̃ (3) and 1/Ĩ
+    w: [R; 4],
+    /// s (3) and r̃
+    s: [R; 4],
+    /// L1 norm of the translation this step (L0)
+    du: R,
+    /// L1 norm of the surface displacement by spin this step (L0)
+    spin_du: R,
+}
+
+impl<R: Real> Advanced<R> {
+    /// The step may be taken for this particle: finite velocity and spin, and neither its
+    /// translation nor the surface motion of its spin beyond `limit` (R̃_min). `&`, not `&&`,
+    /// so that it is branch-free in the dry run; `x <= limit` is false for NaN.
+    #[inline(always)]
+    fn acceptable(&self, limit: R) -> bool {
+        finite3(self.u) & finite3(self.w) & (self.du <= limit) & (self.spin_du <= limit)
+    }
+}
+
+/// The first three lanes of a group are finite (`&`: branch-free).
+#[inline(always)]
+fn finite3<R: Real>(v: [R; 4]) -> bool {
+    v[0].is_finite() & v[1].is_finite() & v[2].is_finite()
+}
+
+#[inline(always)]
+fn wrap01<R: Real>(s: R) -> R {
+    // three selects, no branch (so that the loops calling it vectorise); a step moves a
+    // particle by less than half a side, so s ∈ (−½, 3/2) here. The last select catches
+    // s = −ε, for which s + 1 rounds to 1.
+    let s = if s >= R::ONE { s - R::ONE } else { s };
+    let s = if s < R::ZERO { s + R::ONE } else { s };
+    if s >= R::ONE {
+        R::ZERO
+    } else {
+        s
+    }
+}
+
+/// The leapfrog update of particle i (the only place it is written: the dry run, the
+/// rebuild's predicted positions and the commit all call it, so they agree bit for bit).
+#[inline(always)]
+fn advance<R: Real, const N: usize>(p: &Particles<R, N>, k: &Kin<R>, i: usize) -> Advanced<R> {
+    if k.frictional {
+        advance_with::<R, N, true>(p, k, i)
+    } else {
+        advance_with::<R, N, false>(p, k, i)
+    }
+}
+
+/// [`advance`] with the frictional switch known at compile time (no branch in the loops).
+#[inline(always)]
+fn advance_with<R: Real, const N: usize, const FRICTION: bool>(
+    p: &Particles<R, N>,
+    k: &Kin<R>,
+    i: usize,
+) -> Advanced<R> {
+    // whole groups of four, the last lane carrying 1/m̃, 1/Ĩ or r̃ through unchanged, so that
+    // each line is one vector operation on the group (the padding lane's arithmetic is
+    // discarded by the selects)
+    let (um, ft, sr) = (p.um[i], p.ft[i], p.sr[i]);
+    let im = um[LAST];
+    let mut u = [R::ZERO; 4];
+    let mut s = [R::ZERO; 4];
+    let mut du = R::ZERO;
+    for c in 0..4 {
+        let uc = k.lf.kick(um[c], ft[c] * im);
+        let d = k.lf.dt * uc;
+        let sc = wrap01(sr[c] + d * k.inv_h[c]);
+        u[c] = if c == LAST { um[c] } else { uc };
+        s[c] = if c == LAST { sr[c] } else { sc };
+        if c != LAST {
+            du += d.abs();
+        }
+    }
+    let (w, spin_du) = if FRICTION {
+        let wi = p.wi[i];
+        let ii = wi[LAST];
+        let mut w = [R::ZERO; 4];
+        let mut sum = R::ZERO;
+        for c in 0..4 {
+            let wc = k.lf.kick(wi[c], ft[T + c] * ii);
+            w[c] = if c == LAST { wi[c] } else { wc };
+            if c != LAST {
+                sum += wc.abs();
+            }
+        }
+        (w, sum * sr[LAST] * k.lf.dt)
+    } else {
+        (p.wi[i], R::ZERO)
+    };
+    Advanced { u, w, s, du, spin_du }
+}
+
+/// The particles' positions as they are.
+pub(super) struct Current<'a, R, const N: usize>(pub(super) &'a Particles<R, N>);
+
+impl<R: Real, const N: usize> PositionView<R> for Current<'_, R, N> {
+    #[inline(always)]
+    fn s(&self, i: usize) -> [R; 3] {
+        [self.0.sr[i][0], self.0.sr[i][1], self.0.sr[i][2]]
+    }
+    #[inline(always)]
+    fn r(&self, i: usize) -> R {
+        self.0.sr[i][LAST]
+    }
+}
+
+/// The particles' positions after the step `Kin` describes (for the rebuild before the commit).
+pub(super) struct Predicted<'a, R, const N: usize>(pub(super) &'a Particles<R, N>, pub(super) &'a Kin<R>);
+
+impl<R: Real, const N: usize> PositionView<R> for Predicted<'_, R, N> {
+    #[inline(always)]
+    fn s(&self, i: usize) -> [R; 3] {
+        let s = advance(self.0, self.1, i).s;
+        [s[0], s[1], s[2]]
+    }
+    #[inline(always)]
+    fn r(&self, i: usize) -> R {
+        self.0.sr[i][LAST]
+    }
+}
+
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+    /// The kinematics of the step, computed without writing anything: refuses non-finite
+    /// velocities or spins and particles moving more than R̃_min, and returns the largest
+    /// squared (Euclidean) displacement from the neighbour reference and the largest L1 step
+    /// of any particle. One branch-free loop, so that it vectorises; the first offending
+    /// particle is found by a second, scalar scan only when one exists.
+    #[inline(always)]
+    pub(super) fn dry_run(&self, kin: &Kin<R>, hr: [R; 3]) -> Result<(R, R), StepError> {
+        if kin.frictional {
+            self.dry_run_with::<true>(kin, hr)
+        } else {
+            self.dry_run_with::<false>(kin, hr)
+        }
+    }
+
+    #[inline(always)]
+    fn dry_run_with<const FRICTION: bool>(&self, kin: &Kin<R>, hr: [R; 3]) -> Result<(R, R), StepError> {
+        let n = self.p.n.min(N);
+        let limit = R::from_f64(self.r_min);
+        // maxima of values ≥ 0 taken on their bit patterns (the order of IEEE numbers ≥ 0 is
+        // that of their bits), which vectorises where a float max reduction does not
+        let (mut bad, mut md, mut mu) = (false, 0u64, 0u64);
+        for i in 0..n {
+            let a = advance_with::<R, N, FRICTION>(&self.p, kin, i);
+            bad |= !a.acceptable(limit);
+            md = md.max(self.p.displacement2_from_reference(i, a.s, hr).to_bits_u64());
+            mu = mu.max(a.du.to_bits_u64());
+        }
+        if bad {
+            return Err(self.first_refusal(kin));
+        }
+        Ok((R::from_bits_u64(md), R::from_bits_u64(mu)))
+    }
+
+    /// The refusal of the first particle (in index order) whose step the dry run rejects:
+    /// the same test, [`Advanced::acceptable`], then which part of it failed.
+    #[cold]
+    fn first_refusal(&self, kin: &Kin<R>) -> StepError {
+        let limit = R::from_f64(self.r_min);
+        for i in 0..self.p.n.min(N) {
+            let a = advance(&self.p, kin, i);
+            if a.acceptable(limit) {
+                continue;
+            }
+            return if !finite3(a.u) {
+                StepError::NonFinite { what: "velocity", particle: i }
+            } else if !finite3(a.w) {
+                StepError::NonFinite { what: "spin", particle: i }
+            } else if a.du > limit || !a.du.is_finite() {
+                StepError::TooFast { particle: i, displacement: a.du.to_f64(), limit: self.r_min }
+            } else {
+                StepError::TooFast { particle: i, displacement: a.spin_du.to_f64(), limit: self.r_min }
+            };
+        }
+        // unreachable when called after a failed dry run (same function, same bits); a
+        // typed error rather than a panic all the same
+        StepError::NonFinite { what: "velocity", particle: 0 }
+    }
+
+    /// Writes the step's velocities, spins and positions; returns Σ m̃|ū|² + Ĩ|ω̄|² over the
+    /// particles (ū the step's mean velocity) when `damped`, for the damping loss. The terms
+    /// go through the stability weights `wb` as scratch (dead until the force pass that
+    /// follows rewrites them), so that the loop is a pure map and vectorises; the sum is then
+    /// taken in index order, in `f64`.
+    #[inline(always)]
+    pub(super) fn commit_kinematics(&mut self, kin: &Kin<R>, damped: bool) -> f64 {
+        match (damped, kin.frictional) {
+            (true, true) => self.commit_with::<true, true>(kin),
+            (true, false) => self.commit_with::<true, false>(kin),
+            (false, true) => self.commit_with::<false, true>(kin),
+            (false, false) => self.commit_with::<false, false>(kin),
+        }
+    }
+
+    #[inline(always)]
+    fn commit_with<const DAMPED: bool, const FRICTION: bool>(&mut self, kin: &Kin<R>) -> f64 {
+        let n = self.p.n.min(N);
+        let p = &mut self.p;
+        for i in 0..n {
+            let a = advance_with::<R, N, FRICTION>(p, kin, i);
+            if DAMPED {
+                let r = p.sr[i][LAST].to_f64();
+                let ub =
+                    [(p.um[i][0] + a.u[0]) * R::HALF, (p.um[i][1] + a.u[1]) * R::HALF, (p.um[i][2] + a.u[2]) * R::HALF];
+                let wb =
+                    [(p.wi[i][0] + a.w[0]) * R::HALF, (p.wi[i][1] + a.w[1]) * R::HALF, (p.wi[i][2] + a.w[2]) * R::HALF];
+                let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
+                let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
+                p.ft[i][LAST] = R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2);
+            }
+            p.um[i] = a.u;
+            p.wi[i] = a.w;
+            p.sr[i] = a.s;
+        }
+        let mut damp = 0.0f64;
+        if DAMPED {
+            for i in 0..n {
+                damp += p.ft[i][LAST].to_f64();
+            }
+        }
+        damp
+    }
+}

@@ -1,0 +1,158 @@
+//! Measures of the current state ([`World::measure`]): what needs a pass over the contacts
+//! (full stress tensor, elastic energy, Σ|f_c|, largest overlap) and the kinetic energy
+//! synchronised with the force.
+
+use crate::hertz_mindlin::normal;
+use crate::neighbors::{branch, PositionView};
+use crate::particles::{LAST, NC, T};
+use crate::{Backend, Measures, Real, Vec3};
+
+use super::kinematics::Current;
+use super::World;
+
+/// Sums over the contacts for [`World::measure`].
+#[derive(Debug, Clone, Copy)]
+struct ContactSums {
+    stress: [[f64; 3]; 3],
+    elastic: f64,
+    sum_fc: f64,
+    max_overlap: f64,
+}
+
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+    /// Kinetic energy at the integer step: the half-step velocity u(n−½) synchronised with
+    /// the new force, u(n) = [u(n−½) + ½Δt̃·F(n)/m̃]/(1 + ½α̃Δt̃) (likewise ω), so that
+    /// kinetic and elastic energy refer to the same instant and the balance closes to O(Δt̃²).
+    fn kinetic_now(&self) -> f64 {
+        let p = &self.p;
+        let dt = self.params.dt;
+        let half = 0.5 * dt;
+        let den = 1.0 + 0.5 * self.alpha * dt;
+        let mut ke = 0.0f64;
+        for i in 0..p.n {
+            let r = p.sr[i][LAST].to_f64();
+            let m = crate::sphere_mass(r);
+            let inertia = crate::sphere_inertia(r);
+            let sync = |v: R, f: R, inv: R| (v.to_f64() + half * f.to_f64() * inv.to_f64()) / den;
+            let u = [
+                sync(p.um[i][0], p.ft[i][0], p.um[i][LAST]),
+                sync(p.um[i][1], p.ft[i][1], p.um[i][LAST]),
+                sync(p.um[i][2], p.ft[i][2], p.um[i][LAST]),
+            ];
+            let u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+            let w2 = if self.frictional {
+                let w = [
+                    sync(p.wi[i][0], p.ft[i][T], p.wi[i][LAST]),
+                    sync(p.wi[i][1], p.ft[i][T + 1], p.wi[i][LAST]),
+                    sync(p.wi[i][2], p.ft[i][T + 2], p.wi[i][LAST]),
+                ];
+                w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+            } else {
+                let w = [p.wi[i][0].to_f64(), p.wi[i][1].to_f64(), p.wi[i][2].to_f64()];
+                w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+            };
+            ke += 0.5 * m * u2 + 0.5 * inertia * w2;
+        }
+        ke
+    }
+
+    /// The measures that need a pass over the contacts, computed on demand (read-only, from
+    /// the positions and the stored tangential forces, which are exactly those the last force
+    /// evaluation applied): the full stress tensor, the elastic energy, Σ|f_c| and the
+    /// largest overlap.
+    fn contact_sums(&self) -> ContactSums {
+        let p = &self.p;
+        let h = Self::real_h(self.cell.h);
+        let law = self.law;
+        let mut st = [[0.0f64; 3]; 3];
+        let (mut elastic, mut sum_fc, mut max_overlap) = (0.0f64, 0.0f64, 0.0f64);
+        for i in 0..p.n {
+            let (a, b) = self.nb.row(i);
+            for q in a..b {
+                let j = self.nb.j[q] as usize;
+                let d = branch(Current(p).s(i), Current(p).s(j), h);
+                let Some(c) = normal::<R, B>(&law, d, d.norm2(), p.sr[i][LAST], p.sr[j][LAST]) else { continue };
+                let ft =
+                    if self.frictional { Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]) } else { Vec3::ZERO };
+                let f = c.n * (-c.f_n) + ft;
+                let (fa, da) = (f.to_array().map(Real::to_f64), d.to_array().map(Real::to_f64));
+                for k in 0..3 {
+                    for l in 0..3 {
+                        st[k][l] -= fa[k] * da[l];
+                    }
+                }
+                let k_t = 8.0 * law.g_star.to_f64() * c.sr.to_f64();
+                elastic += 0.4 * c.f_n.to_f64() * c.delta.to_f64();
+                if k_t > 0.0 {
+                    elastic += ft.norm2().to_f64() / (2.0 * k_t);
+                }
+                sum_fc += crate::math::sqrt64(f.norm2().to_f64());
+                max_overlap = max_overlap.max(c.delta.to_f64() / p.sr[i][LAST].min(p.sr[j][LAST]).to_f64());
+            }
+        }
+        let inv_v = 1.0 / self.cell.volume();
+        ContactSums { stress: st.map(|r| r.map(|x| x * inv_v)), elastic, sum_fc, max_overlap }
+    }
+
+    /// Every measure of the current state.
+    pub fn measure(&self) -> Measures {
+        let p = &self.p;
+        let n = p.n;
+        let (mut n0, mut n1, mut with) = (0usize, 0usize, 0usize);
+        let mut sum_f = 0.0f64;
+        for i in 0..n {
+            let nc = p.ft[i][NC].to_f64();
+            if nc == 0.0 {
+                n0 += 1;
+            } else if nc == 1.0 {
+                n1 += 1;
+            }
+            if nc > 0.0 {
+                with += 1;
+                let f2 = (p.ft[i][0] * p.ft[i][0] + p.ft[i][1] * p.ft[i][1] + p.ft[i][2] * p.ft[i][2]).to_f64();
+                sum_f += crate::math::sqrt64(f2);
+            }
+        }
+        let c = self.stats.contacts;
+        let sums = self.contact_sums();
+        let ufr =
+            if c > 0 && with > 0 && sums.sum_fc > 0.0 { (sum_f / with as f64) / (sums.sum_fc / c as f64) } else { 0.0 };
+        let (pp, q, qp) = crate::invariants(&sums.stress);
+        let strain = self.cell.strain();
+        Measures {
+            step: self.step,
+            time: self.time,
+            stress: sums.stress,
+            p: pp,
+            q,
+            q_over_p: qp,
+            strain,
+            eps_a: strain[2],
+            eps_v: self.cell.volumetric_strain(),
+            ufr,
+            z: if n > 0 { 2.0 * c as f64 / n as f64 } else { 0.0 },
+            z_mech: crate::mechanical_coordination(c, n, n0, n1),
+            contacts: c,
+            sliding: self.stats.sliding,
+            solid_fraction: self.vol_particles / self.cell.volume(),
+            cell: self.cell.h,
+            rates: self.rates,
+            kinetic: self.kinetic_now(),
+            elastic: sums.elastic,
+            boundary_work: self.boundary_work,
+            damping_loss: self.damping_loss,
+            friction_loss: self.friction_loss,
+            mindlin_loss: self.mindlin_loss,
+            dt: self.params.dt,
+            dt_crit_paper: self.dt_crit_paper(),
+            dt_crit_rigorous: self.dt_crit_rigorous(),
+            pairs: self.nb.len,
+            max_overlap: sums.max_overlap,
+        }
+    }
+
+    /// The affine stiffness M_k the servo uses (units of E), from the last force evaluation.
+    pub fn affine_modulus(&self) -> [f64; 3] {
+        self.stats.modulus
+    }
+}

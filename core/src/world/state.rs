@@ -1,0 +1,239 @@
+//! The state as 64-bit words: [`World::visit_state`] walks every field in a fixed order, for
+//! [`World::save`], [`World::load`] and the word count; [`World::checksum`] digests it.
+
+use crate::checkpoint::{CountWords, LoadFrom, SaveTo, StateVisitor};
+use crate::hertz_mindlin::ContactLaw;
+use crate::particles::{CHECKPOINT_ORDER, LAST, NC};
+use crate::{AxisControl, Backend, Cell, ConfigError, Damping, Real, StabilityPolicy};
+
+use super::{World, CHECKPOINT_MAGIC};
+
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+    /// Walks every field of the state in a fixed order (see [`crate::checkpoint`]). With a
+    /// loading visitor the world is overwritten; call [`Self::load`] rather than this.
+    pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), ConfigError> {
+        fn w64<V: StateVisitor>(v: &mut V, x: &mut u64) {
+            v.word(x);
+        }
+        fn wf<V: StateVisitor>(v: &mut V, x: &mut f64) {
+            let mut w = x.to_bits();
+            v.word(&mut w);
+            *x = f64::from_bits(w);
+        }
+        fn wr<R: Real, V: StateVisitor>(v: &mut V, x: &mut R) {
+            let mut w = x.to_bits_u64();
+            v.word(&mut w);
+            *x = R::from_bits_u64(w);
+        }
+        fn wu<V: StateVisitor>(v: &mut V, x: &mut usize) {
+            let mut w = *x as u64;
+            v.word(&mut w);
+            *x = usize::try_from(w).unwrap_or(usize::MAX);
+        }
+        fn wb<V: StateVisitor>(v: &mut V, x: &mut bool) {
+            let mut w = u64::from(*x);
+            v.word(&mut w);
+            *x = w != 0;
+        }
+        let bad = ConfigError::NonFinite("checkpoint");
+        let mut header = [CHECKPOINT_MAGIC, N as u64, P as u64, R::BYTES as u64, u64::from(B::NAME == "micromath")];
+        let expect = header;
+        for h in header.iter_mut() {
+            w64(v, h);
+        }
+        if v.failed() || header != expect {
+            return Err(bad);
+        }
+        wu(v, &mut self.p.n);
+        if self.p.n > N {
+            return Err(bad);
+        }
+        let n = self.p.n;
+        {
+            let p = &mut self.p;
+            // component by component, in the order of the earlier structure-of-arrays layout
+            // (so the format does not depend on how the arrays are grouped)
+            for &(group, k) in &CHECKPOINT_ORDER {
+                for i in 0..n {
+                    let x = match group {
+                        0 => &mut p.sr[i][k],
+                        1 => &mut p.um[i][k],
+                        2 => &mut p.wi[i][k],
+                        _ => &mut p.ft[i][k],
+                    };
+                    wr(v, x);
+                }
+            }
+            for x in p.rf[..n].iter_mut() {
+                v.word(x);
+            }
+            // the contact counts as integers
+            for f in p.ft[..n].iter_mut() {
+                let mut w = f[NC].to_f64() as u64;
+                v.word(&mut w);
+                f[NC] = R::from_f64(w.min(u64::from(u16::MAX)) as f64);
+            }
+        }
+        wu(v, &mut self.nb.len);
+        if self.nb.len > P {
+            return Err(bad);
+        }
+        let len = self.nb.len;
+        for e in self.nb.end[..n].iter_mut() {
+            let mut w = u64::from(*e);
+            v.word(&mut w);
+            *e = u32::try_from(w).unwrap_or(u32::MAX);
+        }
+        for q in 0..len {
+            let mut w = u64::from(self.nb.j[q]);
+            v.word(&mut w);
+            self.nb.j[q] = u32::try_from(w).unwrap_or(u32::MAX);
+            wr(v, &mut self.nb.hx[q]);
+            wr(v, &mut self.nb.hy[q]);
+            wr(v, &mut self.nb.hz[q]);
+        }
+        for k in 0..3 {
+            wf(v, &mut self.cell.h[k]);
+            wf(v, &mut self.cell.h0[k]);
+            wf(v, &mut self.h_ref[k]);
+            wf(v, &mut self.rates[k]);
+            wf(v, &mut self.servo[k].integral);
+            wb(v, &mut self.converged[k]);
+            wf(v, &mut self.stats.modulus[k]);
+            wf(v, &mut self.stats.diag[k]);
+            let (mut tag, mut a, mut b) = match self.control.axes[k] {
+                AxisControl::Rate(r) => (0u64, r, 0.0),
+                AxisControl::Stress { target, max_rate } => (1u64, target, max_rate),
+            };
+            w64(v, &mut tag);
+            wf(v, &mut a);
+            wf(v, &mut b);
+            self.control.axes[k] =
+                if tag == 0 { AxisControl::Rate(a) } else { AxisControl::Stress { target: a, max_rate: b } };
+        }
+        let pr = &mut self.params;
+        wf(v, &mut pr.material.poisson);
+        wf(v, &mut pr.material.friction);
+        let (mut tag, mut d) = match pr.damping {
+            Damping::Ratio(x) => (0u64, x),
+            Damping::Coefficient(a) => (1u64, a),
+        };
+        w64(v, &mut tag);
+        wf(v, &mut d);
+        pr.damping = if tag == 0 { Damping::Ratio(d) } else { Damping::Coefficient(d) };
+        wf(v, &mut pr.dt);
+        let mut pol = u64::from(pr.policy == StabilityPolicy::Rigorous);
+        w64(v, &mut pol);
+        pr.policy = if pol == 0 { StabilityPolicy::Paper } else { StabilityPolicy::Rigorous };
+        wf(v, &mut pr.skin);
+        wf(v, &mut pr.servo.relaxation);
+        wf(v, &mut pr.servo.integral_ratio);
+        for x in [
+            &mut self.alpha,
+            &mut self.stats.omega_b,
+            &mut self.boundary_work,
+            &mut self.damping_loss,
+            &mut self.friction_loss,
+            &mut self.mindlin_loss,
+            &mut self.time,
+            &mut self.r_min,
+            &mut self.r_max,
+            &mut self.vol_particles,
+        ] {
+            wf(v, x);
+        }
+        wu(v, &mut self.stats.contacts);
+        wu(v, &mut self.stats.sliding);
+        w64(v, &mut self.step);
+        wb(v, &mut self.ready);
+        wb(v, &mut self.heuristic_unsafe);
+        let mut band = u64::from(self.margin_band);
+        w64(v, &mut band);
+        self.margin_band = u8::try_from(band).unwrap_or(0);
+        if v.failed() {
+            return Err(bad);
+        }
+        Ok(())
+    }
+
+    /// Number of 64-bit words [`Self::save`] writes for the current state.
+    pub fn state_words(&mut self) -> usize {
+        let mut c = CountWords::default();
+        let _ = self.visit_state(&mut c);
+        c.0
+    }
+
+    /// Saves the complete state into `buf`; returns the words written, or `None` if `buf` is
+    /// shorter than [`Self::state_words`].
+    pub fn save(&mut self, buf: &mut [u64]) -> Option<usize> {
+        let mut s = SaveTo::new(buf);
+        self.visit_state(&mut s).ok()?;
+        s.finish()
+    }
+
+    /// Restores a state saved by [`Self::save`] from a world of the same type. The result is
+    /// validated; on `Err` this world is left in an unspecified (but memory-safe, finite-size)
+    /// state and must be discarded.
+    pub fn load(&mut self, words: &[u64]) -> Result<(), ConfigError> {
+        let bad = ConfigError::NonFinite("checkpoint");
+        self.visit_state(&mut LoadFrom::new(words))?;
+        self.params.validate()?;
+        self.control.validate()?;
+        Cell::new(self.cell.h)?;
+        Cell::new(self.cell.h0)?;
+        let n = self.p.n;
+        let mut prev = 0u32;
+        for i in 0..n {
+            let e = self.nb.end[i];
+            if e < prev || e as usize > self.nb.len {
+                return Err(bad);
+            }
+            for q in prev as usize..e as usize {
+                let j = self.nb.j[q] as usize;
+                if j <= i || j >= n {
+                    return Err(bad);
+                }
+            }
+            prev = e;
+            let r = self.p.sr[i][LAST];
+            if !(r > R::ZERO && r.is_finite()) {
+                return Err(bad);
+            }
+        }
+        if n > 0 && prev as usize != self.nb.len {
+            return Err(bad);
+        }
+        self.nb.empty_rows_from(n);
+        self.law = ContactLaw::new(&self.params.material);
+        self.frictional = self.params.material.is_frictional();
+        self.poisoned = None;
+        Ok(())
+    }
+
+    /// A 64-bit FNV-1a digest of the full state's bits (cell, step, positions, velocities,
+    /// spins, pair list and histories), for determinism checks.
+    pub fn checksum(&self) -> u64 {
+        let mut hsh = crate::checkpoint::Digest::new();
+        hsh.word(self.p.n as u64);
+        hsh.word(self.step);
+        for k in 0..3 {
+            hsh.word(self.cell.h[k].to_bits());
+        }
+        let p = &self.p;
+        for i in 0..p.n {
+            for v in [
+                p.sr[i][0], p.sr[i][1], p.sr[i][2], p.um[i][0], p.um[i][1], p.um[i][2], p.wi[i][0], p.wi[i][1],
+                p.wi[i][2],
+            ] {
+                hsh.word(v.to_bits_u64());
+            }
+        }
+        for q in 0..self.nb.len {
+            hsh.word(u64::from(self.nb.j[q]));
+            for v in [self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]] {
+                hsh.word(v.to_bits_u64());
+            }
+        }
+        hsh.finish()
+    }
+}

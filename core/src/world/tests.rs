@@ -1,0 +1,311 @@
+//! Table tests of the world beside its code.
+
+use super::*;
+use crate::{Damping, Material, Params, Particle, StepError};
+
+fn pair(params: Params, gap: f64) -> World<f64, 2, 4> {
+    let mut w = World::new(params, [10.0, 10.0, 10.0]).unwrap();
+    w.add_particle(Particle { position: [4.0, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+    w.add_particle(Particle { position: [5.0 + gap, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+    w
+}
+
+#[test]
+fn the_dry_run_names_the_first_particle_that_moves_too_far() {
+    // (particle, velocity, spin) -> which refusal; the others are at rest, apart
+    let params = Params { dt: 0.5, damping: Damping::Ratio(0.0), ..Params::default() };
+    // (the moving particle, its velocity, its spin, the particle refused or none)
+    type Case = (usize, [f64; 3], [f64; 3], Option<usize>);
+    let cases: [Case; 5] = [
+        (1, [0.9, 0.0, 0.0], [0.0; 3], None),     // 0.45 < R_min = 0.5: accepted
+        (1, [1.1, 0.0, 0.0], [0.0; 3], Some(1)),  // 0.55 > 0.5: refused
+        (2, [0.6, -0.6, 0.0], [0.0; 3], Some(2)), // L1 step 0.6
+        (0, [0.0; 3], [0.0, 0.0, 2.2], Some(0)),  // surface 2.2·0.5·0.5 = 0.55
+        (2, [0.0; 3], [0.0, 1.9, 0.0], None),     // 0.475: accepted
+    ];
+    for (k, v, w, expect) in cases {
+        let mut world = World::<f64, 3, 8>::new(params, [10.0; 3]).unwrap();
+        for i in 0..3 {
+            let (velocity, spin) = if i == k { (v, w) } else { ([0.0; 3], [0.0; 3]) };
+            let q = Particle { position: [1.0 + 3.0 * i as f64, 5.0, 5.0], radius: 0.5, velocity, spin };
+            world.add_particle(q).unwrap();
+        }
+        world.prepare().unwrap();
+        let before = world.checksum();
+        match (world.step(), expect) {
+            (Ok(()), None) => {}
+            (Err(StepError::TooFast { particle, displacement, limit }), Some(i)) => {
+                assert_eq!(particle, i, "case {k} {v:?} {w:?}");
+                assert!(displacement > limit && limit == 0.5);
+                assert_eq!(world.checksum(), before, "a refused step changed the state");
+            }
+            (r, e) => panic!("case {k} {v:?} {w:?}: {r:?}, expected {e:?}"),
+        }
+    }
+    // two offenders: the lower index is named (the scalar scan runs in index order)
+    let mut world = World::<f64, 3, 8>::new(params, [10.0; 3]).unwrap();
+    for i in 0..3 {
+        let velocity = if i == 0 { [0.0; 3] } else { [0.0, 0.0, 1.5] };
+        world
+            .add_particle(Particle {
+                position: [1.0 + 3.0 * i as f64, 5.0, 5.0],
+                radius: 0.5,
+                velocity,
+                spin: [0.0; 3],
+            })
+            .unwrap();
+    }
+    assert!(matches!(world.step(), Err(StepError::TooFast { particle: 1, .. })));
+}
+
+/// 216 spheres of random radii and velocities on a loose lattice, frictional.
+fn lattice_world() -> World<f64, 216, 2048> {
+    let mut w = World::new(Params::default(), [6.3, 6.3, 6.3]).unwrap();
+    let mut seed = 0x2017_0319_u64;
+    let mut uniform = || {
+        seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for k in 0..216 {
+        let (x, y, z) = ((k % 6) as f64, ((k / 6) % 6) as f64, (k / 36) as f64);
+        let q = Particle {
+            position: [1.05 * x, 1.05 * y, 1.05 * z],
+            radius: 0.45 + 0.1 * uniform(),
+            velocity: [0.05 * (uniform() - 0.5), 0.05 * (uniform() - 0.5), 0.05 * (uniform() - 0.5)],
+            spin: [0.1 * (uniform() - 0.5), 0.0, 0.0],
+        };
+        w.add_particle(q).unwrap();
+    }
+    w.set_control(CellControl::isotropic(1e-3, 1e-3)).unwrap();
+    w
+}
+
+#[test]
+fn every_instruction_set_gives_the_same_bits() {
+    let mut base = lattice_world();
+    base.set_isa(Isa::Baseline).unwrap();
+    base.run(600).unwrap();
+    assert!(base.measure().contacts > 100, "the test must exercise contacts");
+    for isa in &Isa::ALL[1..] {
+        if !isa.available() {
+            assert!(base.clone().set_isa(*isa).is_err(), "an unavailable set is refused");
+            continue;
+        }
+        let mut other = lattice_world();
+        other.set_isa(*isa).unwrap();
+        other.run(600).unwrap();
+        assert_eq!(base.checksum(), other.checksum(), "{isa:?}");
+        for i in 0..base.len() {
+            assert_eq!(
+                base.force(i).unwrap().to_array().map(f64::to_bits),
+                other.force(i).unwrap().to_array().map(f64::to_bits)
+            );
+            assert_eq!(
+                base.torque(i).unwrap().to_array().map(f64::to_bits),
+                other.torque(i).unwrap().to_array().map(f64::to_bits)
+            );
+        }
+        assert_eq!(base.measure().p.to_bits(), other.measure().p.to_bits());
+    }
+}
+
+#[test]
+fn built_in_place_equals_the_const_empty_stores() {
+    extern crate std;
+    use std::format;
+    // `new_in_place` writes each array element by element: the result must equal the
+    // const-constructed empty stores field for field (Debug prints every element), and a
+    // world built in place in uninitialised heap memory must step like one built by
+    // value (this test also runs under Miri, which checks that nothing uninitialised is
+    // read).
+    let mut slot = MaybeUninit::<World<f64, 5, 7>>::uninit();
+    let w = World::new_in_place(&mut slot, Params::default(), [10.0; 3]).unwrap();
+    assert_eq!(format!("{:?}", w.p), format!("{:?}", Particles::<f64, 5>::new()));
+    assert_eq!(format!("{:?}", w.nb), format!("{:?}", Neighbours::<f64, 5, 7>::new()));
+    let mut a = pair(Params::default(), -0.01);
+    let mut slot = MaybeUninit::<World<f64, 2, 4>>::uninit();
+    let b = World::new_in_place(&mut slot, Params::default(), [10.0; 3]).unwrap();
+    b.add_particle(Particle { position: [4.0, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+    b.add_particle(Particle { position: [4.99, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+    a.run(20).unwrap();
+    b.run(20).unwrap();
+    assert_eq!(a.checksum(), b.checksum());
+    // invalid input: an error, and nothing written
+    let mut slot = MaybeUninit::<World<f64, 2, 4>>::uninit();
+    let bad = Params { dt: -1.0, ..Params::default() };
+    assert!(World::new_in_place(&mut slot, bad, [10.0; 3]).is_err());
+}
+
+#[test]
+fn stress_of_a_compressed_pair_is_compression_positive() {
+    // overlap δ = 0.01 along x: σ_xx = F_n·|d|/V > 0, all other components 0
+    let mut w = pair(Params::default(), -0.01);
+    w.prepare().unwrap();
+    let m = w.measure();
+    let es = Material::default().e_star();
+    let f_n = 4.0 / 3.0 * es * 0.25f64.sqrt() * 0.01f64.powf(1.5);
+    let expect = f_n * 0.99 / 1000.0;
+    assert!(((m.stress[0][0] - expect) / expect).abs() < 1e-10, "{} vs {expect}", m.stress[0][0]);
+    for (k, row) in m.stress.iter().enumerate() {
+        for (l, &s) in row.iter().enumerate() {
+            if (k, l) != (0, 0) {
+                assert!(s.abs() < 1e-18, "sigma_{k}{l} = {s}");
+            }
+        }
+    }
+    // the force on the left sphere points away from the right one
+    assert!(w.force(0).unwrap().x < 0.0 && w.force(1).unwrap().x > 0.0);
+    assert_eq!(m.contacts, 1);
+    // an isolated frictionless-like pair: ω̃_b² = max(k_n S_n, k_t S_t) exactly
+    let mat = Material::default();
+    let kn = 2.0 * es * (0.25f64 * 0.01).sqrt();
+    let kt = 8.0 * mat.g_star() * (0.25f64 * 0.01).sqrt();
+    let (m1, i1) = (crate::sphere_mass(0.5), crate::sphere_inertia(0.5));
+    let a2i = 0.495f64 * 0.495 / i1;
+    let w2 = (kn * 2.0 / m1).max(kt * (2.0 / m1 + 2.0 * a2i));
+    assert!((w.omega_bound() - w2.sqrt()).abs() < 1e-12 * w2.sqrt());
+}
+
+#[test]
+fn pair_across_the_periodic_boundary() {
+    let mut w: World<f64, 2, 4> = World::new(Params::default(), [10.0, 10.0, 10.0]).unwrap();
+    w.add_particle(Particle { position: [0.2, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+    w.add_particle(Particle { position: [9.21, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+    w.prepare().unwrap();
+    let m = w.measure();
+    assert_eq!(m.contacts, 1);
+    assert!(m.stress[0][0] > 0.0);
+    assert!(w.force(0).unwrap().x > 0.0, "pushed away from its image on the left");
+}
+
+#[test]
+fn capacity_errors_carry_what_was_refused() {
+    let mut w = pair(Params::default(), 0.5);
+    let q = Particle { position: [1.0, 1.0, 1.0], radius: 0.5, ..Default::default() };
+    match w.add_particle(q) {
+        Err(AddError::Full(CapacityError { refused, capacity: 2 })) => assert_eq!(refused, q),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn pair_capacity_refusal_leaves_state_unchanged() {
+    // 8 spheres in contact pairs need more than P = 2 slots
+    let mut w: World<f64, 8, 2> = World::new(Params::default(), [10.0, 10.0, 10.0]).unwrap();
+    for k in 0..8 {
+        w.add_particle(Particle { position: [0.9 * k as f64, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+    }
+    match w.prepare() {
+        Err(StepError::PairCapacity { needed, capacity: 2 }) => assert!(needed >= 7),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn bad_particles_are_refused() {
+    let mut w: World<f64, 4, 8> = World::new(Params::default(), [10.0; 3]).unwrap();
+    let table = [
+        (Particle { radius: 0.0, ..Default::default() }, ConfigError::NonPositive("radius")),
+        (Particle { radius: -1.0, ..Default::default() }, ConfigError::NonPositive("radius")),
+        (Particle { radius: f64::NAN, ..Default::default() }, ConfigError::NonFinite("radius")),
+        (
+            Particle { radius: 0.5, position: [f64::INFINITY, 0.0, 0.0], ..Default::default() },
+            ConfigError::NonFinite("position"),
+        ),
+        (
+            Particle { radius: 0.5, velocity: [0.0, f64::NAN, 0.0], ..Default::default() },
+            ConfigError::NonFinite("velocity"),
+        ),
+    ];
+    for (q, e) in table {
+        assert_eq!(w.add_particle(q), Err(AddError::Invalid(e)));
+    }
+    assert!(w.is_empty());
+    assert_eq!(w.step(), Err(StepError::Config(ConfigError::Empty)));
+}
+
+#[test]
+fn scene_limits_are_checked_before_stepping() {
+    let mut w: World<f64, 4, 8> = World::new(Params::default(), [10.0; 3]).unwrap();
+    w.add_particle(Particle { position: [1.0; 3], radius: 0.25, ..Default::default() }).unwrap();
+    w.add_particle(Particle { position: [5.0; 3], radius: 1.5, ..Default::default() }).unwrap();
+    assert!(matches!(w.step(), Err(StepError::Config(ConfigError::SizeRatio { .. }))));
+    let mut w: World<f64, 4, 8> = World::new(Params::default(), [2.0, 10.0, 10.0]).unwrap();
+    w.add_particle(Particle { position: [1.0; 3], radius: 0.5, ..Default::default() }).unwrap();
+    assert!(matches!(w.step(), Err(StepError::Config(ConfigError::CellTooSmall { axis: 0, .. }))));
+}
+
+#[test]
+fn frictionless_scenes_keep_no_history_and_no_spin() {
+    let mut params = Params::default();
+    params.material.friction = 0.0;
+    let mut w = pair(params, -0.01);
+    w.nb.hx[0] = 0.0;
+    w.p.wi[0][0] = 0.0;
+    // give the pair a shearing velocity: with μ = 0 nothing tangential may appear
+    w.p.um[0][1] = 1e-3;
+    w.run(10).unwrap();
+    assert_eq!((w.nb.hx[0], w.nb.hy[0], w.nb.hz[0]), (0.0, 0.0, 0.0));
+    assert_eq!(w.particle(0).unwrap().spin, [0.0; 3]);
+    assert_eq!(w.measure().friction_loss, 0.0);
+}
+
+#[test]
+fn frictional_shear_builds_history_spin_and_equal_opposite_forces() {
+    let mut w = pair(Params { damping: Damping::Ratio(0.0), ..Params::default() }, -0.01);
+    w.p.um[1][1] = 1e-4;
+    w.run(5).unwrap();
+    let (f0, f1) = (w.force(0).unwrap(), w.force(1).unwrap());
+    assert!((f0 + f1).norm2() < 1e-30, "Newton's third law");
+    assert!(f0.y > 0.0, "friction drags sphere 0 along sphere 1's motion");
+    let (t0, t1) = (w.torque(0).unwrap(), w.torque(1).unwrap());
+    assert!(t0.z > 0.0 && t1.z > 0.0, "both spheres are spun the same way by the shear");
+}
+
+#[test]
+fn checkpoint_resume_is_bit_identical() {
+    let mk = || {
+        let mut w: World<f64, 8, 32> = World::new(Params::default(), [5.0; 3]).unwrap();
+        for k in 0..8 {
+            let (x, y, z) = ((k & 1) as f64, ((k >> 1) & 1) as f64, (k >> 2) as f64);
+            let q = Particle {
+                position: [2.4 * x + 0.3, 2.4 * y, 2.4 * z + 0.1],
+                radius: 0.5 + 0.05 * k as f64,
+                velocity: [1e-3 * x, -1e-3 * y, 0.0],
+                ..Default::default()
+            };
+            w.add_particle(q).unwrap();
+        }
+        w.set_control(CellControl::isotropic(1e-4, 2e-3)).unwrap();
+        w
+    };
+    let mut a = mk();
+    a.run(300).unwrap();
+    let mut buf = [0u64; 4096];
+    let used = a.save(&mut buf).unwrap();
+    assert_eq!(used, a.state_words());
+    let mut b = mk();
+    b.load(&buf[..used]).unwrap();
+    assert_eq!(a.checksum(), b.checksum());
+    a.run(300).unwrap();
+    b.run(300).unwrap();
+    assert_eq!(a.checksum(), b.checksum());
+    assert_eq!(a.measure(), b.measure());
+    // a truncated or foreign checkpoint is refused
+    assert!(mk().load(&buf[..used - 1]).is_err());
+    let mut other: World<f32, 8, 32> = World::new(Params::default(), [5.0; 3]).unwrap();
+    assert!(other.load(&buf[..used]).is_err());
+    let mut small = [0u64; 10];
+    assert_eq!(a.save(&mut small), None);
+}
+
+#[test]
+fn footprint_formula() {
+    type W = World<f64, 1000, 8000>;
+    let formula = 1000 * W::BYTES_PER_PARTICLE_BASE + 8000 * W::BYTES_PER_PAIR;
+    // everything else is a few hundred bytes of scalars
+    assert!(W::BYTES >= formula && W::BYTES < formula + 1024, "{} vs {formula}", W::BYTES);
+    type F = World<f32, 1000, 8000>;
+    let formula = 1000 * F::BYTES_PER_PARTICLE_BASE + 8000 * F::BYTES_PER_PAIR;
+    assert!(F::BYTES >= formula && F::BYTES < formula + 1024);
+}
