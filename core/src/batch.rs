@@ -163,7 +163,6 @@ impl<R: Real> Batch<R> {
     #[inline(always)]
     pub fn evaluate<B: Backend<R>, const FRICTION: bool>(&mut self, c: &PassConsts<R>) {
         let two_thirds = R::from_f64(2.0 / 3.0);
-        let fifty = R::from_f64(50.0);
         for l in 0..LANES {
             self.dist[l] = self.d2[l].sqrt_exact();
         }
@@ -213,11 +212,11 @@ impl<R: Real> Batch<R> {
                 self.aj[l] = R::ZERO;
             }
         }
-        // stiffness at the deepest overlap of the next step, δ + a, a = 2·closing·Δt̃: k ∝ √δ,
-        // so k·√(1 + a/δ); for a ≤ δ/50, √(1 + x) ≤ 1 + x/2 bounds it without a root (the
-        // quasi-static case), else it is computed exactly. `tmp` holds the closing speed.
+        // stiffness at the deepest overlap of the next step ([`crate::stability`]: the
+        // approach, then the growth factor of k ∝ √δ). `tmp` holds the closing speed, then
+        // the approach; the roots are taken in a loop of their own so that they vectorise.
         for l in 0..LANES {
-            let a_next = R::TWO * self.tmp[l].max(R::ZERO) * c.dt_next;
+            let a_next = crate::stability::next_step_approach(self.tmp[l], c.dt_next);
             self.tmp[l] = a_next;
             self.dist[l] = R::ONE + a_next / self.delta[l];
         }
@@ -225,15 +224,7 @@ impl<R: Real> Batch<R> {
             self.dist[l] = self.dist[l].sqrt_exact();
         }
         for l in 0..LANES {
-            let a_next = self.tmp[l];
-            let delta = self.delta[l];
-            let grow = if a_next == R::ZERO {
-                R::ONE
-            } else if a_next * fifty <= delta {
-                R::ONE + a_next * R::HALF / delta
-            } else {
-                self.dist[l]
-            };
+            let grow = crate::stability::stiffness_growth(self.tmp[l], self.delta[l], self.dist[l]);
             // without friction k_t and the lever arms are zero: the weight is k_n·S_n
             let (rot_i, rot_j) = if FRICTION {
                 (self.ai[l] * self.ai[l] * self.iii[l], self.aj[l] * self.aj[l] * self.iij[l])

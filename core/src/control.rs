@@ -25,6 +25,15 @@
 //! toward the target. The integral term only accumulates while the rate is not clamped
 //! (no wind-up).
 
+/// One contact's part of V·M_k, the affine stiffness of axis k (see the module docs):
+/// |d|²·n_k²·(k_n·n_k² + k_t·(1 − n_k²)), from |d|², the normal's component n_k and the contact
+/// stiffnesses. [`crate::World`] sums it over the contacts while an axis is servo-controlled.
+#[inline(always)]
+pub fn affine_modulus_term<R: crate::Real>(d2: R, n_k: R, k_n: R, k_t: R) -> R {
+    let n2 = n_k * n_k;
+    d2 * n2 * (k_n * n2 + k_t * (R::ONE - n2))
+}
+
 /// How one axis of the cell is driven (dimensionless; compression positive).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum AxisControl {

@@ -47,8 +47,26 @@ impl<R: Real> ContactLaw<R> {
     /// Tangential (Mindlin) stiffness k_t = 8·G*·√(R*·δ) (units of E·L0), from `sr` = √(R*·δ).
     #[inline(always)]
     pub fn k_t(&self, sr: R) -> R {
-        R::from_f64(8.0) * self.g_star * sr
+        mindlin_stiffness(self.g_star, sr)
     }
+}
+
+/// k_t = 8·G*·√(R*·δ) in any precision `T` (the kernel's for the force, f64 for the energy
+/// measures): the one home of the formula.
+#[inline(always)]
+pub fn mindlin_stiffness<T: Real>(g_star: T, sr: T) -> T {
+    T::from_f64(8.0) * g_star * sr
+}
+
+/// Elastic energy stored in one contact (units of E·L0³), in f64, as its normal and
+/// tangential parts: 2/5·F_n·δ (= 8/15·E*·√R*·δ^{5/2}) and |F_t|²/(2·k_t) (0 when k_t = 0).
+/// Two parts, so that a sum over contacts adds them one after the other.
+#[inline(always)]
+pub fn elastic_energy<R: Real>(law: &ContactLaw<R>, nc: &Normal<R>, f_t: Vec3<R>) -> [f64; 2] {
+    let k_t = mindlin_stiffness(law.g_star.to_f64(), nc.sr.to_f64());
+    let normal = 0.4 * nc.f_n.to_f64() * nc.delta.to_f64();
+    let tangential = if k_t > 0.0 { f_t.norm2().to_f64() / (2.0 * k_t) } else { 0.0 };
+    [normal, tangential]
 }
 
 /// The normal part of a contact: geometry, force and stiffness.

@@ -39,6 +39,40 @@ impl<R: Real> Leapfrog<R> {
     pub fn kick(&self, v: R, a: R) -> R {
         self.c1 * v + self.c2 * a
     }
+    /// The step's mean velocity ū = (v(n−½) + v(n+½))/2, on which the centred damping force
+    /// −α̃·m̃·ū acts.
+    #[inline(always)]
+    pub fn mean(old: R, new: R) -> R {
+        (old + new) * R::HALF
+    }
+}
+
+/// The work of the centred damping over one step, α̃Δt̃·Σ(m̃|ū|² + Ĩ|ω̄|²), from
+/// `alpha_dt` = α̃Δt̃ and the sum over the particles.
+#[inline(always)]
+pub fn damping_work(alpha_dt: f64, sum_m_mean_v2: f64) -> f64 {
+    alpha_dt * sum_m_mean_v2
+}
+
+/// Velocities at the integer step n, for energies: the half-step v(n−½) synchronised with the
+/// force F(n) of the same instant, v(n) = [v(n−½) + ½Δt̃·F(n)/m̃]/(1 + ½α̃Δt̃) (likewise ω),
+/// so that kinetic and elastic energy refer to one instant and the balance closes to O(Δt̃²).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Synchronise {
+    half: f64,
+    den: f64,
+}
+
+impl Synchronise {
+    /// For step `dt` (Δt̃) and mass damping `alpha` (α̃).
+    pub fn new(dt: f64, alpha: f64) -> Self {
+        Self { half: 0.5 * dt, den: 1.0 + 0.5 * alpha * dt }
+    }
+    /// v(n) from v(n−½), the force (or torque) and the inverse mass (or inertia).
+    #[inline(always)]
+    pub fn velocity(&self, v: f64, force: f64, inverse_mass: f64) -> f64 {
+        (v + self.half * force * inverse_mass) / self.den
+    }
 }
 
 #[cfg(test)]

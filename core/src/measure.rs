@@ -75,6 +75,13 @@ pub struct Measures {
     pub max_overlap: f64,
 }
 
+impl Measures {
+    /// Δt̃ over the rigorous Δt̃_crit of this state ([`crate::stability::dt_over_dt_crit`]).
+    pub fn dt_over_dt_crit(&self) -> f64 {
+        crate::stability::dt_over_dt_crit(self.dt, self.dt_crit_rigorous)
+    }
+}
+
 /// p, q and q/p of a stress tensor (compression positive, z axial).
 pub fn invariants(s: &[[f64; 3]; 3]) -> (f64, f64, f64) {
     let p = (s[0][0] + s[1][1] + s[2][2]) / 3.0;

@@ -17,6 +17,15 @@
 
 use crate::{Real, StepError, Vec3};
 
+/// The Verlet criterion (see the module docs): the list must be rebuilt before a step that
+/// would bring two particles closer than their listing margin allows, i.e. when
+/// 2·(largest displacement since the rebuild, plus the rounding of the stored reference) +
+/// (largest compressive strain since the rebuild)·(largest cut-off 2·R_max + skin) ≥ skin.
+#[inline(always)]
+pub fn must_rebuild(max_displacement: f64, shrink: f64, cutoff_max: f64, skin: f64) -> bool {
+    2.0 * max_displacement + shrink * cutoff_max >= skin
+}
+
 /// The largest number of listed neighbours j > i of one particle (the rebuild's fixed buffer).
 pub const MAX_NEIGHBOURS: usize = 128;
 

@@ -13,6 +13,28 @@ pub enum Damping {
     Coefficient(f64),
 }
 
+/// How the step Δt̃ = Δt/T0 is given (paper eqs. 7–10).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeStep {
+    /// Δt̃ itself (> 0).
+    Absolute(f64),
+    /// A fraction f > 0 of the paper's critical step: Δt̃ = f·Δt̃_c with Δt̃_c = 2·R̃_min
+    /// (eq. 10; = 1 at the default L0 = 2·R_min), resolved from the particles at
+    /// [`crate::World::prepare`], as [`Damping::Ratio`] is.
+    FractionOfPaper(f64),
+}
+
+impl TimeStep {
+    /// The step Δt̃ for the smallest radius `r_min` (L0): the one place the fraction of the
+    /// paper's Δt̃_c becomes a step.
+    pub fn resolve(self, r_min: f64) -> f64 {
+        match self {
+            Self::Absolute(dt) => dt,
+            Self::FractionOfPaper(f) => f * crate::dt_crit_paper_tilde(r_min),
+        }
+    }
+}
+
 /// Dimensionless parameters of a world.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Params {
@@ -20,8 +42,9 @@ pub struct Params {
     pub material: Material,
     /// mass damping (default ξ = 0.1)
     pub damping: Damping,
-    /// Δt̃ = Δt/T0 (default 0.2, a fifth of the paper's Δt̃_c at the default L0)
-    pub dt: f64,
+    /// the step Δt̃ = Δt/T0 (default `Absolute(0.2)`, a fifth of the paper's Δt̃_c at the
+    /// default L0)
+    pub time_step: TimeStep,
     /// stability policy (default [`StabilityPolicy::Paper`])
     pub policy: StabilityPolicy,
     /// Verlet skin (L0, default 0.1): pairs within R_i + R_j + skin are listed
@@ -35,7 +58,7 @@ impl Default for Params {
         Self {
             material: Material::default(),
             damping: Damping::Ratio(0.1),
-            dt: 0.2,
+            time_step: TimeStep::Absolute(0.2),
             policy: StabilityPolicy::Paper,
             skin: 0.1,
             servo: ServoGains::default(),
@@ -69,7 +92,10 @@ impl Params {
                 Ok(())
             }
         };
-        positive("dt", self.dt)?;
+        match self.time_step {
+            TimeStep::Absolute(dt) => positive("dt", dt)?,
+            TimeStep::FractionOfPaper(f) => positive("dt_over_dt_c", f)?,
+        }
         positive("skin", self.skin)?;
         positive("servo_relaxation", self.servo.relaxation)?;
         positive("servo_integral_ratio", self.servo.integral_ratio)?;

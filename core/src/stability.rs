@@ -63,6 +63,38 @@ pub fn dt_crit_rigorous(omega_b: f64) -> f64 {
     }
 }
 
+/// How close the step Δt̃ is to the rigorous bound Δt̃_crit ([`dt_crit_rigorous`]): their
+/// ratio, 0 when the bound is infinite (no contact). Stable while below 1.
+pub fn dt_over_dt_crit(dt: f64, dt_crit: f64) -> f64 {
+    if dt_crit.is_finite() {
+        dt / dt_crit
+    } else {
+        0.0
+    }
+}
+
+/// The approach a = 2·max(0, v_c)·Δt̃ a pair closing at speed `closing` (along the line of
+/// centres) may make during the next step of `dt_next` (see the module docs).
+#[inline(always)]
+pub fn next_step_approach<R: crate::Real>(closing: R, dt_next: R) -> R {
+    R::TWO * closing.max(R::ZERO) * dt_next
+}
+
+/// The factor k(δ + a)/k(δ) = √(1 + a/δ) by which a contact's stiffness (∝ √δ) can grow over
+/// the next step: 1 for a = 0; its bound 1 + a/(2δ) without a root when a ≤ δ/50 (the
+/// quasi-static case); else `root`, which the caller computed as √(1 + a/δ) (in a loop of
+/// its own, so that the roots vectorise).
+#[inline(always)]
+pub fn stiffness_growth<R: crate::Real>(a_next: R, delta: R, root: R) -> R {
+    if a_next == R::ZERO {
+        R::ONE
+    } else if a_next * R::from_f64(50.0) <= delta {
+        R::ONE + a_next * R::HALF / delta
+    } else {
+        root
+    }
+}
+
 /// One contact's contribution max(k_n·S_n, k_t·S_t) to w_i and w_j (see the module docs).
 /// `inv_mi`, `inv_mj` are 1/m̃; `ai2_ii`, `aj2_ij` are a²/Ĩ (0 for frictionless scenes,
 /// together with `k_t` = 0).

@@ -5,7 +5,7 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|text: &str| {
     match dimdem::scene::Scene::parse(text, "fuzz.toml", std::path::PathBuf::new()) {
-        Ok(s) => assert!(!s.stages.is_empty()),
-        Err(e) => assert!(!e.0.contains('\n'), "multi-line error: {e:?}"),
+        Ok(s) => assert!(!s.keys.stages.is_empty()),
+        Err(e) => assert!(!e.to_string().contains('\n'), "multi-line error: {e:?}"),
     }
 });

@@ -7,7 +7,7 @@
 #![no_main]
 
 use arbitrary::Arbitrary;
-use dimdem_core::{AxisControl, CellControl, Damping, Isa, Material, Params, Particle, StabilityPolicy, World};
+use dimdem_core::{AxisControl, CellControl, Damping, Isa, Material, Params, Particle, StabilityPolicy, World, TimeStep};
 use libfuzzer_sys::fuzz_target;
 
 /// A number: either mapped into a meaningful range (most cases) or raw (to test rejection).
@@ -64,7 +64,7 @@ fuzz_target!(|c: Case| {
     let params = Params {
         material: Material { poisson: c.poisson.range(0.0, 0.49), friction: c.friction.range(0.0, 1.0) },
         damping: Damping::Ratio(if c.axes.is_none() { 0.0 } else { c.xi.range(0.0, 1.0) }),
-        dt: c.dt.range(0.01, 2.0),
+        time_step: TimeStep::Absolute(c.dt.range(0.01, 2.0)),
         policy: if c.rigorous { StabilityPolicy::Rigorous } else { StabilityPolicy::Paper },
         skin: c.skin.range(0.02, 0.3),
         ..Params::default()

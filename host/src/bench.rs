@@ -11,7 +11,9 @@
 
 use std::time::Instant;
 
-use dimdem_core::{AxisControl, Backend, CellControl, Damping, EventCounts, Isa, Libm, Params, Particle, Real, World};
+use dimdem_core::{
+    AxisControl, Backend, CellControl, Damping, EventCounts, Isa, Libm, Params, Particle, Real, TimeStep, World,
+};
 
 use crate::packing::SplitMix64;
 
@@ -91,7 +93,8 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
 ) -> Result<BenchResult, String> {
     let (side, parts) = lattice(m, 4321);
     let n = parts.len();
-    let params = Params { damping: Damping::Coefficient(0.05), dt: 0.2, ..Params::default() };
+    let params =
+        Params { damping: Damping::Coefficient(0.05), time_step: TimeStep::Absolute(0.2), ..Params::default() };
     // built in place on the heap: no world-sized value on the stack
     let mut slot = Box::<World<R, N, P, B>>::new_uninit();
     let w = World::new_in_place(&mut slot, params, [side; 3]).map_err(|e| e.to_string())?;

@@ -19,6 +19,11 @@ pub struct Header {
     pub scene_source: String,
     /// directory the scene's relative paths are resolved against
     pub scene_dir: String,
+    /// the smallest radius of the scene's particles in the file's units (L0 = 2·R_min of SI
+    /// scenes is taken from it)
+    pub source_r_min: f64,
+    /// R̃_min of the particles (L0): the scene's Δt̃ follows from it
+    pub r_min: f64,
     /// particles in the world
     pub count: usize,
     /// cell sides when the run started (L0)
@@ -35,6 +40,8 @@ pub struct Header {
     pub history: String,
     /// reports of the stages already finished
     pub stages_done: Vec<crate::output::StageReport>,
+    /// the kernel's events counted so far
+    pub events: crate::shim::Counts,
 }
 
 const MAGIC: &[u8; 8] = b"DIMDEMCK";
@@ -60,9 +67,9 @@ pub fn write(path: &std::path::Path, header: &Header, words: &[u64]) -> std::io:
 
 /// Reads a checkpoint.
 pub fn read(path: &std::path::Path) -> Result<(Header, Vec<u64>), InputError> {
-    let name = path.display();
-    let b = std::fs::read(path).map_err(|e| InputError(format!("{name}: cannot read: {e}")))?;
-    let corrupt = |what: &str| InputError(format!("{name}: not a dimdem checkpoint ({what})"));
+    let name = path.display().to_string();
+    let b = std::fs::read(path).map_err(|e| InputError::at(&name, None, None, format!("cannot read: {e}")))?;
+    let corrupt = |what: &str| InputError::at(&name, None, None, format!("not a dimdem checkpoint ({what})"));
     if b.len() < 24 || &b[..8] != MAGIC {
         return Err(corrupt("bad magic"));
     }
@@ -72,8 +79,8 @@ pub fn read(path: &std::path::Path) -> Result<(Header, Vec<u64>), InputError> {
     d.bytes(b);
     let computed = d.finish();
     if computed != stored {
-        return Err(InputError(format!(
-            "{name}: damaged checkpoint: its checksum is {stored:016x}, its contents give {computed:016x} (truncated, altered, or written by an older dimdem without one)"
+        return Err(InputError::at(&name, None, None, format!(
+            "damaged checkpoint: its checksum is {stored:016x}, its contents give {computed:016x} (truncated, altered, or written by an older dimdem without one)"
         )));
     }
     let n = u64::from_le_bytes(b[8..16].try_into().map_err(|_| corrupt("header length"))?) as usize;
@@ -97,6 +104,8 @@ mod tests {
             scene_text: "units = \"dimensionless\"\n".into(),
             scene_source: "s.toml".into(),
             scene_dir: ".".into(),
+            source_r_min: 0.1 + 0.2,
+            r_min: 0.5,
             count: 2,
             cell: [4.0; 3],
             stage: 0,
@@ -105,6 +114,7 @@ mod tests {
             wall_s: 0.5,
             history: "step\n0\n".into(),
             stages_done: Vec::new(),
+            events: crate::shim::Counts { worst_dt_over_dt_crit: 0.1 + 0.7, ..Default::default() },
         }
     }
 
@@ -124,13 +134,16 @@ mod tests {
             b[at] ^= 0x10;
             std::fs::write(&bad, &b).unwrap();
             let e = read(&bad).expect_err("damaged");
-            assert!(e.0.contains("checksum") || e.0.contains("not a dimdem checkpoint"), "byte {at}: {}", e.0);
-            assert!(!e.0.contains('\n'));
+            assert!(
+                e.to_string().contains("checksum") || e.to_string().contains("not a dimdem checkpoint"),
+                "byte {at}: {e}"
+            );
+            assert!(!e.to_string().contains('\n'));
         }
         std::fs::write(&bad, &good[..good.len() - 1]).unwrap();
         assert!(read(&bad).is_err());
         std::fs::write(&bad, &good[..good.len() - 8]).unwrap();
-        assert!(read(&bad).expect_err("no checksum").0.contains("damaged checkpoint"));
+        assert!(read(&bad).expect_err("no checksum").to_string().contains("damaged checkpoint"));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

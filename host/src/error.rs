@@ -1,48 +1,162 @@
-//! The two kinds of failure the command line reports: bad input (exit code 2, one line naming
-//! the file, line or key and what is allowed) and a run that failed mid-way (exit code 1,
-//! everything computed so far kept on disk).
+//! The command line's one error type, [`Error`]: bad input (exit code 2, one line naming the
+//! file, line or key and what is allowed), a step the kernel refused, a stage whose step budget
+//! ran out, an output that could not be written (exit code 1, everything computed so far kept
+//! on disk) and an interruption by Ctrl-C (exit code 130, with the checkpoint to resume from).
+//! `summary.json`'s status and the sweep's verdicts are read from the variant, never from the
+//! text of a message.
 
 use std::fmt;
+use std::path::PathBuf;
 
-/// Bad input: a malformed or meaningless scene, packing or flag.
+use dimdem_core::{Bound, StepError};
+
+/// Bad input: a malformed or meaningless scene, packing, checkpoint or flag. Shown as
+/// `FILE:LINE: KEY MESSAGE`, each part present when known.
 #[derive(Debug, Clone, PartialEq)]
-pub struct InputError(pub String);
+pub struct InputError {
+    /// the file at fault (scene, packing, checkpoint), when there is one
+    pub file: Option<String>,
+    /// its line (1-based), when known
+    pub line: Option<usize>,
+    /// the key or flag at fault, as shown (`[[stage]] #2 \`strain_rate\``, `--radii`)
+    pub key: Option<String>,
+    /// what is wrong and what is allowed
+    pub message: String,
+}
+
+impl InputError {
+    /// An error with no location (or one already written into `message`).
+    pub fn new(message: impl fmt::Display) -> Self {
+        Self { file: None, line: None, key: None, message: message.to_string() }
+    }
+    /// An error at `file`, its `line` and `key` when known.
+    pub fn at(file: &str, line: Option<usize>, key: Option<String>, message: impl fmt::Display) -> Self {
+        Self { file: Some(file.to_string()), line, key, message: message.to_string() }
+    }
+}
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        match (&self.file, self.line) {
+            (Some(file), Some(line)) => write!(f, "{file}:{line}: ")?,
+            (Some(file), None) => write!(f, "{file}: ")?,
+            _ => {}
+        }
+        if let Some(k) = &self.key {
+            write!(f, "{k} ")?;
+        }
+        f.write_str(&self.message)
     }
 }
 
 impl std::error::Error for InputError {}
 
-/// Shorthand: an `Err(InputError)` from anything displayable.
+/// Shorthand: an `Err(InputError)` from anything displayable, with no location of its own.
 pub fn bad<T>(msg: impl fmt::Display) -> Result<T, InputError> {
-    Err(InputError(msg.to_string()))
+    Err(InputError::new(msg))
+}
+
+/// Shorthand: an `Err(InputError)` at line `line` of `file`.
+pub fn bad_at<T>(file: &str, line: usize, msg: impl fmt::Display) -> Result<T, InputError> {
+    Err(InputError::at(file, Some(line), None, msg))
 }
 
 /// Reads an input file (scene or packing) as text: `FILE: cannot read: …` when it cannot be
 /// read, and without the byte-order mark some editors put at the start of UTF-8 files.
 pub fn read_input(path: &std::path::Path) -> Result<String, InputError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| InputError(format!("{}: cannot read: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::at(&path.display().to_string(), None, None, format!("cannot read: {e}")))?;
     Ok(match text.strip_prefix('\u{feff}') {
         Some(rest) => rest.to_string(),
         None => text,
     })
 }
 
-/// A run that failed after it started (instability, servo that did not converge, I/O).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RunFailed(pub String);
+/// Why a command failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// Bad input, found before anything was run (exit code 2).
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// The kernel refused a step (exit code 1); the last good state is kept.
+    #[error("stage {stage} ({kind}) at step {step}: {error}; the last good state is kept{}", hint(error))]
+    Step {
+        /// stage number (from 1)
+        stage: usize,
+        /// stage kind as in scene files
+        kind: &'static str,
+        /// the global step at which the refused step would have started
+        step: u64,
+        /// the kernel's reason
+        error: StepError,
+    },
+    /// A stage did not reach its end condition within its step budget (exit code 1).
+    #[error("stage {stage} ({kind}) at step {step}: {what}")]
+    Budget {
+        /// stage number (from 1)
+        stage: usize,
+        /// stage kind
+        kind: &'static str,
+        /// the global step
+        step: u64,
+        /// what was not reached, with the budget and the state
+        what: String,
+    },
+    /// An output could not be written (exit code 1).
+    #[error("{}: cannot write: {source}", path.display())]
+    Io {
+        /// the file or directory
+        path: PathBuf,
+        /// the system's reason
+        #[source]
+        source: std::io::Error,
+    },
+    /// Ctrl-C: the run stopped after a step and wrote a checkpoint there (exit code 130).
+    #[error("interrupted (Ctrl-C); resume with `{resume}`")]
+    Interrupted {
+        /// the checkpoint written at the interruption
+        checkpoint: PathBuf,
+        /// the command that continues the run
+        resume: String,
+    },
+}
 
-impl fmt::Display for RunFailed {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+fn hint(e: &StepError) -> &'static str {
+    match e {
+        StepError::Unstable { bound: Bound::Paper, .. } => " (lower dt_over_dt_c, or use stability = \"rigorous\")",
+        StepError::Unstable { .. } => " (lower dt_over_dt_c)",
+        _ => "",
     }
 }
 
-impl std::error::Error for RunFailed {}
+impl Error {
+    /// An I/O error at `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io { path: path.into(), source }
+    }
+    /// The process exit code: 2 bad input, 130 interrupted, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Input(_) => 2,
+            Self::Interrupted { .. } => 130,
+            _ => 1,
+        }
+    }
+    /// The one-word status written in `summary.json` and `sweep.csv`: `"refused"` (bad input),
+    /// `"unstable"` (a step above the stability bound), `"failed"` (any other refused step),
+    /// `"budget"`, `"io"` or `"interrupted"`.
+    pub fn status(&self) -> &'static str {
+        match self {
+            Self::Input(_) => "refused",
+            Self::Step { error: StepError::Unstable { .. }, .. } => "unstable",
+            Self::Step { .. } => "failed",
+            Self::Budget { .. } => "budget",
+            Self::Io { .. } => "io",
+            Self::Interrupted { .. } => "interrupted",
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -57,7 +171,43 @@ mod tests {
             assert_eq!(read_input(&dir.join("f.txt")).unwrap(), want);
         }
         let e = read_input(&dir.join("missing.txt")).unwrap_err();
-        assert!(e.0.contains("missing.txt: cannot read"), "{}", e.0);
+        assert!(e.to_string().contains("missing.txt: cannot read"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn input_errors_show_the_parts_they_have() {
+        let table = [
+            (InputError::new("plain"), "plain"),
+            (InputError::at("s.toml", None, None, "m"), "s.toml: m"),
+            (InputError::at("s.toml", Some(3), None, "m"), "s.toml:3: m"),
+            (
+                InputError::at("s.toml", Some(3), Some("[material] `poisson`".into()), "= 1"),
+                "s.toml:3: [material] `poisson` = 1",
+            ),
+        ];
+        for (e, want) in table {
+            assert_eq!(e.to_string(), want);
+        }
+    }
+
+    #[test]
+    fn status_and_exit_code_follow_the_variant() {
+        let unstable = StepError::Unstable { dt: 1.0, dt_crit: 0.5, bound: Bound::Paper };
+        let too_fast = StepError::TooFast { particle: 0, displacement: 1.0, limit: 0.5 };
+        let table: [(Error, &str, u8); 6] = [
+            (InputError::new("x").into(), "refused", 2),
+            (Error::Step { stage: 1, kind: "isotropic", step: 3, error: unstable }, "unstable", 1),
+            (Error::Step { stage: 1, kind: "isotropic", step: 3, error: too_fast }, "failed", 1),
+            (Error::Budget { stage: 2, kind: "triaxial", step: 9, what: "w".into() }, "budget", 1),
+            (Error::io("o", std::io::Error::other("full")), "io", 1),
+            (Error::Interrupted { checkpoint: "c".into(), resume: "r".into() }, "interrupted", 130),
+        ];
+        for (e, status, code) in table {
+            assert_eq!((e.status(), e.exit_code()), (status, code), "{e}");
+            assert!(!e.to_string().contains('\n'));
+        }
+        let e = Error::Step { stage: 1, kind: "isotropic", step: 3, error: unstable };
+        assert!(e.to_string().contains("stability = \"rigorous\""), "{e}");
     }
 }

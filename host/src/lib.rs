@@ -11,6 +11,7 @@ pub mod checkpoint;
 pub mod error;
 pub mod output;
 pub mod packing;
+pub mod resolve;
 pub mod run;
 pub mod scale;
 pub mod scene;

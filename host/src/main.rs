@@ -16,14 +16,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-use dimdem::error::InputError;
+use dimdem::error::{Error, InputError};
 use dimdem::output::shear_curve;
-use dimdem::packing::{generate, write_csv};
-use dimdem::run::{execute, prepare, Failure, RunOptions};
+use dimdem::packing::{generate, write_csv, Distribution, DistributionKeys};
+use dimdem::run::{execute, prepare, resume, Failure, Job, RunOptions};
 use dimdem::scale::{curve_difference, report, scale_scene, Technique};
-use dimdem::scene::{Distribution, Scene, DEFAULT_SCENE};
+use dimdem::scene::Scene;
 use dimdem::units::{compute, text, UnitsInput};
-use dimdem_core::Number;
 
 /// Discrete element method in the dimensionless form of Yousefi & Ng (2017).
 #[derive(Debug, Parser)]
@@ -189,12 +188,12 @@ struct PackArgs {
     /// size distribution: uniform, discrete, lognormal
     #[arg(long, default_value = "uniform")]
     distribution: String,
-    /// smallest radius (uniform, lognormal truncation)
-    #[arg(long = "radius-min", allow_negative_numbers = true, default_value_t = 0.5)]
-    radius_min: f64,
-    /// largest radius (uniform, lognormal truncation)
-    #[arg(long = "radius-max", allow_negative_numbers = true, default_value_t = 0.75)]
-    radius_max: f64,
+    /// smallest radius (uniform, lognormal truncation; default 0.5)
+    #[arg(long = "radius-min", allow_negative_numbers = true)]
+    radius_min: Option<f64>,
+    /// largest radius (uniform, lognormal truncation; default 0.75)
+    #[arg(long = "radius-max", allow_negative_numbers = true)]
+    radius_max: Option<f64>,
     /// radii of a discrete distribution, comma-separated
     #[arg(long, allow_negative_numbers = true, value_delimiter = ',')]
     radii: Vec<f64>,
@@ -218,54 +217,44 @@ struct PackArgs {
     out: Option<PathBuf>,
 }
 
-fn load_scene(path: &Option<PathBuf>) -> Result<(Scene, String), InputError> {
+fn load_scene(path: &Option<PathBuf>) -> Result<Scene, InputError> {
     match path {
-        None => Ok((Scene::default_scene(), DEFAULT_SCENE.to_string())),
-        Some(p) => {
-            let text = dimdem::error::read_input(p)?;
-            let dir = p.parent().map(PathBuf::from).unwrap_or_default();
-            Ok((Scene::parse(&text, &p.display().to_string(), dir)?, text))
-        }
+        None => Ok(Scene::default_scene()),
+        Some(p) => Scene::from_file(p),
     }
 }
 
-/// Exit codes: 0 ok, 1 a run failed mid-way (outputs kept), 2 bad input.
-enum Exit {
-    Input(String),
-    Run(String),
+/// A failure as the command line reports it: the message (with where the outputs are, for a
+/// run that had started) and the exit code of its kind.
+struct Exit {
+    code: u8,
+    message: String,
+}
+
+impl From<Error> for Exit {
+    fn from(e: Error) -> Self {
+        Self { code: e.exit_code(), message: e.to_string() }
+    }
 }
 
 impl From<InputError> for Exit {
     fn from(e: InputError) -> Self {
-        Self::Input(e.0)
+        Error::from(e).into()
     }
 }
 
 impl From<Failure> for Exit {
     fn from(f: Failure) -> Self {
-        match f {
-            Failure::Input(e) => Self::Input(e.0),
-            Failure::Run(e, _) => Self::Run(e.0),
-        }
+        f.error.into()
     }
 }
 
 fn cmd_run(a: RunArgs) -> Result<(), Exit> {
     let opts =
         RunOptions { out: a.out.clone(), progress: !a.quiet, checkpoint_every: a.checkpoint_every, warnings: true };
-    let job = if let Some(ck) = &a.resume {
-        let (header, words) = dimdem::checkpoint::read(ck)?;
-        let scene = Scene::parse(&header.scene_text, &header.scene_source, PathBuf::from(&header.scene_dir))?;
-        dimdem::run::Job {
-            scene,
-            scene_text: header.scene_text.clone(),
-            particles: Vec::new(),
-            cell: header.cell,
-            resume: Some((header, words)),
-        }
-    } else {
-        let (scene, text) = load_scene(&a.scene)?;
-        prepare(scene, text)?
+    let job = match &a.resume {
+        Some(ck) => resume(ck)?,
+        None => prepare(load_scene(&a.scene)?)?,
     };
     match execute(job, &opts) {
         Ok(s) => {
@@ -280,8 +269,10 @@ fn cmd_run(a: RunArgs) -> Result<(), Exit> {
             );
             Ok(())
         }
-        Err(Failure::Run(e, _)) => {
-            Err(Exit::Run(format!("{e} (history.csv and summary.json kept in {})", a.out.display())))
+        Err(f) if f.summary.is_some() => {
+            let code = f.error.exit_code();
+            let message = format!("{} (history.csv and summary.json kept in {})", f.error, a.out.display());
+            Err(Exit { code, message })
         }
         Err(f) => Err(f.into()),
     }
@@ -303,7 +294,7 @@ fn cmd_units(a: UnitsArgs) -> Result<(), Exit> {
     };
     let o = compute(&i)?;
     if a.json {
-        out!("{}", serde_json::to_string(&o).map_err(|e| Exit::Input(e.to_string()))?);
+        out!("{}", serde_json::to_string(&o).map_err(InputError::new)?);
     } else {
         print!("{}", text(&i, &o));
     }
@@ -315,23 +306,26 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
         (Some(s), None, None) => Technique::Density(s),
         (None, Some(s), None) => Technique::Stiffness(s),
         (None, None, Some(s)) => Technique::Size(s),
-        _ => return Err(Exit::Input("give exactly one of --density, --stiffness, --size".into())),
+        _ => return Err(InputError::new("give exactly one of --density, --stiffness, --size").into()),
     };
-    let (scene, text) = load_scene(&a.scene)?;
-    let scaled = scale_scene(&scene, t).map_err(|e| Exit::Input(format!("--{}: {e}", t.describe())))?;
-    print!("{}", report(&scene, &scaled, t));
+    let scene = load_scene(&a.scene)?;
+    let scaled = scale_scene(&scene, t)?;
+    // both resolved (and so checked) before either runs
+    let jobs = [prepare(scene)?, prepare(scaled)?];
+    print!("{}", report(&jobs[0].resolved, &jobs[1].resolved, t));
     if !a.run {
         return Ok(());
     }
     let mut curves = Vec::new();
     let mut costs = Vec::new();
-    for (name, sc) in [("original", scene.clone()), ("scaled", scaled)] {
+    for (name, job) in ["original", "scaled"].into_iter().zip(jobs) {
         let out = a.out.join(name);
-        let job = prepare(sc, text.clone())?;
+        let stage = job.scene.judged_stage();
         let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None, warnings: true };
         let s = execute(job, &opts)?;
-        let hist = std::fs::read_to_string(out.join("history.csv")).map_err(|e| Exit::Run(e.to_string()))?;
-        curves.push(shear_curve(&hist, &scene).points);
+        let hist =
+            std::fs::read_to_string(out.join("history.csv")).map_err(|e| Error::io(out.join("history.csv"), e))?;
+        curves.push(shear_curve(&hist, stage).points);
         costs.push((s.steps, s.wall_s));
     }
     let (dq, dpeak, dev) = curve_difference(&curves[0], &curves[1]);
@@ -340,7 +334,8 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
         dimdem::output::Series { label: t.describe(), points: curves[1].clone() },
     ];
     let chart = a.out.join("scaling.svg");
-    dimdem::output::stress_strain_chart(&chart, &t.describe(), &series).map_err(Exit::Run)?;
+    dimdem::output::stress_strain_chart(&chart, &t.describe(), &series)
+        .map_err(|e| Error::io(&chart, std::io::Error::other(e)))?;
     out!(
         "measured: steps {} -> {} (speed-up {:.3}), wall {:.2} s -> {:.2} s; max |d(q/p)| = {:.4}, |d peak q/p| = {:.4}, |d eps_v(end)| = {:.5}; chart {}",
         costs[0].0,
@@ -357,100 +352,61 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
 }
 
 fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
-    let pos = |n: &str, v: f64| {
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
-        } else {
-            Err(Exit::Input(format!("--{n} = {}: must be a finite number > 0", Number(v))))
-        }
+    let uses_radius_range = a.distribution != "discrete";
+    let keys = DistributionKeys {
+        kind: Some(&a.distribution),
+        radius_min: a.radius_min.or(uses_radius_range.then_some(0.5)),
+        radius_max: a.radius_max.or(uses_radius_range.then_some(0.75)),
+        radii: (!a.radii.is_empty()).then_some(&a.radii[..]),
+        fractions: (!a.fractions.is_empty()).then_some(&a.fractions[..]),
+        radius_median: a.median,
+        log_sigma: a.log_sigma,
     };
-    let dist = match a.distribution.as_str() {
-        "uniform" => {
-            let (lo, hi) = (pos("radius-min", a.radius_min)?, pos("radius-max", a.radius_max)?);
-            if hi < lo {
-                return Err(Exit::Input(format!(
-                    "--radius-max = {} must be >= --radius-min = {}",
-                    Number(hi),
-                    Number(lo)
-                )));
-            }
-            Distribution::Uniform { min: lo, max: hi }
-        }
-        "discrete" => {
-            if a.radii.is_empty() || a.radii.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
-                return Err(Exit::Input(
-                    "--radii: give a comma-separated list of radii > 0 for a discrete distribution".into(),
-                ));
-            }
-            let f = if a.fractions.is_empty() { vec![1.0; a.radii.len()] } else { a.fractions.clone() };
-            if f.len() != a.radii.len()
-                || f.iter().any(|x| !(x.is_finite() && *x >= 0.0))
-                || f.iter().sum::<f64>() <= 0.0
-            {
-                return Err(Exit::Input("--fractions: one number fraction >= 0 per radius, not all 0".into()));
-            }
-            let s: f64 = f.iter().sum();
-            Distribution::Discrete { radii: a.radii.clone(), fractions: f.iter().map(|x| x / s).collect() }
-        }
-        "lognormal" => {
-            let median = pos(
-                "median",
-                a.median.ok_or_else(|| Exit::Input("--median is required for a lognormal distribution".into()))?,
-            )?;
-            let sig = pos(
-                "log-sigma",
-                a.log_sigma
-                    .ok_or_else(|| Exit::Input("--log-sigma is required for a lognormal distribution".into()))?,
-            )?;
-            let (lo, hi) = (pos("radius-min", a.radius_min)?, pos("radius-max", a.radius_max)?);
-            if !(lo <= median && median <= hi) {
-                return Err(Exit::Input("--median must lie within [--radius-min, --radius-max]".into()));
-            }
-            Distribution::Lognormal { median, log_sigma: sig, min: lo, max: hi }
-        }
-        o => return Err(Exit::Input(format!("--distribution = {o}: allowed uniform, discrete, lognormal"))),
-    };
-    let ratio = dist.r_max() / dist.r_min();
-    if ratio > dimdem_core::MAX_SIZE_RATIO {
-        let flags = if matches!(dist, Distribution::Discrete { .. }) { "--radii" } else { "--radius-max/--radius-min" };
-        return Err(Exit::Input(format!(
-            "{flags}: size ratio R_max/R_min = {} exceeds the supported {}",
-            Number(ratio),
-            dimdem_core::MAX_SIZE_RATIO
-        )));
-    }
+    let dist = Distribution::from_keys(&keys).map_err(|e| {
+        let flag = match e.key {
+            "radius_min" => "--radius-min",
+            "radius_max" => "--radius-max",
+            "radius_median" => "--median",
+            "log_sigma" => "--log-sigma",
+            "radii" => "--radii",
+            "fractions" => "--fractions",
+            _ => "--distribution",
+        };
+        InputError { file: None, line: None, key: Some(flag.into()), message: e.message }
+    })?;
     if !(a.solid_fraction > 0.0 && a.solid_fraction <= 0.35) {
-        return Err(Exit::Input(format!(
+        return Err(InputError::new(format!(
             "--solid-fraction = {}: allowed 0 < phi <= 0.35 for a loose packing",
-            a.solid_fraction
-        )));
+            dimdem_core::Number(a.solid_fraction)
+        ))
+        .into());
     }
-    let p = generate(a.count as usize, &dist, a.solid_fraction, a.seed).map_err(Exit::Input)?;
+    let p = generate(a.count as usize, &dist, a.solid_fraction, a.seed).map_err(InputError::new)?;
     let csv = write_csv(&p);
     match a.out {
-        Some(path) => {
-            std::fs::write(&path, csv).map_err(|e| Exit::Input(format!("{}: cannot write: {e}", path.display())))?
-        }
+        Some(path) => std::fs::write(&path, csv)
+            .map_err(|e| InputError::at(&path.display().to_string(), None, None, format!("cannot write: {e}")))?,
         None => print!("{csv}"),
     }
     Ok(())
 }
 
 fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
-    // every scene is read and checked before the first run (a bad last file is not found
-    // after the others have run)
-    let mut jobs = Vec::new();
+    // every scene is read, checked and resolved before the first run (a bad last file is
+    // not found after the others have run)
+    let mut jobs: Vec<(&PathBuf, Job)> = Vec::new();
     for path in &a.scenes {
-        let (scene, text) = load_scene(&Some(path.clone()))?;
-        jobs.push((path, scene.clone(), prepare(scene, text)?));
+        jobs.push((path, prepare(load_scene(&Some(path.clone()))?)?));
     }
     let mut curves = Vec::new();
-    for (k, (path, scene, job)) in jobs.into_iter().enumerate() {
+    for (k, (path, job)) in jobs.into_iter().enumerate() {
         let out = a.out.join(format!("{}-{}", k + 1, path.file_stem().map_or("scene".into(), |s| s.to_string_lossy())));
+        let stage = job.scene.judged_stage();
         let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None, warnings: true };
         let s = execute(job, &opts)?;
-        let hist = std::fs::read_to_string(out.join("history.csv")).map_err(|e| Exit::Run(e.to_string()))?;
-        curves.push((path.display().to_string(), shear_curve(&hist, &scene).points, s.steps, s.wall_s));
+        let hist =
+            std::fs::read_to_string(out.join("history.csv")).map_err(|e| Error::io(out.join("history.csv"), e))?;
+        curves.push((path.display().to_string(), shear_curve(&hist, stage).points, s.steps, s.wall_s));
     }
     out!("scene,steps,wall_s,max_dq_over_p_vs_first,d_peak_q_over_p,d_eps_v_end");
     for (name, c, steps, wall) in &curves {
@@ -460,17 +416,19 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
     let series: Vec<dimdem::output::Series> =
         curves.iter().map(|(n, c, _, _)| dimdem::output::Series { label: n.clone(), points: c.clone() }).collect();
     let chart = a.out.join("compare.svg");
-    dimdem::output::stress_strain_chart(&chart, "q/p and eps_v against eps_a", &series).map_err(Exit::Run)?;
+    dimdem::output::stress_strain_chart(&chart, "q/p and eps_v against eps_a", &series)
+        .map_err(|e| Error::io(&chart, std::io::Error::other(e)))?;
     out!("chart {}", chart.display());
     Ok(())
 }
 
 fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
-    let (scene, text) = load_scene(&a.scene)?;
+    let scene = load_scene(&a.scene)?;
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // an output directory that cannot be made is bad input (exit 2), as for `run`
-    std::fs::create_dir_all(&a.out).map_err(|e| Exit::Input(format!("{}: cannot write: {e}", a.out.display())))?;
-    let res = dimdem::sweep::sweep(&scene, &text, &a.out, jobs).map_err(Exit::Run)?;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| InputError::at(&a.out.display().to_string(), None, None, format!("cannot write: {e}")))?;
+    let res = dimdem::sweep::sweep(&scene, &a.out, jobs).map_err(|e| Error::io(&a.out, std::io::Error::other(e)))?;
     out!("knob,value,wall_s,max_dq_over_p,status");
     for r in res.iter().filter(|r| !r.map) {
         out!("{},{},{:.2},{:.4e},{}", r.knob, r.value, r.wall_s, r.errors[0], r.status);
@@ -480,7 +438,7 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
 }
 
 fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
-    let r = dimdem::bench::bench(a.n, a.shorten, a.isa).map_err(Exit::Run)?;
+    let r = dimdem::bench::bench(a.n, a.shorten, a.isa).map_err(|e| Error::io("bench", std::io::Error::other(e)))?;
     out!("dimdem stage1 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[0], r.steps[0], r.n);
     out!("dimdem stage2 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[1], r.steps[1], r.n);
     out!("dimdem bytes_per_particle={:.1} (capacity {})", r.bytes_per_particle, r.capacity);
@@ -538,15 +496,11 @@ fn main() -> ExitCode {
     let interrupted = dimdem::run::STOP.load(std::sync::atomic::Ordering::Relaxed);
     match r {
         Ok(()) if !interrupted => ExitCode::SUCCESS,
+        // 128 + SIGINT, the shell's code for a run stopped by Ctrl-C
         Ok(()) => ExitCode::from(130),
-        Err(Exit::Input(m)) => {
-            eprintln!("error: {m}");
-            ExitCode::from(2)
-        }
-        Err(Exit::Run(m)) => {
-            eprintln!("error: {m}");
-            // 128 + SIGINT, the shell's code for a run stopped by Ctrl-C
-            ExitCode::from(if interrupted { 130 } else { 1 })
+        Err(Exit { code, message }) => {
+            eprintln!("error: {message}");
+            ExitCode::from(if interrupted && code == 1 { 130 } else { code })
         }
     }
 }

@@ -7,8 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use dimdem_core::{
-    dt_crit_paper_tilde, stability, AddError, Backend, Damping, Libm, Measures, Micromath, Number, Params, Particle,
-    Real, StepError, World,
+    dt_crit_paper_tilde, stability, AddError, Backend, Libm, Measures, Micromath, Number, Particle, Real, World,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -17,10 +16,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 pub static STOP: AtomicBool = AtomicBool::new(false);
 
 use crate::checkpoint::{self, Header};
-use crate::error::{InputError, RunFailed};
+use crate::error::{Error, InputError};
 use crate::output::{stress_strain_chart, History, Inputs, Row, Series, StageReport, Summary};
 use crate::packing::{generate, Packing};
-use crate::scene::{Math, ParticleSource, Precision, Scene, StageKind, Units};
+use crate::resolve::{resolve, Door, Resolved};
+use crate::scene::{Key, Math, ParticleSource, Precision, Scene, StageKind};
 use crate::shim::Shim;
 
 /// The largest overlap δ/min(R_i, R_j) accepted in a starting packing (10 %: a packing
@@ -46,61 +46,82 @@ pub struct RunOptions {
     pub warnings: bool,
 }
 
-/// A scene with its particles, ready to run.
+/// A scene resolved with its particles, ready to run (or to continue from a checkpoint).
 #[derive(Debug, Clone)]
 pub struct Job {
-    /// the scene (dimensionless)
+    /// the scene as written
     pub scene: Scene,
-    /// the scene's TOML text (stored in checkpoints)
-    pub scene_text: String,
-    /// particles (dimensionless)
+    /// what the run uses, dimensionless
+    pub resolved: Resolved,
+    /// particles (dimensionless; empty when resuming: they are in the checkpoint)
     pub particles: Vec<Particle>,
-    /// cell (L0)
+    /// cell (L0) when the run started
     pub cell: [f64; 3],
     /// checkpoint to continue from
     pub resume: Option<(Header, Vec<u64>)>,
 }
 
-/// How a run ended when it did not end well.
+/// How a run ended when it did not end well: the error, and the summary of what was computed
+/// when the run had started (its outputs are on disk).
 #[derive(Debug)]
-pub enum Failure {
-    /// rejected before any step (exit code 2)
-    Input(InputError),
-    /// failed mid-way (exit code 1); outputs written
-    Run(RunFailed, Box<Summary>),
+pub struct Failure {
+    /// why
+    pub error: Error,
+    /// the summary written, when the run got as far as stepping
+    pub summary: Option<Box<Summary>>,
 }
 
-impl From<InputError> for Failure {
-    fn from(e: InputError) -> Self {
-        Self::Input(e)
+impl<E: Into<Error>> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Self { error: e.into(), summary: None }
     }
 }
 
-/// Builds the particles of a scene (generated or read), dimensionless and checked.
-pub fn prepare(mut scene: Scene, scene_text: String) -> Result<Job, InputError> {
-    let packing = match &scene.particles {
+/// The particles of a scene (generated, or read and scaled), made dimensionless, and the
+/// scene resolved for them: the fresh path of every run.
+pub fn prepare(scene: Scene) -> Result<Job, InputError> {
+    let key = |k| Key::of("particles", k);
+    let largest = CAPACITIES[CAPACITIES.len() - 1];
+    let (door, packing) = match &scene.particles {
         ParticleSource::Generate { count, distribution, seed, solid_fraction } => {
-            generate(*count, distribution, *solid_fraction, *seed)
-                .map_err(|e| InputError(format!("{}: [particles] {e}", scene.source)))?
+            if *count > largest {
+                return Err(scene.error(key("count"), format!("= {count}: exceeds the largest capacity {largest}")));
+            }
+            let door = Door::new(&scene, distribution.r_min())?;
+            let p = generate(*count, &distribution.scaled(door.length_factor()), *solid_fraction, *seed)
+                .map_err(|e| scene.error(key("count"), e))?;
+            (door, p)
         }
-        ParticleSource::File { path, cell } => {
+        ParticleSource::File { path, cell, scale } => {
             let full = if path.is_absolute() { path.clone() } else { scene.dir.join(path) };
+            let name = full.display().to_string();
             let mut p = Packing::read(&full)?;
+            if p.particles.len() > largest {
+                return Err(InputError::at(
+                    &name,
+                    None,
+                    None,
+                    format!("{} spheres exceed the largest capacity {largest}", p.particles.len()),
+                ));
+            }
             if p.cell.is_none() {
                 p.cell = *cell;
             }
             if p.cell.is_none() {
-                return Err(InputError(format!(
-                    "{}: the packing states no `# cell LX LY LZ` line: give `cell = [lx, ly, lz]` in [particles] of {}",
-                    full.display(),
-                    scene.source
-                )));
+                return Err(InputError::at(
+                    &name,
+                    None,
+                    None,
+                    format!(
+                        "the packing states no `# cell LX LY LZ` line: give `cell = [lx, ly, lz]` in [particles] of {}",
+                        scene.source
+                    ),
+                ));
             }
             if let Some((r, i, j)) = p.max_overlap_ratio() {
                 if r > MAX_INITIAL_OVERLAP {
-                    return Err(InputError(format!(
-                        "{}: spheres {} and {} (rows of the file, from 1) overlap by {:.3} of the smaller radius: at most {MAX_INITIAL_OVERLAP} is accepted",
-                        full.display(),
+                    return Err(InputError::at(&name, None, None, format!(
+                        "spheres {} and {} (rows of the file, from 1) overlap by {:.3} of the smaller radius: at most {MAX_INITIAL_OVERLAP} is accepted",
                         i + 1,
                         j + 1,
                         r
@@ -109,38 +130,57 @@ pub fn prepare(mut scene: Scene, scene_text: String) -> Result<Job, InputError> 
             }
             let ratio = p.r_max() / p.r_min();
             if ratio > dimdem_core::MAX_SIZE_RATIO {
-                return Err(InputError(format!(
-                    "{}: size ratio R_max/R_min = {} exceeds the supported {}",
-                    full.display(),
-                    Number(ratio),
-                    dimdem_core::MAX_SIZE_RATIO
-                )));
+                return Err(InputError::at(
+                    &name,
+                    None,
+                    None,
+                    format!(
+                        "size ratio R_max/R_min = {} exceeds the supported {}",
+                        Number(ratio),
+                        dimdem_core::MAX_SIZE_RATIO
+                    ),
+                ));
             }
-            if let Units::Si(_) = scene.units {
-                scene.with_packing_r_min(p.r_min())?;
-            }
-            let f = scene.length_factor();
-            let mut d = p.scaled(f);
-            if let Units::Si(s) = scene.units {
-                for q in &mut d.particles {
-                    q.velocity = q.velocity.map(|v| v / s.velocity_unit().0);
+            if *scale != 1.0 {
+                p = p.scaled(*scale);
+                for q in &mut p.particles {
+                    q.velocity = q.velocity.map(|v| v * scale);
                 }
             }
-            d
+            let door = Door::new(&scene, p.r_min())?;
+            let mut d = p.scaled(door.length_factor());
+            for q in &mut d.particles {
+                q.velocity = q.velocity.map(|v| door.velocity(v));
+            }
+            (door, d)
         }
     };
+    let r_min = packing.r_min();
+    let resolved = resolve(&scene, door, r_min)?;
     let cell = packing.cell.unwrap_or([1.0; 3]);
-    Ok(Job { scene, scene_text, particles: packing.particles, cell, resume: None })
+    Ok(Job { scene, resolved, particles: packing.particles, cell, resume: None })
+}
+
+/// The job that continues the run a checkpoint was written by: its scene, resolved with the
+/// same inputs as when the run started (the file's R_min, stored in the checkpoint, and the
+/// particles' R̃_min, in its state), so the continuation is the same, bit for bit.
+pub fn resume(path: &Path) -> Result<Job, InputError> {
+    let (header, words) = checkpoint::read(path)?;
+    let scene = Scene::parse(&header.scene_text, &header.scene_source, PathBuf::from(&header.scene_dir))?;
+    let door = Door::new(&scene, header.source_r_min)?;
+    let resolved = resolve(&scene, door, header.r_min)?;
+    Ok(Job { scene, resolved, particles: Vec::new(), cell: header.cell, resume: Some((header, words)) })
 }
 
 /// Runs a job to the end (in a thread of its own; the world is on the heap).
 pub fn execute(job: Job, opts: &RunOptions) -> Result<Summary, Failure> {
-    match (job.scene.numerics.precision, job.scene.numerics.math) {
+    match (job.resolved.precision, job.resolved.math) {
         (Precision::F64, Math::Libm) => by_size::<f64, Libm>(job, opts),
         (Precision::F32, Math::Libm) => by_size::<f32, Libm>(job, opts),
         (Precision::F32, Math::Micromath) => by_size::<f32, Micromath>(job, opts),
+        // the scene's checks refuse it; a typed error all the same
         (Precision::F64, Math::Micromath) => {
-            Err(InputError("math = \"micromath\" needs precision = \"f32\"".into()).into())
+            Err(InputError::new("math = \"micromath\" needs precision = \"f32\"").into())
         }
     }
 }
@@ -157,7 +197,8 @@ fn by_size<R: Real, B: Backend<R>>(job: Job, opts: &RunOptions) -> Result<Summar
     } else if n <= C[3] {
         on_thread::<R, { C[3] }, { C[3] * PAIRS_PER_PARTICLE }, B>(job, opts)
     } else {
-        Err(InputError(format!("{}: {n} particles exceed the largest capacity {}", job.scene.source, C[3])).into())
+        let msg = format!("{n} particles exceed the largest capacity {}", C[3]);
+        Err(InputError::at(&job.resolved.source, None, None, msg).into())
     }
 }
 
@@ -172,68 +213,65 @@ fn on_thread<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         .name("dimdem-run".into())
         .stack_size(RUN_STACK)
         .spawn(move || simulate::<R, N, P, B>(job, &opts))
-        .map_err(|e| Failure::Input(InputError(format!("cannot start the run thread: {e}"))))?
+        .map_err(|e| Failure::from(InputError::new(format!("cannot start the run thread: {e}"))))?
         .join()
-        .unwrap_or_else(|_| Err(Failure::Input(InputError("the run thread panicked".into()))))
+        .unwrap_or_else(|_| Err(InputError::new("the run thread panicked").into()))
 }
 
 /// Stack of the run thread: the same whatever the capacity (the world lives on the heap).
 pub const RUN_STACK: usize = 1 << 20;
 
-fn inputs(job: &Job, dt: f64, r_min: f64, r_max: f64, alpha: f64) -> Inputs {
-    let s = &job.scene;
-    let n = &s.numerics;
+fn inputs(job: &Job, count: usize, r_max: f64, alpha: f64) -> Inputs {
+    let r = &job.resolved;
+    let p = &r.params;
     let stages: Vec<serde_json::Value> =
-        s.stages.iter().map(|st| serde_json::to_value(st).unwrap_or_default()).collect();
+        r.stages.iter().map(|st| serde_json::to_value(st).unwrap_or_default()).collect();
     let dimensionless = serde_json::json!({
-        "count": job.particles.len().max(job.resume.as_ref().map_or(0, |r| r.0.count)),
-        "radius_min": r_min,
+        "count": count,
+        "radius_min": r.r_min,
         "radius_max": r_max,
         "cell": job.cell,
-        "poisson": s.material.poisson,
-        "friction": s.material.friction,
-        "damping_ratio": n.damping_ratio,
+        "poisson": p.material.poisson,
+        "friction": p.material.friction,
+        "damping_ratio": job.scene.numerics.damping_ratio,
         "alpha": alpha,
-        "dt": dt,
-        "dt_over_dt_c": n.dt_over_dt_c,
-        "dt_c": dt_crit_paper_tilde(r_min),
-        "stability": n.stability.name(),
-        "precision": match n.precision { Precision::F64 => "f64", Precision::F32 => "f32" },
-        "math": match n.math { Math::Libm => "libm", Math::Micromath => "micromath" },
-        "skin": n.skin,
+        "dt": r.dt,
+        "dt_over_dt_c": r.dt_over_dt_c,
+        "dt_c": dt_crit_paper_tilde(r.r_min),
+        "stability": p.policy.name(),
+        "precision": r.precision.name(),
+        "math": r.math.name(),
+        "skin": p.skin,
         "stages": stages,
     });
-    let physical = match s.units {
-        Units::Dimensionless => None,
-        Units::Si(sc) => {
-            let st: Vec<serde_json::Value> = s
-                .stages
-                .iter()
-                .map(|st| {
-                    serde_json::json!({
-                        "kind": st.kind.name(),
-                        "stress_pa": sc.stress_si(st.stress).0,
-                        "lateral_stress_pa": sc.stress_si(st.lateral_stress).0,
-                        "strain_rate_per_s": sc.rate_si(st.strain_rate).0,
-                        "until_axial_strain": st.until_axial_strain,
-                    })
+    let physical = r.door.scales.map(|sc| {
+        let st: Vec<serde_json::Value> = r
+            .stages
+            .iter()
+            .map(|st| {
+                serde_json::json!({
+                    "kind": st.kind.name(),
+                    "stress_pa": sc.stress_si(st.stress).0,
+                    "lateral_stress_pa": sc.stress_si(st.lateral_stress).0,
+                    "strain_rate_per_s": sc.rate_si(st.strain_rate).0,
+                    "until_axial_strain": st.until_axial_strain,
                 })
-                .collect();
-            Some(serde_json::json!({
-                "density_kg_m3": sc.density().0,
-                "youngs_modulus_pa": sc.youngs_modulus().0,
-                "l0_m": sc.l0().0,
-                "t0_s": sc.t0().0,
-                "radius_min_m": sc.length_si(r_min).0,
-                "radius_max_m": sc.length_si(r_max).0,
-                "cell_m": job.cell.map(|x| sc.length_si(x).0),
-                "dt_s": sc.time_si(dt).0,
-                "dt_c_s": sc.time_si(dt_crit_paper_tilde(r_min)).0,
-                "alpha_per_s": sc.rate_si(alpha).0,
-                "stages": st,
-            }))
-        }
-    };
+            })
+            .collect();
+        serde_json::json!({
+            "density_kg_m3": sc.density().0,
+            "youngs_modulus_pa": sc.youngs_modulus().0,
+            "l0_m": sc.l0().0,
+            "t0_s": sc.t0().0,
+            "radius_min_m": sc.length_si(r.r_min).0,
+            "radius_max_m": sc.length_si(r_max).0,
+            "cell_m": job.cell.map(|x| sc.length_si(x).0),
+            "dt_s": sc.time_si(r.dt).0,
+            "dt_c_s": sc.time_si(dt_crit_paper_tilde(r.r_min)).0,
+            "alpha_per_s": sc.rate_si(alpha).0,
+            "stages": st,
+        })
+    });
     Inputs { dimensionless, physical }
 }
 
@@ -269,83 +307,80 @@ fn measures_json(m: &Measures) -> serde_json::Value {
     })
 }
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> InputError {
-    InputError(format!("{}: cannot write: {e}", path.display()))
-}
-
 fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
-    mut job: Job,
+    job: Job,
     opts: &RunOptions,
 ) -> Result<Summary, Failure> {
-    let r_min = job.particles.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min);
-    let r_min = if r_min.is_finite() { r_min } else { 0.5 };
-    let dt = job.scene.numerics.dt_over_dt_c * dt_crit_paper_tilde(r_min);
-    // a rate the kernel would refuse at its first step is bad input, found before any output
-    job.scene.check_rates(&job.scene_text, dt)?;
-    let scene = &job.scene;
-    let num = scene.numerics;
-    let src = &scene.source;
-    std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
-    // the world
-    let params = Params {
-        material: scene.material,
-        damping: Damping::Ratio(num.damping_ratio),
-        dt,
-        policy: num.stability,
-        skin: num.skin,
-        ..Params::default()
-    };
+    let res = &job.resolved;
+    let src = &res.source;
+    // an output directory that cannot be made is bad input, found before any step
+    std::fs::create_dir_all(&opts.out)
+        .map_err(|e| InputError::at(&opts.out.display().to_string(), None, None, format!("cannot write: {e}")))?;
     // built in place on the heap: no world-sized value on the stack, whatever the capacity
     let mut slot = Box::<World<R, N, P, B>>::new_uninit();
-    let w = World::new_in_place(&mut slot, params, job.cell).map_err(|e| InputError(format!("{src}: {e}")))?;
+    let w = World::new_in_place(&mut slot, res.params, job.cell).map_err(|e| InputError::at(src, None, None, e))?;
     for (i, q) in job.particles.iter().enumerate() {
         match w.add_particle(*q) {
             Ok(_) => {}
             Err(AddError::Full(e)) => {
-                return Err(InputError(format!("{src}: particle {}: capacity {} reached", i + 1, e.capacity)).into())
+                let msg = format!("particle {}: capacity {} reached", i + 1, e.capacity);
+                return Err(InputError::at(src, None, None, msg).into());
             }
-            Err(e) => return Err(InputError(format!("{src}: particle {}: {e}", i + 1)).into()),
+            Err(e) => return Err(InputError::at(src, None, None, format!("particle {}: {e}", i + 1)).into()),
         }
     }
     let (mut stage0, mut stage_start, mut peak, mut wall0, mut done): (usize, u64, [f64; 2], f64, Vec<StageReport>) =
         (0, 0, [0.0, 0.0], 0.0, Vec::new());
     let mut previous_history = None;
+    let mut shim = Shim::default();
     if let Some((h, words)) = &job.resume {
-        w.load(words).map_err(|e| InputError(format!("checkpoint does not fit this scene's kernel: {e}")))?;
+        w.load(words).map_err(|e| InputError::new(format!("checkpoint does not fit this scene's kernel: {e}")))?;
         stage0 = h.stage;
         stage_start = h.stage_start;
         peak = h.peak;
         wall0 = h.wall_s;
         done = h.stages_done.clone();
         previous_history = Some(h.history.clone());
+        shim.counts = h.events.clone();
     } else {
-        w.prepare().map_err(|e| InputError(format!("{src}: {e}")))?;
+        w.prepare().map_err(|e| InputError::at(src, None, None, e))?;
         // refused before any step: the policy's bound at the starting contacts
-        if let Err(e) = stability::check(num.stability, dt, w.dt_crit_paper(), w.omega_bound()) {
-            return Err(InputError(format!("{src}: refused before any step: {e}")).into());
+        if let Err(e) = stability::check(res.params.policy, w.dt(), w.dt_crit_paper(), w.omega_bound()) {
+            return Err(InputError::at(src, None, None, format!("refused before any step: {e}")).into());
         }
     }
-    let r_max = w.r_max();
-    let inputs = inputs(&job, dt, w.r_min(), r_max, w.alpha());
+    // the kernel resolved the step from the same particles as the scene was: the same number
+    if w.dt().to_bits() != res.dt.to_bits() || w.r_min().to_bits() != res.r_min.to_bits() {
+        let msg = format!(
+            "the kernel's step {} (R_min {}) is not the scene's {} (R_min {})",
+            Number(w.dt()),
+            Number(w.r_min()),
+            Number(res.dt),
+            Number(res.r_min)
+        );
+        return Err(InputError::at(src, None, None, msg).into());
+    }
+    let dt = res.dt;
+    let inputs = inputs(&job, w.len(), w.r_max(), w.alpha());
     let hist_path = opts.out.join("history.csv");
-    let mut history = History::create(&hist_path, previous_history.as_deref()).map_err(|e| io_err(&hist_path, e))?;
-    let mut shim = Shim::default();
+    let mut history = History::create(&hist_path, previous_history.as_deref()).map_err(|e| Error::io(&hist_path, e))?;
     let started = Instant::now();
     let kernel = format!("{}/{}", R::NAME, B::NAME);
-    let mut status: Result<(), String> = Ok(());
+    let mut status: Result<(), Error> = Ok(());
     let mut stage_reports = done;
 
-    'stages: for (si, st) in scene.stages.iter().enumerate().skip(stage0) {
+    'stages: for (si, st) in res.stages.iter().enumerate().skip(stage0) {
         let resuming_here = job.resume.is_some() && si == stage0;
         if !resuming_here {
             if let Err(e) = w.set_control(st.control()) {
-                status = Err(format!("stage {} ({}): {e}", si + 1, st.kind.name()));
+                status =
+                    Err(InputError::at(src, None, None, format!("stage {} ({}): {e}", si + 1, st.kind.name())).into());
                 break;
             }
             w.reset_strain_reference();
             stage_start = w.steps();
             if let Err(e) = history.push(Row { stage: si, kind: st.kind.name(), m: w.measure() }) {
-                status = Err(format!("{}: {e}", hist_path.display()));
+                status = Err(Error::io(&hist_path, e));
                 break;
             }
         }
@@ -365,8 +400,9 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         } else {
             ProgressBar::hidden()
         };
-        let check_every = num.output_every.min(10);
-        let outcome: Result<(), String> = loop {
+        let check_every = res.output_every.min(10);
+        let (stage_no, kind) = (si + 1, st.kind.name());
+        let outcome: Result<(), Error> = loop {
             let k = w.steps() - stage_start;
             // stage end conditions
             if st.kind.is_shear() {
@@ -389,7 +425,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                     break Ok(());
                 }
                 let m = w.measure();
-                break Err(match st.kind {
+                let what = match st.kind {
                     StageKind::Isotropic => format!(
                         "the servo did not reach stress {} with UFR < {} within max_steps = {} (p = {:.5e}, UFR = {:.4})",
                         Number(st.stress),
@@ -400,30 +436,26 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                     ),
                     StageKind::Relax => format!("UFR did not fall below {} within max_steps = {} (UFR = {:.4})", Number(st.ufr_below.unwrap_or(0.0)), st.max_steps, m.ufr),
                     _ => format!("axial strain {} not reached within max_steps = {} (eps_a = {:.5})", Number(st.until_axial_strain), st.max_steps, m.eps_a),
-                });
+                };
+                break Err(Error::Budget { stage: stage_no, kind, step: w.steps(), what });
             }
-            if let Err(e) = w.step_with(&mut shim) {
-                break Err(match e {
-                    StepError::Unstable { bound: dimdem_core::Bound::Paper, .. } => format!(
-                        "{e}; the last good state is kept (lower dt_over_dt_c, or use stability = \"rigorous\")"
-                    ),
-                    StepError::Unstable { .. } => format!("{e}; the last good state is kept (lower dt_over_dt_c)"),
-                    _ => e.to_string(),
-                });
+            if let Err(error) = w.step_with(&mut shim) {
+                break Err(Error::Step { stage: stage_no, kind, step: w.steps(), error });
             }
+            shim.margin(w.dt_over_dt_crit());
             for msg in shim.messages.drain(..) {
                 if opts.warnings {
                     pb.suspend(|| eprintln!("{msg}"));
                 }
             }
             let step = w.steps();
-            if step % num.output_every == 0 {
+            if step % res.output_every == 0 {
                 let m = w.measure();
                 if st.kind.is_shear() && m.q_over_p > peak[0] {
                     peak = [m.q_over_p, m.eps_a];
                 }
-                if let Err(e) = history.push(Row { stage: si, kind: st.kind.name(), m }) {
-                    break Err(format!("{}: {e}", hist_path.display()));
+                if let Err(e) = history.push(Row { stage: si, kind, m }) {
+                    break Err(Error::io(&hist_path, e));
                 }
                 pb.set_position(step - stage_start);
                 pb.set_message(format!("p={:.4e} q/p={:.4} eps_a={:.4} ufr={:.4}", m.p, m.q_over_p, m.eps_a, m.ufr));
@@ -431,9 +463,11 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             let stop = STOP.load(Ordering::Relaxed);
             if stop || opts.checkpoint_every.is_some_and(|kc| step % kc == 0) {
                 let hdr = Header {
-                    scene_text: job.scene_text.clone(),
-                    scene_source: scene.source.clone(),
-                    scene_dir: scene.dir.display().to_string(),
+                    scene_text: job.scene.text.clone(),
+                    scene_source: job.scene.source.clone(),
+                    scene_dir: job.scene.dir.display().to_string(),
+                    source_r_min: res.door.source_r_min,
+                    r_min: res.r_min,
                     count: w.len(),
                     cell: job.cell,
                     stage: si,
@@ -442,17 +476,19 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                     wall_s: wall0 + started.elapsed().as_secs_f64(),
                     history: history.text.clone(),
                     stages_done: stage_reports.clone(),
+                    events: shim.counts.clone(),
                 };
                 let mut buf = vec![0u64; w.state_words()];
                 let path = opts.out.join(format!("checkpoint-{step:09}.bin"));
                 if w.save(&mut buf).is_none() {
-                    break Err("checkpoint: state did not fit its own size".into());
+                    break Err(Error::io(&path, std::io::Error::other("the state did not fit its own size")));
                 }
                 if let Err(e) = checkpoint::write(&path, &hdr, &buf) {
-                    break Err(format!("{}: {e}", path.display()));
+                    break Err(Error::io(&path, e));
                 }
                 if stop {
-                    break Err(format!("interrupted (Ctrl-C); resume with `dimdem run --resume {}`", path.display()));
+                    let resume = format!("dimdem run --resume {} --out {}", path.display(), opts.out.display());
+                    break Err(Error::Interrupted { checkpoint: path, resume });
                 }
             }
         };
@@ -468,9 +504,8 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         match outcome {
             Ok(()) => stage_reports.push(report(st.kind, steps, "ok", &m)),
             Err(e) => {
-                let msg = format!("stage {} ({}) at step {}: {e}", si + 1, st.kind.name(), w.steps());
-                stage_reports.push(report(st.kind, steps, &msg, &m));
-                status = Err(msg);
+                stage_reports.push(report(st.kind, steps, e.status(), &m));
+                status = Err(e);
                 break 'stages;
             }
         }
@@ -478,14 +513,12 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
 
     let m = w.measure();
     let summary = Summary {
-        scene: scene.source.clone(),
-        status: match &status {
-            Ok(()) => "ok".into(),
-            Err(e) => e.clone(),
-        },
+        scene: src.clone(),
+        status: status.as_ref().map_or_else(|e| e.status(), |()| "ok").into(),
+        error: status.as_ref().err().map(ToString::to_string),
         steps: w.steps(),
         wall_s: wall0 + started.elapsed().as_secs_f64(),
-        dt_over_dt_c: num.dt_over_dt_c,
+        dt_over_dt_c: res.dt_over_dt_c,
         dt,
         dt_c: w.dt_crit_paper(),
         peak_q_over_p: peak[0],
@@ -499,10 +532,10 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     };
     let spath = opts.out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
-    std::fs::write(&spath, text).map_err(|e| io_err(&spath, e))?;
+    std::fs::write(&spath, text).map_err(|e| Error::io(&spath, e))?;
     // chart: every shear stage's rows
     let mut series = Vec::new();
-    for (si, st) in scene.stages.iter().enumerate() {
+    for (si, st) in res.stages.iter().enumerate() {
         if !st.kind.is_shear() {
             continue;
         }
@@ -524,13 +557,13 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     let final_packing =
         Packing { cell: Some(w.cell().h), particles: (0..w.len()).filter_map(|i| w.particle(i)).collect() };
     let ppath = opts.out.join("final_packing.csv");
-    std::fs::write(&ppath, crate::packing::write_csv(&final_packing)).map_err(|e| io_err(&ppath, e))?;
+    std::fs::write(&ppath, crate::packing::write_csv(&final_packing)).map_err(|e| Error::io(&ppath, e))?;
     let cpath = opts.out.join("stress_strain.svg");
-    if let Err(e) = stress_strain_chart(&cpath, &format!("dimdem: {}", scene.source), &series) {
+    if let Err(e) = stress_strain_chart(&cpath, &format!("dimdem: {src}"), &series) {
         eprintln!("warning: {}: chart not written: {e}", cpath.display());
     }
     match status {
         Ok(()) => Ok(summary),
-        Err(e) => Err(Failure::Run(RunFailed(e), Box::new(summary))),
+        Err(error) => Err(Failure { error, summary: Some(Box::new(summary)) }),
     }
 }

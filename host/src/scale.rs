@@ -9,7 +9,9 @@
 
 use dimdem_core::{KgPerM3, Meters, Number, Pascals, Scales};
 
-use crate::scene::{Scene, Units};
+use crate::error::InputError;
+use crate::resolve::Resolved;
+use crate::scene::{Scene, StageKind, Units};
 
 /// A scaling technique and its factor s.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,54 +41,64 @@ impl Technique {
     }
 }
 
-/// The scaled scene (same packing in units of the new L0, same ξ, ν, μ, Δt/Δt_c).
-pub fn scale_scene(scene: &Scene, t: Technique) -> Result<Scene, String> {
+/// The scaled scene, as a scene file would give it (same packing in units of the new L0, same
+/// ξ, ν, μ, Δt/Δt_c). An SI scene scales its material (ρ ×s, E ÷s) or every length of its
+/// particles (×s): its physical stresses and rates stay, and [`crate::resolve`] makes them
+/// dimensionless with the new scales. A dimensionless scene counts as ρ = E = L0 = 1: its
+/// stresses and rates are taken to physical units with those scales and made dimensionless
+/// again with the scaled ones.
+pub fn scale_scene(scene: &Scene, t: Technique) -> Result<Scene, InputError> {
     let s = t.factor();
     if !(s.is_finite() && s > 0.0) {
-        return Err(format!("scaling factor {}: must be a finite number > 0", Number(s)));
+        return Err(InputError::new(format!("scaling factor {}: must be a finite number > 0", Number(s))));
     }
-    let old = match scene.units {
-        Units::Si(sc) => sc,
-        Units::Dimensionless => Scales::new(KgPerM3(1.0), Pascals(1.0), Meters(1.0)).map_err(|e| e.to_string())?,
-    };
-    let (rho, e, l0) = (old.density().0, old.youngs_modulus().0, old.l0().0);
-    let new = match t {
-        Technique::Density(s) => Scales::new(KgPerM3(rho * s), Pascals(e), Meters(l0)),
-        Technique::Stiffness(s) => Scales::new(KgPerM3(rho), Pascals(e / s), Meters(l0)),
-        Technique::Size(s) => Scales::new(KgPerM3(rho), Pascals(e), Meters(l0 * s)),
+    let unit = Scales::new(KgPerM3(1.0), Pascals(1.0), Meters(1.0)).map_err(InputError::new)?;
+    let scaled = match t {
+        Technique::Density(s) => Scales::new(KgPerM3(s), Pascals(1.0), Meters(1.0)),
+        Technique::Stiffness(s) => Scales::new(KgPerM3(1.0), Pascals(1.0 / s), Meters(1.0)),
+        Technique::Size(s) => Scales::new(KgPerM3(1.0), Pascals(1.0), Meters(s)),
     }
-    .map_err(|e| e.to_string())?;
-    let mut out = scene.clone();
-    for st in &mut out.stages {
-        st.stress = new.stress(old.stress_si(st.stress));
-        st.lateral_stress = new.stress(old.stress_si(st.lateral_stress));
-        st.strain_rate = new.rate(old.rate_si(st.strain_rate));
-        st.servo_max_rate = new.rate(old.rate_si(st.servo_max_rate));
-    }
-    // lengths in units of L0: the physical radii scale with L0 for size scaling, so the
-    // dimensionless packing is unchanged in every case
-    if let Units::Si(_) = scene.units {
-        out.units = Units::Si(new);
-    }
-    Ok(out)
+    .map_err(|e| InputError::new(format!("--{}: {e}", t.describe())))?;
+    scene.derive(&t.describe(), |k| match (k.units, t) {
+        (Units::Dimensionless, _) => {
+            for st in &mut k.stages {
+                st.map_stresses(|x| scaled.stress(unit.stress_si(x)));
+                st.map_rates(|r| scaled.rate(unit.rate_si(r)));
+            }
+        }
+        (Units::Si, Technique::Density(s)) => k.material.density = k.material.density.map(|d| d * s),
+        (Units::Si, Technique::Stiffness(s)) => k.material.youngs_modulus = k.material.youngs_modulus.map(|e| e / s),
+        (Units::Si, Technique::Size(s)) => {
+            let p = &mut k.particles;
+            for x in [&mut p.radius_min, &mut p.radius_max, &mut p.radius_median].into_iter().flatten() {
+                *x *= s;
+            }
+            for v in [&mut p.radii, &mut p.cell].into_iter().flatten() {
+                v.iter_mut().for_each(|x| *x *= s);
+            }
+            if p.packing.is_some() {
+                p.packing_scale = Some(p.packing_scale.unwrap_or(1.0) * s);
+            }
+        }
+    })
 }
 
 /// The step-count speed-up of the scaled scene: the steps to reach a strain are
 /// ε/(ε̇̃·Δt̃), Δt̃ being the same fraction of Δt̃_c = 2R̃_min in both.
-pub fn speedup(original: &Scene, scaled: &Scene) -> f64 {
-    let r = |s: &Scene| {
+pub fn speedup(original: &Resolved, scaled: &Resolved) -> f64 {
+    let r = |s: &Resolved| {
         s.stages.iter().find(|st| st.kind.is_shear()).or(s.stages.first()).map_or(1.0, |st| st.strain_rate.abs())
     };
     r(scaled) / r(original)
 }
 
-/// The report of what the technique does to each stage.
-pub fn report(original: &Scene, scaled: &Scene, t: Technique) -> String {
+/// The report of what the technique does to each stage, in the dimensionless scale.
+pub fn report(original: &Resolved, scaled: &Resolved, t: Technique) -> String {
     let mut s = format!("{}\n", t.describe());
     s.push_str("stage  kind             sigma~ -> sigma~'            rate~ -> rate~'\n");
     for (i, (a, b)) in original.stages.iter().zip(&scaled.stages).enumerate() {
         let (sa, sb) = match a.kind {
-            crate::scene::StageKind::Triaxial => (a.lateral_stress, b.lateral_stress),
+            StageKind::Triaxial => (a.lateral_stress, b.lateral_stress),
             _ => (a.stress, b.stress),
         };
         s.push_str(&format!(
@@ -135,17 +147,32 @@ pub fn curve_difference(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)]) -> (f64, f
 mod tests {
     use super::*;
 
+    fn resolved(s: &Scene) -> Resolved {
+        crate::run::prepare(s.clone()).unwrap().resolved
+    }
+
     #[test]
     fn table_of_paper_section_7() {
-        let base = Scene::default_scene();
-        let s = 100.0f64;
+        // the default scene and the same in SI units (glass beads, L0 = 1 mm)
+        let dimensionless = Scene::default_scene();
+        let si = Scene::from_file(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scenes/glass_beads_si.toml"
+        )))
+        .unwrap();
+        // (25: at a size factor of 100 the isotropic servo's 1e-3 per T0 becomes 0.1, beyond
+        // the kernel's limit of 0.01 strain per step, and the scaled scene is refused)
+        let s = 25.0f64;
         let tol = 1e-12;
-        for (t, rate_f, stress_f) in [
-            (Technique::Density(s), s.sqrt(), 1.0),
-            (Technique::Stiffness(s), s.sqrt(), s),
-            (Technique::Size(s), s, 1.0),
-        ] {
-            let sc = scale_scene(&base, t).unwrap();
+        for (base, (t, rate_f, stress_f)) in [&dimensionless, &si].into_iter().flat_map(|b| {
+            [
+                (Technique::Density(s), s.sqrt(), 1.0),
+                (Technique::Stiffness(s), s.sqrt(), s),
+                (Technique::Size(s), s, 1.0),
+            ]
+            .map(|c| (b, c))
+        }) {
+            let (base, sc) = (resolved(base), resolved(&scale_scene(base, t).unwrap()));
             for (a, b) in base.stages.iter().zip(&sc.stages) {
                 assert!((b.strain_rate / a.strain_rate - rate_f).abs() < tol * rate_f, "{t:?}");
                 if a.stress > 0.0 {

@@ -1,154 +1,259 @@
-//! Scene files (TOML), in SI or dimensionless units, made dimensionless once at the door.
+//! Scene files (TOML) as written: their keys, read by serde into typed stages, and checked
+//! where they are written (`FILE:LINE: [table] \`key\` …`). A [`Scene`] stays in the file's
+//! units; [`crate::resolve`] turns it, with its particles, into the dimensionless values a run
+//! uses, in one place.
 //!
 //! Keys (a contract, see the README): `units = "si" | "dimensionless"`; `[material]`
 //! `density`, `youngs_modulus` (SI only), `poisson`, `friction`; `[particles]` `count`,
-//! `radius_min`, `radius_max` or `distribution`, `seed`, or `packing = "file"` with optional
-//! `cell`; `[numerics]` `damping_ratio`, `dt_over_dt_c`, `stability`, `precision`, `math`,
-//! `output_every`; `[[stage]]` `kind` and its targets `stress`, `lateral_stress`,
-//! `strain_rate`, `until_axial_strain`, `max_steps`, `ufr_below`. Stresses and strain rates
-//! are compression-positive.
+//! `radius_min`, `radius_max` or `distribution` with its keys, `seed`, `solid_fraction`, or
+//! `packing = "file"` with `cell` (when the file states none) and `packing_scale`;
+//! `[numerics]` `damping_ratio`, `dt_over_dt_c`, `stability`, `precision`, `math`,
+//! `output_every`, `skin`; `[[stage]]` `kind` and the keys of that kind ([`StageSpec`]).
+//! Stresses and strain rates are compression-positive.
 
 use std::path::{Path, PathBuf};
 
 use dimdem_core::{
-    AxisControl, CellControl, KgPerM3, Material, Meters, Number, Pascals, PerSecond, Scales, StabilityPolicy,
-    MAX_STRAIN_PER_STEP,
+    ConfigError, Damping, KgPerM3, Material, Meters, Number, Params, Pascals, Scales, StabilityPolicy, TimeStep,
 };
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
+use crate::packing::{Distribution, DistributionKeys};
 
 /// The built-in default scene (also shipped as `scenes/default.toml`).
 pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");
 
-/// Units of the numbers in a scene.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Units of the numbers in a scene file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Units {
     /// Already dimensionless: lengths in L0, times in T0, stresses in E.
+    #[default]
     Dimensionless,
-    /// SI, converted with these scales (L0 = 2·R_min).
-    Si(Scales),
-}
-
-/// A size distribution of radii (dimensionless, L0).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Distribution {
-    /// Uniform in [min, max].
-    Uniform {
-        /// R_min
-        min: f64,
-        /// R_max
-        max: f64,
-    },
-    /// Discrete radii with number fractions.
-    Discrete {
-        /// radii
-        radii: Vec<f64>,
-        /// number fractions (normalised)
-        fractions: Vec<f64>,
-    },
-    /// Lognormal by number, truncated to [min, max].
-    Lognormal {
-        /// median radius
-        median: f64,
-        /// standard deviation of ln r
-        log_sigma: f64,
-        /// truncation below
-        min: f64,
-        /// truncation above
-        max: f64,
-    },
-}
-
-impl Distribution {
-    /// Smallest radius the distribution can produce.
-    pub fn r_min(&self) -> f64 {
-        match self {
-            Self::Uniform { min, .. } | Self::Lognormal { min, .. } => *min,
-            Self::Discrete { radii, .. } => radii.iter().copied().fold(f64::INFINITY, f64::min),
-        }
-    }
-    /// Largest radius the distribution can produce.
-    pub fn r_max(&self) -> f64 {
-        match self {
-            Self::Uniform { max, .. } | Self::Lognormal { max, .. } => *max,
-            Self::Discrete { radii, .. } => radii.iter().copied().fold(0.0, f64::max),
-        }
-    }
-    fn scaled(&self, s: f64) -> Self {
-        match self {
-            Self::Uniform { min, max } => Self::Uniform { min: min * s, max: max * s },
-            Self::Discrete { radii, fractions } => {
-                Self::Discrete { radii: radii.iter().map(|r| r * s).collect(), fractions: fractions.clone() }
-            }
-            Self::Lognormal { median, log_sigma, min, max } => {
-                Self::Lognormal { median: median * s, log_sigma: *log_sigma, min: min * s, max: max * s }
-            }
-        }
-    }
-}
-
-/// Where the particles come from.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ParticleSource {
-    /// Random loose packing generated in the host.
-    Generate {
-        /// number of spheres
-        count: usize,
-        /// radii
-        distribution: Distribution,
-        /// generator seed
-        seed: u64,
-        /// solid fraction of the generated loose packing
-        solid_fraction: f64,
-    },
-    /// A packing file (dimdem CSV or Yade text); lengths in the scene's units.
-    File {
-        /// the file
-        path: PathBuf,
-        /// cell (scene units) when the file does not state one
-        cell: Option<[f64; 3]>,
-    },
+    /// SI: lengths in m, stresses in Pa, rates in 1/s; L0 = 2·R_min of the particles.
+    Si,
 }
 
 /// Precision of the kernel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
     /// f64
+    #[default]
     F64,
     /// f32
     F32,
 }
 
+impl Precision {
+    /// Name as in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::F64 => "f64",
+            Self::F32 => "f32",
+        }
+    }
+}
+
 /// Square-root backend of the kernel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Math {
     /// correctly rounded
+    #[default]
     Libm,
     /// ≈ 5 % approximations (f32 only)
     Micromath,
 }
 
-/// Numerical choices (dimensionless).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Numerics {
-    /// ξ
-    pub damping_ratio: f64,
-    /// Δt/Δt_c (paper's Δt_c)
-    pub dt_over_dt_c: f64,
-    /// stability policy
-    pub stability: StabilityPolicy,
-    /// precision
-    pub precision: Precision,
-    /// math backend
-    pub math: Math,
-    /// steps between history rows
-    pub output_every: u64,
-    /// Verlet skin (L0)
-    pub skin: f64,
+impl Math {
+    /// Name as in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Libm => "libm",
+            Self::Micromath => "micromath",
+        }
+    }
+}
+
+/// Stability policy as written (`"paper"` or `"rigorous"`), the kernel's [`StabilityPolicy`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stability {
+    /// the paper's Δt_c (default)
+    #[default]
+    Paper,
+    /// the rigorous bound of the current contacts
+    Rigorous,
+}
+
+impl From<Stability> for StabilityPolicy {
+    fn from(s: Stability) -> Self {
+        match s {
+            Stability::Paper => Self::Paper,
+            Stability::Rigorous => Self::Rigorous,
+        }
+    }
+}
+
+/// `[material]` as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialKeys {
+    /// ρ (kg/m³), SI only
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density: Option<f64>,
+    /// E (Pa), SI only
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub youngs_modulus: Option<f64>,
+    /// ν (default 0.3)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poisson: Option<f64>,
+    /// μ (default 0.5)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
+}
+
+/// `[particles]` as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleKeys {
+    /// number of spheres to generate
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub count: Option<i64>,
+    /// smallest radius (uniform, lognormal truncation)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radius_min: Option<f64>,
+    /// largest radius (uniform, lognormal truncation)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radius_max: Option<f64>,
+    /// "uniform" (default), "discrete" or "lognormal"
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distribution: Option<String>,
+    /// discrete radii
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radii: Option<Vec<f64>>,
+    /// discrete number fractions
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fractions: Option<Vec<f64>>,
+    /// lognormal median radius
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radius_median: Option<f64>,
+    /// lognormal standard deviation of ln r
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub log_sigma: Option<f64>,
+    /// generator seed (default 1)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<i64>,
+    /// solid fraction of the generated loose packing (default 0.3)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solid_fraction: Option<f64>,
+    /// a packing file instead (dimdem CSV or Yade text)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub packing: Option<String>,
+    /// every length of the packing file times this, into the scene's units (default 1; e.g.
+    /// 1e-3 for a file in millimetres in an SI scene)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub packing_scale: Option<f64>,
+    /// the packing's cell when its file states none
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cell: Option<Vec<f64>>,
+}
+
+/// `[numerics]` as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsKeys {
+    /// ξ (default 0.1)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<f64>,
+    /// Δt/Δt_c (default 0.3)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt_over_dt_c: Option<f64>,
+    /// stability policy (default paper)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stability: Option<Stability>,
+    /// precision (default f64)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub precision: Option<Precision>,
+    /// square-root backend (default libm)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub math: Option<Math>,
+    /// steps between history rows (default 100)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub output_every: Option<i64>,
+    /// Verlet skin in L0 (default 0.1)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skin: Option<f64>,
+}
+
+/// One `[[stage]]` as written: its `kind` and the keys of that kind, nothing else (a key of
+/// another kind is refused as unknown). Values in the file's units, compression positive.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum StageSpec {
+    /// The servo compresses all three axes to `stress` until each is within 1 % of it and the
+    /// UFR is below `ufr_below`.
+    Isotropic {
+        /// target σ (required)
+        stress: f64,
+        /// the servo's largest rate (default 1e-3 per T0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        strain_rate: Option<f64>,
+        /// UFR to reach (default 0.01)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ufr_below: Option<f64>,
+        /// step budget (default 10,000,000)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        max_steps: Option<i64>,
+    },
+    /// Drained triaxial: axial rate given, lateral stress held by the servo.
+    Triaxial {
+        /// lateral σ (default: the stress of the last isotropic stage before)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        lateral_stress: Option<f64>,
+        /// axial ε̇, compression positive; negative is extension
+        strain_rate: f64,
+        /// ε_a at which the stage ends (the sign of `strain_rate`)
+        until_axial_strain: f64,
+        /// the lateral servo's largest rate (default 10·|strain_rate|, at least 1e-3 per T0,
+        /// lowered to the kernel's limit)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        servo_max_rate: Option<f64>,
+        /// step budget
+        #[serde(skip_serializing_if = "Option::is_none")]
+        max_steps: Option<i64>,
+    },
+    /// Undrained (constant volume): axial rate given, lateral sides at minus half of it.
+    ConstantVolume {
+        /// axial ε̇
+        strain_rate: f64,
+        /// ε_a at which the stage ends
+        until_axial_strain: f64,
+        /// step budget
+        #[serde(skip_serializing_if = "Option::is_none")]
+        max_steps: Option<i64>,
+    },
+    /// Oedometric: axial rate given, lateral sides fixed.
+    Oedometric {
+        /// axial ε̇
+        strain_rate: f64,
+        /// ε_a at which the stage ends
+        until_axial_strain: f64,
+        /// step budget
+        #[serde(skip_serializing_if = "Option::is_none")]
+        max_steps: Option<i64>,
+    },
+    /// A fixed cell, for `max_steps` or until the UFR is below `ufr_below`.
+    Relax {
+        /// step budget (required without `ufr_below`)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        max_steps: Option<i64>,
+        /// UFR to reach
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ufr_below: Option<f64>,
+    },
 }
 
 /// The loading path of one stage.
@@ -184,123 +289,148 @@ impl StageKind {
     }
 }
 
-/// One stage, dimensionless.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Stage {
-    /// kind
-    pub kind: StageKind,
-    /// isotropic target σ̃
-    pub stress: f64,
-    /// triaxial lateral σ̃
-    pub lateral_stress: f64,
-    /// ε̇̃ (axial for shear stages, servo maximum for isotropic)
-    pub strain_rate: f64,
-    /// the servo's largest rate (lateral axes of triaxial stages)
-    pub servo_max_rate: f64,
-    /// `servo_max_rate` is the triaxial default (10·|strain_rate|, at least 1e-3), not written
-    /// in the file: [`Scene::check_rates`] lowers it to what the kernel takes instead of
-    /// refusing it
-    pub servo_max_rate_default: bool,
-    /// target ε_a (shear stages)
-    pub until_axial_strain: f64,
-    /// step budget
-    pub max_steps: u64,
-    /// UFR to reach (isotropic, relax)
-    pub ufr_below: Option<f64>,
-}
-
-impl Stage {
-    /// How the stage drives the cell's three axes (the kernel's [`CellControl`]).
-    pub fn control(&self) -> CellControl {
-        match self.kind {
-            StageKind::Isotropic => CellControl::isotropic(self.stress, self.servo_max_rate),
-            StageKind::Triaxial => CellControl::triaxial(self.strain_rate, self.lateral_stress, self.servo_max_rate),
-            StageKind::ConstantVolume => CellControl::constant_volume(self.strain_rate),
-            StageKind::Oedometric => CellControl::oedometric(self.strain_rate),
-            StageKind::Relax => CellControl::fixed(),
+impl StageSpec {
+    /// The stage's kind.
+    pub fn kind(&self) -> StageKind {
+        match self {
+            Self::Isotropic { .. } => StageKind::Isotropic,
+            Self::Triaxial { .. } => StageKind::Triaxial,
+            Self::ConstantVolume { .. } => StageKind::ConstantVolume,
+            Self::Oedometric { .. } => StageKind::Oedometric,
+            Self::Relax { .. } => StageKind::Relax,
+        }
+    }
+    /// The step budget as written.
+    pub fn max_steps(&self) -> Option<i64> {
+        match self {
+            Self::Isotropic { max_steps, .. }
+            | Self::Triaxial { max_steps, .. }
+            | Self::ConstantVolume { max_steps, .. }
+            | Self::Oedometric { max_steps, .. }
+            | Self::Relax { max_steps, .. } => *max_steps,
+        }
+    }
+    /// The step budget, for derived scenes (a sweep that changes the step).
+    pub fn max_steps_mut(&mut self) -> &mut Option<i64> {
+        match self {
+            Self::Isotropic { max_steps, .. }
+            | Self::Triaxial { max_steps, .. }
+            | Self::ConstantVolume { max_steps, .. }
+            | Self::Oedometric { max_steps, .. }
+            | Self::Relax { max_steps, .. } => max_steps,
+        }
+    }
+    /// Every strain rate the stage writes (`strain_rate`, `servo_max_rate`) mapped by `f`, in
+    /// the file's units. A rate left to its default is not written, and stays the default.
+    pub fn map_rates(&mut self, f: impl Fn(f64) -> f64) {
+        match self {
+            Self::Isotropic { strain_rate, .. } => *strain_rate = strain_rate.map(&f),
+            Self::Triaxial { strain_rate, servo_max_rate, .. } => {
+                *strain_rate = f(*strain_rate);
+                *servo_max_rate = servo_max_rate.map(&f);
+            }
+            Self::ConstantVolume { strain_rate, .. } | Self::Oedometric { strain_rate, .. } => {
+                *strain_rate = f(*strain_rate);
+            }
+            Self::Relax { .. } => {}
+        }
+    }
+    /// Every stress the stage writes mapped by `f`, in the file's units.
+    pub fn map_stresses(&mut self, f: impl Fn(f64) -> f64) {
+        match self {
+            Self::Isotropic { stress, .. } => *stress = f(*stress),
+            Self::Triaxial { lateral_stress, .. } => *lateral_stress = lateral_stress.map(&f),
+            _ => {}
         }
     }
 }
 
-/// A validated, dimensionless scene.
+/// The isotropic servo's largest rate when the scene gives none (per T0).
+pub const DEFAULT_ISOTROPIC_RATE: f64 = 1e-3;
+
+/// A scene file's keys, as serde reads and writes them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneKeys {
+    /// units of the numbers (default dimensionless)
+    #[serde(default)]
+    pub units: Units,
+    /// `[material]`
+    #[serde(default)]
+    pub material: MaterialKeys,
+    /// `[particles]`
+    pub particles: ParticleKeys,
+    /// `[numerics]`
+    #[serde(default)]
+    pub numerics: NumericsKeys,
+    /// `[[stage]]`, in order
+    #[serde(default, rename = "stage")]
+    pub stages: Vec<StageSpec>,
+}
+
+/// Where the particles come from (lengths in the file's units).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParticleSource {
+    /// A random loose packing generated in the host.
+    Generate {
+        /// number of spheres
+        count: usize,
+        /// radii
+        distribution: Distribution,
+        /// generator seed
+        seed: u64,
+        /// solid fraction of the generated loose packing
+        solid_fraction: f64,
+    },
+    /// A packing file (dimdem CSV or Yade text).
+    File {
+        /// the file, as written (relative to the scene's directory)
+        path: PathBuf,
+        /// cell when the file does not state one
+        cell: Option<[f64; 3]>,
+        /// the file's lengths times this are in the scene's units
+        scale: f64,
+    },
+}
+
+/// Numerical choices, defaults applied.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Numerics {
+    /// ξ
+    pub damping_ratio: f64,
+    /// Δt/Δt_c (paper's Δt_c)
+    pub dt_over_dt_c: f64,
+    /// stability policy
+    pub stability: StabilityPolicy,
+    /// precision
+    pub precision: Precision,
+    /// math backend
+    pub math: Math,
+    /// steps between history rows
+    pub output_every: u64,
+    /// Verlet skin (L0)
+    pub skin: f64,
+}
+
+/// A checked scene, in the file's units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
-    /// file name or "built-in default scene"
+    /// file name, "built-in default scene", or what it was derived from and how
     pub source: String,
     /// directory that relative packing paths are resolved against
     pub dir: PathBuf,
-    /// units of the file
-    pub units: Units,
+    /// the TOML text the scene was read from (stored in checkpoints, used for locations)
+    pub text: String,
+    /// the keys as written
+    pub keys: SceneKeys,
     /// ν, μ
     pub material: Material,
-    /// particles
+    /// ρ and E of an SI scene
+    pub si: Option<(f64, f64)>,
+    /// the particles
     pub particles: ParticleSource,
-    /// numerics
+    /// the numerics
     pub numerics: Numerics,
-    /// stages in order
-    pub stages: Vec<Stage>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawScene {
-    units: Option<String>,
-    material: Option<RawMaterial>,
-    particles: RawParticles,
-    numerics: Option<RawNumerics>,
-    #[serde(default)]
-    stage: Vec<RawStage>,
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawMaterial {
-    density: Option<f64>,
-    youngs_modulus: Option<f64>,
-    poisson: Option<f64>,
-    friction: Option<f64>,
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawParticles {
-    count: Option<i64>,
-    radius_min: Option<f64>,
-    radius_max: Option<f64>,
-    distribution: Option<String>,
-    radii: Option<Vec<f64>>,
-    fractions: Option<Vec<f64>>,
-    radius_median: Option<f64>,
-    log_sigma: Option<f64>,
-    seed: Option<i64>,
-    solid_fraction: Option<f64>,
-    packing: Option<String>,
-    cell: Option<Vec<f64>>,
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawNumerics {
-    damping_ratio: Option<f64>,
-    dt_over_dt_c: Option<f64>,
-    stability: Option<String>,
-    precision: Option<String>,
-    math: Option<String>,
-    output_every: Option<i64>,
-    skin: Option<f64>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawStage {
-    kind: String,
-    stress: Option<f64>,
-    lateral_stress: Option<f64>,
-    strain_rate: Option<f64>,
-    servo_max_rate: Option<f64>,
-    until_axial_strain: Option<f64>,
-    max_steps: Option<i64>,
-    ufr_below: Option<f64>,
 }
 
 /// Line (1-based) of `key` inside table `table` (`"stage"` with its index for arrays).
@@ -332,47 +462,37 @@ fn locate(text: &str, table: &str, index: usize, key: &str) -> Option<usize> {
     None
 }
 
-struct Ctx<'a> {
-    file: &'a str,
-    text: &'a str,
+/// Where a key is: its table (`""` at the top, `"stage"` for `[[stage]]` with its index).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Key<'a> {
+    /// the table
+    pub table: &'a str,
+    /// index in an array of tables
+    pub index: usize,
+    /// the key
+    pub key: &'a str,
 }
 
-impl Ctx<'_> {
-    fn err<T>(&self, table: &str, index: usize, key: &str, msg: impl std::fmt::Display) -> Result<T, InputError> {
-        Err(self.error(table, index, key, msg))
+impl<'a> Key<'a> {
+    /// A key of `[table]` (or of the top level with `""`).
+    pub fn of(table: &'a str, key: &'a str) -> Self {
+        Self { table, index: 0, key }
     }
-    /// `FILE:LINE: [table] `key` msg` (the line where the key is written, when it is).
-    fn error(&self, table: &str, index: usize, key: &str, msg: impl std::fmt::Display) -> InputError {
-        let shown = if table == "stage" {
-            format!("[[stage]] #{} ", index + 1)
-        } else if table.is_empty() {
-            String::new()
-        } else {
-            format!("[{table}] ")
-        };
-        match locate(self.text, table, index, key) {
-            Some(line) => InputError(format!("{}:{line}: {shown}`{key}` {msg}", self.file)),
-            None => InputError(format!("{}: {shown}`{key}` {msg}", self.file)),
-        }
+    /// A key of the `index`-th `[[stage]]`.
+    pub fn stage(index: usize, key: &'a str) -> Self {
+        Self { table: "stage", index, key }
     }
-    fn positive(&self, table: &str, i: usize, key: &str, v: Option<f64>) -> Result<Option<f64>, InputError> {
-        match v {
-            Some(x) if !(x.is_finite() && x > 0.0) => {
-                self.err(table, i, key, format!("= {}: must be a finite number > 0", Number(x)))
-            }
-            v => Ok(v),
-        }
-    }
-    fn require(&self, table: &str, i: usize, key: &str, v: Option<f64>) -> Result<f64, InputError> {
-        match self.positive(table, i, key, v)? {
-            Some(x) => Ok(x),
-            None => self.err(table, i, key, "is required: a finite number > 0"),
+    fn shown(&self) -> String {
+        match self.table {
+            "stage" => format!("[[stage]] #{} `{}`", self.index + 1, self.key),
+            "" => format!("`{}`", self.key),
+            t => format!("[{t}] `{}`", self.key),
         }
     }
 }
 
 impl Scene {
-    /// Reads and validates a scene file.
+    /// Reads and checks a scene file.
     pub fn from_file(path: &Path) -> Result<Self, InputError> {
         let text = crate::error::read_input(path)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -385,425 +505,279 @@ impl Scene {
             .expect("the built-in default scene is valid (a unit test checks it)")
     }
 
-    /// Parses and validates TOML `text` read from `file`.
+    /// The error at `key`, with the line where it is written when it is.
+    pub fn error(&self, key: Key<'_>, msg: impl std::fmt::Display) -> InputError {
+        let line = locate(&self.text, key.table, key.index, key.key);
+        InputError::at(&self.source, line, Some(key.shown()), msg)
+    }
+
+    /// A derived scene: these keys changed by `change`, written as TOML and read back, so it
+    /// is checked as a file is and its messages point into its own text. `how` says what was
+    /// derived ("density scaling rho -> 4 rho") and becomes part of its `source`.
+    pub fn derive(&self, how: &str, change: impl FnOnce(&mut SceneKeys)) -> Result<Self, InputError> {
+        let mut keys = self.keys.clone();
+        change(&mut keys);
+        let text = toml::to_string(&keys).map_err(|e| InputError::at(&self.source, None, None, e))?;
+        Self::parse(&text, &format!("{} ({how})", self.source), self.dir.clone())
+    }
+
+    /// Parses and checks TOML `text` read from `file`.
     pub fn parse(text: &str, file: &str, dir: PathBuf) -> Result<Self, InputError> {
-        let raw: RawScene = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            let msg = e.message().replace('\n', " ");
-            match line {
-                Some(l) => InputError(format!("{file}:{l}: {msg}")),
-                None => InputError(format!("{file}: {msg}")),
-            }
-        })?;
-        let c = Ctx { file, text };
-        let m = raw.material.unwrap_or_default();
-        let units = match raw.units.as_deref().unwrap_or("dimensionless") {
-            "dimensionless" => {
-                for (k, v) in [("density", m.density), ("youngs_modulus", m.youngs_modulus)] {
+        let keys: SceneKeys = toml::from_str(text).map_err(|e| serde_error(text, file, &e))?;
+        let mut sc = Self {
+            source: file.to_string(),
+            dir,
+            text: text.to_string(),
+            material: Material::default(),
+            si: None,
+            particles: ParticleSource::File { path: PathBuf::new(), cell: None, scale: 1.0 },
+            numerics: Numerics {
+                damping_ratio: 0.0,
+                dt_over_dt_c: 0.0,
+                stability: StabilityPolicy::Paper,
+                precision: Precision::F64,
+                math: Math::Libm,
+                output_every: 1,
+                skin: 0.0,
+            },
+            keys,
+        };
+        sc.check()?;
+        Ok(sc)
+    }
+
+    /// Checks every key and fills the typed views (defaults applied, file units).
+    fn check(&mut self) -> Result<(), InputError> {
+        let k = self.keys.clone();
+        let m = &k.material;
+        self.si = match k.units {
+            Units::Dimensionless => {
+                for (key, v) in [("density", m.density), ("youngs_modulus", m.youngs_modulus)] {
                     if v.is_some() {
-                        return c.err(
-                            "material",
-                            0,
-                            k,
+                        return Err(self.error(
+                            Key::of("material", key),
                             "has no meaning with units = \"dimensionless\" (rho = E = 1); use units = \"si\"",
-                        );
+                        ));
                     }
                 }
                 None
             }
-            "si" => Some((
-                c.require("material", 0, "density", m.density)?,
-                c.require("material", 0, "youngs_modulus", m.youngs_modulus)?,
+            Units::Si => Some((
+                self.require(Key::of("material", "density"), m.density)?,
+                self.require(Key::of("material", "youngs_modulus"), m.youngs_modulus)?,
             )),
-            other => return c.err("", 0, "units", format!("= \"{other}\": allowed \"si\" or \"dimensionless\"")),
         };
-        let material = Material { poisson: m.poisson.unwrap_or(0.3), friction: m.friction.unwrap_or(0.5) };
-        if !(material.poisson.is_finite() && material.poisson > -1.0 && material.poisson < 0.5) {
-            return c.err(
-                "material",
-                0,
-                "poisson",
-                format!("= {}: allowed -1 < poisson < 0.5", Number(material.poisson)),
-            );
-        }
-        if !(material.friction.is_finite() && material.friction >= 0.0) {
-            return c.err("material", 0, "friction", format!("= {}: allowed friction >= 0", Number(material.friction)));
-        }
+        self.material = Material { poisson: m.poisson.unwrap_or(0.3), friction: m.friction.unwrap_or(0.5) };
+        self.particles = self.check_particles(&k.particles)?;
+        self.numerics = self.check_numerics(&k.numerics)?;
+        // the kernel's own validation of what the scene gives it, mapped back to the keys
+        self.params().validate().map_err(|e| self.config_error(e))?;
+        self.check_stages(&k.stages)
+    }
 
-        // particles (in file units first)
-        let p = &raw.particles;
-        let source_units;
-        let particles = if let Some(pk) = &p.packing {
+    fn positive(&self, key: Key<'_>, v: Option<f64>) -> Result<Option<f64>, InputError> {
+        match v {
+            Some(x) if !(x.is_finite() && x > 0.0) => {
+                Err(self.error(key, format!("= {}: must be a finite number > 0", Number(x))))
+            }
+            v => Ok(v),
+        }
+    }
+
+    fn require(&self, key: Key<'_>, v: Option<f64>) -> Result<f64, InputError> {
+        match self.positive(key, v)? {
+            Some(x) => Ok(x),
+            None => Err(self.error(key, "is required: a finite number > 0")),
+        }
+    }
+
+    fn max_steps(&self, i: usize, v: Option<i64>) -> Result<u64, InputError> {
+        match v {
+            Some(k) if k >= 1 => Ok(k as u64),
+            Some(k) => Err(self.error(Key::stage(i, "max_steps"), format!("= {k}: must be >= 1"))),
+            None => Ok(DEFAULT_MAX_STEPS),
+        }
+    }
+
+    fn ufr(&self, i: usize, v: Option<f64>) -> Result<(), InputError> {
+        match v {
+            Some(u) if !(u.is_finite() && u > 0.0 && u < 1.0) => {
+                Err(self.error(Key::stage(i, "ufr_below"), format!("= {}: allowed 0 < ufr_below < 1", Number(u))))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// A kernel [`ConfigError`] about a value the scene gave, at the key that gave it.
+    fn config_error(&self, e: ConfigError) -> InputError {
+        let name = match e {
+            ConfigError::NonPositive(n) | ConfigError::NonFinite(n) => n,
+            ConfigError::OutOfRange { name, .. } => name,
+            _ => "",
+        };
+        let key = match name {
+            "poisson" | "friction" => Key::of("material", name),
+            "damping_ratio" | "dt_over_dt_c" | "skin" => Key::of("numerics", name),
+            _ => return InputError::at(&self.source, None, None, e),
+        };
+        // the kernel's message names the value itself: show the location, then the message
+        let line = locate(&self.text, key.table, key.index, key.key);
+        let table = if key.table.is_empty() { String::new() } else { format!("[{}]", key.table) };
+        InputError::at(&self.source, line, (!table.is_empty()).then_some(table), e)
+    }
+
+    fn check_particles(&self, p: &ParticleKeys) -> Result<ParticleSource, InputError> {
+        let key = |k| Key::of("particles", k);
+        if let Some(file) = &p.packing {
             for (k, set) in [
                 ("count", p.count.is_some()),
                 ("radius_min", p.radius_min.is_some()),
+                ("radius_max", p.radius_max.is_some()),
                 ("distribution", p.distribution.is_some()),
+                ("radii", p.radii.is_some()),
+                ("fractions", p.fractions.is_some()),
+                ("radius_median", p.radius_median.is_some()),
+                ("log_sigma", p.log_sigma.is_some()),
+                ("seed", p.seed.is_some()),
+                ("solid_fraction", p.solid_fraction.is_some()),
             ] {
                 if set {
-                    return c.err(
-                        "particles",
-                        0,
-                        k,
-                        "cannot be combined with `packing` (the file gives the particles)",
-                    );
+                    return Err(self.error(key(k), "cannot be combined with `packing` (the file gives the particles)"));
                 }
             }
             let cell = match &p.cell {
                 None => None,
                 Some(v) if v.len() == 3 && v.iter().all(|x| x.is_finite() && *x > 0.0) => Some([v[0], v[1], v[2]]),
                 Some(v) => {
-                    return c.err(
-                        "particles",
-                        0,
-                        "cell",
-                        format!("= {v:?}: must be [lx, ly, lz], three finite numbers > 0"),
+                    return Err(
+                        self.error(key("cell"), format!("= {v:?}: must be [lx, ly, lz], three finite numbers > 0"))
                     )
                 }
             };
-            source_units = None;
-            ParticleSource::File { path: PathBuf::from(pk), cell }
-        } else {
-            let count = match p.count {
-                Some(n) if n >= 2 => n as usize,
-                Some(n) => return c.err("particles", 0, "count", format!("= {n}: at least 2 spheres")),
-                None => return c.err("particles", 0, "count", "is required (or give `packing = \"file\"`)"),
-            };
-            let dist = match p.distribution.as_deref().unwrap_or("uniform") {
-                "uniform" => {
-                    let min = c.require("particles", 0, "radius_min", p.radius_min)?;
-                    let max = c.positive("particles", 0, "radius_max", p.radius_max)?.unwrap_or(min);
-                    if max < min {
-                        return c.err(
-                            "particles",
-                            0,
-                            "radius_max",
-                            format!("= {}: must be >= radius_min = {}", Number(max), Number(min)),
-                        );
-                    }
-                    Distribution::Uniform { min, max }
-                }
-                "discrete" => {
-                    let radii = p.radii.clone().unwrap_or_default();
-                    let fr = p.fractions.clone().unwrap_or_else(|| vec![1.0; radii.len()]);
-                    if radii.is_empty() || radii.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
-                        return c.err("particles", 0, "radii", "must be a non-empty list of finite radii > 0");
-                    }
-                    if fr.len() != radii.len()
-                        || fr.iter().any(|f| !(f.is_finite() && *f >= 0.0))
-                        || fr.iter().sum::<f64>() <= 0.0
-                    {
-                        return c.err(
-                            "particles",
-                            0,
-                            "fractions",
-                            "must list one number fraction >= 0 per radius, not all 0",
-                        );
-                    }
-                    let s: f64 = fr.iter().sum();
-                    Distribution::Discrete { radii, fractions: fr.iter().map(|f| f / s).collect() }
-                }
-                "lognormal" => {
-                    let median = c.require("particles", 0, "radius_median", p.radius_median)?;
-                    let log_sigma = c.require("particles", 0, "log_sigma", p.log_sigma)?;
-                    let min = c.require("particles", 0, "radius_min", p.radius_min)?;
-                    let max = c.require("particles", 0, "radius_max", p.radius_max)?;
-                    if !(min <= median && median <= max) {
-                        return c.err("particles", 0, "radius_median", "must lie within [radius_min, radius_max]");
-                    }
-                    Distribution::Lognormal { median, log_sigma, min, max }
-                }
-                other => {
-                    return c.err(
-                        "particles",
-                        0,
-                        "distribution",
-                        format!("= \"{other}\": allowed \"uniform\", \"discrete\", \"lognormal\""),
-                    )
-                }
-            };
-            let ratio = dist.r_max() / dist.r_min();
-            if ratio > dimdem_core::MAX_SIZE_RATIO {
-                return c.err(
-                    "particles",
-                    0,
-                    "radius_max",
-                    format!("gives a size ratio {}: at most {}", Number(ratio), dimdem_core::MAX_SIZE_RATIO),
-                );
-            }
-            let seed = match p.seed {
-                Some(s) if s >= 0 => s as u64,
-                Some(s) => return c.err("particles", 0, "seed", format!("= {s}: must be >= 0")),
-                None => 1,
-            };
-            let phi = p.solid_fraction.unwrap_or(0.3);
-            if !(phi > 0.0 && phi <= 0.35) {
-                return c.err(
-                    "particles",
-                    0,
-                    "solid_fraction",
-                    format!("= {}: a generated loose packing needs 0 < solid_fraction <= 0.35", Number(phi)),
-                );
-            }
-            source_units = Some(dist.r_min());
-            ParticleSource::Generate { count, distribution: dist, seed, solid_fraction: phi }
-        };
-
-        // scales: L0 = 2 R_min; for a packing file R_min is known only after reading it,
-        // so SI scenes with packings take L0 from the file later (see `with_packing_r_min`)
-        let units = match (units, source_units) {
-            (None, _) => Units::Dimensionless,
-            (Some((rho, e)), Some(r_min)) => Units::Si(
-                Scales::with_default_l0(KgPerM3(rho), Pascals(e), Meters(r_min))
-                    .map_err(|e| InputError(format!("{file}: {e}")))?,
-            ),
-            (Some((rho, e)), None) => Units::Si(
-                // provisional L0 = 1 m, replaced once the packing's R_min is known
-                Scales::new(KgPerM3(rho), Pascals(e), Meters(1.0)).map_err(|e| InputError(format!("{file}: {e}")))?,
-            ),
-        };
-        let particles = match (particles, units) {
-            (ParticleSource::Generate { count, distribution, seed, solid_fraction }, Units::Si(s)) => {
-                ParticleSource::Generate {
-                    count,
-                    distribution: distribution.scaled(1.0 / s.l0().0),
-                    seed,
-                    solid_fraction,
-                }
-            }
-            (p, _) => p,
-        };
-
-        let n = raw.numerics.unwrap_or_default();
-        let damping_ratio = n.damping_ratio.unwrap_or(0.1);
-        if !(damping_ratio.is_finite() && damping_ratio >= 0.0) {
-            return c.err("numerics", 0, "damping_ratio", format!("= {}: must be >= 0", Number(damping_ratio)));
+            let scale = self.positive(key("packing_scale"), p.packing_scale)?.unwrap_or(1.0);
+            return Ok(ParticleSource::File { path: PathBuf::from(file), cell, scale });
         }
-        let dt_over_dt_c = c.positive("numerics", 0, "dt_over_dt_c", n.dt_over_dt_c)?.unwrap_or(0.3);
-        let stability = match n.stability.as_deref().unwrap_or("paper") {
-            "paper" => StabilityPolicy::Paper,
-            "rigorous" => StabilityPolicy::Rigorous,
-            o => return c.err("numerics", 0, "stability", format!("= \"{o}\": allowed \"paper\" or \"rigorous\"")),
+        for (k, set) in [("cell", p.cell.is_some()), ("packing_scale", p.packing_scale.is_some())] {
+            if set {
+                return Err(self.error(key(k), "has a meaning only with `packing = \"file\"`"));
+            }
+        }
+        let count = match p.count {
+            Some(n) if n >= 2 => n as usize,
+            Some(n) => return Err(self.error(key("count"), format!("= {n}: at least 2 spheres"))),
+            None => return Err(self.error(key("count"), "is required (or give `packing = \"file\"`)")),
         };
+        let distribution = Distribution::from_keys(&DistributionKeys {
+            kind: p.distribution.as_deref(),
+            radius_min: p.radius_min,
+            radius_max: p.radius_max,
+            radii: p.radii.as_deref(),
+            fractions: p.fractions.as_deref(),
+            radius_median: p.radius_median,
+            log_sigma: p.log_sigma,
+        })
+        .map_err(|e| self.error(key(e.key), e.message))?;
+        let seed = match p.seed {
+            Some(s) if s >= 0 => s as u64,
+            Some(s) => return Err(self.error(key("seed"), format!("= {s}: must be >= 0"))),
+            None => 1,
+        };
+        let phi = p.solid_fraction.unwrap_or(0.3);
+        if !(phi > 0.0 && phi <= 0.35) {
+            return Err(self.error(
+                key("solid_fraction"),
+                format!("= {}: a generated loose packing needs 0 < solid_fraction <= 0.35", Number(phi)),
+            ));
+        }
+        Ok(ParticleSource::Generate { count, distribution, seed, solid_fraction: phi })
+    }
+
+    fn check_numerics(&self, n: &NumericsKeys) -> Result<Numerics, InputError> {
+        let key = |k| Key::of("numerics", k);
+        let dt_over_dt_c = n.dt_over_dt_c.unwrap_or(0.3);
+        let stability = StabilityPolicy::from(n.stability.unwrap_or_default());
         if stability == StabilityPolicy::Paper && dt_over_dt_c > 1.0 {
-            return c.err(
-                "numerics",
-                0,
-                "dt_over_dt_c",
+            return Err(self.error(
+                key("dt_over_dt_c"),
                 format!("= {}: exceeds the paper's stability bound dt_c = 2 R_min sqrt(rho/E) (allowed <= 1 with stability = \"paper\"; \"rigorous\" checks the contacts instead)", Number(dt_over_dt_c)),
-            );
+            ));
         }
-        let precision = match n.precision.as_deref().unwrap_or("f64") {
-            "f64" => Precision::F64,
-            "f32" => Precision::F32,
-            o => return c.err("numerics", 0, "precision", format!("= \"{o}\": allowed \"f64\" or \"f32\"")),
-        };
-        let math = match n.math.as_deref().unwrap_or("libm") {
-            "libm" => Math::Libm,
-            "micromath" => Math::Micromath,
-            o => return c.err("numerics", 0, "math", format!("= \"{o}\": allowed \"libm\" or \"micromath\"")),
-        };
+        let precision = n.precision.unwrap_or_default();
+        let math = n.math.unwrap_or_default();
         if math == Math::Micromath && precision == Precision::F64 {
-            return c.err("numerics", 0, "math", "= \"micromath\" needs precision = \"f32\" (micromath is f32 only)");
+            return Err(self.error(key("math"), "= \"micromath\" needs precision = \"f32\" (micromath is f32 only)"));
         }
         let output_every = match n.output_every {
             Some(k) if k >= 1 => k as u64,
-            Some(k) => return c.err("numerics", 0, "output_every", format!("= {k}: must be >= 1")),
+            Some(k) => return Err(self.error(key("output_every"), format!("= {k}: must be >= 1"))),
             None => 100,
         };
-        let skin = c.positive("numerics", 0, "skin", n.skin)?.unwrap_or(0.1);
-        let numerics = Numerics { damping_ratio, dt_over_dt_c, stability, precision, math, output_every, skin };
+        Ok(Numerics {
+            damping_ratio: n.damping_ratio.unwrap_or(0.1),
+            dt_over_dt_c,
+            stability,
+            precision,
+            math,
+            output_every,
+            skin: n.skin.unwrap_or(0.1),
+        })
+    }
 
-        if raw.stage.is_empty() {
-            return c.err("", 0, "stage", "list is empty: give at least one [[stage]]");
+    fn check_stages(&self, stages: &[StageSpec]) -> Result<(), InputError> {
+        if stages.is_empty() {
+            return Err(self.error(Key::of("", "stage"), "list is empty: give at least one [[stage]]"));
         }
-        let (stress_f, rate_f) = match units {
-            Units::Dimensionless => (1.0, 1.0),
-            Units::Si(s) => (1.0 / s.youngs_modulus().0, s.t0().0),
-        };
-        let mut stages = Vec::new();
-        let mut last_stress = None;
-        for (i, s) in raw.stage.iter().enumerate() {
-            let kind = match s.kind.as_str() {
-                "isotropic" => StageKind::Isotropic,
-                "triaxial" => StageKind::Triaxial,
-                "constant_volume" => StageKind::ConstantVolume,
-                "oedometric" => StageKind::Oedometric,
-                "relax" => StageKind::Relax,
-                o => {
-                    return c.err(
-                        "stage",
-                        i,
-                        "kind",
-                        format!("= \"{o}\": allowed isotropic, triaxial, constant_volume, oedometric, relax"),
-                    )
+        let mut isotropic_before = false;
+        for (i, st) in stages.iter().enumerate() {
+            let key = |k| Key::stage(i, k);
+            let finite = |k, x: f64| {
+                if x.is_finite() {
+                    Ok(())
+                } else {
+                    Err(self.error(key(k), "must be a finite number"))
                 }
             };
-            let max_steps = match s.max_steps {
-                Some(k) if k >= 1 => k as u64,
-                Some(k) => return c.err("stage", i, "max_steps", format!("= {k}: must be >= 1")),
-                None => 10_000_000,
-            };
-            let ufr_below = match s.ufr_below {
-                Some(u) if !(u.is_finite() && u > 0.0 && u < 1.0) => {
-                    return c.err("stage", i, "ufr_below", format!("= {}: allowed 0 < ufr_below < 1", Number(u)))
+            self.max_steps(i, st.max_steps())?;
+            match st {
+                StageSpec::Isotropic { stress, strain_rate, ufr_below, .. } => {
+                    self.require(key("stress"), Some(*stress))?;
+                    self.positive(key("strain_rate"), *strain_rate)?;
+                    self.ufr(i, *ufr_below)?;
+                    isotropic_before = true;
                 }
-                u => u,
-            };
-            let finite = |key: &str, v: Option<f64>| -> Result<Option<f64>, InputError> {
-                match v {
-                    Some(x) if !x.is_finite() => c.err("stage", i, key, "must be a finite number"),
-                    v => Ok(v),
-                }
-            };
-            let mut st = Stage {
-                kind,
-                stress: 0.0,
-                lateral_stress: 0.0,
-                strain_rate: 0.0,
-                servo_max_rate: 1e-3,
-                servo_max_rate_default: false,
-                until_axial_strain: 0.0,
-                max_steps,
-                ufr_below,
-            };
-            let servo = c.positive("stage", i, "servo_max_rate", s.servo_max_rate)?.map(|r| r * rate_f);
-            match kind {
-                StageKind::Isotropic => {
-                    st.stress = c.require("stage", i, "stress", s.stress)? * stress_f;
-                    st.strain_rate = c.positive("stage", i, "strain_rate", s.strain_rate)?.map_or(1e-3, |r| r * rate_f);
-                    st.servo_max_rate = st.strain_rate;
-                    st.ufr_below = Some(ufr_below.unwrap_or(0.01));
-                    last_stress = Some(st.stress);
-                }
-                StageKind::Triaxial | StageKind::ConstantVolume | StageKind::Oedometric => {
-                    let rate = finite("strain_rate", s.strain_rate)?;
-                    st.strain_rate =
-                        match rate {
-                            Some(r) if r != 0.0 => r * rate_f,
-                            _ => return c.err(
-                                "stage",
-                                i,
-                                "strain_rate",
-                                "is required for a shear stage: a finite, non-zero axial rate (compression positive)",
-                            ),
-                        };
-                    let until = finite("until_axial_strain", s.until_axial_strain)?;
-                    st.until_axial_strain = match until {
-                        Some(e) if e != 0.0 && e.signum() == st.strain_rate.signum() && e.abs() < 1.0 => e,
-                        Some(e) => {
-                            return c.err(
-                                "stage",
-                                i,
-                                "until_axial_strain",
-                                format!("= {}: must have the sign of strain_rate and |e| < 1", Number(e)),
-                            )
+                StageSpec::Triaxial { strain_rate, until_axial_strain, .. }
+                | StageSpec::ConstantVolume { strain_rate, until_axial_strain, .. }
+                | StageSpec::Oedometric { strain_rate, until_axial_strain, .. } => {
+                    finite("strain_rate", *strain_rate)?;
+                    if *strain_rate == 0.0 {
+                        return Err(self.error(
+                            key("strain_rate"),
+                            "= 0: a shear stage needs a non-zero axial rate (compression positive)",
+                        ));
+                    }
+                    finite("until_axial_strain", *until_axial_strain)?;
+                    let e = *until_axial_strain;
+                    if !(e != 0.0 && e.signum() == strain_rate.signum() && e.abs() < 1.0) {
+                        return Err(self.error(
+                            key("until_axial_strain"),
+                            format!("= {}: must have the sign of strain_rate and |e| < 1", Number(e)),
+                        ));
+                    }
+                    if let StageSpec::Triaxial { lateral_stress, servo_max_rate, .. } = st {
+                        self.positive(key("lateral_stress"), *lateral_stress)?;
+                        self.positive(key("servo_max_rate"), *servo_max_rate)?;
+                        if lateral_stress.is_none() && !isotropic_before {
+                            return Err(self.error(
+                                key("lateral_stress"),
+                                "is required (no earlier isotropic stage to take it from)",
+                            ));
                         }
-                        None => return c.err("stage", i, "until_axial_strain", "is required for a shear stage"),
-                    };
-                    if kind == StageKind::Triaxial {
-                        st.lateral_stress = match c.positive("stage", i, "lateral_stress", s.lateral_stress)? {
-                            Some(x) => x * stress_f,
-                            None => match last_stress {
-                                Some(x) => x,
-                                None => {
-                                    return c.err(
-                                        "stage",
-                                        i,
-                                        "lateral_stress",
-                                        "is required (no earlier isotropic stage to take it from)",
-                                    )
-                                }
-                            },
-                        };
-                        st.servo_max_rate = servo.unwrap_or((10.0 * st.strain_rate.abs()).max(1e-3));
-                        st.servo_max_rate_default = servo.is_none();
                     }
                 }
-                StageKind::Relax => {
-                    if s.max_steps.is_none() && ufr_below.is_none() {
-                        return c.err("stage", i, "max_steps", "is required for a relax stage (or give ufr_below)");
-                    }
-                }
-            }
-            if let Some(r) = servo {
-                if kind != StageKind::Triaxial {
-                    st.servo_max_rate = r;
-                }
-            }
-            for (key, present, allowed) in [
-                ("stress", s.stress.is_some(), kind == StageKind::Isotropic),
-                ("lateral_stress", s.lateral_stress.is_some(), kind == StageKind::Triaxial),
-                ("until_axial_strain", s.until_axial_strain.is_some(), kind.is_shear()),
-                ("strain_rate", s.strain_rate.is_some(), kind != StageKind::Relax),
-            ] {
-                if present && !allowed {
-                    return c.err("stage", i, key, format!("has no meaning in a `{}` stage", kind.name()));
-                }
-            }
-            stages.push(st);
-        }
-        Ok(Self { source: file.to_string(), dir, units, material, particles, numerics, stages })
-    }
-
-    /// For an SI scene with a packing file: the scales with L0 = 2·R_min of the packing.
-    pub fn with_packing_r_min(&mut self, r_min_si: f64) -> Result<(), InputError> {
-        if let Units::Si(s) = self.units {
-            let new = Scales::with_default_l0(s.density(), s.youngs_modulus(), Meters(r_min_si))
-                .map_err(|e| InputError(format!("{}: {e}", self.source)))?;
-            // stage rates were converted with the provisional T0: rescale to the new T0
-            let f = new.t0().0 / s.t0().0;
-            for st in &mut self.stages {
-                st.strain_rate *= f;
-                st.servo_max_rate *= f;
-            }
-            self.units = Units::Si(new);
-        }
-        Ok(())
-    }
-
-    /// Checks every stage's strain rates against the kernel's limit of
-    /// [`MAX_STRAIN_PER_STEP`] per step at the step `dt` (T0), before any step is taken: a rate
-    /// written in the file (`text`) beyond it is refused, naming the file, line and key, in the
-    /// file's units; the triaxial servo's default largest rate is lowered to the limit.
-    pub fn check_rates(&mut self, text: &str, dt: f64) -> Result<(), InputError> {
-        let limit = MAX_STRAIN_PER_STEP / dt;
-        let c = Ctx { file: &self.source, text };
-        let (per, unit) = match self.units {
-            Units::Dimensionless => (1.0, "per T0"),
-            Units::Si(s) => (1.0 / s.t0().0, "1/s"),
-        };
-        for (i, st) in self.stages.iter_mut().enumerate() {
-            let refuse = |key: &str, r: f64| {
-                c.error(
-                    "stage",
-                    i,
-                    key,
-                    format!(
-                        "= {} {unit}: moves the cell by {} per step at dt = {} T0; the kernel takes at most {MAX_STRAIN_PER_STEP} per step (|rate| <= {} {unit})",
-                        Number(r * per),
-                        Number(r.abs() * dt),
-                        Number(dt),
-                        Number(limit * per)
-                    ),
-                )
-            };
-            // the rates the stage's control applies, axis by axis, as the kernel will see them:
-            // fixed rates all follow `strain_rate`; a servo's largest rate is `strain_rate` for
-            // an isotropic stage and `servo_max_rate` otherwise
-            let axes = st.control().axes;
-            if axes.iter().any(|a| matches!(a, AxisControl::Rate(r) if r.abs() > limit)) {
-                return Err(refuse("strain_rate", st.strain_rate));
-            }
-            for axis in axes {
-                if let AxisControl::Stress { max_rate, .. } = axis {
-                    if max_rate <= limit {
-                        continue;
-                    }
-                    if st.servo_max_rate_default {
-                        st.servo_max_rate = limit;
-                    } else {
-                        let key = if st.kind == StageKind::Isotropic { "strain_rate" } else { "servo_max_rate" };
-                        return Err(refuse(key, max_rate));
+                StageSpec::Relax { max_steps, ufr_below } => {
+                    self.ufr(i, *ufr_below)?;
+                    if max_steps.is_none() && ufr_below.is_none() {
+                        return Err(self.error(key("max_steps"), "is required for a relax stage (or give ufr_below)"));
                     }
                 }
             }
@@ -811,21 +785,56 @@ impl Scene {
         Ok(())
     }
 
-    /// Length factor from file units to L0.
-    pub fn length_factor(&self) -> f64 {
-        match self.units {
-            Units::Dimensionless => 1.0,
-            Units::Si(s) => 1.0 / s.l0().0,
+    /// The stage whose curve a run is judged by (0-based): the last shear stage, or the last
+    /// stage when there is none.
+    pub fn judged_stage(&self) -> usize {
+        let st = &self.keys.stages;
+        st.iter().rposition(|s| s.kind().is_shear()).unwrap_or(st.len().saturating_sub(1))
+    }
+
+    /// The kernel's parameters this scene gives: ν, μ, ξ, Δt as a fraction of the paper's Δt_c,
+    /// the policy and the skin (the kernel resolves α̃ and Δt̃ from its particles).
+    pub fn params(&self) -> Params {
+        let n = &self.numerics;
+        Params {
+            material: self.material,
+            damping: Damping::Ratio(n.damping_ratio),
+            time_step: TimeStep::FractionOfPaper(n.dt_over_dt_c),
+            policy: n.stability,
+            skin: n.skin,
+            ..Params::default()
         }
     }
 
-    /// The physical rate of a dimensionless rate, when the scene has SI units.
-    pub fn rate_si(&self, r: f64) -> Option<PerSecond> {
-        match self.units {
-            Units::Dimensionless => None,
-            Units::Si(s) => Some(s.rate_si(r)),
+    /// The scales of an SI scene whose smallest radius is `r_min` (m): L0 = 2·R_min; `None`
+    /// for a dimensionless scene.
+    pub fn scales(&self, r_min: f64) -> Result<Option<Scales>, InputError> {
+        match self.si {
+            None => Ok(None),
+            Some((rho, e)) => Scales::with_default_l0(KgPerM3(rho), Pascals(e), Meters(r_min))
+                .map(Some)
+                .map_err(|e| InputError::at(&self.source, None, None, e)),
         }
     }
+}
+
+/// The step budget of a stage that gives none.
+pub const DEFAULT_MAX_STEPS: u64 = 10_000_000;
+
+/// A TOML or serde error as one line: `FILE:LINE: \`key\`: message` (the key when the line
+/// holds one and the message does not already name it).
+fn serde_error(text: &str, file: &str, e: &toml::de::Error) -> InputError {
+    let msg = e.message().replace('\n', " ");
+    let Some(span) = e.span() else { return InputError::at(file, None, None, msg) };
+    let start = span.start.min(text.len());
+    let line = text[..start].matches('\n').count() + 1;
+    let key = text
+        .lines()
+        .nth(line - 1)
+        .and_then(|l| l.split_once('='))
+        .map(|(k, _)| k.trim().to_string())
+        .filter(|k| !k.is_empty() && !k.starts_with('[') && !msg.contains(&format!("`{k}`")));
+    InputError::at(file, Some(line), key.map(|k| format!("`{k}`:")), msg)
 }
 
 #[cfg(test)]
@@ -841,87 +850,111 @@ mod tests {
     #[test]
     fn default_scene_is_valid() {
         let s = Scene::default_scene();
-        assert_eq!(s.stages.len(), 2);
+        assert_eq!(s.keys.stages.len(), 2);
         assert!(matches!(s.particles, ParticleSource::Generate { count: 1000, .. }));
-    }
-
-    #[test]
-    fn rates_beyond_the_kernel_limit_are_refused_where_written_and_defaults_lowered() {
-        // dt = 0.5 T0: the kernel takes |rate|·dt <= 0.01, so |rate| <= 0.02 per T0
-        let dt = 0.5;
-        let shear = "[[stage]]\nkind = \"triaxial\"\nstrain_rate = RATE\nuntil_axial_strain = 0.1\n";
-        // (scene text, Ok(lowered servo rate of the last stage) or Err(message fragment))
-        let table: Vec<(String, Result<f64, &str>)> = vec![
-            (OK.to_string(), Ok(1e-3)),
-            (
-                OK.replace("stress = 1e-4", "stress = 1e-4\nstrain_rate = 0.03"),
-                Err("s.toml:9: [[stage]] #1 `strain_rate` = 0.03 per T0: moves the cell by 0.015 per step"),
-            ),
-            (OK.to_string() + &shear.replace("RATE", "0.019"), Ok(0.02)),
-            (
-                OK.to_string() + &shear.replace("RATE", "-0.021").replace("= 0.1", "= -0.1"),
-                Err("#2 `strain_rate` = -0.021 per T0"),
-            ),
-            (
-                OK.to_string() + &shear.replace("RATE", "1e-3") + "servo_max_rate = 0.05\n",
-                Err("#2 `servo_max_rate` = 0.05 per T0"),
-            ),
-            (OK.to_string() + &shear.replace("RATE", "1e-3") + "servo_max_rate = 0.02\n", Ok(0.02)),
-        ];
-        for (text, want) in table {
-            let mut sc = parse(&text).expect(&text);
-            match (sc.check_rates(&text, dt), want) {
-                (Ok(()), Ok(servo)) => assert_eq!(sc.stages.last().map(|s| s.servo_max_rate), Some(servo), "{text}"),
-                (Err(e), Err(frag)) => {
-                    assert!(e.0.contains(frag), "{:?} does not contain {frag:?}", e.0);
-                    assert!(e.0.contains("at most 0.01 per step (|rate| <= 0.02 per T0)"), "{:?}", e.0);
-                }
-                (r, w) => panic!("{text}: {r:?}, expected {w:?}"),
-            }
-        }
     }
 
     #[test]
     fn bad_inputs_name_the_file_line_and_key() {
         // (scene text, expected fragment of the one-line message)
+        let shear = "[[stage]]\nkind = \"triaxial\"\nstrain_rate = 1e-5\nuntil_axial_strain = 0.1\n";
         let table: &[(&str, &str)] = &[
             (
                 "units = \"imperial\"\n[particles]\ncount=2\nradius_min=1\n[[stage]]\nkind=\"relax\"\nmax_steps=1",
-                "s.toml:1: `units` = \"imperial\"",
+                "s.toml:1: `units`: unknown variant `imperial`",
             ),
             (&OK.replace("radius_min = 0.5", "radius_min = -0.5"), "s.toml:4: [particles] `radius_min` = -0.5"),
             (
                 &OK.replace("[particles]", "[material]\npoisson = 0.5\n[particles]"),
-                "s.toml:3: [material] `poisson` = 0.5: allowed -1 < poisson < 0.5",
+                "s.toml:3: [material] `poisson` = 0.5 is out of range: allowed -1 to 0.5",
+            ),
+            (
+                &OK.replace("[particles]", "[material]\nfriction = -1\n[particles]"),
+                "s.toml:3: [material] `friction` = -1 is out of range",
             ),
             (&OK.replace("[particles]", "[material]\ndensity = 2500.0\n[particles]"), "`density` has no meaning"),
             (&OK.replace("stress = 1e-4", "stress = 0.0"), "s.toml:8: [[stage]] #1 `stress` = 0"),
-            (&OK.replace("kind = \"isotropic\"", "kind = \"shear\""), "allowed isotropic, triaxial"),
-            (&(OK.to_string() + "[numerics]\ndt_over_dt_c = 1.5\n"), "exceeds the paper's stability bound"),
+            (&OK.replace("kind = \"isotropic\"", "kind = \"shear\""), "unknown variant `shear`"),
+            (
+                &(OK.to_string() + "[numerics]\ndt_over_dt_c = 1.5\n"),
+                "s.toml:10: [numerics] `dt_over_dt_c` = 1.5: exceeds the paper's stability bound",
+            ),
+            (
+                &(OK.to_string() + "[numerics]\ndamping_ratio = -0.1\n"),
+                "s.toml:10: [numerics] `damping_ratio` = -0.1 is out of range",
+            ),
+            (
+                &(OK.to_string() + "[numerics]\nskin = 0\n"),
+                "s.toml:10: [numerics] `skin` must be a finite number greater than 0",
+            ),
             (&(OK.to_string() + "[numerics]\nfoo = 1\n"), "s.toml:10: unknown field `foo`"),
-            (&OK.replace("radius_max = 0.75", "radius_max = 3.0"), "size ratio 6"),
+            (&(OK.to_string() + "[numerics]\nprecision = \"f16\"\n"), "s.toml:10: `precision`: unknown variant `f16`"),
+            (
+                &OK.replace("radius_max = 0.75", "radius_max = 3.0"),
+                "s.toml:5: [particles] `radius_max` gives a size ratio R_max/R_min = 6",
+            ),
             ("[particles\n", "s.toml:1:"),
             (&(OK.to_string() + "[numerics]\nmath = \"micromath\"\n"), "needs precision = \"f32\""),
+            (&(OK.to_string() + &shear.replace("1e-5", "0.0")), "`strain_rate` = 0: a shear stage needs"),
+            (&(OK.to_string() + &shear.replace("= 0.1", "= -0.1")), "`until_axial_strain` = -0.1: must have the sign"),
+            (&(OK.to_string() + shear + "ufr_below = 0.01\n"), "unknown field `ufr_below`"),
+            (
+                &(OK.to_string() + &shear.replace("triaxial", "constant_volume") + "servo_max_rate = 1e-3\n"),
+                "unknown field `servo_max_rate`",
+            ),
+            (&OK.replace("stress = 1e-4", "stress = 1e-4\nservo_max_rate = 1e-3"), "unknown field `servo_max_rate`"),
+            (
+                &OK.replace("[[stage]]\nkind = \"isotropic\"\nstress = 1e-4\n", shear),
+                "s.toml: [[stage]] #1 `lateral_stress` is required",
+            ),
+            (
+                &OK.replace("seed", "x").replace("count = 10", "count = 10\npacking = \"p.csv\""),
+                "[particles] `count` cannot be combined with `packing`",
+            ),
+            (
+                &OK.replace("count = 10\nradius_min = 0.5\nradius_max = 0.75", "packing = \"p.csv\"\nseed = 3"),
+                "[particles] `seed` cannot be combined",
+            ),
+            (
+                &OK.replace("count = 10", "count = 10\ncell = [10.0, 10.0, 10.0]"),
+                "[particles] `cell` has a meaning only with",
+            ),
+            (
+                &OK.replace("radius_max = 0.75", "radius_max = 0.75\nradii = [0.5]"),
+                "[particles] `radii` has no meaning with distribution = \"uniform\"",
+            ),
         ];
         for (text, want) in table {
-            let e = parse(text).expect_err(text);
-            assert!(e.0.contains(want), "{:?} does not contain {want:?}", e.0);
-            assert!(!e.0.contains('\n'), "one line: {:?}", e.0);
+            let e = parse(text).expect_err(text).to_string();
+            assert!(e.contains(want), "{e:?} does not contain {want:?}");
+            assert!(!e.contains('\n'), "one line: {e:?}");
         }
     }
 
     #[test]
-    fn si_scene_is_made_dimensionless() {
+    fn si_scene_keeps_its_units_until_resolved() {
         let t = "units = \"si\"\n[material]\ndensity = 2500.0\nyoungs_modulus = 70e9\n[particles]\ncount = 10\nradius_min = 0.5e-3\nradius_max = 0.75e-3\n[[stage]]\nkind = \"isotropic\"\nstress = 7e6\nstrain_rate = 5291.0\n";
         let s = parse(t).unwrap();
-        let Units::Si(sc) = s.units else { panic!() };
-        assert!((sc.l0().0 - 1e-3).abs() < 1e-18);
-        assert!((s.stages[0].stress - 1e-4).abs() < 1e-18);
-        // 5291/s · T0 (1.8898e-7 s) ≈ 1e-3
-        assert!((s.stages[0].strain_rate - 5291.0 * sc.t0().0).abs() < 1e-15);
+        assert_eq!(s.si, Some((2500.0, 70e9)));
         let ParticleSource::Generate { distribution: Distribution::Uniform { min, max }, .. } = s.particles else {
             panic!()
         };
-        assert!((min - 0.5).abs() < 1e-12 && (max - 0.75).abs() < 1e-12);
+        assert_eq!((min, max), (0.5e-3, 0.75e-3));
+        let sc = s.scales(min).unwrap().unwrap();
+        assert!((sc.l0().0 - 1e-3).abs() < 1e-18);
+    }
+
+    #[test]
+    fn a_derived_scene_reads_back_as_written_and_names_its_origin() {
+        let s = Scene::default_scene();
+        let d = s.derive("unchanged", |_| {}).unwrap();
+        assert_eq!(d.keys, s.keys);
+        assert_eq!(d.source, "built-in default scene (unchanged)");
+        let fast = s.derive("rates x 4", |k| k.stages.iter_mut().for_each(|st| st.map_rates(|r| 4.0 * r))).unwrap();
+        let StageSpec::Triaxial { strain_rate, .. } = fast.keys.stages[1] else { panic!() };
+        assert_eq!(strain_rate, 4e-5);
+        // a derived value the checks refuse is reported in the derived scene, not the file
+        let e = s.derive("zero stress", |k| k.stages[0].map_stresses(|_| 0.0)).unwrap_err().to_string();
+        assert!(e.starts_with("built-in default scene (zero stress):"), "{e}");
     }
 }

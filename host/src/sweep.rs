@@ -12,13 +12,13 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::sync::Mutex;
 
-use dimdem_core::StabilityPolicy;
 use plotters::prelude::*;
 
+use crate::error::InputError;
 use crate::output::{shear_curve, ShearCurve};
-use crate::run::{execute, prepare, Failure, RunOptions, STOP};
+use crate::run::{execute, prepare, RunOptions, STOP};
 use crate::scale::{curve_difference, scale_scene, Technique};
-use crate::scene::{Math, Precision, Scene, StageKind};
+use crate::scene::{Math, Precision, Scene, Stability, StageKind, DEFAULT_MAX_STEPS};
 
 /// One run of the sweep.
 #[derive(Debug, Clone)]
@@ -27,8 +27,8 @@ pub struct Case {
     pub knob: &'static str,
     /// knob value
     pub value: f64,
-    /// the scene to run
-    pub scene: Scene,
+    /// the scene to run, or why it could not be made
+    pub scene: Result<Scene, InputError>,
     /// which chart it belongs to
     pub map: bool,
 }
@@ -50,8 +50,11 @@ pub struct Outcome {
     pub errors: [f64; 3],
     /// largest UFR in the shear stage
     pub max_ufr: f64,
-    /// "ok" or the error
-    pub status: String,
+    /// "ok", or how the run failed in one word ([`crate::error::Error::status`]), or
+    /// "not run" (interrupted before it started)
+    pub status: &'static str,
+    /// the failure's message (empty when "ok")
+    pub message: String,
     /// Δt/Δt_c
     pub dt_over_dt_c: f64,
     /// σ̃0 of the first stage
@@ -63,87 +66,75 @@ pub struct Outcome {
 }
 
 /// The scene with other numerics; step budgets scaled by the change of Δt (same physical time).
-fn with_numerics(s: &Scene, dt: f64, policy: StabilityPolicy, precision: Precision, math: Math) -> Scene {
-    let mut s = s.clone();
+fn with_numerics(
+    s: &Scene,
+    dt: f64,
+    policy: Stability,
+    precision: Precision,
+    math: Math,
+    rates: f64,
+) -> Result<Scene, InputError> {
     let f = s.numerics.dt_over_dt_c / dt;
-    for st in &mut s.stages {
-        st.max_steps = ((st.max_steps as f64) * f.max(1.0)).ceil() as u64;
-    }
-    s.numerics.dt_over_dt_c = dt;
-    s.numerics.stability = policy;
-    s.numerics.precision = precision;
-    s.numerics.math = math;
-    s
+    let how = format!(
+        "dt_over_dt_c = {dt}, stability = {policy:?}, precision = {}, math = {}, rates x {rates}",
+        precision.name(),
+        math.name()
+    );
+    s.derive(&how, |k| {
+        for st in &mut k.stages {
+            if f > 1.0 {
+                let m = st.max_steps().map_or(DEFAULT_MAX_STEPS, |m| m as u64);
+                *st.max_steps_mut() = Some(((m as f64) * f).ceil() as i64);
+            }
+            if rates != 1.0 {
+                st.map_rates(|r| r * rates);
+            }
+        }
+        let n = &mut k.numerics;
+        n.dt_over_dt_c = Some(dt);
+        n.stability = Some(policy);
+        n.precision = Some(precision);
+        n.math = Some(math);
+    })
 }
 
-/// The cases of a sweep of `base`; the first is the reference.
+/// The cases of a sweep of `base`; the first is the reference. A case the scene's checks refuse
+/// (a rate beyond the kernel's limit at its step) is kept, as refused.
 pub fn cases(base: &Scene) -> Vec<Case> {
-    let (p, r) = (StabilityPolicy::Paper, StabilityPolicy::Rigorous);
-    let mut v = vec![Case {
-        knob: "reference",
-        value: 0.05,
-        scene: with_numerics(base, 0.05, p, Precision::F64, Math::Libm),
-        map: false,
-    }];
+    let (p, r) = (Stability::Paper, Stability::Rigorous);
+    let (f64_, libm) = (Precision::F64, Math::Libm);
+    let mut v = Vec::new();
+    let mut push = |knob, value, scene, map| v.push(Case { knob, value, scene, map });
+    push("reference", 0.05, with_numerics(base, 0.05, p, f64_, libm, 1.0), false);
     let dt0 = base.numerics.dt_over_dt_c;
     for f in [2.0, 4.0, 8.0] {
-        let mut s = with_numerics(base, dt0, p, Precision::F64, Math::Libm);
-        for st in &mut s.stages {
-            st.strain_rate *= f;
-            st.servo_max_rate *= f;
-        }
-        v.push(Case { knob: "strain_rate", value: f, scene: s, map: false });
+        push("strain_rate", f, with_numerics(base, dt0, p, f64_, libm, f), false);
     }
     for dt in [0.1, 0.2, 0.3, 0.5, 0.8, 1.0] {
-        v.push(Case {
-            knob: "dt_over_dt_c",
-            value: dt,
-            scene: with_numerics(base, dt, p, Precision::F64, Math::Libm),
-            map: false,
-        });
+        push("dt_over_dt_c", dt, with_numerics(base, dt, p, f64_, libm, 1.0), false);
     }
     for dt in [1.2, 1.5, 2.0] {
-        v.push(Case {
-            knob: "rigorous_policy",
-            value: dt,
-            scene: with_numerics(base, dt, r, Precision::F64, Math::Libm),
-            map: false,
-        });
+        push("rigorous_policy", dt, with_numerics(base, dt, r, f64_, libm, 1.0), false);
     }
-    v.push(Case {
-        knob: "precision_f32",
-        value: dt0,
-        scene: with_numerics(base, dt0, p, Precision::F32, Math::Libm),
-        map: false,
-    });
-    v.push(Case {
-        knob: "math_micromath",
-        value: dt0,
-        scene: with_numerics(base, dt0, p, Precision::F32, Math::Micromath),
-        map: false,
-    });
-    // the stability map: stiffness scaling raises σ̃; isotropic stage only, rigorous policy
+    push("precision_f32", dt0, with_numerics(base, dt0, p, Precision::F32, libm, 1.0), false);
+    push("math_micromath", dt0, with_numerics(base, dt0, p, Precision::F32, Math::Micromath, 1.0), false);
+    // the stability map: stiffness scaling raises σ̃; isotropic stage only, rigorous policy;
+    // the servo's largest rate is a numerical knob, not a physical rate: the scene's (in
+    // dimensionless terms: stiffness scaling by s multiplied it by √s)
     for s in [1.0, 10.0, 100.0, 300.0] {
-        let Ok(mut sc) = scale_scene(base, Technique::Stiffness(s)) else { continue };
-        sc.stages.retain(|st| st.kind == StageKind::Isotropic);
-        // the servo's largest rate is a numerical knob, not a physical rate: keep the scene's
-        let base_rate =
-            base.stages.iter().find(|st| st.kind == StageKind::Isotropic).map_or(1e-3, |st| st.servo_max_rate);
-        for st in &mut sc.stages {
-            st.max_steps = st.max_steps.min(20_000);
-            st.servo_max_rate = base_rate;
-            st.strain_rate = base_rate;
-        }
-        if sc.stages.is_empty() {
-            continue;
-        }
+        let map = scale_scene(base, Technique::Stiffness(s)).and_then(|sc| {
+            sc.derive("isotropic stages only", |k| {
+                k.stages.retain(|st| st.kind() == StageKind::Isotropic);
+                for st in &mut k.stages {
+                    let m = st.max_steps().unwrap_or(i64::MAX).min(20_000);
+                    *st.max_steps_mut() = Some(m);
+                    st.map_rates(|r| r / s.sqrt());
+                }
+            })
+        });
+        let Ok(sc) = map else { continue };
         for dt in [0.25, 0.5, 1.0, 1.5, 2.0] {
-            v.push(Case {
-                knob: "stability_map",
-                value: s,
-                scene: with_numerics(&sc, dt, r, Precision::F64, Math::Libm),
-                map: true,
-            });
+            push("stability_map", s, with_numerics(&sc, dt, r, f64_, libm, 1.0), true);
         }
     }
     v
@@ -154,31 +145,41 @@ pub fn cases(base: &Scene) -> Vec<Case> {
 /// each other's history.
 fn case_dir(c: &Case, out: &Path) -> PathBuf {
     if c.map {
-        out.join(format!("{}-{}-dt{}", c.knob, c.value, c.scene.numerics.dt_over_dt_c))
+        let dt = c.scene.as_ref().map_or(f64::NAN, |s| s.numerics.dt_over_dt_c);
+        out.join(format!("{}-{}-dt{}", c.knob, c.value, dt))
     } else {
         out.join(format!("{}-{}", c.knob, c.value))
     }
 }
 
-fn run_case(c: &Case, text: &str, out: &Path) -> Outcome {
+fn run_case(c: &Case, out: &Path) -> Outcome {
     let dir = case_dir(c, out);
     let opts = RunOptions { out: dir.clone(), progress: false, checkpoint_every: None, warnings: false };
-    let (status, wall, steps) =
-        match prepare(c.scene.clone(), text.to_string()).map_err(Failure::Input).and_then(|j| execute(j, &opts)) {
-            Ok(s) => ("ok".to_string(), s.wall_s, s.steps),
-            Err(Failure::Run(e, s)) => (e.0, s.wall_s, s.steps),
-            Err(Failure::Input(e)) => (format!("refused: {}", e.0), 0.0, 0),
-        };
+    let job = c.scene.clone().and_then(prepare);
+    // σ̃0 of the first stage, as the run uses it
+    let sigma = job.as_ref().ok().and_then(|j| j.resolved.stages.first()).map_or(0.0, |st| {
+        if st.kind == StageKind::Triaxial {
+            st.lateral_stress
+        } else {
+            st.stress
+        }
+    });
+    let (status, message, wall, steps) = match job.map_err(Into::into).and_then(|j| execute(j, &opts)) {
+        Ok(s) => ("ok", String::new(), s.wall_s, s.steps),
+        Err(f) => {
+            let (wall, steps) = f.summary.as_ref().map_or((0.0, 0), |s| (s.wall_s, s.steps));
+            (f.error.status(), f.error.to_string(), wall, steps)
+        }
+    };
     let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
-    outcome(c, status, wall, steps, &hist)
+    Outcome { sigma, ..outcome(c, status, message, wall, steps, &hist) }
 }
 
 /// The row of one case from how its run ended and its history text.
-fn outcome(c: &Case, status: String, wall: f64, steps: u64, hist: &str) -> Outcome {
-    let ShearCurve { points: curve, max_ufr, last_dt_over_dt_crit: worst } = shear_curve(hist, &c.scene);
-    let sigma =
-        c.scene.stages.first().map_or(0.0, |s| if s.kind == StageKind::Triaxial { s.lateral_stress } else { s.stress });
-    let dt = c.scene.numerics.dt_over_dt_c;
+fn outcome(c: &Case, status: &'static str, message: String, wall: f64, steps: u64, hist: &str) -> Outcome {
+    let stage = c.scene.as_ref().map_or(0, Scene::judged_stage);
+    let ShearCurve { points: curve, max_ufr, last_dt_over_dt_crit: worst } = shear_curve(hist, stage);
+    let dt = c.scene.as_ref().map_or(f64::NAN, |s| s.numerics.dt_over_dt_c);
     Outcome {
         knob: c.knob,
         value: c.value,
@@ -188,8 +189,9 @@ fn outcome(c: &Case, status: String, wall: f64, steps: u64, hist: &str) -> Outco
         errors: [f64::NAN; 3],
         max_ufr,
         status,
+        message,
         dt_over_dt_c: dt,
-        sigma,
+        sigma: 0.0,
         rigorous_over_paper: if worst > 0.0 { dt / worst } else { f64::INFINITY },
         curve,
     }
@@ -197,7 +199,7 @@ fn outcome(c: &Case, status: String, wall: f64, steps: u64, hist: &str) -> Outco
 
 /// Runs every case on `threads` workers and writes the CSV and the charts into `out`, which
 /// the caller has made (the command line refuses one it cannot make as bad input).
-pub fn sweep(base: &Scene, text: &str, out: &Path, threads: usize) -> Result<Vec<Outcome>, String> {
+pub fn sweep(base: &Scene, out: &Path, threads: usize) -> Result<Vec<Outcome>, String> {
     let all = cases(base);
     // popped from the end: the reference (the longest run) first
     let queue = Mutex::new((0..all.len()).rev().collect::<Vec<_>>());
@@ -209,7 +211,7 @@ pub fn sweep(base: &Scene, text: &str, out: &Path, threads: usize) -> Result<Vec
                 while let Some(k) =
                     queue.lock().ok().filter(|_| !STOP.load(Ordering::Relaxed)).and_then(|mut q| q.pop())
                 {
-                    let o = run_case(&all[k], text, out);
+                    let o = run_case(&all[k], out);
                     eprintln!("sweep: {} = {} -> {} ({:.1} s)", o.knob, o.value, o.status, o.wall_s);
                     if let Ok(mut r) = results.lock() {
                         r[k] = Some(o);
@@ -224,7 +226,9 @@ pub fn sweep(base: &Scene, text: &str, out: &Path, threads: usize) -> Result<Vec
         .map_err(|e| e.to_string())?
         .into_iter()
         .zip(&all)
-        .map(|(r, c)| r.unwrap_or_else(|| outcome(c, "not run: interrupted (Ctrl-C)".into(), 0.0, 0, "")))
+        .map(|(r, c)| {
+            r.unwrap_or_else(|| outcome(c, "not run", "interrupted (Ctrl-C) before it started".into(), 0.0, 0, ""))
+        })
         .collect();
     let reference = res.first().filter(|r| r.status == "ok").map(|r| r.curve.clone());
     for r in res.iter_mut().filter(|r| !r.map) {
@@ -240,10 +244,10 @@ pub fn sweep(base: &Scene, text: &str, out: &Path, threads: usize) -> Result<Vec
 }
 
 fn write_csv(path: &PathBuf, res: &[Outcome]) -> Result<(), String> {
-    let mut s = String::from("knob,value,wall_s,steps,max_dq_over_p,d_peak_q_over_p,d_eps_v_end,max_ufr,dt_over_dt_c,sigma,rigorous_dt_crit_over_dt_c_end,status\n");
+    let mut s = String::from("knob,value,wall_s,steps,max_dq_over_p,d_peak_q_over_p,d_eps_v_end,max_ufr,dt_over_dt_c,sigma,rigorous_dt_crit_over_dt_c_end,status,error\n");
     for r in res {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
             r.knob,
             r.value,
             r.wall_s,
@@ -255,7 +259,8 @@ fn write_csv(path: &PathBuf, res: &[Outcome]) -> Result<(), String> {
             r.dt_over_dt_c,
             r.sigma,
             r.rigorous_over_paper,
-            r.status.replace('"', "'")
+            r.status,
+            r.message.replace('"', "'")
         ));
     }
     std::fs::write(path, s).map_err(|e| format!("{}: {e}", path.display()))
@@ -325,7 +330,8 @@ fn speed_accuracy(path: &Path, res: &[Outcome]) -> Result<(), String> {
 }
 
 fn stability_map(path: &Path, res: &[Outcome]) -> Result<(), String> {
-    let map: Vec<&Outcome> = res.iter().filter(|r| r.map).collect();
+    // (a case refused before it ran has no dimensionless σ0: it is listed in the CSV only)
+    let map: Vec<&Outcome> = res.iter().filter(|r| r.map && r.sigma > 0.0).collect();
     let (mut s0, mut s1) = (f64::INFINITY, 0.0f64);
     for r in &map {
         s0 = s0.min(r.sigma);
@@ -355,7 +361,7 @@ fn stability_map(path: &Path, res: &[Outcome]) -> Result<(), String> {
     .map_err(|e| e.to_string())?
     .label("accepted")
     .legend(|(x, y)| Circle::new((x + 10, y), 6, BLUE.filled()));
-    let other = |r: &&&Outcome| r.status != "ok" && !r.status.contains("stability bound");
+    let other = |r: &&&Outcome| r.status != "ok" && r.status != "unstable";
     ch.draw_series(
         map.iter().filter(other).map(|r| TriangleMarker::new((r.sigma, r.dt_over_dt_c), 7, MAGENTA.filled())),
     )
@@ -364,7 +370,7 @@ fn stability_map(path: &Path, res: &[Outcome]) -> Result<(), String> {
     .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, MAGENTA.filled()));
     ch.draw_series(
         map.iter()
-            .filter(|r| r.status.contains("stability bound"))
+            .filter(|r| r.status == "unstable")
             .map(|r| Cross::new((r.sigma, r.dt_over_dt_c), 7, RED.stroke_width(2))),
     )
     .map_err(|e| e.to_string())?

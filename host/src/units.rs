@@ -78,7 +78,7 @@ pub fn compute(i: &UnitsInput) -> Result<UnitsOutput, InputError> {
     if i.xi.is_some() && i.alpha.is_some() {
         return bad("--xi and --alpha are two ways to give the same damping: give one");
     }
-    let s = Scales::new(KgPerM3(rho), Pascals(e), Meters(l0)).map_err(|e| InputError(e.to_string()))?;
+    let s = Scales::new(KgPerM3(rho), Pascals(e), Meters(l0)).map_err(InputError::new)?;
     let r_min = Meters(r);
     let dt_c = s.dt_crit_paper(r_min);
     let dt_c_t = s.time(dt_c);
@@ -216,7 +216,7 @@ mod tests {
             (UnitsInput { strain: Some(f64::NAN), ..glass() }, "--strain = NaN"),
             (UnitsInput { strain: Some(f64::INFINITY), ..glass() }, "--strain = inf"),
         ] {
-            assert!(compute(&f).unwrap_err().0.contains(want));
+            assert!(compute(&f).unwrap_err().to_string().contains(want));
         }
     }
 

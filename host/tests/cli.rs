@@ -182,13 +182,16 @@ fn bad_input_is_one_line_and_exit_code_2() {
         (SMALL.replace("poisson = 0.3", "poisson = 0.7"), "s.toml:3: [material] `poisson`"),
         (SMALL.replace("[material]", "[material]\ndensity = 0.0"), "`density` has no meaning"),
         (SMALL.replace("dt_over_dt_c = 0.4", "dt_over_dt_c = 1.5"), "stability bound"),
-        (SMALL.replace("count = 64", "count = 200000"), "exceed the largest capacity"),
+        (
+            SMALL.replace("count = 64", "count = 200000"),
+            "s.toml:6: [particles] `count` = 200000: exceeds the largest capacity",
+        ),
         (
             SMALL.replace("strain_rate = 2e-3", "strain_rate = 1e9"),
             "s.toml:17: [[stage]] #1 `strain_rate` = 1000000000 per T0: moves the cell by",
         ),
         (SMALL.replace("seed = 5", "seed = 5\nbogus = 1"), "unknown field `bogus`"),
-        (SMALL.replace("kind = \"triaxial\"", "kind = \"shear\""), "`kind` = \"shear\""),
+        (SMALL.replace("kind = \"triaxial\"", "kind = \"shear\""), "unknown variant `shear`"),
         (
             SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"p.csv\"\n"),
             "overlap by",
@@ -262,7 +265,8 @@ fn a_failed_run_keeps_its_outputs_and_exits_1() {
     );
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("o/summary.json")).unwrap()).unwrap();
-    assert!(s["status"].as_str().unwrap().contains("max_steps = 300"));
+    assert_eq!(s["status"], "budget");
+    assert!(s["error"].as_str().unwrap().contains("max_steps = 300"), "{}", s["error"]);
     assert_eq!(s["steps"], 300);
 }
 
@@ -286,6 +290,147 @@ fn resume_from_a_checkpoint_is_bit_identical() {
     let o = dimdem(&["run", "--resume", "s.toml"], &d);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("not a dimdem checkpoint"));
+}
+
+/// `summary.json` of a run without its wall time (the one thing a resumed run may differ in).
+fn summary_without_wall_time(path: &Path) -> serde_json::Value {
+    let mut s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    s.as_object_mut().unwrap().remove("wall_s");
+    s
+}
+
+/// Runs `scene` whole and with checkpoints, resumes from every checkpoint that `pick` keeps,
+/// and asserts that each continuation's history.csv and summary.json (wall time apart) are
+/// those of the uninterrupted run, byte for byte. Returns the checkpoints' stages (from 0).
+fn assert_every_resume_is_identical(d: &Path, scene: &str, every: u64, pick: impl Fn(&[PathBuf]) -> Vec<PathBuf>) {
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let o = dimdem(&["run", "s.toml", "--out", "full", "--quiet"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = dimdem(&["run", "s.toml", "--out", "ck", "--quiet", "--checkpoint-every", &every.to_string()], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let full = std::fs::read_to_string(d.join("full/history.csv")).unwrap();
+    assert_eq!(std::fs::read_to_string(d.join("ck/history.csv")).unwrap(), full, "checkpoints change nothing");
+    let cks = pick(&checkpoints(&d.join("ck")));
+    assert!(!cks.is_empty());
+    for ck in cks {
+        let out = format!("res-{}", ck.file_name().unwrap().to_string_lossy());
+        let o = dimdem(&["run", "--resume", ck.to_str().unwrap(), "--out", &out, "--quiet"], d);
+        assert!(o.status.success(), "{}: {}", ck.display(), stderr(&o));
+        let resumed = std::fs::read_to_string(d.join(&out).join("history.csv")).unwrap();
+        assert!(resumed == full, "history.csv resumed from {} differs", ck.display());
+        assert_eq!(
+            summary_without_wall_time(&d.join(&out).join("summary.json")),
+            summary_without_wall_time(&d.join("full/summary.json")),
+            "summary.json resumed from {}",
+            ck.display()
+        );
+    }
+}
+
+/// The stage (0-based) a history row at `step` belongs to.
+fn stage_at(hist: &str, step: u64) -> usize {
+    let rows: Vec<Vec<&str>> = hist.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let row = rows.iter().rev().find(|r| r[0].parse::<u64>().unwrap() <= step).unwrap();
+    row[2].parse().unwrap()
+}
+
+#[test]
+fn resume_of_an_si_scene_with_a_packing_file_is_bit_identical() {
+    // the defect: L0 stayed at a provisional 1 m and Δt̃ was taken for R̃_min = 0.5 on resume
+    let d = tmp("resume-si");
+    let o = dimdem(&["pack", "--count", "64", "--seed", "3", "--out", "p.csv"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // the same spheres in metres (radii 0.5–0.75 mm)
+    let csv = std::fs::read_to_string(d.join("p.csv")).unwrap();
+    let metres: String = csv
+        .lines()
+        .map(|l| {
+            let scaled = |xs: &mut dyn Iterator<Item = &str>| {
+                xs.map(|x| format!("{:e}", x.trim().parse::<f64>().unwrap() * 1e-3)).collect::<Vec<_>>()
+            };
+            if let Some(rest) = l.strip_prefix("# cell ") {
+                format!("# cell {}\n", scaled(&mut rest.split_whitespace()).join(" "))
+            } else if l.starts_with(|c: char| c.is_ascii_alphabetic()) {
+                format!("{l}\n")
+            } else {
+                let v: Vec<&str> = l.split(',').collect();
+                let mut out = scaled(&mut v[..4].iter().copied());
+                out.extend(v[4..].iter().map(|x| x.to_string()));
+                format!("{}\n", out.join(","))
+            }
+        })
+        .collect();
+    std::fs::write(d.join("p.csv"), metres).unwrap();
+    let scene = r#"units = "si"
+[material]
+density = 2500.0
+youngs_modulus = 70e9
+poisson = 0.3
+friction = 0.5
+[particles]
+packing = "p.csv"
+[numerics]
+damping_ratio = 0.1
+dt_over_dt_c = 0.3
+output_every = 50
+[[stage]]
+kind = "isotropic"
+stress = 7e6
+strain_rate = 5291.5
+ufr_below = 0.05
+[[stage]]
+kind = "triaxial"
+strain_rate = 529.15
+until_axial_strain = 0.01
+"#;
+    assert_every_resume_is_identical(&d, scene, 1500, |c| vec![c[0].clone(), c[c.len() - 1].clone()]);
+    // L0 is twice the packing's smallest radius, and Δt̃ = 0.3·2·R̃_min = 0.3·L0/L0
+    let r_min = std::fs::read_to_string(d.join("p.csv"))
+        .unwrap()
+        .lines()
+        .skip(2)
+        .map(|l| l.split(',').nth(3).unwrap().parse::<f64>().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("full/summary.json")).unwrap()).unwrap();
+    let l0 = s["inputs"]["physical"]["l0_m"].as_f64().unwrap();
+    assert!((l0 - 2.0 * r_min).abs() < 1e-15, "L0 = {l0}, 2 R_min of the packing = {}", 2.0 * r_min);
+    assert!((s["dt"].as_f64().unwrap() - 0.3).abs() < 1e-15, "dt = {}", s["dt"]);
+}
+
+#[test]
+fn resume_with_radius_min_other_than_one_half_is_bit_identical() {
+    // Δt̃ = 0.4·2·R̃_min with R̃_min = 0.3 (not the 0.5 of L0 = 2 R_min)
+    let d = tmp("resume-rmin");
+    let scene = SMALL.replace("radius_min = 0.5\nradius_max = 0.75", "radius_min = 0.3\nradius_max = 0.45");
+    assert_every_resume_is_identical(&d, &scene, 1500, |c| vec![c[0].clone(), c[c.len() - 1].clone()]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("full/summary.json")).unwrap()).unwrap();
+    let dt = s["dt"].as_f64().unwrap();
+    assert!((dt - 0.4 * 2.0 * 0.3).abs() < 0.4 * 2.0 * 0.3 * 0.2, "dt {dt} follows the radii drawn");
+}
+
+#[test]
+fn resume_in_the_second_of_three_stages_is_bit_identical() {
+    let d = tmp("resume-three");
+    let scene = SMALL.to_string() + "[[stage]]\nkind = \"relax\"\nmax_steps = 400\n";
+    let scene = scene.replace("until_axial_strain = 0.02", "until_axial_strain = 0.01");
+    std::fs::write(d.join("probe.toml"), &scene).unwrap();
+    let o = dimdem(&["run", "probe.toml", "--out", "probe", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let hist = std::fs::read_to_string(d.join("probe/history.csv")).unwrap();
+    assert_every_resume_is_identical(&d, &scene, 250, |cks| {
+        let in_second: Vec<PathBuf> = cks
+            .iter()
+            .filter(|c| {
+                let step: u64 = c.file_stem().unwrap().to_string_lossy()[11..].parse().unwrap();
+                stage_at(&hist, step) == 1
+            })
+            .cloned()
+            .collect();
+        assert!(!in_second.is_empty(), "no checkpoint fell in the second stage");
+        vec![in_second[0].clone(), in_second[in_second.len() - 1].clone()]
+    });
 }
 
 #[test]
@@ -321,9 +466,18 @@ fn sweep_writes_its_csv_and_two_charts_and_keeps_failures() {
     let csv = std::fs::read_to_string(d.join("sw/sweep.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().skip(1).collect();
     let cols: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    for c in
-        ["knob", "value", "wall_s", "steps", "max_dq_over_p", "d_peak_q_over_p", "d_eps_v_end", "max_ufr", "status"]
-    {
+    for c in [
+        "knob",
+        "value",
+        "wall_s",
+        "steps",
+        "max_dq_over_p",
+        "d_peak_q_over_p",
+        "d_eps_v_end",
+        "max_ufr",
+        "status",
+        "error",
+    ] {
         assert!(cols.contains(&c), "column {c}");
     }
     for knob in [
@@ -339,8 +493,9 @@ fn sweep_writes_its_csv_and_two_charts_and_keeps_failures() {
     }
     // the reference is exact against itself; a run refused by the stability check is kept
     let reference = rows.iter().find(|r| r.starts_with("reference,")).unwrap();
-    assert!(reference.contains(",0,0,0,") && reference.ends_with("\"ok\""), "{reference}");
-    assert!(rows.iter().any(|r| r.contains("stability bound")), "a failed run is kept as a failure");
+    assert!(reference.contains(",0,0,0,") && reference.ends_with(",ok,\"\""), "{reference}");
+    let refused = rows.iter().find(|r| r.contains(",unstable,")).expect("a failed run is kept as a failure");
+    assert!(refused.contains("stability bound"), "its message is kept beside its status: {refused}");
     for chart in ["speed_accuracy.svg", "stability_map.svg"] {
         assert!(std::fs::read_to_string(d.join("sw").join(chart)).unwrap().starts_with("<svg"));
     }
@@ -416,8 +571,10 @@ fn ctrl_c_stops_after_a_step_keeps_everything_and_the_run_resumes_bit_identicall
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(130), "{e}");
     assert!(e.contains("interrupted (Ctrl-C); resume with `dimdem run --resume"), "{e}");
-    let summary = std::fs::read_to_string(d.join("cut/summary.json")).unwrap();
-    assert!(summary.contains("interrupted"), "{summary}");
+    assert!(e.contains("--out cut`"), "the resume command keeps the output directory: {e}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("cut/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted", "{summary}");
     let ck = checkpoints(&d.join("cut"));
     assert_eq!(ck.len(), 1, "one checkpoint, at the step of the interrupt: {ck:?}");
     // resumed, the run ends exactly as one never interrupted

@@ -52,7 +52,7 @@ fn parse(t: &str) -> Scene {
 
 fn history(t: &str, name: &str) -> Vec<Vec<f64>> {
     let out = std::env::temp_dir().join(format!("dimdem-scaling-{}-{name}", std::process::id()));
-    let job = prepare(parse(t), t.to_string()).unwrap();
+    let job = prepare(parse(t)).unwrap();
     let _ = std::fs::remove_dir_all(&out);
     // a failed isotropic stage (max_steps) still writes the rows compared here
     let _ = execute(job, &RunOptions { out: out.clone(), progress: false, checkpoint_every: None, warnings: false });
@@ -70,7 +70,7 @@ fn scaled_scenes_are_the_unscaled_scene_at_the_equivalent_rate_and_stress() {
             ("size", scene(rho, e, s, sigma, 1.0), scene(rho, e, 1.0, sigma, s)),
         ];
         for (name, scaled, equivalent) in cases {
-            let (a, b) = (parse(&scaled), parse(&equivalent));
+            let (a, b) = (prepare(parse(&scaled)).unwrap().resolved, prepare(parse(&equivalent)).unwrap().resolved);
             // the dimensionless inputs agree to the rounding of the unit conversions
             for (x, y) in a.stages.iter().zip(&b.stages) {
                 for (u, v) in

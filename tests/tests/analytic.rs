@@ -1,6 +1,6 @@
 //! Analytic references (PHYSICS §8): head-on Hertz impact, measured order of accuracy.
 
-use dimdem_core::{Damping, Material, Params, Particle, StabilityPolicy, World};
+use dimdem_core::{Damping, Material, Params, Particle, StabilityPolicy, TimeStep, World};
 
 struct Impact {
     contact_time: f64,
@@ -11,8 +11,12 @@ struct Impact {
 /// Two spheres approaching head-on along x at relative speed `v`, no damping, no friction;
 /// contact start and end found by linear interpolation of the gap between steps.
 fn impact(r1: f64, r2: f64, v: f64, dt: f64) -> Impact {
-    let mut params =
-        Params { damping: Damping::Ratio(0.0), dt, policy: StabilityPolicy::Rigorous, ..Params::default() };
+    let mut params = Params {
+        damping: Damping::Ratio(0.0),
+        time_step: TimeStep::Absolute(dt),
+        policy: StabilityPolicy::Rigorous,
+        ..Params::default()
+    };
     params.material.friction = 0.0;
     let side = 4.0 * (r1 + r2) + 2.0;
     let mut w = Box::new(World::<f64, 2, 4>::new(params, [side; 3]).unwrap());
@@ -97,7 +101,7 @@ fn hertz_head_on_impact_duration_overlap_restitution_and_order() {
 /// Tangential over normal impulse of an oblique impact of two equal spheres with tangential
 /// approach speed `vt` and normal approach speed `vn` (no spin at the start, no damping).
 fn impulse_ratio(vn: f64, vt: f64, dt: f64) -> f64 {
-    let params = Params { damping: Damping::Ratio(0.0), dt, ..Params::default() };
+    let params = Params { damping: Damping::Ratio(0.0), time_step: TimeStep::Absolute(dt), ..Params::default() };
     let mut w = Box::new(World::<f64, 2, 4>::new(params, [10.0; 3]).unwrap());
     w.add_particle(Particle {
         position: [3.0, 3.0, 3.0],

@@ -1,6 +1,6 @@
 //! Conservation and symmetry.
 
-use dimdem_core::{CellControl, Damping, Params, Particle, World};
+use dimdem_core::{CellControl, Damping, Params, Particle, TimeStep, World};
 use dimdem_tests::{loose_packing, SplitMix64};
 
 const N: usize = 200;
@@ -14,7 +14,11 @@ fn shaken(xi: f64, seed: u64) -> Box<W> {
         p.spin = [rng.range(-0.01, 0.01), rng.range(-0.01, 0.01), rng.range(-0.01, 0.01)];
     }
     let mut w = Box::new(
-        W::new(Params { damping: Damping::Ratio(xi), dt: 0.2, ..Params::default() }, [side * 0.75; 3]).unwrap(),
+        W::new(
+            Params { damping: Damping::Ratio(xi), time_step: TimeStep::Absolute(0.2), ..Params::default() },
+            [side * 0.75; 3],
+        )
+        .unwrap(),
     );
     for p in parts {
         // squeeze the loose packing into a smaller cell: many collisions, no overlap check
@@ -74,8 +78,11 @@ fn angular_momentum_of_an_isolated_pair_is_conserved() {
     // ≤ 1e-10 relative after ~2,000 steps.
     let run = |dt: f64| {
         let mut w = Box::new(
-            World::<f64, 2, 4>::new(Params { damping: Damping::Ratio(0.0), dt, ..Params::default() }, [20.0; 3])
-                .unwrap(),
+            World::<f64, 2, 4>::new(
+                Params { damping: Damping::Ratio(0.0), time_step: TimeStep::Absolute(dt), ..Params::default() },
+                [20.0; 3],
+            )
+            .unwrap(),
         );
         w.add_particle(Particle {
             position: [5.0, 5.0, 5.0],

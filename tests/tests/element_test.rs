@@ -2,7 +2,7 @@
 //! by the servo to σ̃0 = 1e-4, then sheared in drained triaxial compression, all through the
 //! core's API.
 
-use dimdem_core::{CellControl, Damping, EventCounts, Params, World};
+use dimdem_core::{CellControl, Damping, EventCounts, Params, TimeStep, World};
 use dimdem_tests::loose_packing;
 
 const N: usize = 1000;
@@ -12,7 +12,7 @@ const P: usize = 8 * N;
 fn isotropic_then_triaxial_1000_spheres() {
     // radii uniform in [R_min, 1.5 R_min] with R_min = 0.5 (L0 = 2 R_min), ν = 0.3, μ = 0.5
     let (side, parts) = loose_packing(N, 0.5, 0.75, 0.3, 42);
-    let params = Params { damping: Damping::Ratio(0.1), dt: 0.3, ..Params::default() };
+    let params = Params { damping: Damping::Ratio(0.1), time_step: TimeStep::Absolute(0.3), ..Params::default() };
     let mut w: Box<World<f64, N, P>> = Box::new(World::new(params, [side; 3]).unwrap());
     for q in parts {
         w.add_particle(q).unwrap();

@@ -2,7 +2,7 @@
 //! the dimensionless scale is the same whatever ρ, E and L0. Checked against an independent
 //! SI-unit integrator (tests/src/si_reference.rs), not by running the kernel twice.
 
-use dimdem_core::{Damping, KgPerM3, Meters, Params, Particle, Pascals, Scales, Seconds, World};
+use dimdem_core::{Damping, KgPerM3, Meters, Params, Particle, Pascals, Scales, Seconds, TimeStep, World};
 use dimdem_tests::prop::runner;
 use dimdem_tests::si_reference::Reference;
 use proptest::prelude::*;
@@ -36,7 +36,7 @@ fn dimensionless_kernel_matches_an_si_integrator_for_any_rho_e_l0() {
             // dimensionless kernel
             let r_min = spheres.iter().map(|s| s.3).fold(f64::INFINITY, f64::min);
             let dt = frac * dimdem_core::dt_crit_paper_tilde(r_min);
-            let mut p = Params { damping: Damping::Ratio(xi), dt, ..Params::default() };
+            let mut p = Params { damping: Damping::Ratio(xi), time_step: TimeStep::Absolute(dt), ..Params::default() };
             p.material.friction = mu;
             let mut w = Box::new(World::<f64, 8, 64>::new(p, [side; 3]).unwrap());
             for &(x, v, s, r) in &spheres {

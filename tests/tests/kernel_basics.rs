@@ -1,7 +1,7 @@
 //! Basic promises of the kernel seen from outside: determinism, precision agreement, the
 //! energy balance, refusal of unstable steps with the state unchanged.
 
-use dimdem_core::{Bound, CellControl, Damping, Libm, Micromath, Params, StabilityPolicy, StepError, World};
+use dimdem_core::{Bound, CellControl, Damping, Libm, Micromath, Params, StabilityPolicy, StepError, TimeStep, World};
 use dimdem_tests::loose_packing;
 
 const N: usize = 200;
@@ -37,7 +37,8 @@ fn energy_balance_closes_as_dt_shrinks() {
     for (mu, xi) in [(0.0, 0.0), (0.5, 0.1)] {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
-            let mut params = Params { damping: Damping::Ratio(xi), dt, ..Params::default() };
+            let mut params =
+                Params { damping: Damping::Ratio(xi), time_step: TimeStep::Absolute(dt), ..Params::default() };
             params.material.friction = mu;
             let mut w = world::<f64, Libm>(params);
             w.prepare().unwrap();
@@ -77,7 +78,7 @@ fn f32_follows_f64_over_a_short_run() {
 
 #[test]
 fn a_step_above_the_paper_bound_is_refused_and_nothing_changes() {
-    let mut w = world::<f64, Libm>(Params { dt: 1.2, ..Params::default() });
+    let mut w = world::<f64, Libm>(Params { time_step: TimeStep::Absolute(1.2), ..Params::default() });
     w.prepare().unwrap();
     let before = w.checksum();
     match w.step() {

@@ -1,7 +1,8 @@
 //! Stability on both sides of the bound (PHYSICS §3).
 
 use dimdem_core::{
-    Bound, CellControl, Damping, Leapfrog, Libm, Material, Params, Particle, StabilityPolicy, StepError, World,
+    Bound, CellControl, Damping, Leapfrog, Libm, Material, Params, Particle, StabilityPolicy, StepError, TimeStep,
+    World,
 };
 use dimdem_tests::prop::runner;
 use dimdem_tests::true_omega_max;
@@ -151,7 +152,8 @@ fn paper_heuristic_against_the_truth_and_the_kernel_catches_where_it_is_unsafe()
         let (side, parts) = sc_lattice(rel);
         let mut ratios = [0.0; 2];
         for (k, mu) in [0.0, 0.5].into_iter().enumerate() {
-            let mut params = Params { dt: 1.0, policy: StabilityPolicy::Paper, ..Params::default() };
+            let mut params =
+                Params { time_step: TimeStep::Absolute(1.0), policy: StabilityPolicy::Paper, ..Params::default() };
             params.material.friction = mu;
             let mut w = Box::new(World::<f64, 27, 256>::new(params, [side; 3]).unwrap());
             for p in &parts {
@@ -200,8 +202,12 @@ fn stepping_just_below_the_bound_keeps_energy_bounded_and_second_order() {
         for p in &mut parts {
             p.velocity = [rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3)];
         }
-        let mut params =
-            Params { dt, damping: Damping::Ratio(xi), policy: StabilityPolicy::Rigorous, ..Params::default() };
+        let mut params = Params {
+            time_step: TimeStep::Absolute(dt),
+            damping: Damping::Ratio(xi),
+            policy: StabilityPolicy::Rigorous,
+            ..Params::default()
+        };
         params.material.friction = 0.0;
         let mut w = Box::new(World::<f64, 27, 256, Libm>::new(params, [side; 3]).unwrap());
         for p in &parts {
@@ -256,7 +262,7 @@ fn a_step_above_the_rigorous_bound_is_refused_and_nothing_changes() {
     }
     w.prepare().unwrap();
     let dtc = w.dt_crit_rigorous();
-    w.set_dt(1.01 * dtc).unwrap();
+    w.set_time_step(TimeStep::Absolute(1.01 * dtc)).unwrap();
     let before = w.checksum();
     match w.step() {
         Err(StepError::Unstable { dt, dt_crit, bound: Bound::Rigorous }) => {
@@ -266,6 +272,6 @@ fn a_step_above_the_rigorous_bound_is_refused_and_nothing_changes() {
         r => panic!("{r:?}"),
     }
     assert_eq!(w.checksum(), before);
-    w.set_dt(0.99 * dtc).unwrap();
+    w.set_time_step(TimeStep::Absolute(0.99 * dtc)).unwrap();
     w.step().unwrap();
 }

@@ -3,6 +3,7 @@
 //! (their history dropped, their possible contact entered in the stability bound).
 
 use crate::batch::{Batch, PassConsts, LANES};
+use crate::control::affine_modulus_term;
 use crate::neighbors::{branch, PositionView};
 use crate::particles::{LAST, NC, T};
 use crate::{stability, AxisControl, Backend, Real, Vec3};
@@ -167,7 +168,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let dist = d2.sqrt_exact();
         let v = Vec3::new(p.um[j][0] - p.um[i][0], p.um[j][1] - p.um[i][1], p.um[j][2] - p.um[i][2]) + d.hadamard(grad);
         let closing = -(v.dot(d)) / dist;
-        let dp = ri + rj + R::TWO * closing.max(R::ZERO) * dt_next - dist;
+        let dp = ri + rj + stability::next_step_approach(closing, dt_next) - dist;
         if dp > R::ZERO && dist > R::ZERO {
             let law = self.law;
             let sr = (ri * rj / (ri + rj) * dp).sqrt_exact();
@@ -287,8 +288,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             if servo {
                 let na = [batch.nx[l], batch.ny[l], batch.nz[l]];
                 for k in 0..3 {
-                    let n2 = na[k] * na[k];
-                    md[k] += batch.d2[l] * n2 * (batch.kn[l] * n2 + batch.kt[l] * (R::ONE - n2));
+                    md[k] += affine_modulus_term(batch.d2[l], na[k], batch.kn[l], batch.kt[l]);
                 }
             }
             contacts += 1;

@@ -229,10 +229,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let a = advance_with::<R, N, FRICTION>(p, kin, i);
             if DAMPED {
                 let r = p.sr[i][LAST].to_f64();
-                let ub =
-                    [(p.um[i][0] + a.u[0]) * R::HALF, (p.um[i][1] + a.u[1]) * R::HALF, (p.um[i][2] + a.u[2]) * R::HALF];
-                let wb =
-                    [(p.wi[i][0] + a.w[0]) * R::HALF, (p.wi[i][1] + a.w[1]) * R::HALF, (p.wi[i][2] + a.w[2]) * R::HALF];
+                let mean = Leapfrog::<R>::mean;
+                let ub = [mean(p.um[i][0], a.u[0]), mean(p.um[i][1], a.u[1]), mean(p.um[i][2], a.u[2])];
+                let wb = [mean(p.wi[i][0], a.w[0]), mean(p.wi[i][1], a.w[1]), mean(p.wi[i][2], a.w[2])];
                 let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
                 let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
                 p.ft[i][LAST] = R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2);

@@ -2,10 +2,10 @@
 //! (full stress tensor, elastic energy, Σ|f_c|, largest overlap) and the kinetic energy
 //! synchronised with the force.
 
-use crate::hertz_mindlin::normal;
+use crate::hertz_mindlin::{elastic_energy, normal};
 use crate::neighbors::{branch, PositionView};
 use crate::particles::{LAST, NC, T};
-use crate::{Backend, Measures, Real, Vec3};
+use crate::{Backend, Measures, Real, Synchronise, Vec3};
 
 use super::kinematics::Current;
 use super::World;
@@ -20,20 +20,17 @@ struct ContactSums {
 }
 
 impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
-    /// Kinetic energy at the integer step: the half-step velocity u(n−½) synchronised with
-    /// the new force, u(n) = [u(n−½) + ½Δt̃·F(n)/m̃]/(1 + ½α̃Δt̃) (likewise ω), so that
-    /// kinetic and elastic energy refer to the same instant and the balance closes to O(Δt̃²).
+    /// Kinetic energy at the integer step, from the velocities synchronised with the force
+    /// ([`Synchronise`]).
     fn kinetic_now(&self) -> f64 {
         let p = &self.p;
-        let dt = self.params.dt;
-        let half = 0.5 * dt;
-        let den = 1.0 + 0.5 * self.alpha * dt;
+        let s = Synchronise::new(self.dt, self.alpha);
         let mut ke = 0.0f64;
         for i in 0..p.n {
             let r = p.sr[i][LAST].to_f64();
             let m = crate::sphere_mass(r);
             let inertia = crate::sphere_inertia(r);
-            let sync = |v: R, f: R, inv: R| (v.to_f64() + half * f.to_f64() * inv.to_f64()) / den;
+            let sync = |v: R, f: R, inv: R| s.velocity(v.to_f64(), f.to_f64(), inv.to_f64());
             let u = [
                 sync(p.um[i][0], p.ft[i][0], p.um[i][LAST]),
                 sync(p.um[i][1], p.ft[i][1], p.um[i][LAST]),
@@ -81,11 +78,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                         st[k][l] -= fa[k] * da[l];
                     }
                 }
-                let k_t = 8.0 * law.g_star.to_f64() * c.sr.to_f64();
-                elastic += 0.4 * c.f_n.to_f64() * c.delta.to_f64();
-                if k_t > 0.0 {
-                    elastic += ft.norm2().to_f64() / (2.0 * k_t);
-                }
+                let [normal_part, tangential_part] = elastic_energy(&law, &c, ft);
+                elastic += normal_part;
+                elastic += tangential_part;
                 sum_fc += crate::math::sqrt64(f.norm2().to_f64());
                 max_overlap = max_overlap.max(c.delta.to_f64() / p.sr[i][LAST].min(p.sr[j][LAST]).to_f64());
             }
@@ -143,7 +138,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             damping_loss: self.damping_loss,
             friction_loss: self.friction_loss,
             mindlin_loss: self.mindlin_loss,
-            dt: self.params.dt,
+            dt: self.dt,
             dt_crit_paper: self.dt_crit_paper(),
             dt_crit_rigorous: self.dt_crit_rigorous(),
             pairs: self.nb.len,

@@ -38,7 +38,7 @@ use crate::neighbors::Neighbours;
 use crate::particles::{Particles, LAST, NC, T};
 use crate::{
     alpha_tilde, dt_crit_paper_tilde, stability, AddError, Backend, CapacityError, Cell, CellControl, ConfigError,
-    Damping, Libm, Params, Particle, Real, StabilityPolicy, StepError, Vec3,
+    Damping, Libm, Params, Particle, Real, StabilityPolicy, StepError, TimeStep, Vec3,
 };
 
 /// The largest speed a particle may be given (L0/T0, per component, and spin × radius):
@@ -46,9 +46,9 @@ use crate::{
 /// scene comes within orders of magnitude of it.
 pub const MAX_SPEED: f64 = 1e6;
 
-/// First word of every checkpoint ("dimdem" + format version 3: the neighbour reference
-/// packed in one word per particle).
-pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0003;
+/// First word of every checkpoint ("dimdem" + format version 4: the step stored as given,
+/// [`TimeStep`], and as resolved).
+pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0004;
 
 /// What the last force evaluation found.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -77,6 +77,9 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     h_ref: [f64; 3],
     params: Params,
     law: ContactLaw<R>,
+    /// Δt̃ in use: `params.time_step` resolved at the current R̃_min (∞ for a fraction of
+    /// the paper's step before any particle)
+    dt: f64,
     alpha: f64,
     frictional: bool,
     control: CellControl,
@@ -156,6 +159,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             addr_of_mut!((*w).law).write(ContactLaw::new(&params.material));
             addr_of_mut!((*w).frictional).write(params.material.is_frictional());
             addr_of_mut!((*w).params).write(params);
+            addr_of_mut!((*w).dt).write(params.time_step.resolve(f64::INFINITY));
             addr_of_mut!((*w).alpha).write(0.0);
             addr_of_mut!((*w).control).write(CellControl::fixed());
             addr_of_mut!((*w).servo).write([ServoAxis::default(); 3]);
@@ -192,6 +196,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             h_ref: _,
             params: _,
             law: _,
+            dt: _,
             alpha: _,
             frictional: _,
             control: _,
@@ -299,6 +304,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         p.n = i + 1;
         self.nb.empty_rows_from(i);
         self.r_min = self.r_min.min(q.radius);
+        self.dt = self.params.time_step.resolve(self.r_min);
         self.r_max = self.r_max.max(q.radius);
         self.vol_particles += m;
         self.ready = false;
@@ -333,6 +339,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn control(&self) -> &CellControl {
         &self.control
     }
+    /// Δt̃ in use: [`Params::time_step`] resolved at the particles' R̃_min (∞ for
+    /// [`TimeStep::FractionOfPaper`] while there is no particle).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
     /// α̃ in use (valid once particles are present).
     pub fn alpha(&self) -> f64 {
         self.damping_alpha()
@@ -353,6 +364,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// first force evaluation).
     pub fn dt_crit_rigorous(&self) -> f64 {
         stability::dt_crit_rigorous(self.stats.omega_b)
+    }
+    /// Δt̃/Δt̃_crit against the rigorous bound at the current contacts
+    /// ([`stability::dt_over_dt_crit`]; 0 with no contact).
+    pub fn dt_over_dt_crit(&self) -> f64 {
+        stability::dt_over_dt_crit(self.dt, self.dt_crit_rigorous())
     }
     /// ω̃_b, the rigorous upper bound of the highest eigenfrequency at the current contacts.
     pub fn omega_bound(&self) -> f64 {
@@ -394,12 +410,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         (i < self.p.n).then(|| self.p.ft[i][NC].to_f64() as usize)
     }
 
-    /// Changes Δt̃ (> 0, finite). Stability is checked at the next step.
-    pub fn set_dt(&mut self, dt: f64) -> Result<(), ConfigError> {
+    /// Changes how Δt̃ is given (validated as in [`Params::validate`]); stability is checked at
+    /// the next step.
+    pub fn set_time_step(&mut self, time_step: TimeStep) -> Result<(), ConfigError> {
         let mut p = self.params;
-        p.dt = dt;
+        p.time_step = time_step;
         p.validate()?;
         self.params = p;
+        self.dt = time_step.resolve(self.r_min);
         Ok(())
     }
     /// Changes the stability policy.

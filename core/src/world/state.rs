@@ -4,7 +4,7 @@
 use crate::checkpoint::{CountWords, LoadFrom, SaveTo, StateVisitor};
 use crate::hertz_mindlin::ContactLaw;
 use crate::particles::{CHECKPOINT_ORDER, LAST, NC};
-use crate::{AxisControl, Backend, Cell, ConfigError, Damping, Real, StabilityPolicy};
+use crate::{AxisControl, Backend, Cell, ConfigError, Damping, Real, StabilityPolicy, TimeStep};
 
 use super::{World, CHECKPOINT_MAGIC};
 
@@ -121,7 +121,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         w64(v, &mut tag);
         wf(v, &mut d);
         pr.damping = if tag == 0 { Damping::Ratio(d) } else { Damping::Coefficient(d) };
-        wf(v, &mut pr.dt);
+        let (mut tag, mut d) = match pr.time_step {
+            TimeStep::Absolute(dt) => (0u64, dt),
+            TimeStep::FractionOfPaper(f) => (1u64, f),
+        };
+        w64(v, &mut tag);
+        wf(v, &mut d);
+        pr.time_step = if tag == 0 { TimeStep::Absolute(d) } else { TimeStep::FractionOfPaper(d) };
         let mut pol = u64::from(pr.policy == StabilityPolicy::Rigorous);
         w64(v, &mut pol);
         pr.policy = if pol == 0 { StabilityPolicy::Paper } else { StabilityPolicy::Rigorous };
@@ -129,6 +135,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         wf(v, &mut pr.servo.relaxation);
         wf(v, &mut pr.servo.integral_ratio);
         for x in [
+            &mut self.dt,
             &mut self.alpha,
             &mut self.stats.omega_b,
             &mut self.boundary_work,

@@ -3,6 +3,8 @@
 //! decision, the commit, the force pass, the boundary work and the events.
 
 use crate::control::ServoInput;
+use crate::integrate::damping_work;
+use crate::neighbors::must_rebuild;
 use crate::particles::REFERENCE_ERROR;
 use crate::{
     stability, AxisControl, Backend, ConfigError, Event, Leapfrog, NoObserver, Observer, Real, StepError,
@@ -29,7 +31,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     #[inline(always)]
     pub(super) fn step_body<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
         self.prepare()?;
-        let dt = self.params.dt;
+        let dt = self.dt;
         if let Err(e) = stability::check(self.params.policy, dt, self.dt_crit_paper(), self.stats.omega_b) {
             if let StepError::Unstable { bound, .. } = e {
                 obs.event(Event::Refused { step: self.step, bound: Some(bound) });
@@ -89,7 +91,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let skin = self.params.skin;
         // the packed reference positions are off by < 2⁻²⁰ of a side: add it
         let rounding = h_new.iter().fold(0.0f64, |a, &x| a.max(x)) * REFERENCE_ERROR;
-        let rebuild = 2.0 * (max_disp + rounding) + shrink * self.cutoff_max() >= skin;
+        let rebuild = must_rebuild(max_disp + rounding, shrink, self.cutoff_max(), skin);
         let skin_r = R::from_f64(skin);
         if rebuild {
             let view = Predicted(&self.p, &kin);
@@ -99,7 +101,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         // commit
         let alpha_dt = R::from_f64(self.alpha * dt);
         let damp = self.commit_kinematics(&kin, alpha_dt > R::ZERO);
-        self.damping_loss += alpha_dt.to_f64() * damp;
+        self.damping_loss += damping_work(alpha_dt.to_f64(), damp);
         let v_old = self.cell.volume();
         let sigma_old = self.stats.diag;
         self.cell.h = h_new;
@@ -157,7 +159,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         self.p.mark_reference();
         self.h_ref = self.cell.h;
         let approach = self.approach_now();
-        self.force_pass(R::ZERO, R::from_f64(self.params.dt), approach);
+        self.force_pass(R::ZERO, R::from_f64(self.dt), approach);
         self.ready = true;
         Ok(())
     }
@@ -167,12 +169,12 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// largest L1 displacement plus the cell's largest compression across a pair cut-off.
     fn approach_now(&self) -> R {
         let p = &self.p;
-        let dt = R::from_f64(self.params.dt);
+        let dt = R::from_f64(self.dt);
         let mut m = R::ZERO;
         for i in 0..p.n {
             m = m.max((p.um[i][0].abs() + p.um[i][1].abs() + p.um[i][2].abs()) * dt);
         }
-        R::from_f64(2.0 * m.to_f64() + self.strain_approach(self.rates, self.params.dt))
+        R::from_f64(2.0 * m.to_f64() + self.strain_approach(self.rates, self.dt))
     }
 
     fn strain_approach(&self, rates: [f64; 3], dt: f64) -> f64 {
@@ -182,7 +184,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
 
     #[inline(always)]
     fn emit<O: Observer>(&mut self, obs: &mut O) {
-        let dt = self.params.dt;
+        let dt = self.dt;
         let ratio = dt * self.stats.omega_b / 2.0;
         let band = (ratio * 10.0).clamp(0.0, 10.0) as u8;
         if band != self.margin_band && (band >= 5 || self.margin_band >= 5) {

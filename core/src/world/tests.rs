@@ -1,7 +1,7 @@
 //! Table tests of the world beside its code.
 
 use super::*;
-use crate::{Damping, Material, Params, Particle, StepError};
+use crate::{Damping, Material, Params, Particle, StepError, TimeStep};
 
 fn pair(params: Params, gap: f64) -> World<f64, 2, 4> {
     let mut w = World::new(params, [10.0, 10.0, 10.0]).unwrap();
@@ -13,7 +13,7 @@ fn pair(params: Params, gap: f64) -> World<f64, 2, 4> {
 #[test]
 fn the_dry_run_names_the_first_particle_that_moves_too_far() {
     // (particle, velocity, spin) -> which refusal; the others are at rest, apart
-    let params = Params { dt: 0.5, damping: Damping::Ratio(0.0), ..Params::default() };
+    let params = Params { time_step: TimeStep::Absolute(0.5), damping: Damping::Ratio(0.0), ..Params::default() };
     // (the moving particle, its velocity, its spin, the particle refused or none)
     type Case = (usize, [f64; 3], [f64; 3], Option<usize>);
     let cases: [Case; 5] = [
@@ -132,7 +132,7 @@ fn built_in_place_equals_the_const_empty_stores() {
     assert_eq!(a.checksum(), b.checksum());
     // invalid input: an error, and nothing written
     let mut slot = MaybeUninit::<World<f64, 2, 4>>::uninit();
-    let bad = Params { dt: -1.0, ..Params::default() };
+    let bad = Params { time_step: TimeStep::Absolute(-1.0), ..Params::default() };
     assert!(World::new_in_place(&mut slot, bad, [10.0; 3]).is_err());
 }
 

@@ -30,7 +30,7 @@ impl Row {
     pub fn line(&self) -> String {
         let m = &self.m;
         let mut s = String::with_capacity(256);
-        let ratio = if m.dt_crit_rigorous.is_finite() { m.dt / m.dt_crit_rigorous } else { 0.0 };
+        let ratio = m.dt_over_dt_crit();
         let _ = write!(
             s,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -108,8 +108,9 @@ pub struct ShearCurve {
     pub last_dt_over_dt_crit: f64,
 }
 
-/// Reads the curve of the last shear stage of `scene` from a `history.csv` text.
-pub fn shear_curve(hist: &str, scene: &crate::scene::Scene) -> ShearCurve {
+/// Reads the curve of stage `stage` (0-based; [`crate::scene::Scene::judged_stage`])
+/// from a `history.csv` text.
+pub fn shear_curve(hist: &str, stage: usize) -> ShearCurve {
     let mut lines = hist.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let col = |n: &str| header.iter().position(|h| *h == n);
@@ -118,7 +119,7 @@ pub fn shear_curve(hist: &str, scene: &crate::scene::Scene) -> ShearCurve {
     else {
         return ShearCurve::default();
     };
-    let last = scene.stages.iter().rposition(|s| s.kind.is_shear()).unwrap_or(scene.stages.len().saturating_sub(1));
+    let last = stage;
     let mut c = ShearCurve::default();
     for l in lines {
         let v: Vec<&str> = l.split(',').collect();

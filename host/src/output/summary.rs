@@ -18,7 +18,7 @@ pub struct StageReport {
     pub kind: String,
     /// steps taken in the stage
     pub steps: u64,
-    /// "ok" or the error
+    /// `"ok"` or how the stage failed, in one word
     pub status: String,
     /// p̃ at the end
     pub p: f64,
@@ -39,8 +39,11 @@ pub struct StageReport {
 pub struct Summary {
     /// scene file
     pub scene: String,
-    /// "ok" or the error message
+    /// `"ok"`, or how the run failed in one word ([`crate::error::Error::status`])
     pub status: String,
+    /// the failure's message (absent when the status is "ok")
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
     /// steps taken in all
     pub steps: u64,
     /// wall-clock seconds of the stepping (including a resumed run's earlier part)

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use dimdem_core::Particle;
 
 use super::Packing;
-use crate::error::{bad, InputError};
+use crate::error::{bad_at, InputError};
 
 /// Parses a `# cell LX LY LZ` comment; `Ok(None)` if the line is another comment.
 pub(super) fn parse_cell(line: &str, file: &str, n: usize) -> Result<Option<[f64; 3]>, InputError> {
@@ -19,9 +19,9 @@ pub(super) fn parse_cell(line: &str, file: &str, n: usize) -> Result<Option<[f64
         .filter(|s| !s.is_empty())
         .map(str::parse)
         .collect::<Result<_, _>>()
-        .map_err(|_| InputError(format!("{file}:{n}: `# cell` needs three numbers LX LY LZ")))?;
+        .map_err(|_| InputError::at(file, Some(n), None, "`# cell` needs three numbers LX LY LZ"))?;
     if v.len() != 3 || v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-        return bad(format!("{file}:{n}: `# cell` needs three finite numbers > 0, got {v:?}"));
+        return bad_at(file, n, format!("`# cell` needs three finite numbers > 0, got {v:?}"));
     }
     Ok(Some([v[0], v[1], v[2]]))
 }
@@ -29,10 +29,10 @@ pub(super) fn parse_cell(line: &str, file: &str, n: usize) -> Result<Option<[f64
 /// Checks one sphere's numbers.
 pub(super) fn sphere(v: &[f64], file: &str, n: usize) -> Result<Particle, InputError> {
     if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-        return bad(format!("{file}:{n}: {x} is not a finite number"));
+        return bad_at(file, n, format!("{x} is not a finite number"));
     }
     if v[3] <= 0.0 {
-        return bad(format!("{file}:{n}: radius {} must be > 0", v[3]));
+        return bad_at(file, n, format!("radius {} must be > 0", v[3]));
     }
     let vel = if v.len() == 7 { [v[4], v[5], v[6]] } else { [0.0; 3] };
     Ok(Particle { position: [v[0], v[1], v[2]], radius: v[3], velocity: vel, spin: [0.0; 3] })
@@ -65,7 +65,7 @@ pub(super) fn read_rows(
         }
     }
     if particles.is_empty() {
-        return bad(format!("{file}: no sphere in the file"));
+        return Err(InputError::at(file, None, None, "no sphere in the file"));
     }
     Ok(Packing { cell, particles })
 }
@@ -76,17 +76,15 @@ pub fn read_csv(text: &str, file: &str) -> Result<Packing, InputError> {
         if t.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) {
             let cols: Vec<&str> = t.split(',').map(str::trim).collect();
             if cols != ["x", "y", "z", "r"] && cols != ["x", "y", "z", "r", "vx", "vy", "vz"] {
-                return bad(format!("{file}:{n}: header must be x,y,z,r or x,y,z,r,vx,vy,vz, got {t:?}"));
+                return bad_at(file, n, format!("header must be x,y,z,r or x,y,z,r,vx,vy,vz, got {t:?}"));
             }
             return Ok(None);
         }
-        let v: Vec<f64> = t
-            .split(',')
-            .map(|s| s.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| InputError(format!("{file}:{n}: not a number ({e}); a row is x,y,z,r[,vx,vy,vz]")))?;
+        let v: Vec<f64> = t.split(',').map(|s| s.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|e| {
+            InputError::at(file, Some(n), None, format!("not a number ({e}); a row is x,y,z,r[,vx,vy,vz]"))
+        })?;
         if v.len() != 4 && v.len() != 7 {
-            return bad(format!("{file}:{n}: {} columns; a row is x,y,z,r (4) or x,y,z,r,vx,vy,vz (7)", v.len()));
+            return bad_at(file, n, format!("{} columns; a row is x,y,z,r (4) or x,y,z,r,vx,vy,vz (7)", v.len()));
         }
         Ok(Some(v))
     })
@@ -143,7 +141,8 @@ mod tests {
         ];
         for (t, want) in table {
             let e = read_csv(t, "p.csv").unwrap_err();
-            assert!(e.0.contains(want), "{:?} vs {want:?}", e.0);
+            let e = e.to_string();
+            assert!(e.contains(want), "{e:?} vs {want:?}");
         }
     }
 }

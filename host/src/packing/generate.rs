@@ -3,8 +3,8 @@
 
 use dimdem_core::Particle;
 
+use super::Distribution;
 use super::Packing;
-use crate::scene::Distribution;
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a small deterministic generator; the same seed gives
 /// the same packing on every machine.

@@ -2,10 +2,12 @@
 //! (dimdem CSV, Yade text export).
 
 mod csv;
+mod distribution;
 mod generate;
 mod yade;
 
 pub use csv::{read_csv, write_csv};
+pub use distribution::{Distribution, DistributionError, DistributionKeys};
 pub use generate::{generate, SplitMix64};
 pub use yade::read_yade;
 

@@ -4,7 +4,7 @@
 
 use super::csv::read_rows;
 use super::Packing;
-use crate::error::{bad, InputError};
+use crate::error::{bad_at, InputError};
 
 /// Reads Yade text from `file`.
 pub fn read_yade(text: &str, file: &str) -> Result<Packing, InputError> {
@@ -13,9 +13,9 @@ pub fn read_yade(text: &str, file: &str) -> Result<Packing, InputError> {
             .split_whitespace()
             .map(str::parse::<f64>)
             .collect::<Result<_, _>>()
-            .map_err(|e| InputError(format!("{file}:{n}: not a number ({e}); a line is `x y z r`")))?;
+            .map_err(|e| InputError::at(file, Some(n), None, format!("not a number ({e}); a line is `x y z r`")))?;
         if v.len() != 4 {
-            return bad(format!("{file}:{n}: {} numbers; a line is `x y z r`", v.len()));
+            return bad_at(file, n, format!("{} numbers; a line is `x y z r`", v.len()));
         }
         Ok(Some(v))
     })
@@ -32,6 +32,6 @@ mod tests {
         assert_eq!(p.particles.len(), 2);
         assert_eq!(p.cell, None);
         assert_eq!(p.particles[1].radius, 0.06);
-        assert!(read_yade("1 2 3\n", "y.txt").unwrap_err().0.contains("y.txt:1: 3 numbers"));
+        assert!(read_yade("1 2 3\n", "y.txt").unwrap_err().to_string().contains("y.txt:1: 3 numbers"));
     }
 }

@@ -5,7 +5,7 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
-use dimdem_core::{CellControl, Damping, Libm, Params, Particle, World};
+use dimdem_core::{CellControl, Damping, Libm, Params, Particle, World, TimeStep};
 
 /// Capacities of the scene's world.
 pub const N: usize = 125;
@@ -64,6 +64,6 @@ pub fn run(w: &mut SceneWorld) -> Result<Outcome, dimdem_core::StepError> {
 
 /// A fresh world for the scene.
 pub fn world() -> Result<SceneWorld, dimdem_core::ConfigError> {
-    let params = Params { damping: Damping::Ratio(0.1), dt: 0.3, ..Params::default() };
+    let params = Params { damping: Damping::Ratio(0.1), time_step: TimeStep::Absolute(0.3), ..Params::default() };
     World::new(params, [5.0 * 1.45; 3])
 }

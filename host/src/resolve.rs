@@ -1,0 +1,294 @@
+//! The one resolution of a scene: [`Door`] fixes the units once the particles' smallest
+//! radius is known (L0 = 2·R_min for SI scenes), [`resolve`] turns the scene as written into
+//! every dimensionless value a run needs ([`Resolved`]): the kernel's [`Params`], Δt̃, each
+//! stage's loading and end conditions, the output settings. A fresh run and a resumed one
+//! both call it, with the same inputs (a checkpoint stores R_min as the file gave it);
+//! nothing downstream converts a unit, finds R_min or computes Δt̃ again.
+
+use dimdem_core::{CellControl, Number, Params, PerSecond, Scales, MAX_STRAIN_PER_STEP};
+use serde::Serialize;
+
+use crate::error::InputError;
+use crate::scene::{Key, Math, Precision, Scene, StageKind, StageSpec, DEFAULT_ISOTROPIC_RATE, DEFAULT_MAX_STEPS};
+
+/// The units of a scene, fixed: its SI scales (L0 = 2·R_min of its particles) or none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Door {
+    /// ρ, E, L0 of an SI scene
+    pub scales: Option<Scales>,
+    /// the smallest radius of the particles in the file's units (what L0 was taken from)
+    pub source_r_min: f64,
+}
+
+impl Door {
+    /// The units of `scene` whose particles' smallest radius is `source_r_min` (file units).
+    pub fn new(scene: &Scene, source_r_min: f64) -> Result<Self, InputError> {
+        Ok(Self { scales: scene.scales(source_r_min)?, source_r_min })
+    }
+    /// File lengths to L0: the factor 1/L0 (1 for a dimensionless scene).
+    pub fn length_factor(&self) -> f64 {
+        match self.scales {
+            None => 1.0,
+            Some(s) => 1.0 / s.l0().0,
+        }
+    }
+    /// A file velocity in L0/T0.
+    pub fn velocity(&self, v: f64) -> f64 {
+        match self.scales {
+            None => v,
+            Some(s) => v / s.velocity_unit().0,
+        }
+    }
+    fn stress_factor(&self) -> f64 {
+        self.scales.map_or(1.0, |s| 1.0 / s.youngs_modulus().0)
+    }
+    fn rate_factor(&self) -> f64 {
+        self.scales.map_or(1.0, |s| s.t0().0)
+    }
+    /// A dimensionless rate in the file's units, with the unit's name.
+    pub fn rate_in_file_units(&self, r: f64) -> (f64, &'static str) {
+        match self.scales {
+            None => (r, "per T0"),
+            Some(s) => (r / s.t0().0, "1/s"),
+        }
+    }
+    /// The physical rate of a dimensionless rate, for an SI scene.
+    pub fn rate_si(&self, r: f64) -> Option<PerSecond> {
+        self.scales.map(|s| s.rate_si(r))
+    }
+}
+
+/// One stage as the run drives it, dimensionless.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stage {
+    /// kind
+    pub kind: StageKind,
+    /// isotropic target σ̃
+    pub stress: f64,
+    /// triaxial lateral σ̃
+    pub lateral_stress: f64,
+    /// ε̇̃ (axial for shear stages, the servo's largest rate for isotropic ones)
+    pub strain_rate: f64,
+    /// the lateral servo's largest rate (triaxial stages), the default lowered to the kernel's
+    /// limit
+    pub servo_max_rate: f64,
+    /// target ε_a (shear stages)
+    pub until_axial_strain: f64,
+    /// step budget
+    pub max_steps: u64,
+    /// UFR to reach (isotropic, relax)
+    pub ufr_below: Option<f64>,
+}
+
+impl Stage {
+    /// How the stage drives the cell's three axes (the kernel's [`CellControl`]).
+    pub fn control(&self) -> CellControl {
+        match self.kind {
+            StageKind::Isotropic => CellControl::isotropic(self.stress, self.strain_rate),
+            StageKind::Triaxial => CellControl::triaxial(self.strain_rate, self.lateral_stress, self.servo_max_rate),
+            StageKind::ConstantVolume => CellControl::constant_volume(self.strain_rate),
+            StageKind::Oedometric => CellControl::oedometric(self.strain_rate),
+            StageKind::Relax => CellControl::fixed(),
+        }
+    }
+}
+
+/// Everything a run of a scene needs, dimensionless.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    /// the scene's name (for messages)
+    pub source: String,
+    /// the units
+    pub door: Door,
+    /// the kernel's parameters (Δt as a fraction of the paper's Δt_c, ξ: the world resolves
+    /// both from its particles to the same values as below)
+    pub params: Params,
+    /// Δt/Δt_c as given
+    pub dt_over_dt_c: f64,
+    /// R̃_min of the particles
+    pub r_min: f64,
+    /// Δt̃, `params.time_step` at `r_min`
+    pub dt: f64,
+    /// precision of the kernel
+    pub precision: Precision,
+    /// square-root backend
+    pub math: Math,
+    /// steps between history rows
+    pub output_every: u64,
+    /// the stages, in order
+    pub stages: Vec<Stage>,
+}
+
+/// Resolves `scene` with units `door` for particles whose smallest radius is `r_min` (L0):
+/// stresses and rates made dimensionless, defaults applied, Δt̃ = Δt/Δt_c·2·R̃_min, and every
+/// stage's rates checked against the kernel's limit of [`MAX_STRAIN_PER_STEP`] per step: a
+/// rate written in the scene beyond it is refused at its line, in the file's units; the
+/// triaxial servo's default largest rate is lowered to the limit instead.
+pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputError> {
+    let params = scene.params();
+    let dt = params.time_step.resolve(r_min);
+    let (stress_f, rate_f) = (door.stress_factor(), door.rate_factor());
+    let limit = MAX_STRAIN_PER_STEP / dt;
+    let refuse = |i: usize, key: &'static str, r: f64| {
+        let (shown, unit) = door.rate_in_file_units(r);
+        let (allowed, _) = door.rate_in_file_units(limit);
+        scene.error(
+            Key::stage(i, key),
+            format!(
+                "= {} {unit}: moves the cell by {} per step at dt = {} T0; the kernel takes at most {MAX_STRAIN_PER_STEP} per step (|rate| <= {} {unit})",
+                Number(shown),
+                Number(r.abs() * dt),
+                Number(dt),
+                Number(allowed)
+            ),
+        )
+    };
+    let mut stages = Vec::with_capacity(scene.keys.stages.len());
+    let mut last_stress = None;
+    for (i, spec) in scene.keys.stages.iter().enumerate() {
+        let mut st = Stage {
+            kind: spec.kind(),
+            stress: 0.0,
+            lateral_stress: 0.0,
+            strain_rate: 0.0,
+            servo_max_rate: 0.0,
+            until_axial_strain: 0.0,
+            max_steps: spec.max_steps().map_or(DEFAULT_MAX_STEPS, |k| k.max(1) as u64),
+            ufr_below: None,
+        };
+        match *spec {
+            StageSpec::Isotropic { stress, strain_rate, ufr_below, .. } => {
+                st.stress = stress * stress_f;
+                st.strain_rate = strain_rate.map_or(DEFAULT_ISOTROPIC_RATE, |r| r * rate_f);
+                st.ufr_below = Some(ufr_below.unwrap_or(0.01));
+                last_stress = Some(st.stress);
+                if st.strain_rate.abs() > limit {
+                    return Err(refuse(i, "strain_rate", st.strain_rate));
+                }
+            }
+            StageSpec::Triaxial { lateral_stress, strain_rate, until_axial_strain, servo_max_rate, .. } => {
+                st.strain_rate = strain_rate * rate_f;
+                st.until_axial_strain = until_axial_strain;
+                // the scene's checks guarantee an earlier isotropic stage when it is absent
+                st.lateral_stress = lateral_stress.map_or(last_stress.unwrap_or(0.0), |x| x * stress_f);
+                if st.strain_rate.abs() > limit {
+                    return Err(refuse(i, "strain_rate", st.strain_rate));
+                }
+                st.servo_max_rate = match servo_max_rate {
+                    Some(r) if r * rate_f > limit => return Err(refuse(i, "servo_max_rate", r * rate_f)),
+                    Some(r) => r * rate_f,
+                    None => (10.0 * st.strain_rate.abs()).max(1e-3).min(limit),
+                };
+            }
+            StageSpec::ConstantVolume { strain_rate, until_axial_strain, .. }
+            | StageSpec::Oedometric { strain_rate, until_axial_strain, .. } => {
+                st.strain_rate = strain_rate * rate_f;
+                st.until_axial_strain = until_axial_strain;
+                // constant volume moves the lateral sides at half the axial rate: the axial
+                // rate is the largest
+                if st.strain_rate.abs() > limit {
+                    return Err(refuse(i, "strain_rate", st.strain_rate));
+                }
+            }
+            StageSpec::Relax { ufr_below, .. } => st.ufr_below = ufr_below,
+        }
+        stages.push(st);
+    }
+    let n = &scene.numerics;
+    Ok(Resolved {
+        source: scene.source.clone(),
+        door,
+        params,
+        dt_over_dt_c: n.dt_over_dt_c,
+        r_min,
+        dt,
+        precision: n.precision,
+        math: n.math,
+        output_every: n.output_every,
+        stages,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+
+    use super::*;
+
+    const OK: &str = "units = \"dimensionless\"\n[particles]\ncount = 10\nradius_min = 0.5\nradius_max = 0.75\n[[stage]]\nkind = \"isotropic\"\nstress = 1e-4\n";
+
+    fn resolved(text: &str, r_min: f64) -> Result<Resolved, InputError> {
+        let sc = Scene::parse(text, "s.toml", PathBuf::new()).expect(text);
+        resolve(&sc, Door::new(&sc, 0.5)?, r_min)
+    }
+
+    #[test]
+    fn rates_beyond_the_kernel_limit_are_refused_where_written_and_defaults_lowered() {
+        // dt_over_dt_c = 0.5 at R̃_min = 0.5: dt = 0.5 T0, and the kernel takes |rate|·dt <= 0.01,
+        // so |rate| <= 0.02 per T0
+        let base = OK.to_string() + "[numerics]\ndt_over_dt_c = 0.5\n";
+        let shear = "[[stage]]\nkind = \"triaxial\"\nstrain_rate = RATE\nuntil_axial_strain = 0.1\n";
+        // (scene text, Ok(servo rate of the last stage) or Err(message fragment))
+        let table: Vec<(String, Result<f64, &str>)> = vec![
+            (base.clone(), Ok(1e-3)),
+            (
+                base.replace("stress = 1e-4", "stress = 1e-4\nstrain_rate = 0.03"),
+                Err("s.toml:9: [[stage]] #1 `strain_rate` = 0.03 per T0: moves the cell by 0.015 per step"),
+            ),
+            (base.clone() + &shear.replace("RATE", "0.019"), Ok(0.02)),
+            (
+                base.clone() + &shear.replace("RATE", "-0.021").replace("= 0.1", "= -0.1"),
+                Err("#2 `strain_rate` = -0.021 per T0"),
+            ),
+            (
+                base.clone() + &shear.replace("RATE", "1e-3") + "servo_max_rate = 0.05\n",
+                Err("#2 `servo_max_rate` = 0.05 per T0"),
+            ),
+            (base.clone() + &shear.replace("RATE", "1e-3") + "servo_max_rate = 0.02\n", Ok(0.02)),
+            (base.clone() + &shear.replace("RATE", "1e-5"), Ok(1e-3)),
+        ];
+        for (text, want) in table {
+            match (resolved(&text, 0.5), want) {
+                (Ok(r), Ok(servo)) => {
+                    let last = r.stages.last().unwrap();
+                    let got = if last.kind == StageKind::Isotropic { last.strain_rate } else { last.servo_max_rate };
+                    assert_eq!(got, servo, "{text}");
+                    assert_eq!(r.dt, 0.5);
+                }
+                (Err(e), Err(frag)) => {
+                    let e = e.to_string();
+                    assert!(e.contains(frag), "{e:?} does not contain {frag:?}");
+                    assert!(e.contains("at most 0.01 per step (|rate| <= 0.02 per T0)"), "{e:?}");
+                }
+                (r, w) => panic!("{text}: {r:?}, expected {w:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn the_step_follows_the_particles_smallest_radius() {
+        // Δt̃ = 0.3·2·R̃_min, whatever R̃_min the packing has (the resume defect: it was taken
+        // as 0.5 when the particles were not at hand)
+        for r_min in [0.5, 0.25, 1.7] {
+            let r = resolved(OK, r_min).unwrap();
+            assert_eq!(r.dt, 0.3 * dimdem_core::dt_crit_paper_tilde(r_min));
+            assert_eq!(r.r_min, r_min);
+        }
+    }
+
+    #[test]
+    fn si_values_are_made_dimensionless_with_l0_from_the_particles() {
+        let t = "units = \"si\"\n[material]\ndensity = 2500.0\nyoungs_modulus = 70e9\n[particles]\npacking = \"p.csv\"\n[[stage]]\nkind = \"isotropic\"\nstress = 7e6\nstrain_rate = 5291.0\n[[stage]]\nkind = \"triaxial\"\nstrain_rate = 52.9\nuntil_axial_strain = 0.01\n";
+        let sc = Scene::parse(t, "s.toml", PathBuf::new()).unwrap();
+        // a packing in metres with R_min = 0.5 mm: L0 = 1 mm
+        let door = Door::new(&sc, 0.5e-3).unwrap();
+        let l0 = door.scales.unwrap().l0().0;
+        assert!((l0 - 1e-3).abs() < 1e-18);
+        let r = resolve(&sc, door, 0.5).unwrap();
+        let t0 = 1e-3 * (2500.0f64 / 70e9).sqrt();
+        assert!((r.stages[0].stress - 1e-4).abs() < 1e-18);
+        assert!((r.stages[0].strain_rate - 5291.0 * t0).abs() < 1e-15);
+        assert!((r.stages[1].strain_rate - 52.9 * t0).abs() < 1e-17);
+        assert_eq!(r.stages[1].lateral_stress, r.stages[0].stress);
+    }
+}
