@@ -1,4 +1,4 @@
-//! The periodic orthorhombic cell (PHYSICS §5), kept in `f64` whatever the precision.
+//! The periodic orthorhombic cell (docs/PHYSICS.md §5), kept in `f64` whatever the precision.
 //!
 //! Sides h_k evolve under a diagonal velocity gradient D = diag(−ε̇̃_k) (ε̇̃ compression
 //! positive) exactly in log strain: h_k(n+1) = h_k(n)·exp(−ε̇̃_k·Δt̃). Reported strains are

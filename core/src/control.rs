@@ -1,5 +1,5 @@
 //! Loading of the periodic cell: each axis strain-rate-controlled or stress-controlled by a
-//! servo (PHYSICS §5).
+//! servo (docs/PHYSICS.md §5).
 //!
 //! Signs follow geomechanics: a positive rate shortens the axis (ε̇̃ > 0 is compression, the
 //! side evolves as h(t̃) = h₀·exp(−ε̇̃·t̃)), a positive stress target is compressive.

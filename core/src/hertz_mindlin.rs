@@ -1,4 +1,4 @@
-//! The simplified Hertz–Mindlin contact law for one pair (PHYSICS §4, paper ref. \[9\]).
+//! The simplified Hertz–Mindlin contact law for one pair (docs/PHYSICS.md §4, paper ref. \[9\]).
 //!
 //! For spheres i, j with radii R_i, R_j, branch vector d from i to j (minimum image) and unit
 //! normal n = d/|d|, all in units of L0 and E:

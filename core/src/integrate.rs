@@ -1,5 +1,5 @@
 //! The time integrator: leapfrog (central difference) with the mass-damping term centred in
-//! time (PHYSICS §2–3, paper eqs. 2–6).
+//! time (docs/PHYSICS.md §2–3, paper eqs. 2–6).
 //!
 //! For each particle, with u the velocity relative to the affine flow of the cell, ω the
 //! spin, F, T the contact force and torque at step n and α̃ the mass-damping coefficient:

@@ -1,6 +1,6 @@
 //! One material: Poisson ratio ν and friction coefficient μ; E = 1 in the dimensionless scale.
 //!
-//! Effective moduli of the simplified Hertz–Mindlin law (PHYSICS §4), in units of E:
+//! Effective moduli of the simplified Hertz–Mindlin law (docs/PHYSICS.md §4), in units of E:
 //! E* = 1/(2·(1 − ν²)), G = 1/(2·(1 + ν)), G* = G/(2·(2 − ν)).
 
 use crate::ConfigError;

@@ -1,4 +1,4 @@
-//! Measurements of the state (PHYSICS §5–6), all dimensionless and in `f64`.
+//! Measurements of the state (docs/PHYSICS.md §5–6), all dimensionless and in `f64`.
 //!
 //! - Stress (Love–Weber, contact part): σ_kl = −(1/V)·Σ_c f_k·d_l, f the force on i from j,
 //!   d the branch from i to j: compression positive. p = tr σ/3, q = σ_33 − (σ_11 + σ_22)/2.

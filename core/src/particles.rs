@@ -3,7 +3,7 @@
 //! Positions are kept as fractional coordinates s ∈ [0, 1)³ of the periodic cell, so the
 //! affine motion of the deforming cell costs nothing and the minimum image is exact; the
 //! real position is x = h ⊙ s. Velocities are relative to the affine flow (the "fluctuating"
-//! velocity u that mass damping acts on, PHYSICS §2).
+//! velocity u that mass damping acts on, docs/PHYSICS.md §2).
 //!
 //! Footprint: 19 numbers of the precision plus 14 bytes per particle (see
 //! [`crate::World::BYTES_PER_PARTICLE_BASE`] for the whole world).

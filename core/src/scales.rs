@@ -1,4 +1,4 @@
-//! Scales: the door between physical (SI) and dimensionless quantities (paper §2, PHYSICS §1–2).
+//! Scales: the door between physical (SI) and dimensionless quantities (paper §2, docs/PHYSICS.md §1–2).
 //!
 //! Three independent scales, density ρ, Young's modulus E and a characteristic length L0
 //! (default L0 = 2·R_min, eq. 11), make every quantity dimensionless:
@@ -224,7 +224,7 @@ pub fn dt_crit_paper_tilde(r_min: f64) -> f64 {
     2.0 / omega_max_tilde(r_min)
 }
 
-/// Inertial number I = ε̇·d·√(ρ/p) = ε̇̃·d̃/√p̃ (PHYSICS §6); ∞ when p̃ ≤ 0.
+/// Inertial number I = ε̇·d·√(ρ/p) = ε̇̃·d̃/√p̃ (docs/PHYSICS.md §6); ∞ when p̃ ≤ 0.
 pub fn inertial_number(rate: f64, d: f64, p: f64) -> f64 {
     if p > 0.0 {
         rate.abs() * d / crate::math::sqrt64(p)

@@ -1,4 +1,4 @@
-//! Stability of the explicit step (PHYSICS §3, paper eqs. 7–10).
+//! Stability of the explicit step (docs/PHYSICS.md §3, paper eqs. 7–10).
 //!
 //! Central difference is stable for a mode of frequency ω iff ω·Δt < 2 (eq. 7). Two bounds on
 //! the highest frequency are known to the kernel:

@@ -82,7 +82,7 @@ fuzz_target!(|c: Case| {
     // The energy bound below is a check of the stability bound, which holds for the physical
     // range of friction. With μ ≫ 1 the Coulomb cap never bites and the incremental Mindlin
     // law keeps |F_t| while k_t ∝ √δ → 0 as a contact opens, so the stored energy |F_t|²/2k_t
-    // is unbounded: a property of the simplified law (PHYSICS §4), not of the step. Such
+    // is unbounded: a property of the simplified law (docs/PHYSICS.md §4), not of the step. Such
     // cases are still checked for typed errors, unchanged refused states and finite values.
     let free = c.axes.is_none() && params.material.friction <= 10.0;
     if let Some(axes) = &c.axes {

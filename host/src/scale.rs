@@ -1,4 +1,4 @@
-//! `dimdem scale`: what a scaling technique does in the dimensionless scale (PHYSICS §7).
+//! `dimdem scale`: what a scaling technique does in the dimensionless scale (docs/PHYSICS.md §7).
 //!
 //! With the damping ratio ξ held, scaling a physical input changes T0 and so the
 //! dimensionless inputs: density ρ → s·ρ gives T0 → √s·T0 and ε̇̃ → √s·ε̇̃; stiffness

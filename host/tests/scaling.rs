@@ -1,4 +1,4 @@
-//! The paper's scaling equivalences (PHYSICS §7) through the host's scene conversion: a
+//! The paper's scaling equivalences (docs/PHYSICS.md §7) through the host's scene conversion: a
 //! density-, stiffness- or size-scaled SI scene, made dimensionless by the host, is the
 //! unscaled scene at a higher strain rate (and, for stiffness, a higher stress).
 

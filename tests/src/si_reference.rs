@@ -1,6 +1,6 @@
 //! An independent reference integrator in SI units for a handful of spheres: the same method
 //! as the kernel (centred mass damping, simplified Hertz–Mindlin with history, rotations, a
-//! fixed periodic cell) written from PHYSICS.md in metres, kilograms and seconds, with an
+//! fixed periodic cell) written from docs/PHYSICS.md in metres, kilograms and seconds, with an
 //! array of structures, all pairs and a map of histories: nothing shared with the kernel.
 
 use std::collections::BTreeMap;

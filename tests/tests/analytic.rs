@@ -1,4 +1,4 @@
-//! Analytic references (PHYSICS §8): head-on Hertz impact, measured order of accuracy.
+//! Analytic references (docs/PHYSICS.md §8): head-on Hertz impact, measured order of accuracy.
 
 use dimdem_core::{Damping, Material, Params, Particle, StabilityPolicy, TimeStep, World};
 

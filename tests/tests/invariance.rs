@@ -1,4 +1,4 @@
-//! The paper's central claim (PHYSICS §1): with the same dimensionless inputs the response in
+//! The paper's central claim (docs/PHYSICS.md §1): with the same dimensionless inputs the response in
 //! the dimensionless scale is the same whatever ρ, E and L0. Checked against an independent
 //! SI-unit integrator (tests/src/si_reference.rs), not by running the kernel twice.
 

@@ -1,4 +1,4 @@
-//! Stability on both sides of the bound (PHYSICS §3).
+//! Stability on both sides of the bound (docs/PHYSICS.md §3).
 
 use dimdem_core::{
     Bound, CellControl, Damping, Leapfrog, Libm, Material, Params, Particle, StabilityPolicy, StepError, TimeStep,

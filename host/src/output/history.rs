@@ -3,7 +3,7 @@
 //! Columns: `step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,
 //! elastic,work,damping,friction,mindlin,dt_over_dt_crit`. t in T0, stresses in E
 //! (compression positive), strains are log strains measured from the start of the stage
-//! (compression positive, PHYSICS §5), energies in E·L0³, `dt_over_dt_crit` against the
+//! (compression positive, docs/PHYSICS.md §5), energies in E·L0³, `dt_over_dt_crit` against the
 //! rigorous bound of the current contacts.
 
 use std::fmt::Write as _;
