@@ -1,9 +1,15 @@
 //! Checkpoint files: `checkpoint-STEP.bin` in the output directory.
 //!
 //! Layout: the 8 bytes `DIMDEMCK`, a little-endian u64 length and that many bytes of JSON
-//! (the scene text, the stage bookkeeping, the history written so far), then a u64 count
-//! and that many little-endian u64 words of the kernel's state (`World::save`), then the
-//! u64 [`Digest`] (FNV-1a) of every byte before it: a damaged file is refused, not resumed.
+//! (the scene text, what it was resolved with, the stage bookkeeping, the length and digest of
+//! the history written so far), then a u64 count and that many little-endian u64 words of the
+//! kernel's state (`World::save`), then the u64 [`Digest`] (FNV-1a) of every byte before it: a
+//! damaged file is refused, not resumed.
+//!
+//! The history is stored once, in the run's `history.csv`, not in every checkpoint (a long run
+//! checkpointed often would otherwise write its history again and again): a checkpoint holds
+//! its length at the checkpoint and a digest of it, and a resume takes those rows from the
+//! `history.csv` beside the checkpoint, after checking them.
 
 use dimdem_core::checkpoint::Digest;
 use serde::{Deserialize, Serialize};
@@ -32,12 +38,15 @@ pub struct Header {
     pub stage: usize,
     /// global step at which that stage started
     pub stage_start: u64,
-    /// largest q/p so far in shear stages and ε_a there
-    pub peak: [f64; 2],
+    /// the q/p of largest magnitude so far in shear stages and ε_a there (none before a
+    /// shear stage)
+    pub peak: Option<[f64; 2]>,
     /// wall seconds spent before the checkpoint
     pub wall_s: f64,
-    /// the history text written so far (header included)
-    pub history: String,
+    /// bytes of `history.csv` written up to the checkpoint (header included)
+    pub history_len: u64,
+    /// their FNV-1a digest ([`digest`])
+    pub history_digest: u64,
     /// reports of the stages already finished
     pub stages_done: Vec<crate::output::StageReport>,
     /// the kernel's events counted so far
@@ -45,6 +54,36 @@ pub struct Header {
 }
 
 const MAGIC: &[u8; 8] = b"DIMDEMCK";
+
+/// The FNV-1a digest of `bytes`.
+pub fn digest(bytes: &[u8]) -> u64 {
+    let mut d = Digest::new();
+    d.bytes(bytes);
+    d.finish()
+}
+
+/// The history rows a checkpoint continues from: the first `history_len` bytes of the
+/// `history.csv` beside it, refused when that file is missing, shorter, or not what the run
+/// had written when it wrote the checkpoint.
+pub fn history_before(path: &std::path::Path, header: &Header) -> Result<String, InputError> {
+    let hist = path.parent().unwrap_or_else(|| std::path::Path::new(".")).join("history.csv");
+    let name = hist.display().to_string();
+    let refuse = |why: &str| {
+        InputError::at(
+            &name,
+            None,
+            None,
+            format!("{why}: checkpoint {} continues the rows of this file as its run wrote them", path.display()),
+        )
+    };
+    let text = std::fs::read(&hist).map_err(|e| refuse(&format!("cannot read ({e})")))?;
+    let n = usize::try_from(header.history_len).unwrap_or(usize::MAX);
+    let Some(before) = text.get(..n) else { return Err(refuse("shorter than at the checkpoint")) };
+    if digest(before) != header.history_digest {
+        return Err(refuse("changed since the checkpoint"));
+    }
+    String::from_utf8(before.to_vec()).map_err(|_| refuse("not text"))
+}
 
 /// Writes a checkpoint atomically (temporary file, then rename).
 pub fn write(path: &std::path::Path, header: &Header, words: &[u64]) -> std::io::Result<()> {
@@ -110,9 +149,10 @@ mod tests {
             cell: [4.0; 3],
             stage: 0,
             stage_start: 0,
-            peak: [0.0; 2],
+            peak: Some([0.5, 0.1 + 0.2]),
             wall_s: 0.5,
-            history: "step\n0\n".into(),
+            history_len: 7,
+            history_digest: digest(b"step\n0\n"),
             stages_done: Vec::new(),
             events: crate::shim::Counts { worst_dt_over_dt_crit: 0.1 + 0.7, ..Default::default() },
         }

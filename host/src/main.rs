@@ -110,6 +110,10 @@ struct RunArgs {
     /// write a checkpoint every K steps (DIR/checkpoint-STEP.bin)
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
     checkpoint_every: Option<u64>,
+    /// keep the newest N checkpoints of the run, at least 1 (older ones are removed)
+    #[arg(long, value_name = "N", default_value_t = 3,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    keep_checkpoints: usize,
     /// continue a run from a checkpoint (the scene is stored in it)
     #[arg(long, value_name = "CHECKPOINT", conflicts_with = "scene")]
     resume: Option<PathBuf>,
@@ -250,23 +254,24 @@ impl From<Failure> for Exit {
 }
 
 fn cmd_run(a: RunArgs) -> Result<(), Exit> {
-    let opts =
-        RunOptions { out: a.out.clone(), progress: !a.quiet, checkpoint_every: a.checkpoint_every, warnings: true };
+    let opts = RunOptions {
+        out: a.out.clone(),
+        progress: !a.quiet,
+        checkpoint_every: a.checkpoint_every,
+        warnings: true,
+        keep_checkpoints: a.keep_checkpoints,
+    };
     let job = match &a.resume {
         Some(ck) => resume(ck)?,
         None => prepare(load_scene(&a.scene)?)?,
     };
     match execute(job, &opts) {
         Ok(s) => {
-            out!(
-                "ok: {} steps in {:.1} s ({}); peak q/p = {:.4} at eps_a = {:.4}; outputs in {}",
-                s.steps,
-                s.wall_s,
-                s.kernel,
-                s.peak_q_over_p,
-                s.eps_a_at_peak,
-                a.out.display()
-            );
+            let peak = match (s.peak_q_over_p, s.eps_a_at_peak) {
+                (Some(q), Some(e)) => format!("peak q/p = {q:.4} at eps_a = {e:.4}"),
+                _ => "peak q/p = n/a (no shear stage)".to_string(),
+            };
+            out!("ok: {} steps in {:.1} s ({}); {peak}; outputs in {}", s.steps, s.wall_s, s.kernel, a.out.display());
             Ok(())
         }
         Err(f) if f.summary.is_some() => {
@@ -321,7 +326,13 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
     for (name, job) in ["original", "scaled"].into_iter().zip(jobs) {
         let out = a.out.join(name);
         let stage = job.scene.judged_stage();
-        let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None, warnings: true };
+        let opts = RunOptions {
+            out: out.clone(),
+            progress: true,
+            checkpoint_every: None,
+            warnings: true,
+            keep_checkpoints: 1,
+        };
         let s = execute(job, &opts)?;
         let hist =
             std::fs::read_to_string(out.join("history.csv")).map_err(|e| Error::io(out.join("history.csv"), e))?;
@@ -381,7 +392,20 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
         ))
         .into());
     }
-    let p = generate(a.count as usize, &dist, a.solid_fraction, a.seed).map_err(InputError::new)?;
+    // what `run` cannot take is refused here too: more spheres than its largest capacity, or
+    // too few for a periodic cell (with the default skin, 0.1·L0 = 0.2·R_min)
+    let largest = dimdem::run::CAPACITIES[dimdem::run::CAPACITIES.len() - 1];
+    if a.count as usize > largest {
+        return Err(InputError {
+            file: None,
+            line: None,
+            key: Some("--count".into()),
+            message: format!("= {}: exceeds the largest capacity of `dimdem run`, {largest}", a.count),
+        }
+        .into());
+    }
+    let p = generate(a.count as usize, &dist, a.solid_fraction, a.seed, 0.2 * dist.r_min())
+        .map_err(|e| InputError { file: None, line: None, key: Some("--count".into()), message: e })?;
     let csv = write_csv(&p);
     match a.out {
         Some(path) => std::fs::write(&path, csv)
@@ -402,7 +426,13 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
     for (k, (path, job)) in jobs.into_iter().enumerate() {
         let out = a.out.join(format!("{}-{}", k + 1, path.file_stem().map_or("scene".into(), |s| s.to_string_lossy())));
         let stage = job.scene.judged_stage();
-        let opts = RunOptions { out: out.clone(), progress: true, checkpoint_every: None, warnings: true };
+        let opts = RunOptions {
+            out: out.clone(),
+            progress: true,
+            checkpoint_every: None,
+            warnings: true,
+            keep_checkpoints: 1,
+        };
         let s = execute(job, &opts)?;
         let hist =
             std::fs::read_to_string(out.join("history.csv")).map_err(|e| Error::io(out.join("history.csv"), e))?;

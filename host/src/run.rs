@@ -27,6 +27,13 @@ use crate::shim::Shim;
 /// stressed to σ̃ ≈ 1e-2 has overlaps of a few per cent; beyond that it is not a packing).
 pub const MAX_INITIAL_OVERLAP: f64 = 0.1;
 
+/// The largest cell side of a packing file, in sphere diameters (2·R_max).
+pub const MAX_CELL_DIAMETERS: f64 = 1e6;
+
+/// How far outside its cell a sphere of a packing file may lie (in cell sides; positions are
+/// wrapped into the cell, and beyond this the wrapped position has lost its precision).
+pub const MAX_CELLS_AWAY: f64 = 1e3;
+
 /// Particle capacities the host is compiled for; the pair capacity is 8 per particle.
 pub const CAPACITIES: [usize; 4] = [1024, 8192, 32768, 131072];
 
@@ -44,6 +51,8 @@ pub struct RunOptions {
     pub checkpoint_every: Option<u64>,
     /// print the kernel's warnings (stability margin, heuristic unsafe) on stderr
     pub warnings: bool,
+    /// how many of the run's newest checkpoints are kept (older ones are removed)
+    pub keep_checkpoints: usize,
 }
 
 /// A scene resolved with its particles, ready to run (or to continue from a checkpoint).
@@ -58,7 +67,20 @@ pub struct Job {
     /// cell (L0) when the run started
     pub cell: [f64; 3],
     /// checkpoint to continue from
-    pub resume: Option<(Header, Vec<u64>)>,
+    pub resume: Option<Resume>,
+}
+
+/// What a run continues from: a checkpoint's header and kernel state, and the history rows
+/// written before it (from the `history.csv` beside the checkpoint, checked against the
+/// checkpoint's digest of them).
+#[derive(Debug, Clone)]
+pub struct Resume {
+    /// the host's side of the checkpoint
+    pub header: Header,
+    /// the kernel's state
+    pub words: Vec<u64>,
+    /// the history text up to the checkpoint
+    pub history: String,
 }
 
 /// How a run ended when it did not end well: the error, and the summary of what was computed
@@ -88,7 +110,8 @@ pub fn prepare(scene: Scene) -> Result<Job, InputError> {
                 return Err(scene.error(key("count"), format!("= {count}: exceeds the largest capacity {largest}")));
             }
             let door = Door::new(&scene, distribution.r_min())?;
-            let p = generate(*count, &distribution.scaled(door.length_factor()), *solid_fraction, *seed)
+            let dist = distribution.scaled(door.length_factor());
+            let p = generate(*count, &dist, *solid_fraction, *seed, scene.numerics.skin)
                 .map_err(|e| scene.error(key("count"), e))?;
             (door, p)
         }
@@ -104,10 +127,17 @@ pub fn prepare(scene: Scene) -> Result<Job, InputError> {
                     format!("{} spheres exceed the largest capacity {largest}", p.particles.len()),
                 ));
             }
-            if p.cell.is_none() {
-                p.cell = *cell;
+            match (p.cell, cell) {
+                (Some(_), Some(_)) => {
+                    return Err(scene.error(
+                        key("cell"),
+                        format!("cannot be combined with a packing that states its own `# cell` line ({name})"),
+                    ))
+                }
+                (None, Some(c)) => p.cell = Some(*c),
+                _ => {}
             }
-            if p.cell.is_none() {
+            let Some(h) = p.cell else {
                 return Err(InputError::at(
                     &name,
                     None,
@@ -117,6 +147,31 @@ pub fn prepare(scene: Scene) -> Result<Job, InputError> {
                         scene.source
                     ),
                 ));
+            };
+            // sizes a granular sample cannot mean, refused before anything is built from them
+            let r_max = p.r_max();
+            if let Some(k) = (0..3).find(|&k| h[k] > MAX_CELL_DIAMETERS * 2.0 * r_max) {
+                let msg = format!(
+                    "the cell's side {} = {} is more than {} sphere diameters (2·R_max = {}): no granular sample needs it",
+                    ["x", "y", "z"][k],
+                    Number(h[k]),
+                    Number(MAX_CELL_DIAMETERS),
+                    Number(2.0 * r_max)
+                );
+                return Err(InputError::at(&name, None, None, msg));
+            }
+            for (i, q) in p.particles.iter().enumerate() {
+                if let Some(k) = (0..3).find(|&k| q.position[k].abs() > MAX_CELLS_AWAY * h[k]) {
+                    let msg = format!(
+                        "sphere {} (from 1): {} = {} lies more than {} cells outside the cell (side {})",
+                        i + 1,
+                        ["x", "y", "z"][k],
+                        Number(q.position[k]),
+                        Number(MAX_CELLS_AWAY),
+                        Number(h[k])
+                    );
+                    return Err(InputError::at(&name, None, None, msg));
+                }
             }
             if let Some((r, i, j)) = p.max_overlap_ratio() {
                 if r > MAX_INITIAL_OVERLAP {
@@ -166,10 +221,12 @@ pub fn prepare(scene: Scene) -> Result<Job, InputError> {
 /// particles' R̃_min, in its state), so the continuation is the same, bit for bit.
 pub fn resume(path: &Path) -> Result<Job, InputError> {
     let (header, words) = checkpoint::read(path)?;
+    let history = checkpoint::history_before(path, &header)?;
     let scene = Scene::parse(&header.scene_text, &header.scene_source, PathBuf::from(&header.scene_dir))?;
     let door = Door::new(&scene, header.source_r_min)?;
     let resolved = resolve(&scene, door, header.r_min)?;
-    Ok(Job { scene, resolved, particles: Vec::new(), cell: header.cell, resume: Some((header, words)) })
+    let cell = header.cell;
+    Ok(Job { scene, resolved, particles: Vec::new(), cell, resume: Some(Resume { header, words, history }) })
 }
 
 /// Runs a job to the end (in a thread of its own; the world is on the heap).
@@ -186,7 +243,7 @@ pub fn execute(job: Job, opts: &RunOptions) -> Result<Summary, Failure> {
 }
 
 fn by_size<R: Real, B: Backend<R>>(job: Job, opts: &RunOptions) -> Result<Summary, Failure> {
-    let n = job.resume.as_ref().map_or(job.particles.len(), |(h, _)| h.count);
+    let n = job.resume.as_ref().map_or(job.particles.len(), |r| r.header.count);
     const C: [usize; 4] = CAPACITIES;
     if n <= C[0] {
         on_thread::<R, { C[0] }, { C[0] * PAIRS_PER_PARTICLE }, B>(job, opts)
@@ -275,6 +332,15 @@ fn inputs(job: &Job, count: usize, r_max: f64, alpha: f64) -> Inputs {
     Inputs { dimensionless, physical }
 }
 
+/// The peak of the shear stages so far: the q/p of largest magnitude, with its sign (an
+/// extension stage peaks at a negative q/p), and the ε_a where it was.
+fn larger_peak(peak: Option<[f64; 2]>, q_over_p: f64, eps_a: f64) -> [f64; 2] {
+    match peak {
+        Some(p) if p[0].abs() >= q_over_p.abs() => p,
+        _ => [q_over_p, eps_a],
+    }
+}
+
 fn report(kind: StageKind, steps: u64, status: &str, m: &Measures) -> StageReport {
     StageReport {
         kind: kind.name().into(),
@@ -329,18 +395,23 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             Err(e) => return Err(InputError::at(src, None, None, format!("particle {}: {e}", i + 1)).into()),
         }
     }
-    let (mut stage0, mut stage_start, mut peak, mut wall0, mut done): (usize, u64, [f64; 2], f64, Vec<StageReport>) =
-        (0, 0, [0.0, 0.0], 0.0, Vec::new());
+    let (mut stage0, mut stage_start, mut peak, mut wall0, mut done): (
+        usize,
+        u64,
+        Option<[f64; 2]>,
+        f64,
+        Vec<StageReport>,
+    ) = (0, 0, None, 0.0, Vec::new());
     let mut previous_history = None;
     let mut shim = Shim::default();
-    if let Some((h, words)) = &job.resume {
+    if let Some(Resume { header: h, words, history }) = &job.resume {
         w.load(words).map_err(|e| InputError::new(format!("checkpoint does not fit this scene's kernel: {e}")))?;
         stage0 = h.stage;
         stage_start = h.stage_start;
         peak = h.peak;
         wall0 = h.wall_s;
         done = h.stages_done.clone();
-        previous_history = Some(h.history.clone());
+        previous_history = Some(history.clone());
         shim.counts = h.events.clone();
     } else {
         w.prepare().map_err(|e| InputError::at(src, None, None, e))?;
@@ -368,6 +439,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     let kernel = format!("{}/{}", R::NAME, B::NAME);
     let mut status: Result<(), Error> = Ok(());
     let mut stage_reports = done;
+    let mut written = std::collections::VecDeque::new();
 
     'stages: for (si, st) in res.stages.iter().enumerate().skip(stage0) {
         let resuming_here = job.resume.is_some() && si == stage0;
@@ -402,7 +474,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         };
         let check_every = res.output_every.min(10);
         let (stage_no, kind) = (si + 1, st.kind.name());
-        let outcome: Result<(), Error> = loop {
+        let outcome: Result<(), Error> = 'steps: loop {
             let k = w.steps() - stage_start;
             // stage end conditions
             if st.kind.is_shear() {
@@ -451,8 +523,8 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             let step = w.steps();
             if step % res.output_every == 0 {
                 let m = w.measure();
-                if st.kind.is_shear() && m.q_over_p > peak[0] {
-                    peak = [m.q_over_p, m.eps_a];
+                if st.kind.is_shear() {
+                    peak = Some(larger_peak(peak, m.q_over_p, m.eps_a));
                 }
                 if let Err(e) = history.push(Row { stage: si, kind, m }) {
                     break Err(Error::io(&hist_path, e));
@@ -474,7 +546,8 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                     stage_start,
                     peak,
                     wall_s: wall0 + started.elapsed().as_secs_f64(),
-                    history: history.text.clone(),
+                    history_len: history.text.len() as u64,
+                    history_digest: checkpoint::digest(history.text.as_bytes()),
                     stages_done: stage_reports.clone(),
                     events: shim.counts.clone(),
                 };
@@ -486,6 +559,15 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                 if let Err(e) = checkpoint::write(&path, &hdr, &buf) {
                     break Err(Error::io(&path, e));
                 }
+                // only the newest `keep_checkpoints` of this run stay
+                written.push_back(path.clone());
+                while written.len() > opts.keep_checkpoints.max(1) {
+                    if let Some(old) = written.pop_front() {
+                        if let Err(e) = std::fs::remove_file(&old) {
+                            break 'steps Err(Error::io(&old, e));
+                        }
+                    }
+                }
                 if stop {
                     let resume = format!("dimdem run --resume {} --out {}", path.display(), opts.out.display());
                     break Err(Error::Interrupted { checkpoint: path, resume });
@@ -494,10 +576,10 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         };
         pb.finish_and_clear();
         let m = w.measure();
-        if st.kind.is_shear() && m.q_over_p > peak[0] {
-            peak = [m.q_over_p, m.eps_a];
+        if st.kind.is_shear() {
+            peak = Some(larger_peak(peak, m.q_over_p, m.eps_a));
         }
-        if history.rows.last().is_none_or(|r| r.m.step != m.step) && w.steps() != stage_start {
+        if history.points.last().is_none_or(|r| r.step != m.step) && w.steps() != stage_start {
             let _ = history.push(Row { stage: si, kind: st.kind.name(), m });
         }
         let steps = w.steps() - stage_start;
@@ -521,8 +603,8 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         dt_over_dt_c: res.dt_over_dt_c,
         dt,
         dt_c: w.dt_crit_paper(),
-        peak_q_over_p: peak[0],
-        eps_a_at_peak: peak[1],
+        peak_q_over_p: peak.map(|p| p[0]),
+        eps_a_at_peak: peak.map(|p| p[1]),
         kernel,
         capacity: [N, P],
         inputs,
@@ -540,7 +622,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             continue;
         }
         let pts: Vec<(f64, f64, f64)> =
-            history.rows.iter().filter(|r| r.stage == si).map(|r| (r.m.eps_a, r.m.q_over_p, r.m.eps_v)).collect();
+            history.points.iter().filter(|r| r.stage == si).map(|r| (r.eps_a, r.q_over_p, r.eps_v)).collect();
         if !pts.is_empty() {
             series.push(Series { label: format!("stage {} {}", si + 1, st.kind.name()), points: pts });
         }
@@ -549,7 +631,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         // no shear stage: chart the whole history against step-wise eps_a anyway
         series.push(Series {
             label: "all stages".into(),
-            points: history.rows.iter().map(|r| (r.m.eps_a, r.m.q_over_p, r.m.eps_v)).collect(),
+            points: history.points.iter().map(|r| (r.eps_a, r.q_over_p, r.eps_v)).collect(),
         });
     }
     // the final state as a packing (dimensionless: lengths in L0, velocities in L0/T0), so a

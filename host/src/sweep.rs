@@ -154,7 +154,8 @@ fn case_dir(c: &Case, out: &Path) -> PathBuf {
 
 fn run_case(c: &Case, out: &Path) -> Outcome {
     let dir = case_dir(c, out);
-    let opts = RunOptions { out: dir.clone(), progress: false, checkpoint_every: None, warnings: false };
+    let opts =
+        RunOptions { out: dir.clone(), progress: false, checkpoint_every: None, warnings: false, keep_checkpoints: 1 };
     let job = c.scene.clone().and_then(prepare);
     // σ̃0 of the first stage, as the run uses it
     let sigma = job.as_ref().ok().and_then(|j| j.resolved.stages.first()).map_or(0.0, |st| {

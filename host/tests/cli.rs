@@ -147,6 +147,9 @@ fn pack_then_run_from_the_packing() {
     let d = tmp("pack");
     let o = dimdem(&["pack", "--count", "64", "--seed", "3", "--out", "p.csv"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
+    // a very dilute packing is a large cell, not a large grid: it is written at once
+    let o = dimdem(&["pack", "--count", "100", "--solid-fraction", "1e-9", "--out", "dilute.csv"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(d.join("p.csv")).unwrap();
     assert!(csv.starts_with("# cell "));
     assert_eq!(csv.lines().count(), 66);
@@ -177,6 +180,9 @@ fn bad_input_is_one_line_and_exit_code_2() {
     let d = tmp("bad");
     std::fs::write(d.join("p.csv"), "# cell 4 4 4\nx,y,z,r\n1,1,1,0.5\n1.2,1,1,0.5\n").unwrap();
     std::fs::write(d.join("noc.txt"), "1 1 1 0.5\n").unwrap();
+    std::fs::write(d.join("huge.csv"), "# cell 1e300 10 10\n1,1,1,0.5\n5,5,5,0.5\n").unwrap();
+    std::fs::write(d.join("far.csv"), "# cell 10 10 10\n1e300,1,1,0.5\n5,5,5,0.5\n").unwrap();
+    std::fs::write(d.join("two.csv"), "# cell 10 10 10\n# cell 10 10 10\n1,1,1,0.5\n").unwrap();
     let cases: Vec<(String, &str)> = vec![
         (SMALL.replace("radius_min = 0.5", "radius_min = -0.5"), "s.toml:7: [particles] `radius_min`"),
         (SMALL.replace("poisson = 0.3", "poisson = 0.7"), "s.toml:3: [material] `poisson`"),
@@ -205,6 +211,52 @@ fn bad_input_is_one_line_and_exit_code_2() {
             "missing.csv: cannot read",
         ),
         ("units = \n".to_string(), "s.toml:1:"),
+        // sizes a run cannot hold or mean, refused before anything is generated or allocated
+        (SMALL.replace("count = 64", "count = 1000000000000"), "`count` = 1000000000000: exceeds the largest capacity"),
+        (
+            SMALL.replace("count = 64", "count = 5"),
+            "s.toml:6: [particles] `count` = 5: too few spheres for a periodic cell",
+        ),
+        (
+            SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"huge.csv\"\n"),
+            "huge.csv: the cell's side x = 1e300 is more than 1000000 sphere diameters",
+        ),
+        (
+            SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"far.csv\"\n"),
+            "far.csv: sphere 1 (from 1): x = 1e300 lies more than 1000 cells outside the cell",
+        ),
+        (
+            SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"two.csv\"\n"),
+            "two.csv:2: a second `# cell` line",
+        ),
+        (
+            SMALL.replace(
+                "count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n",
+                "packing = \"p.csv\"\ncell = [5.0, 5.0, 5.0]\n",
+            ),
+            "[particles] `cell` cannot be combined with a packing that states its own `# cell` line",
+        ),
+        (
+            SMALL.replace(
+                "count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n",
+                "packing = \"p.csv\"\nseed = 5\n",
+            ),
+            "[particles] `seed` cannot be combined with `packing`",
+        ),
+        (
+            SMALL
+                .replace("radius_max = 0.75", "distribution = \"discrete\"\nradii = [0.5, 2.5]")
+                .replace("radius_min = 0.5\n", ""),
+            "[particles] `radii` gives a size ratio R_max/R_min = 5",
+        ),
+        (
+            SMALL.replace("max_steps = 60000", "max_steps = 60000\nservo_max_rate = 1e-3"),
+            "unknown field `servo_max_rate`",
+        ),
+        (
+            SMALL.replace("until_axial_strain = 0.02", "until_axial_strain = 0.02\nufr_below = 0.01"),
+            "unknown field `ufr_below`",
+        ),
     ];
     for (scene, want) in cases {
         std::fs::write(d.join("s.toml"), &scene).unwrap();
@@ -233,6 +285,10 @@ fn bad_input_is_one_line_and_exit_code_2() {
         ),
         (vec!["pack", "--count", "10", "--radius-min", "0.5", "--radius-max", "3"], "--radius-max"),
         (vec!["pack", "--count", "10", "--radius-min", "-0.5"], "--radius-min"),
+        (vec!["pack", "--count", "5"], "--count = 5: too few spheres for a periodic cell"),
+        (vec!["pack", "--count", "10", "--solid-fraction", "1e-9"], "--count = 10: too few spheres"),
+        (vec!["pack", "--count", "1000000000000"], "--count = 1000000000000: exceeds the largest capacity"),
+        (vec!["pack", "--count", "40", "--radii", "0.5,0.6"], "--radii has no meaning with distribution = \"uniform\""),
         (vec!["run", "nope.toml"], "nope.toml"),
         (vec!["bench", "--isa", "sse9"], "sse9"),
         (vec!["frobnicate"], "frobnicate"),
@@ -274,7 +330,8 @@ fn a_failed_run_keeps_its_outputs_and_exits_1() {
 fn resume_from_a_checkpoint_is_bit_identical() {
     let d = tmp("resume");
     std::fs::write(d.join("s.toml"), SMALL).unwrap();
-    let o = dimdem(&["run", "s.toml", "--out", "full", "--quiet", "--checkpoint-every", "700"], &d);
+    let args = ["run", "s.toml", "--out", "full", "--quiet", "--checkpoint-every", "700", "--keep-checkpoints", "1000"];
+    let o = dimdem(&args, &d);
     assert!(o.status.success(), "{}", stderr(&o));
     let cks = checkpoints(&d.join("full"));
     assert!(cks.len() >= 2, "{cks:?}");
@@ -290,6 +347,50 @@ fn resume_from_a_checkpoint_is_bit_identical() {
     let o = dimdem(&["run", "--resume", "s.toml"], &d);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("not a dimdem checkpoint"));
+    // the history is stored once, in history.csv: a checkpoint is the same size early and
+    // late in the run (its kernel state apart), and it is refused when the rows it continues
+    // are gone or changed
+    let (first, last) =
+        (std::fs::metadata(&cks[0]).unwrap().len(), std::fs::metadata(cks.last().unwrap()).unwrap().len());
+    assert!(last < first + first / 4, "checkpoint grew from {first} to {last} bytes");
+    std::fs::copy(d.join("full/history.csv"), d.join("history.bak")).unwrap();
+    for (damage, want) in [("x", "changed since the checkpoint"), ("", "shorter than at the checkpoint")] {
+        std::fs::write(
+            d.join("full/history.csv"),
+            if damage.is_empty() { "step\n".to_string() } else { full.replacen('0', damage, 1) },
+        )
+        .unwrap();
+        let o = dimdem(&["run", "--resume", cks[0].to_str().unwrap(), "--out", "bad", "--quiet"], &d);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{}", stderr(&o));
+    }
+    std::fs::remove_file(d.join("full/history.csv")).unwrap();
+    let o = dimdem(&["run", "--resume", cks[0].to_str().unwrap(), "--out", "bad", "--quiet"], &d);
+    assert!(stderr(&o).contains("history.csv: cannot read"), "{}", stderr(&o));
+}
+
+#[test]
+fn only_the_newest_checkpoints_are_kept() {
+    let d = tmp("keep");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    for (keep, want) in [(None, 3), (Some("1"), 1), (Some("5"), 5)] {
+        let out = format!("k{}", keep.unwrap_or("default"));
+        let mut args = vec!["run", "s.toml", "--out", &out, "--quiet", "--checkpoint-every", "500"];
+        if let Some(k) = keep {
+            args.extend(["--keep-checkpoints", k]);
+        }
+        let o = dimdem(&args, &d);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let cks = checkpoints(&d.join(&out));
+        assert_eq!(cks.len(), want, "{keep:?}: {cks:?}");
+        // the newest: the last multiple of 500 before the run's end
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join(&out).join("summary.json")).unwrap()).unwrap();
+        let last = s["steps"].as_u64().unwrap() / 500 * 500;
+        assert!(cks.last().unwrap().ends_with(format!("checkpoint-{last:09}.bin")), "{cks:?}");
+    }
+    let o = dimdem(&["run", "s.toml", "--keep-checkpoints", "0"], &d);
+    assert_eq!(o.status.code(), Some(2));
 }
 
 /// `summary.json` of a run without its wall time (the one thing a resumed run may differ in).
@@ -301,12 +402,14 @@ fn summary_without_wall_time(path: &Path) -> serde_json::Value {
 
 /// Runs `scene` whole and with checkpoints, resumes from every checkpoint that `pick` keeps,
 /// and asserts that each continuation's history.csv and summary.json (wall time apart) are
-/// those of the uninterrupted run, byte for byte. Returns the checkpoints' stages (from 0).
+/// those of the uninterrupted run, byte for byte, and so are its chart and final packing.
 fn assert_every_resume_is_identical(d: &Path, scene: &str, every: u64, pick: impl Fn(&[PathBuf]) -> Vec<PathBuf>) {
     std::fs::write(d.join("s.toml"), scene).unwrap();
     let o = dimdem(&["run", "s.toml", "--out", "full", "--quiet"], d);
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = dimdem(&["run", "s.toml", "--out", "ck", "--quiet", "--checkpoint-every", &every.to_string()], d);
+    let every = every.to_string();
+    let args = ["run", "s.toml", "--out", "ck", "--quiet", "--checkpoint-every", &every, "--keep-checkpoints", "1000"];
+    let o = dimdem(&args, d);
     assert!(o.status.success(), "{}", stderr(&o));
     let full = std::fs::read_to_string(d.join("full/history.csv")).unwrap();
     assert_eq!(std::fs::read_to_string(d.join("ck/history.csv")).unwrap(), full, "checkpoints change nothing");
@@ -318,6 +421,11 @@ fn assert_every_resume_is_identical(d: &Path, scene: &str, every: u64, pick: imp
         assert!(o.status.success(), "{}: {}", ck.display(), stderr(&o));
         let resumed = std::fs::read_to_string(d.join(&out).join("history.csv")).unwrap();
         assert!(resumed == full, "history.csv resumed from {} differs", ck.display());
+        for file in ["stress_strain.svg", "final_packing.csv"] {
+            let (a, b) =
+                (std::fs::read(d.join(&out).join(file)).unwrap(), std::fs::read(d.join("full").join(file)).unwrap());
+            assert!(a == b, "{file} resumed from {} differs", ck.display());
+        }
         assert_eq!(
             summary_without_wall_time(&d.join(&out).join("summary.json")),
             summary_without_wall_time(&d.join("full/summary.json")),

@@ -14,7 +14,7 @@ pub use dimdem::packing::SplitMix64;
 /// cell side and the particles (at rest).
 pub fn loose_packing(n: usize, r_min: f64, r_max: f64, phi: f64, seed: u64) -> (f64, Vec<Particle>) {
     let d = dimdem::packing::Distribution::Uniform { min: r_min, max: r_max };
-    let p = dimdem::packing::generate(n, &d, phi, seed).expect("loose packing");
+    let p = dimdem::packing::generate(n, &d, phi, seed, 0.1).expect("loose packing");
     (p.cell.expect("generated packings have a cell")[0], p.particles)
 }
 

@@ -62,19 +62,37 @@ impl Row {
     }
 }
 
-/// The history: rows kept in memory (for charts and checkpoints) and written to disk as they
-/// come, flushed row by row so that a failed run keeps every row it produced.
+/// What the chart and the stage bookkeeping need of a row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    /// stage index (0-based)
+    pub stage: usize,
+    /// the step of the row
+    pub step: u64,
+    /// ε_a
+    pub eps_a: f64,
+    /// q/p
+    pub q_over_p: f64,
+    /// ε_v
+    pub eps_v: f64,
+}
+
+/// The history: written to disk as it comes, flushed row by row so that a failed run keeps
+/// every row it produced, with its text and its points kept in memory (for checkpoints and
+/// charts). A resumed run starts from the text of the rows before its checkpoint, and reads its
+/// points back from that text (the numbers are written in the shortest form that reads back
+/// exactly), so its chart is the chart of the run never interrupted.
 #[derive(Debug)]
 pub struct History {
     file: std::io::BufWriter<std::fs::File>,
-    /// every row so far
-    pub rows: Vec<Row>,
-    /// the text written so far (for checkpoints)
+    /// every row so far, as the chart needs it
+    pub points: Vec<Point>,
+    /// the text written so far
     pub text: String,
 }
 
 impl History {
-    /// Creates `path` and writes the header, then `previous` (text of a resumed run).
+    /// Creates `path` and writes the header, then `previous` (the text of a resumed run).
     pub fn create(path: &std::path::Path, previous: Option<&str>) -> std::io::Result<Self> {
         let mut file = std::io::BufWriter::new(std::fs::File::create(path)?);
         let text = match previous {
@@ -83,7 +101,8 @@ impl History {
         };
         file.write_all(text.as_bytes())?;
         file.flush()?;
-        Ok(Self { file, rows: Vec::new(), text })
+        let points = text.lines().skip(1).filter_map(point).collect();
+        Ok(Self { file, points, text })
     }
     /// Appends a row.
     pub fn push(&mut self, row: Row) -> std::io::Result<()> {
@@ -92,9 +111,28 @@ impl History {
         self.file.write_all(l.as_bytes())?;
         self.file.flush()?;
         self.text.push_str(&l);
-        self.rows.push(row);
+        let m = &row.m;
+        self.points.push(Point {
+            stage: row.stage,
+            step: m.step,
+            eps_a: m.eps_a,
+            q_over_p: m.q_over_p,
+            eps_v: m.eps_v,
+        });
         Ok(())
     }
+}
+
+/// The point of a line of [`HEADER`]'s columns.
+fn point(line: &str) -> Option<Point> {
+    let v: Vec<&str> = line.split(',').collect();
+    Some(Point {
+        step: v.first()?.parse().ok()?,
+        stage: v.get(2)?.parse().ok()?,
+        eps_a: v.get(4)?.parse().ok()?,
+        eps_v: v.get(5)?.parse().ok()?,
+        q_over_p: v.get(11)?.parse().ok()?,
+    })
 }
 
 /// The curve of one run read back from its `history.csv` text.

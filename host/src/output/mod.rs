@@ -5,5 +5,5 @@ mod history;
 mod summary;
 
 pub use chart::{stress_strain_chart, Series};
-pub use history::{shear_curve, History, Row, ShearCurve, HEADER};
+pub use history::{shear_curve, History, Point, Row, ShearCurve, HEADER};
 pub use summary::{Inputs, StageReport, Summary};

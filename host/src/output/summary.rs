@@ -54,10 +54,10 @@ pub struct Summary {
     pub dt: f64,
     /// the paper's Δt̃_c
     pub dt_c: f64,
-    /// largest q/p in shear stages
-    pub peak_q_over_p: f64,
+    /// the q/p of largest magnitude in the shear stages, with its sign (null without one)
+    pub peak_q_over_p: Option<f64>,
     /// ε_a at that peak
-    pub eps_a_at_peak: f64,
+    pub eps_a_at_peak: Option<f64>,
     /// precision and math backend
     pub kernel: String,
     /// particle capacity and pair capacity used

@@ -56,6 +56,9 @@ pub(super) fn read_rows(
         }
         if t.starts_with('#') {
             if let Some(c) = parse_cell(t, file, n)? {
+                if cell.is_some() {
+                    return bad_at(file, n, "a second `# cell` line: a packing has one cell");
+                }
                 cell = Some(c);
             }
             continue;

@@ -59,16 +59,36 @@ fn draw(d: &Distribution, rng: &mut SplitMix64) -> f64 {
     }
 }
 
+/// The solid fraction a sample is taken to reach at its densest (random close packing of
+/// spheres is ≈ 0.64): its cell must still hold the minimum image there.
+pub const DENSEST_SOLID_FRACTION: f64 = 0.65;
+
 /// `count` spheres drawn from `dist`, placed without overlap in a cubic periodic cell of solid
 /// fraction `phi` (≤ 0.35, well below the RSA jamming limit ≈ 0.38), with seed `seed`.
-pub fn generate(count: usize, dist: &Distribution, phi: f64, seed: u64) -> Result<Packing, String> {
+///
+/// Refused, before any placement, when the spheres are too few for a periodic cell: compressed
+/// to [`DENSEST_SOLID_FRACTION`] their cell must stay at least 2·(2·R_max + `skin`) wide (the
+/// kernel's minimum-image limit); the message says how many spheres of these radii would do.
+pub fn generate(count: usize, dist: &Distribution, phi: f64, seed: u64, skin: f64) -> Result<Packing, String> {
     let mut rng = SplitMix64(seed);
     let mut radii: Vec<f64> = (0..count).map(|_| draw(dist, &mut rng)).collect();
     radii.sort_by(|a, b| b.total_cmp(a));
     let vol: f64 = radii.iter().map(|&r| dimdem_core::sphere_mass(r)).sum();
     let side = (vol / phi).cbrt();
     let r_max = radii.first().copied().unwrap_or(0.0);
-    let g = ((side / (2.0 * r_max)).floor() as usize).max(1);
+    let limit = 2.0 * (2.0 * r_max + skin);
+    let dense_side = (vol / DENSEST_SOLID_FRACTION).cbrt();
+    if dense_side < limit || dense_side.is_nan() {
+        let mean = vol / count.max(1) as f64;
+        let need = (limit.powi(3) * DENSEST_SOLID_FRACTION / mean).ceil();
+        return Err(format!(
+            "= {count}: too few spheres for a periodic cell: compressed to a solid fraction of {DENSEST_SOLID_FRACTION} their cell is {dense_side:.3} wide, below the minimum-image limit 2·(2·R_max + skin) = {limit:.3}; at least {need} spheres of these radii are needed"
+        ));
+    }
+    // cells at least 2·R_max wide (so a sphere's partners are in the 27 around it), and not
+    // many more cells than spheres (a dilute packing would otherwise ask for a huge grid)
+    let most = 2 * (count as f64).cbrt().ceil() as usize + 1;
+    let g = ((side / (2.0 * r_max)).floor() as usize).clamp(1, most);
     let cell_of = |x: f64| (((x / side) * g as f64) as usize).min(g - 1);
     let mut bins: Vec<Vec<usize>> = vec![Vec::new(); g * g * g];
     let mut placed: Vec<Particle> = Vec::with_capacity(count);
@@ -129,7 +149,7 @@ mod tests {
             Distribution::Discrete { radii: vec![0.5, 0.65], fractions: vec![0.5, 0.5] },
             Distribution::Lognormal { median: 0.6, log_sigma: 0.15, min: 0.5, max: 1.0 },
         ] {
-            let p = generate(500, &dist, 0.3, 3).unwrap();
+            let p = generate(500, &dist, 0.3, 3, 0.1).unwrap();
             let cell = p.cell.unwrap();
             let v: f64 = p.particles.iter().map(|q| dimdem_core::sphere_mass(q.radius)).sum();
             assert!((v / (cell[0] * cell[1] * cell[2]) - 0.3).abs() < 1e-12);
@@ -138,6 +158,6 @@ mod tests {
         }
         // same seed, same packing
         let d = Distribution::Uniform { min: 0.5, max: 0.75 };
-        assert_eq!(generate(50, &d, 0.3, 9).unwrap(), generate(50, &d, 0.3, 9).unwrap());
+        assert_eq!(generate(50, &d, 0.3, 9, 0.1).unwrap(), generate(50, &d, 0.3, 9, 0.1).unwrap());
     }
 }

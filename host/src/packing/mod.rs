@@ -8,7 +8,7 @@ mod yade;
 
 pub use csv::{read_csv, write_csv};
 pub use distribution::{Distribution, DistributionError, DistributionKeys};
-pub use generate::{generate, SplitMix64};
+pub use generate::{generate, SplitMix64, DENSEST_SOLID_FRACTION};
 pub use yade::read_yade;
 
 use dimdem_core::Particle;
@@ -63,7 +63,10 @@ impl Packing {
     pub fn max_overlap_ratio(&self) -> Option<(f64, usize, usize)> {
         let cell = self.cell?;
         let r_max = self.r_max();
-        let g: Vec<usize> = cell.iter().map(|&h| ((h / (2.0 * r_max)).floor() as usize).clamp(1, 256)).collect();
+        // cells at least 2·R_max wide, and not many more of them than spheres (a huge cell
+        // must not ask for a huge grid)
+        let most = (2 * (self.particles.len() as f64).cbrt().ceil() as usize + 1).min(256);
+        let g: Vec<usize> = cell.iter().map(|&h| ((h / (2.0 * r_max)).floor() as usize).clamp(1, most)).collect();
         let idx = |x: &[f64; 3]| -> [usize; 3] {
             let mut c = [0; 3];
             for k in 0..3 {
