@@ -25,6 +25,8 @@ pub struct Header {
     pub scene_source: String,
     /// directory the scene's relative paths are resolved against
     pub scene_dir: String,
+    /// the scene was derived by the program (scale, sweep), not read from a file
+    pub scene_derived: bool,
     /// the smallest radius of the scene's particles in the file's units (L0 = 2·R_min of SI
     /// scenes is taken from it)
     pub source_r_min: f64,
@@ -143,6 +145,7 @@ mod tests {
             scene_text: "units = \"dimensionless\"\n".into(),
             scene_source: "s.toml".into(),
             scene_dir: ".".into(),
+            scene_derived: false,
             source_r_min: 0.1 + 0.2,
             r_min: 0.5,
             count: 2,

@@ -88,6 +88,14 @@ struct BenchArgs {
     isa: dimdem_core::Isa,
 }
 
+/// `--progress-every`: a finite number of seconds > 0.
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 && x < 1e9 => Ok(x),
+        _ => Err("a number of seconds > 0".into()),
+    }
+}
+
 /// `--isa`: `auto`, or the name of one of the kernel's instruction sets (`Isa::ALL`).
 fn parse_isa(s: &str) -> Result<dimdem_core::Isa, String> {
     use dimdem_core::Isa;
@@ -117,9 +125,12 @@ struct RunArgs {
     /// continue a run from a checkpoint (the scene is stored in it)
     #[arg(long, value_name = "CHECKPOINT", conflicts_with = "scene")]
     resume: Option<PathBuf>,
-    /// no progress bar
+    /// no progress bar (and no progress lines)
     #[arg(long)]
     quiet: bool,
+    /// seconds between progress lines when stderr is not a terminal (a log)
+    #[arg(long, value_name = "S", default_value_t = 5.0, value_parser = parse_seconds)]
+    progress_every: f64,
 }
 
 #[derive(Debug, Args)]
@@ -260,6 +271,7 @@ fn cmd_run(a: RunArgs) -> Result<(), Exit> {
         checkpoint_every: a.checkpoint_every,
         warnings: true,
         keep_checkpoints: a.keep_checkpoints,
+        progress_every: std::time::Duration::from_secs_f64(a.progress_every),
     };
     let job = match &a.resume {
         Some(ck) => resume(ck)?,
@@ -321,45 +333,78 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
     if !a.run {
         return Ok(());
     }
-    let mut curves = Vec::new();
-    let mut costs = Vec::new();
+    let mut runs = Vec::new();
     for (name, job) in ["original", "scaled"].into_iter().zip(jobs) {
-        let out = a.out.join(name);
-        let stage = job.scene.judged_stage();
-        let opts = RunOptions {
-            out: out.clone(),
-            progress: true,
-            checkpoint_every: None,
-            warnings: true,
-            keep_checkpoints: 1,
-        };
-        let s = execute(job, &opts)?;
-        let hist =
-            std::fs::read_to_string(out.join("history.csv")).map_err(|e| Error::io(out.join("history.csv"), e))?;
-        curves.push(shear_curve(&hist, stage).points);
-        costs.push((s.steps, s.wall_s));
+        runs.push(run_for_curve(name.to_string(), job, &a.out.join(name))?);
     }
-    let (dq, dpeak, dev) = curve_difference(&curves[0], &curves[1]);
-    let series = vec![
-        dimdem::output::Series { label: "original".into(), points: curves[0].clone() },
-        dimdem::output::Series { label: t.describe(), points: curves[1].clone() },
-    ];
+    let d = curve_difference(&runs[0].curve, &runs[1].curve);
+    let ok: Vec<&CurveRun> = runs.iter().filter(|r| r.error.is_none()).collect();
+    let series: Vec<dimdem::output::Series> = ok
+        .iter()
+        .map(|r| dimdem::output::Series {
+            label: if r.name == "original" { r.name.clone() } else { t.describe() },
+            points: r.curve.clone(),
+        })
+        .collect();
     let chart = a.out.join("scaling.svg");
     dimdem::output::stress_strain_chart(&chart, &t.describe(), &series)
         .map_err(|e| Error::io(&chart, std::io::Error::other(e)))?;
+    let (o, s) = (&runs[0], &runs[1]);
     out!(
-        "measured: steps {} -> {} (speed-up {:.3}), wall {:.2} s -> {:.2} s; max |d(q/p)| = {:.4}, |d peak q/p| = {:.4}, |d eps_v(end)| = {:.5}; chart {}",
-        costs[0].0,
-        costs[1].0,
-        costs[0].0 as f64 / costs[1].0.max(1) as f64,
-        costs[0].1,
-        costs[1].1,
-        dq,
-        dpeak,
-        dev,
+        "measured: steps {} -> {} (speed-up {:.3}), wall {:.2} s -> {:.2} s; over eps_a {} ({} overlap): max |d(q/p)| = {:.4}, |d peak q/p| = {:.4}, |d eps_v(end)| = {:.5}; chart {}",
+        o.steps,
+        s.steps,
+        o.steps as f64 / s.steps.max(1) as f64,
+        o.wall_s,
+        s.wall_s,
+        d.range.map_or("none".to_string(), |(lo, hi)| format!("{lo:.4}..{hi:.4}")),
+        d.coverage(),
+        d.max_dq,
+        d.d_peak,
+        d.d_eps_v_end,
         chart.display()
     );
-    Ok(())
+    failed_runs(&runs)
+}
+
+/// One run of `compare` or `scale --run`: its curve (whatever part of it was computed), its
+/// cost, and its failure if it failed.
+struct CurveRun {
+    name: String,
+    curve: Vec<(f64, f64, f64)>,
+    steps: u64,
+    wall_s: f64,
+    status: &'static str,
+    error: Option<Error>,
+}
+
+/// Runs `job` into `out` and reads its judged curve back; a run that fails mid-way is kept with
+/// what it computed (the others still run, and are tabulated and charted); bad input and
+/// Ctrl-C stop the command.
+fn run_for_curve(name: String, job: Job, out: &std::path::Path) -> Result<CurveRun, Exit> {
+    let stage = job.scene.judged_stage();
+    let opts = RunOptions { progress: true, warnings: true, ..RunOptions::quiet(out.to_path_buf()) };
+    let (steps, wall_s, status, error) = match execute(job, &opts) {
+        Ok(s) => (s.steps, s.wall_s, "ok", None),
+        Err(Failure { error, summary: Some(s) }) if !matches!(error, Error::Interrupted { .. }) => {
+            (s.steps, s.wall_s, error.status(), Some(error))
+        }
+        Err(f) => return Err(f.into()),
+    };
+    let path = out.join("history.csv");
+    let hist = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    Ok(CurveRun { name, curve: shear_curve(&hist, stage).points, steps, wall_s, status, error })
+}
+
+/// Exit code 1 naming every run that failed, after the others were reported.
+fn failed_runs(runs: &[CurveRun]) -> Result<(), Exit> {
+    let failed: Vec<String> =
+        runs.iter().filter_map(|r| r.error.as_ref().map(|e| format!("{}: {e}", r.name))).collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Exit { code: 1, message: format!("{} of {} runs failed: {}", failed.len(), runs.len(), failed.join("; ")) })
+    }
 }
 
 fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
@@ -422,38 +467,45 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
     for path in &a.scenes {
         jobs.push((path, prepare(load_scene(&Some(path.clone()))?)?));
     }
-    let mut curves = Vec::new();
+    let mut runs = Vec::new();
     for (k, (path, job)) in jobs.into_iter().enumerate() {
         let out = a.out.join(format!("{}-{}", k + 1, path.file_stem().map_or("scene".into(), |s| s.to_string_lossy())));
-        let stage = job.scene.judged_stage();
-        let opts = RunOptions {
-            out: out.clone(),
-            progress: true,
-            checkpoint_every: None,
-            warnings: true,
-            keep_checkpoints: 1,
-        };
-        let s = execute(job, &opts)?;
-        let hist =
-            std::fs::read_to_string(out.join("history.csv")).map_err(|e| Error::io(out.join("history.csv"), e))?;
-        curves.push((path.display().to_string(), shear_curve(&hist, stage).points, s.steps, s.wall_s));
+        runs.push(run_for_curve(path.display().to_string(), job, &out)?);
     }
-    out!("scene,steps,wall_s,max_dq_over_p_vs_first,d_peak_q_over_p,d_eps_v_end");
-    for (name, c, steps, wall) in &curves {
-        let (dq, dp, dv) = curve_difference(&curves[0].1, c);
-        out!("{name},{steps},{wall:.2},{dq:.3e},{dp:.3e},{dv:.3e}");
+    // every curve against the first, over the ε_a range both cover (and how much of them that
+    // is: a difference over part of the curves, or none, is not an agreement)
+    out!("scene,status,steps,wall_s,eps_a_from,eps_a_to,overlap,max_dq_over_p_vs_first,d_peak_q_over_p,d_eps_v_end");
+    for r in &runs {
+        let d = curve_difference(&runs[0].curve, &r.curve);
+        let (from, to) =
+            d.range.map_or(("n/a".to_string(), "n/a".to_string()), |(lo, hi)| (format!("{lo:.4}"), format!("{hi:.4}")));
+        let dq = if d.max_dq.is_finite() { format!("{:.3e}", d.max_dq) } else { "n/a".into() };
+        out!(
+            "{},{},{},{:.2},{from},{to},{},{dq},{:.3e},{:.3e}",
+            r.name,
+            r.status,
+            r.steps,
+            r.wall_s,
+            d.coverage(),
+            d.d_peak,
+            d.d_eps_v_end
+        );
     }
-    let series: Vec<dimdem::output::Series> =
-        curves.iter().map(|(n, c, _, _)| dimdem::output::Series { label: n.clone(), points: c.clone() }).collect();
+    let series: Vec<dimdem::output::Series> = runs
+        .iter()
+        .filter(|r| r.error.is_none())
+        .map(|r| dimdem::output::Series { label: r.name.clone(), points: r.curve.clone() })
+        .collect();
     let chart = a.out.join("compare.svg");
     dimdem::output::stress_strain_chart(&chart, "q/p and eps_v against eps_a", &series)
         .map_err(|e| Error::io(&chart, std::io::Error::other(e)))?;
     out!("chart {}", chart.display());
-    Ok(())
+    failed_runs(&runs)
 }
 
 fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     let scene = load_scene(&a.scene)?;
+    dimdem::sweep::check(&scene)?;
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // an output directory that cannot be made is bad input (exit 2), as for `run`
     std::fs::create_dir_all(&a.out)

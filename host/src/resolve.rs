@@ -117,6 +117,8 @@ pub struct Resolved {
     pub output_every: u64,
     /// the stages, in order
     pub stages: Vec<Stage>,
+    /// what the scene asks for that is legitimate but probably not meant ([`warnings`])
+    pub warnings: Vec<String>,
 }
 
 /// Resolves `scene` with units `door` for particles whose smallest radius is `r_min` (L0):
@@ -195,7 +197,7 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
         stages.push(st);
     }
     let n = &scene.numerics;
-    Ok(Resolved {
+    let mut r = Resolved {
         source: scene.source.clone(),
         door,
         params,
@@ -206,7 +208,89 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
         math: n.math,
         output_every: n.output_every,
         stages,
-    })
+        warnings: Vec::new(),
+    };
+    r.warnings = warnings(scene, &r);
+    Ok(r)
+}
+
+/// The largest inertial number of a quasi-static shear stage (docs/PHYSICS.md §6).
+pub const QUASI_STATIC_INERTIAL_NUMBER: f64 = 1e-2;
+
+/// The largest σ̃ at which Hertz contacts hold (overlaps of a few per cent).
+pub const HERTZ_STRESS: f64 = 1e-2;
+
+/// What a scene asks for that a run can do but that is probably not meant, found before it
+/// runs for hundreds of thousands of steps: a shear stage outside the quasi-static range
+/// (inertial number I = |ε̇̃|·d̃/√σ̃ above [`QUASI_STATIC_INERTIAL_NUMBER`], d̃ = 2·R̃_min, σ̃
+/// the confining stress), ξ > 1 (overdamped), Δt/Δt_c < 1e-3, an SI stress below 1 Pa or an
+/// SI rate below 1e-6 1/s (probably written in dimensionless units), σ̃ > [`HERTZ_STRESS`].
+pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
+    let mut w = Vec::new();
+    let n = &scene.numerics;
+    if n.damping_ratio > 1.0 {
+        w.push(format!(
+            "damping_ratio = {}: above 1 the damping is supercritical at the highest frequency, and slows every mode below it",
+            Number(n.damping_ratio)
+        ));
+    }
+    if n.dt_over_dt_c < 1e-3 {
+        w.push(format!(
+            "dt_over_dt_c = {}: below 1e-3 a run takes a thousand times the steps it needs for stability",
+            Number(n.dt_over_dt_c)
+        ));
+    }
+    let mut confining = None;
+    for (i, (st, spec)) in r.stages.iter().zip(&scene.keys.stages).enumerate() {
+        let name = format!("stage {} ({})", i + 1, st.kind.name());
+        let stress = match st.kind {
+            StageKind::Isotropic => Some(st.stress),
+            StageKind::Triaxial => Some(st.lateral_stress),
+            _ => None,
+        };
+        if let Some(s) = stress {
+            confining = Some(s);
+            if s > HERTZ_STRESS {
+                w.push(format!(
+                    "{name}: stress {} E is above {HERTZ_STRESS} E: overlaps of several per cent, beyond where Hertz contacts hold",
+                    Number(s)
+                ));
+            }
+        }
+        if st.kind.is_shear() {
+            if let Some(p) = confining.filter(|p| *p > 0.0) {
+                let i_n = dimdem_core::inertial_number(st.strain_rate, 2.0 * r.r_min, p);
+                if i_n > QUASI_STATIC_INERTIAL_NUMBER {
+                    w.push(format!(
+                        "{name}: inertial number I = {} is above {QUASI_STATIC_INERTIAL_NUMBER}: the shear is not quasi-static (lower strain_rate)",
+                        Number(i_n)
+                    ));
+                }
+            }
+        }
+        if r.door.scales.is_some() {
+            let small = |what: &str, v: f64, unit: &str, below: f64| {
+                (v != 0.0 && v.abs() < below).then(|| {
+                    format!(
+                        "{name}: {what} = {} {unit} is below {} {unit}: was it written in dimensionless units?",
+                        Number(v),
+                        Number(below)
+                    )
+                })
+            };
+            let (stress, rate) = match *spec {
+                StageSpec::Isotropic { stress, strain_rate, .. } => (Some(stress), strain_rate),
+                StageSpec::Triaxial { lateral_stress, strain_rate, .. } => (lateral_stress, Some(strain_rate)),
+                StageSpec::ConstantVolume { strain_rate, .. } | StageSpec::Oedometric { strain_rate, .. } => {
+                    (None, Some(strain_rate))
+                }
+                StageSpec::Relax { .. } => (None, None),
+            };
+            w.extend(stress.and_then(|s| small("stress", s, "Pa", 1.0)));
+            w.extend(rate.and_then(|x| small("strain_rate", x, "1/s", 1e-6)));
+        }
+    }
+    w
 }
 
 #[cfg(test)]
@@ -261,6 +345,40 @@ mod tests {
                     assert!(e.contains("at most 0.01 per step (|rate| <= 0.02 per T0)"), "{e:?}");
                 }
                 (r, w) => panic!("{text}: {r:?}, expected {w:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn warnings_name_what_is_probably_not_meant() {
+        let shear = "[[stage]]\nkind = \"triaxial\"\nstrain_rate = RATE\nuntil_axial_strain = 0.1\n";
+        let si = "units = \"si\"\n[material]\ndensity = 2500.0\nyoungs_modulus = 70e9\n[particles]\ncount = 10\nradius_min = 0.5e-3\n[[stage]]\nkind = \"isotropic\"\nstress = STRESS\nstrain_rate = 5291.0\n[[stage]]\nkind = \"triaxial\"\nstrain_rate = 1e-7\nuntil_axial_strain = 0.1\n";
+        // (scene, r_min of its particles in the file's units, fragments expected, in order)
+        let table: Vec<(String, f64, Vec<&str>)> = vec![
+            (OK.to_string() + &shear.replace("RATE", "1e-5"), 0.5, vec![]),
+            // I = 1e-3·1/√1e-4 = 0.1
+            (OK.to_string() + &shear.replace("RATE", "1e-3"), 0.5, vec!["stage 2 (triaxial): inertial number I = 0.1"]),
+            (OK.to_string() + "[numerics]\ndamping_ratio = 1.5\n", 0.5, vec!["damping_ratio = 1.5"]),
+            (OK.to_string() + "[numerics]\ndt_over_dt_c = 1e-4\n", 0.5, vec!["dt_over_dt_c = 0.0001"]),
+            (
+                OK.replace("stress = 1e-4", "stress = 0.05"),
+                0.5,
+                vec!["stage 1 (isotropic): stress 0.05 E is above 0.01 E"],
+            ),
+            (si.replace("STRESS", "7e6"), 0.5e-3, vec!["stage 2 (triaxial): strain_rate = 1e-7 1/s is below 1e-6"]),
+            (
+                si.replace("STRESS", "1e-4"),
+                0.5e-3,
+                vec!["stage 1 (isotropic): stress = 0.0001 Pa is below 1 Pa", "strain_rate = 1e-7 1/s"],
+            ),
+        ];
+        for (text, r_src, want) in table {
+            let sc = Scene::parse(&text, "s.toml", PathBuf::new()).expect(&text);
+            let door = Door::new(&sc, r_src).unwrap();
+            let r = resolve(&sc, door, 0.5).unwrap();
+            assert_eq!(r.warnings.len(), want.len(), "{text}: {:?}", r.warnings);
+            for (w, frag) in r.warnings.iter().zip(want) {
+                assert!(w.contains(frag), "{w:?} lacks {frag:?}");
             }
         }
     }

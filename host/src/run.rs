@@ -2,6 +2,7 @@
 //! precision, backend and size, and driven stage by stage; rows, checkpoints, the summary and
 //! the chart are written as the run goes, so a failed run keeps everything it computed.
 
+use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -53,6 +54,22 @@ pub struct RunOptions {
     pub warnings: bool,
     /// how many of the run's newest checkpoints are kept (older ones are removed)
     pub keep_checkpoints: usize,
+    /// when stderr is not a terminal, the interval between progress lines
+    pub progress_every: std::time::Duration,
+}
+
+impl RunOptions {
+    /// Options for a run into `out` with no checkpoints and nothing printed (sweeps, tests).
+    pub fn quiet(out: PathBuf) -> Self {
+        Self {
+            out,
+            progress: false,
+            checkpoint_every: None,
+            warnings: false,
+            keep_checkpoints: 1,
+            progress_every: PROGRESS_EVERY,
+        }
+    }
 }
 
 /// A scene resolved with its particles, ready to run (or to continue from a checkpoint).
@@ -222,7 +239,8 @@ pub fn prepare(scene: Scene) -> Result<Job, InputError> {
 pub fn resume(path: &Path) -> Result<Job, InputError> {
     let (header, words) = checkpoint::read(path)?;
     let history = checkpoint::history_before(path, &header)?;
-    let scene = Scene::parse(&header.scene_text, &header.scene_source, PathBuf::from(&header.scene_dir))?;
+    let dir = PathBuf::from(&header.scene_dir);
+    let scene = Scene::parse_text(&header.scene_text, &header.scene_source, dir, header.scene_derived)?;
     let door = Door::new(&scene, header.source_r_min)?;
     let resolved = resolve(&scene, door, header.r_min)?;
     let cell = header.cell;
@@ -274,6 +292,9 @@ fn on_thread<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         .join()
         .unwrap_or_else(|_| Err(InputError::new("the run thread panicked").into()))
 }
+
+/// How often a run whose stderr is not a terminal prints a progress line, by default.
+pub const PROGRESS_EVERY: std::time::Duration = std::time::Duration::from_secs(5);
 
 /// Stack of the run thread: the same whatever the capacity (the world lives on the heap).
 pub const RUN_STACK: usize = 1 << 20;
@@ -432,7 +453,15 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         return Err(InputError::at(src, None, None, msg).into());
     }
     let dt = res.dt;
+    if opts.warnings {
+        for msg in &res.warnings {
+            eprintln!("warning: {src}: {msg}");
+        }
+    }
     let inputs = inputs(&job, w.len(), w.r_max(), w.alpha());
+    // on a terminal a progress bar; in a log, a line every few seconds
+    let log_progress = opts.progress && !std::io::stderr().is_terminal();
+    let mut last_line = Instant::now();
     let hist_path = opts.out.join("history.csv");
     let mut history = History::create(&hist_path, previous_history.as_deref()).map_err(|e| Error::io(&hist_path, e))?;
     let started = Instant::now();
@@ -456,7 +485,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                 break;
             }
         }
-        let pb = if opts.progress {
+        let pb = if opts.progress && !log_progress {
             let pb = if st.kind.is_shear() {
                 let steps = (st.until_axial_strain / (st.strain_rate * dt)).abs().ceil() as u64;
                 ProgressBar::new(steps)
@@ -473,6 +502,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             ProgressBar::hidden()
         };
         let check_every = res.output_every.min(10);
+        let (stage_clock, clock_step) = (Instant::now(), w.steps());
         let (stage_no, kind) = (si + 1, st.kind.name());
         let outcome: Result<(), Error> = 'steps: loop {
             let k = w.steps() - stage_start;
@@ -515,6 +545,20 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                 break Err(Error::Step { stage: stage_no, kind, step: w.steps(), error });
             }
             shim.margin(w.dt_over_dt_crit());
+            if log_progress && last_line.elapsed() >= opts.progress_every {
+                let per_s = (w.steps() - clock_step) as f64 / stage_clock.elapsed().as_secs_f64().max(1e-9);
+                let m = w.measure();
+                eprintln!(
+                    "progress: stage {stage_no} ({kind}) step {} ({} in the stage, {per_s:.0} steps/s): eps_a = {:.5}, p = {:.4e}, q/p = {:.4}, ufr = {:.4}",
+                    w.steps(),
+                    w.steps() - stage_start,
+                    m.eps_a,
+                    m.p,
+                    m.q_over_p,
+                    m.ufr
+                );
+                last_line = Instant::now();
+            }
             for msg in shim.messages.drain(..) {
                 if opts.warnings {
                     pb.suspend(|| eprintln!("{msg}"));
@@ -538,6 +582,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                     scene_text: job.scene.text.clone(),
                     scene_source: job.scene.source.clone(),
                     scene_dir: job.scene.dir.display().to_string(),
+                    scene_derived: job.scene.derived,
                     source_r_min: res.door.source_r_min,
                     r_min: res.r_min,
                     count: w.len(),
@@ -608,6 +653,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         kernel,
         capacity: [N, P],
         inputs,
+        warnings: res.warnings.clone(),
         stages: stage_reports,
         events: shim.to_json(),
         final_state: measures_json(&m),

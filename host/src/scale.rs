@@ -119,9 +119,48 @@ pub fn report(original: &Resolved, scaled: &Resolved, t: Technique) -> String {
     s
 }
 
-/// Maximum |Δ(q/p)| between two curves over the ε_a range they share (linear interpolation
-/// of `b` at the points of `a`), the difference of their peaks and of their last ε_v.
-pub fn curve_difference(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)]) -> (f64, f64, f64) {
+/// How two q/p–ε_a curves differ, over the ε_a range they share.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurveDifference {
+    /// max |Δ(q/p)| over the shared range (NaN when they share none)
+    pub max_dq: f64,
+    /// |Δ| of their peaks (the q/p of largest magnitude, with its sign)
+    pub d_peak: f64,
+    /// |Δ ε_v| of their last points
+    pub d_eps_v_end: f64,
+    /// the ε_a range compared: where both curves are (None when it is empty or a point)
+    pub range: Option<(f64, f64)>,
+    /// the shared range over the larger of the two curves' ranges (1 when they cover the same
+    /// strains, 0 when they share none)
+    pub overlap: f64,
+}
+
+impl CurveDifference {
+    /// `"full"`, `"partial"` or `"none"`: a difference over part of the curves, or over none of
+    /// them, does not say that the curves agree.
+    pub fn coverage(&self) -> &'static str {
+        if self.range.is_none() {
+            "none"
+        } else if self.overlap >= 0.99 {
+            "full"
+        } else {
+            "partial"
+        }
+    }
+}
+
+/// How `b` differs from `a`: max |Δ(q/p)| over the ε_a range both cover (linear interpolation
+/// of `b` at the points of `a` inside it), the difference of their peaks and of their last ε_v,
+/// and the range compared.
+pub fn curve_difference(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)]) -> CurveDifference {
+    let span = |c: &[(f64, f64, f64)]| {
+        c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.0), hi.max(p.0)))
+    };
+    let ((a0, a1), (b0, b1)) = (span(a), span(b));
+    let (lo, hi) = (a0.max(b0), a1.min(b1));
+    let range = (hi > lo).then_some((lo, hi));
+    let widest = (a1 - a0).max(b1 - b0);
+    let overlap = if range.is_some() && widest > 0.0 { (hi - lo) / widest } else { 0.0 };
     let interp = |x: f64| -> Option<(f64, f64)> {
         for w in b.windows(2) {
             let (x0, x1) = (w[0].0, w[1].0);
@@ -132,15 +171,21 @@ pub fn curve_difference(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)]) -> (f64, f
         }
         None
     };
-    let mut max = 0.0f64;
-    for p in a {
+    let mut max = if range.is_some() { 0.0f64 } else { f64::NAN };
+    for p in a.iter().filter(|p| range.is_some_and(|(lo, hi)| p.0 >= lo && p.0 <= hi)) {
         if let Some((q, _)) = interp(p.0) {
             max = max.max((p.1 - q).abs());
         }
     }
-    let peak = |c: &[(f64, f64, f64)]| c.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    let peak = |c: &[(f64, f64, f64)]| c.iter().map(|p| p.1).fold(0.0f64, |m, q| if q.abs() > m.abs() { q } else { m });
     let last_ev = |c: &[(f64, f64, f64)]| c.last().map_or(0.0, |p| p.2);
-    (max, (peak(a) - peak(b)).abs(), (last_ev(a) - last_ev(b)).abs())
+    CurveDifference {
+        max_dq: max,
+        d_peak: (peak(a) - peak(b)).abs(),
+        d_eps_v_end: (last_ev(a) - last_ev(b)).abs(),
+        range,
+        overlap,
+    }
 }
 
 #[cfg(test)]
@@ -187,7 +232,27 @@ mod tests {
     fn curve_difference_of_shifted_curves() {
         let a: Vec<_> = (0..11).map(|k| (k as f64 * 0.01, 0.5, 0.0)).collect();
         let b: Vec<_> = (0..11).map(|k| (k as f64 * 0.01, 0.6, 0.01)).collect();
-        let (m, p, e) = curve_difference(&a, &b);
-        assert!((m - 0.1).abs() < 1e-12 && (p - 0.1).abs() < 1e-12 && (e - 0.01).abs() < 1e-12);
+        let c = curve_difference(&a, &b);
+        assert!(
+            (c.max_dq - 0.1).abs() < 1e-12 && (c.d_peak - 0.1).abs() < 1e-12 && (c.d_eps_v_end - 0.01).abs() < 1e-12
+        );
+        assert_eq!((c.range, c.coverage()), (Some((0.0, 0.1)), "full"));
+    }
+
+    #[test]
+    fn curves_that_do_not_overlap_are_not_called_equal() {
+        // compression to +0.1 against extension to -0.1: they share only ε_a = 0
+        let up: Vec<_> = (0..11).map(|k| (k as f64 * 0.01, 1.2 * k as f64 / 10.0, 0.0)).collect();
+        let down: Vec<_> = (0..11).map(|k| (-(k as f64) * 0.01, -1.1 * k as f64 / 10.0, 0.0)).collect();
+        let c = curve_difference(&up, &down);
+        assert_eq!((c.range, c.coverage(), c.overlap), (None, "none", 0.0));
+        assert!(c.max_dq.is_nan(), "no difference is reported over no range: {}", c.max_dq);
+        assert!((c.d_peak - 2.3).abs() < 1e-12, "peaks +1.2 and -1.1: {}", c.d_peak);
+        // half the strain range: partial
+        let half: Vec<_> = up.iter().copied().take(6).collect();
+        let c = curve_difference(&up, &half);
+        assert_eq!((c.range, c.coverage()), (Some((0.0, 0.05)), "partial"));
+        assert!((c.overlap - 0.5).abs() < 1e-12);
+        assert!(c.max_dq < 1e-12);
     }
 }

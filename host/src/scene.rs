@@ -421,6 +421,9 @@ pub struct Scene {
     pub dir: PathBuf,
     /// the TOML text the scene was read from (stored in checkpoints, used for locations)
     pub text: String,
+    /// written by the program ([`Self::derive`]), not read from a file: its messages name no
+    /// line, since the user has no such text
+    pub derived: bool,
     /// the keys as written
     pub keys: SceneKeys,
     /// ν, μ
@@ -507,7 +510,7 @@ impl Scene {
 
     /// The error at `key`, with the line where it is written when it is.
     pub fn error(&self, key: Key<'_>, msg: impl std::fmt::Display) -> InputError {
-        let line = locate(&self.text, key.table, key.index, key.key);
+        let line = if self.derived { None } else { locate(&self.text, key.table, key.index, key.key) };
         InputError::at(&self.source, line, Some(key.shown()), msg)
     }
 
@@ -518,16 +521,26 @@ impl Scene {
         let mut keys = self.keys.clone();
         change(&mut keys);
         let text = toml::to_string(&keys).map_err(|e| InputError::at(&self.source, None, None, e))?;
-        Self::parse(&text, &format!("{} ({how})", self.source), self.dir.clone())
+        Self::parse_as(&text, &format!("{} ({how})", self.source), self.dir.clone(), true)
     }
 
     /// Parses and checks TOML `text` read from `file`.
     pub fn parse(text: &str, file: &str, dir: PathBuf) -> Result<Self, InputError> {
+        Self::parse_as(text, file, dir, false)
+    }
+
+    /// [`Self::parse`], or the text of a derived scene (`derived`: its messages name no line).
+    pub fn parse_text(text: &str, file: &str, dir: PathBuf, derived: bool) -> Result<Self, InputError> {
+        Self::parse_as(text, file, dir, derived)
+    }
+
+    fn parse_as(text: &str, file: &str, dir: PathBuf, derived: bool) -> Result<Self, InputError> {
         let keys: SceneKeys = toml::from_str(text).map_err(|e| serde_error(text, file, &e))?;
         let mut sc = Self {
             source: file.to_string(),
             dir,
             text: text.to_string(),
+            derived,
             material: Material::default(),
             si: None,
             particles: ParticleSource::File { path: PathBuf::new(), cell: None, scale: 1.0 },
@@ -621,7 +634,7 @@ impl Scene {
             _ => return InputError::at(&self.source, None, None, e),
         };
         // the kernel's message names the value itself: show the location, then the message
-        let line = locate(&self.text, key.table, key.index, key.key);
+        let line = if self.derived { None } else { locate(&self.text, key.table, key.index, key.key) };
         let table = if key.table.is_empty() { String::new() } else { format!("[{}]", key.table) };
         InputError::at(&self.source, line, (!table.is_empty()).then_some(table), e)
     }

@@ -154,8 +154,7 @@ fn case_dir(c: &Case, out: &Path) -> PathBuf {
 
 fn run_case(c: &Case, out: &Path) -> Outcome {
     let dir = case_dir(c, out);
-    let opts =
-        RunOptions { out: dir.clone(), progress: false, checkpoint_every: None, warnings: false, keep_checkpoints: 1 };
+    let opts = RunOptions::quiet(dir.clone());
     let job = c.scene.clone().and_then(prepare);
     // σ̃0 of the first stage, as the run uses it
     let sigma = job.as_ref().ok().and_then(|j| j.resolved.stages.first()).map_or(0.0, |st| {
@@ -198,6 +197,24 @@ fn outcome(c: &Case, status: &'static str, message: String, wall: f64, steps: u6
     }
 }
 
+/// A sweep measures the q/p–ε_a curve of a shear stage against the reference's: a scene
+/// without one has nothing to measure (every knob would score the isotropic stage's noise).
+pub fn check(base: &Scene) -> Result<(), InputError> {
+    if base.keys.stages.iter().any(|s| s.kind().is_shear()) {
+        return Ok(());
+    }
+    let kinds: Vec<&str> = base.keys.stages.iter().map(|s| s.kind().name()).collect();
+    Err(InputError::at(
+        &base.source,
+        None,
+        None,
+        format!(
+            "`sweep` measures the q/p-eps_a curve of a shear stage (triaxial, constant_volume, oedometric); this scene has none (its stages: {})",
+            kinds.join(", ")
+        ),
+    ))
+}
+
 /// Runs every case on `threads` workers and writes the CSV and the charts into `out`, which
 /// the caller has made (the command line refuses one it cannot make as bad input).
 pub fn sweep(base: &Scene, out: &Path, threads: usize) -> Result<Vec<Outcome>, String> {
@@ -234,8 +251,8 @@ pub fn sweep(base: &Scene, out: &Path, threads: usize) -> Result<Vec<Outcome>, S
     let reference = res.first().filter(|r| r.status == "ok").map(|r| r.curve.clone());
     for r in res.iter_mut().filter(|r| !r.map) {
         if let (Some(refc), true) = (&reference, r.status == "ok") {
-            let (a, b, c) = curve_difference(refc, &r.curve);
-            r.errors = [a, b, c];
+            let c = curve_difference(refc, &r.curve);
+            r.errors = [c.max_dq, c.d_peak, c.d_eps_v_end];
         }
     }
     write_csv(&out.join("sweep.csv"), &res)?;

@@ -628,7 +628,9 @@ fn compare_charts_several_scenes_and_reports_their_differences() {
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     let row = out.lines().find(|l| l.starts_with("b.toml,")).unwrap();
-    let dq: f64 = row.split(',').nth(3).unwrap().parse().unwrap();
+    let col = |name: &str| out.lines().next().unwrap().split(',').position(|c| c == name).unwrap();
+    let dq: f64 = row.split(',').nth(col("max_dq_over_p_vs_first")).unwrap().parse().unwrap();
+    assert_eq!(row.split(',').nth(col("overlap")), Some("full"), "{row}");
     // the same dimensionless inputs up to the rounding of the unit conversions
     assert!(dq < 1e-6, "invariance: max |d(q/p)| = {dq}");
     assert!(std::fs::read_to_string(d.join("c/compare.svg")).unwrap().starts_with("<svg"));
@@ -692,4 +694,110 @@ fn ctrl_c_stops_after_a_step_keeps_everything_and_the_run_resumes_bit_identicall
     assert!(o.status.success(), "{}", stderr(&o));
     let whole = std::fs::read_to_string(d.join("whole/history.csv")).unwrap();
     assert_eq!(std::fs::read_to_string(d.join("rest/history.csv")).unwrap(), whole);
+}
+
+#[test]
+fn compare_does_not_call_curves_that_do_not_overlap_equal_and_keeps_the_others_when_one_fails() {
+    let d = tmp("compare-overlap");
+    let short = SMALL.replace("until_axial_strain = 0.02", "until_axial_strain = 0.01");
+    let extension = short.replace("strain_rate = 1e-4", "strain_rate = -1e-4").replace("= 0.01", "= -0.01");
+    std::fs::write(d.join("up.toml"), &short).unwrap();
+    std::fs::write(d.join("down.toml"), &extension).unwrap();
+    // a scene whose shear cannot reach its strain within its budget: it fails mid-way
+    let failing = short.replace("until_axial_strain = 0.01", "until_axial_strain = 0.01\nmax_steps = 20");
+    std::fs::write(d.join("fail.toml"), failing).unwrap();
+    let o = dimdem(&["compare", "up.toml", "down.toml", "fail.toml", "--out", "c"], &d);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}{e}");
+    assert!(e.contains("1 of 3 runs failed: fail.toml: stage 2 (triaxial)"), "{e}");
+    let header: Vec<&str> = out.lines().next().unwrap().split(',').collect();
+    let field = |scene: &str, name: &str| -> String {
+        let row = out.lines().find(|l| l.starts_with(&format!("{scene},"))).unwrap();
+        row.split(',').nth(header.iter().position(|c| *c == name).unwrap()).unwrap().to_string()
+    };
+    // compression and extension share only eps_a = 0: no difference is reported
+    assert_eq!(field("down.toml", "overlap"), "none", "{out}");
+    assert_eq!(field("down.toml", "max_dq_over_p_vs_first"), "n/a", "{out}");
+    assert_eq!(field("down.toml", "status"), "ok");
+    // the failed run is tabulated with its status and what it computed
+    assert_eq!(field("fail.toml", "status"), "budget", "{out}");
+    assert_eq!(field("fail.toml", "overlap"), "partial", "{out}");
+    // the others are charted
+    let svg = std::fs::read_to_string(d.join("c/compare.svg")).unwrap();
+    assert!(svg.contains("up.toml") && svg.contains("down.toml") && !svg.contains("fail.toml"));
+    // an extension stage peaks at a negative q/p; a scene without shear has no peak
+    let o = dimdem(&["run", "down.toml", "--out", "r", "--quiet"], &d);
+    let msg = String::from_utf8_lossy(&o.stdout);
+    let peak: f64 = msg.split("peak q/p = ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!(peak < -0.1, "{msg}");
+    let iso = short[..short.find("[[stage]]\nkind = \"triaxial\"").unwrap()].to_string();
+    std::fs::write(d.join("iso.toml"), &iso).unwrap();
+    let o = dimdem(&["run", "iso.toml", "--out", "i", "--quiet"], &d);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("peak q/p = n/a (no shear stage)"));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("i/summary.json")).unwrap()).unwrap();
+    assert!(s["peak_q_over_p"].is_null(), "{}", s["peak_q_over_p"]);
+    // and a sweep of it is refused: it has no curve to measure
+    let o = dimdem(&["sweep", "iso.toml", "--out", "sw"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("this scene has none (its stages: isotropic)"), "{}", stderr(&o));
+}
+
+#[test]
+fn scale_of_an_si_scene_with_a_packing_file_is_that_of_its_dimensionless_twin() {
+    // the same spheres in L0 units (dimensionless scene) and in metres with L0 = 1 mm (SI)
+    let d = tmp("scale-si-packing");
+    let o = dimdem(&["pack", "--count", "64", "--seed", "3", "--radius-min", "0.5", "--out", "p.csv"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // the smallest sphere exactly R_min = 0.5, so that the file's lengths are in L0 = 2·R_min
+    let csv = std::fs::read_to_string(d.join("p.csv")).unwrap();
+    let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+    let radius = |l: &str| l.split(',').nth(3).unwrap().parse::<f64>().unwrap();
+    let k = (2..lines.len()).min_by(|&a, &b| radius(&lines[a]).total_cmp(&radius(&lines[b]))).unwrap();
+    let mut v: Vec<String> = lines[k].split(',').map(str::to_string).collect();
+    v[3] = "0.5".into();
+    lines[k] = v.join(",");
+    std::fs::write(d.join("p.csv"), lines.join("\n") + "\n").unwrap();
+    let scene = SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"p.csv\"\n");
+    std::fs::write(d.join("dimensionless.toml"), &scene).unwrap();
+    // in SI: the file in millimetres, L0 = 1 mm
+    let l0 = 1e-3;
+    let t0 = l0 * (2500.0f64 / 70e9).sqrt();
+    let si = scene
+        .replace("units = \"dimensionless\"", "units = \"si\"")
+        .replace("[material]", "[material]\ndensity = 2500.0\nyoungs_modulus = 70e9")
+        .replace("packing = \"p.csv\"", "packing = \"p.csv\"\npacking_scale = 1e-3")
+        .replace("stress = 1e-4", "stress = 7e6")
+        .replace("strain_rate = 2e-3", &format!("strain_rate = {:e}", 2e-3 / t0))
+        .replace("strain_rate = 1e-4", &format!("strain_rate = {:e}", 1e-4 / t0));
+    std::fs::write(d.join("si.toml"), si).unwrap();
+    for flag in ["--density", "--stiffness", "--size"] {
+        let a = dimdem(&["scale", flag, "4", "dimensionless.toml"], &d);
+        let b = dimdem(&["scale", flag, "4", "si.toml"], &d);
+        assert!(a.status.success() && b.status.success(), "{}{}", stderr(&a), stderr(&b));
+        let (a, b) = (String::from_utf8_lossy(&a.stdout), String::from_utf8_lossy(&b.stdout));
+        assert_eq!(a, b, "{flag}: the SI scene's dimensionless figures are its twin's");
+        // √4 for density and stiffness, 4 for size: the packing's L0 was used, not 1 m
+        assert!(a.contains("speed-up: 2.000000") || a.contains("speed-up: 4.000000"), "{a}");
+    }
+}
+
+#[test]
+fn warnings_and_progress_lines_in_a_log() {
+    let d = tmp("warn");
+    // I = 1e-3·1/√1e-4 = 0.1: not quasi-static
+    let scene = SMALL.replace("strain_rate = 1e-4", "strain_rate = 1e-3");
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    // stderr is a pipe here, not a terminal: progress comes as lines
+    let o = dimdem(&["run", "s.toml", "--out", "o", "--progress-every", "0.05"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("warning: s.toml: stage 2 (triaxial): inertial number I = 0.1"), "{e}");
+    assert!(e.lines().any(|l| l.starts_with("progress: stage 1 (isotropic) step ")), "{e}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o/summary.json")).unwrap()).unwrap();
+    assert_eq!(s["warnings"].as_array().unwrap().len(), 1, "{}", s["warnings"]);
+    let o = dimdem(&["run", "s.toml", "--out", "q", "--quiet"], &d);
+    assert!(!stderr(&o).contains("progress:"), "--quiet prints no progress");
 }

@@ -55,10 +55,7 @@ fn history(t: &str, name: &str) -> Vec<Vec<f64>> {
     let job = prepare(parse(t)).unwrap();
     let _ = std::fs::remove_dir_all(&out);
     // a failed isotropic stage (max_steps) still writes the rows compared here
-    let _ = execute(
-        job,
-        &RunOptions { out: out.clone(), progress: false, checkpoint_every: None, warnings: false, keep_checkpoints: 1 },
-    );
+    let _ = execute(job, &RunOptions::quiet(out.clone()));
     let text = std::fs::read_to_string(out.join("history.csv")).unwrap();
     text.lines().skip(1).map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect()).collect()
 }

@@ -64,6 +64,8 @@ pub struct Summary {
     pub capacity: [usize; 2],
     /// inputs
     pub inputs: Inputs,
+    /// what the scene asks for that is probably not meant ([`crate::resolve::warnings`])
+    pub warnings: Vec<String>,
     /// stage by stage
     pub stages: Vec<StageReport>,
     /// kernel events seen
