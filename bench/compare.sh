@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs dimdem's benchmark and the LAMMPS peer on the speed reference scene back to back
-# (../shared/bench/REFERENCE.md) and prints the cost ratio of each stage. A benchmark, not a
+# (bench/REFERENCE.md) and prints the cost ratio of each stage. A benchmark, not a
 # test: the machine is shared and noisy, so only ratios measured in the same run count.
 # dimdem is the portable build (`cargo build --release`) and runs twice: with the step it
 # picks at run time (`--isa auto`: AVX-512 or AVX2 where the processor has them) and with the x86_64
@@ -9,14 +9,12 @@
 # Usage: bench/compare.sh [--n N]   (LAMMPS always runs the reference 4096 spheres)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-shared=${DIMDEM_SHARED:-$here/../shared}
 cd "$here"
 cargo build --release -q -p dimdem
 work=$(mktemp -d)
 ./target/release/dimdem bench "$@" | tee "$work/dimdem.txt"
 ./target/release/dimdem bench --isa baseline "$@" | sed 's/^dimdem /dimdem-baseline /' | tee "$work/baseline.txt"
-bash "$shared/bench/lammps-reference.sh" "$work/lammps" 2>/dev/null | tee "$work/lammps.txt" || {
-  mkdir -p "$work/lammps"; bash "$shared/bench/lammps-reference.sh" "$work/lammps" | tee "$work/lammps.txt"; }
+bash bench/lammps.sh "$work/lammps" | tee "$work/lammps.txt"
 val() { sed -n "s/^$2 $3 ns_per_particle_step=\([0-9.]*\).*/\1/p" "$work/$1.txt"; }
 sum() { sed -n 's/.*checksum=\([0-9a-f]*\).*/\1/p' "$work/$1.txt"; }
 if [ "$(sum dimdem)" != "$(sum baseline)" ]; then

@@ -1,4 +1,4 @@
-//! `dimdem bench`: the speed reference scene of `shared/bench/REFERENCE.md`, the same scene the
+//! `dimdem bench`: the speed reference scene of `bench/REFERENCE.md`, the same scene the
 //! LAMMPS peer runs, timed stage by stage.
 //!
 //! Dimensionless units E = ρ = 1, smallest diameter 1 (L0 = 1): 16³ spheres on a simple cubic

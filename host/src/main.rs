@@ -42,7 +42,7 @@ enum Cmd {
     Scale(ScaleArgs),
     /// Generate a random loose packing in a periodic cell (CSV with a `# cell` first line).
     Pack(PackArgs),
-    /// The speed reference scene (shared/bench/REFERENCE.md), timed per stage.
+    /// The speed reference scene (bench/REFERENCE.md), timed per stage.
     Bench(BenchArgs),
     /// Run a scene over the knobs that trade accuracy for speed; sweep.csv and two charts.
     Sweep(SweepArgs),
