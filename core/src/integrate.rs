@@ -24,15 +24,22 @@ pub struct Leapfrog<R> {
     pub c1: R,
     /// c2 = Δt̃/(1 + α̃Δt̃/2)
     pub c2: R,
-    /// Δt̃
+    /// Δt̃ of the drift
     pub dt: R,
 }
 
 impl<R: Real> Leapfrog<R> {
     /// Coefficients for step `dt` (Δt̃) and mass damping `alpha` (α̃), both dimensionless.
     pub fn new(dt: f64, alpha: f64) -> Self {
-        let h = 0.5 * alpha * dt;
-        Self { c1: R::from_f64((1.0 - h) / (1.0 + h)), c2: R::from_f64(dt / (1.0 + h)), dt: R::from_f64(dt) }
+        Self::variable(dt, dt, alpha)
+    }
+    /// Coefficients of a step of variable length: the velocities, at half steps, are kicked
+    /// over `kick` = (Δt̃_{n−1} + Δt̃_n)/2, the mean of the step before and this one (the time
+    /// from n−½ to n+½), the positions drift over `drift` = Δt̃_n. Second order as long as the
+    /// steps change smoothly; [`Self::new`] is the case kick = drift.
+    pub fn variable(kick: f64, drift: f64, alpha: f64) -> Self {
+        let h = 0.5 * alpha * kick;
+        Self { c1: R::from_f64((1.0 - h) / (1.0 + h)), c2: R::from_f64(kick / (1.0 + h)), dt: R::from_f64(drift) }
     }
     /// v(n+½) from v(n−½) and the acceleration a(n).
     #[inline(always)]
@@ -48,14 +55,16 @@ impl<R: Real> Leapfrog<R> {
 }
 
 /// The work of the centred damping over one step, α̃Δt̃·Σ(m̃|ū|² + Ĩ|ω̄|²), from
-/// `alpha_dt` = α̃Δt̃ and the sum over the particles.
+/// `alpha_dt` = α̃Δt̃ (Δt̃ the kick's, the interval the damping force acts over) and the sum over
+/// the particles.
 #[inline(always)]
 pub fn damping_work(alpha_dt: f64, sum_m_mean_v2: f64) -> f64 {
     alpha_dt * sum_m_mean_v2
 }
 
 /// Velocities at the integer step n, for energies: the half-step v(n−½) synchronised with the
-/// force F(n) of the same instant, v(n) = [v(n−½) + ½Δt̃·F(n)/m̃]/(1 + ½α̃Δt̃) (likewise ω),
+/// force F(n) of the same instant, v(n) = [v(n−½) + ½Δt̃·F(n)/m̃]/(1 + ½α̃Δt̃) (likewise ω), Δt̃
+/// the step that ended at n (the time from n−½ to n is half of it),
 /// so that kinetic and elastic energy refer to one instant and the balance closes to O(Δt̃²).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Synchronise {

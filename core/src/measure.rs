@@ -63,7 +63,7 @@ pub struct Measures {
     /// Σ U·Δk_t/k_t, U = |F_t|²/(2k_t) (negative when contacts unload). Not a physical
     /// dissipation but a property of the simplified law; booked so the balance closes.
     pub mindlin_loss: f64,
-    /// Δt̃
+    /// Δt̃ of the next step (with an adaptive step, where the schedule has taken it)
     pub dt: f64,
     /// the paper's Δt̃_c = 2·R̃_min
     pub dt_crit_paper: f64,

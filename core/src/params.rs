@@ -22,16 +22,43 @@ pub enum TimeStep {
     /// (eq. 10; = 1 at the default L0 = 2·R_min), resolved from the particles at
     /// [`crate::World::prepare`], as [`Damping::Ratio`] is.
     FractionOfPaper(f64),
+    /// The largest step that is provably stable, with a margin: after every force evaluation
+    /// Δt̃ = `safety`·Δt̃_crit, Δt̃_crit = 2/ω̃_b the rigorous bound of the current contacts
+    /// ([`crate::stability`]), grown by at most [`ADAPTIVE_GROWTH`] per step and cut at once
+    /// when the bound falls, at most [`ADAPTIVE_MAX_OVER_PAPER`] times the paper's Δt̃_c and
+    /// small enough that the cell strains at most 0.9·[`crate::MAX_STRAIN_PER_STEP`] per
+    /// step. 0 < safety < 1 (0.8 is a good default). The stability policy is then the
+    /// rigorous bound's (the paper's Δt̃_c is what the step is meant to exceed where it can).
+    /// The first step is `safety`·Δt̃_c, cut by the bound of the starting contacts.
+    Adaptive {
+        /// Δt̃/Δt̃_crit aimed at, 0 < safety < 1
+        safety: f64,
+    },
 }
+
+/// The most an adaptive step grows from one step to the next (a factor): slow enough that the
+/// leapfrog with variable steps stays second order, fast enough to follow a packing that
+/// softens.
+pub const ADAPTIVE_GROWTH: f64 = 1.02;
+
+/// The largest adaptive step, in units of the paper's Δt̃_c (a ceiling for a packing with no
+/// contact, whose rigorous bound is infinite; a dense one never reaches it).
+pub const ADAPTIVE_MAX_OVER_PAPER: f64 = 4.0;
 
 impl TimeStep {
     /// The step Δt̃ for the smallest radius `r_min` (L0): the one place the fraction of the
-    /// paper's Δt̃_c becomes a step.
+    /// paper's Δt̃_c becomes a step (for an adaptive step, the first step before the bound of
+    /// the starting contacts cuts it).
     pub fn resolve(self, r_min: f64) -> f64 {
         match self {
             Self::Absolute(dt) => dt,
             Self::FractionOfPaper(f) => f * crate::dt_crit_paper_tilde(r_min),
+            Self::Adaptive { safety } => safety * crate::dt_crit_paper_tilde(r_min),
         }
+    }
+    /// `true` for [`Self::Adaptive`].
+    pub fn is_adaptive(self) -> bool {
+        matches!(self, Self::Adaptive { .. })
     }
 }
 
@@ -95,6 +122,14 @@ impl Params {
         match self.time_step {
             TimeStep::Absolute(dt) => positive("dt", dt)?,
             TimeStep::FractionOfPaper(f) => positive("dt_over_dt_c", f)?,
+            TimeStep::Adaptive { safety } => {
+                if !safety.is_finite() {
+                    return Err(ConfigError::NonFinite("safety"));
+                }
+                if !(safety > 0.0 && safety < 1.0) {
+                    return Err(ConfigError::OutOfRange { name: "safety", value: safety, min: 0.0, max: 1.0 });
+                }
+            }
         }
         positive("skin", self.skin)?;
         positive("servo_relaxation", self.servo.relaxation)?;

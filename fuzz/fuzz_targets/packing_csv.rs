@@ -10,6 +10,6 @@ fuzz_target!(|text: &str| {
                 dimdem::packing::read_csv(&dimdem::packing::write_csv(&p), "again.csv").expect("own output reads back");
             assert_eq!(again, p);
         }
-        Err(e) => assert!(!e.0.contains('\n')),
+        Err(e) => assert!(!e.to_string().contains('\n')),
     }
 });

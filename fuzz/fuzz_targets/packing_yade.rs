@@ -5,6 +5,6 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|text: &str| {
     if let Err(e) = dimdem::packing::read_yade(text, "fuzz.txt") {
-        assert!(!e.0.contains('\n'));
+        assert!(!e.to_string().contains('\n'));
     }
 });

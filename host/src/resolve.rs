@@ -107,7 +107,7 @@ pub struct Resolved {
     pub dt_over_dt_c: f64,
     /// R̃_min of the particles
     pub r_min: f64,
-    /// Δt̃, `params.time_step` at `r_min`
+    /// Δt̃, `params.time_step` at `r_min` (an adaptive step's first)
     pub dt: f64,
     /// precision of the kernel
     pub precision: Precision,
@@ -145,6 +145,9 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
             ),
         )
     };
+    // an adaptive step shortens itself to what the loading allows: only a fixed one can be
+    // refused for a rate
+    let limit = if params.time_step.is_adaptive() { f64::INFINITY } else { limit };
     let mut stages = Vec::with_capacity(scene.keys.stages.len());
     let mut last_stress = None;
     for (i, spec) in scene.keys.stages.iter().enumerate() {
@@ -179,7 +182,7 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
                 st.servo_max_rate = match servo_max_rate {
                     Some(r) if r * rate_f > limit => return Err(refuse(i, "servo_max_rate", r * rate_f)),
                     Some(r) => r * rate_f,
-                    None => (10.0 * st.strain_rate.abs()).max(1e-3).min(limit),
+                    None => (10.0 * st.strain_rate.abs()).max(1e-3).min(MAX_STRAIN_PER_STEP / dt),
                 };
             }
             StageSpec::ConstantVolume { strain_rate, until_axial_strain, .. }
@@ -234,7 +237,7 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
             Number(n.damping_ratio)
         ));
     }
-    if n.dt_over_dt_c < 1e-3 {
+    if !n.time_step.is_adaptive() && n.dt_over_dt_c < 1e-3 {
         w.push(format!(
             "dt_over_dt_c = {}: below 1e-3 a run takes a thousand times the steps it needs for stability",
             Number(n.dt_over_dt_c)

@@ -442,7 +442,8 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         }
     }
     // the kernel resolved the step from the same particles as the scene was: the same number
-    if w.dt().to_bits() != res.dt.to_bits() || w.r_min().to_bits() != res.r_min.to_bits() {
+    let adaptive = res.params.time_step.is_adaptive();
+    if (!adaptive && w.dt().to_bits() != res.dt.to_bits()) || w.r_min().to_bits() != res.r_min.to_bits() {
         let msg = format!(
             "the kernel's step {} (R_min {}) is not the scene's {} (R_min {})",
             Number(w.dt()),
@@ -545,6 +546,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                 break Err(Error::Step { stage: stage_no, kind, step: w.steps(), error });
             }
             shim.margin(w.dt_over_dt_crit());
+            shim.step_taken(w.dt_prev());
             if log_progress && last_line.elapsed() >= opts.progress_every {
                 let per_s = (w.steps() - clock_step) as f64 / stage_clock.elapsed().as_secs_f64().max(1e-9);
                 let m = w.measure();
@@ -639,6 +641,19 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     }
 
     let m = w.measure();
+    let c = &shim.counts;
+    let paper_03 = 0.3 * w.dt_crit_paper();
+    let step_stats = serde_json::json!({
+        "time_step": match res.params.time_step {
+            dimdem_core::TimeStep::Adaptive { safety } => serde_json::json!({ "kind": "adaptive", "safety": safety }),
+            _ => serde_json::json!({ "kind": "fixed", "dt_over_dt_c": res.dt_over_dt_c }),
+        },
+        "dt_min": c.dt_min,
+        "dt_mean": if w.steps() > 0 { Some(w.time() / w.steps() as f64) } else { None },
+        "dt_max": c.dt_max,
+        "dt_paper": w.dt_crit_paper(),
+        "steps_at_0_3_dt_c": (w.time() / paper_03).ceil(),
+    });
     let summary = Summary {
         scene: src.clone(),
         status: status.as_ref().map_or_else(|e| e.status(), |()| "ok").into(),
@@ -653,6 +668,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         kernel,
         capacity: [N, P],
         inputs,
+        step: step_stats,
         warnings: res.warnings.clone(),
         stages: stage_reports,
         events: shim.to_json(),

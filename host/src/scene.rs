@@ -97,6 +97,18 @@ impl From<Stability> for StabilityPolicy {
     }
 }
 
+/// How the step is chosen (`time_step`): `dt_over_dt_c` of the paper's Δt_c, or following the
+/// rigorous bound of the contacts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StepKind {
+    /// Δt = `dt_over_dt_c`·Δt_c (default)
+    #[default]
+    Fixed,
+    /// Δt = `safety`·Δt_crit of the current contacts ([`TimeStep::Adaptive`])
+    Adaptive,
+}
+
 /// `[material]` as written.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -168,9 +180,15 @@ pub struct NumericsKeys {
     /// ξ (default 0.1)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub damping_ratio: Option<f64>,
-    /// Δt/Δt_c (default 0.3)
+    /// Δt/Δt_c (default 0.3; fixed steps only)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dt_over_dt_c: Option<f64>,
+    /// "fixed" (default) or "adaptive"
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_step: Option<StepKind>,
+    /// Δt/Δt_crit an adaptive step aims at (default 0.8; adaptive steps only)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub safety: Option<f64>,
     /// stability policy (default paper)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stability: Option<Stability>,
@@ -398,8 +416,11 @@ pub enum ParticleSource {
 pub struct Numerics {
     /// ξ
     pub damping_ratio: f64,
-    /// Δt/Δt_c (paper's Δt_c)
+    /// Δt/Δt_c (paper's Δt_c) of a fixed step; for an adaptive one, the step it is compared
+    /// with (0.3)
     pub dt_over_dt_c: f64,
+    /// the step as the kernel takes it
+    pub time_step: TimeStep,
     /// stability policy
     pub stability: StabilityPolicy,
     /// precision
@@ -547,6 +568,7 @@ impl Scene {
             numerics: Numerics {
                 damping_ratio: 0.0,
                 dt_over_dt_c: 0.0,
+                time_step: TimeStep::FractionOfPaper(0.0),
                 stability: StabilityPolicy::Paper,
                 precision: Precision::F64,
                 math: Math::Libm,
@@ -630,7 +652,7 @@ impl Scene {
         };
         let key = match name {
             "poisson" | "friction" => Key::of("material", name),
-            "damping_ratio" | "dt_over_dt_c" | "skin" => Key::of("numerics", name),
+            "damping_ratio" | "dt_over_dt_c" | "skin" | "safety" => Key::of("numerics", name),
             _ => return InputError::at(&self.source, None, None, e),
         };
         // the kernel's message names the value itself: show the location, then the message
@@ -708,7 +730,33 @@ impl Scene {
     fn check_numerics(&self, n: &NumericsKeys) -> Result<Numerics, InputError> {
         let key = |k| Key::of("numerics", k);
         let dt_over_dt_c = n.dt_over_dt_c.unwrap_or(0.3);
-        let stability = StabilityPolicy::from(n.stability.unwrap_or_default());
+        let time_step = match n.time_step.unwrap_or_default() {
+            StepKind::Fixed => {
+                if n.safety.is_some() {
+                    return Err(self.error(key("safety"), "has a meaning only with time_step = \"adaptive\""));
+                }
+                TimeStep::FractionOfPaper(dt_over_dt_c)
+            }
+            StepKind::Adaptive => {
+                if n.dt_over_dt_c.is_some() {
+                    return Err(self.error(
+                        key("dt_over_dt_c"),
+                        "has no meaning with time_step = \"adaptive\" (the step follows the contacts' bound; give `safety`)",
+                    ));
+                }
+                if n.stability == Some(Stability::Paper) {
+                    return Err(self.error(
+                        key("stability"),
+                        "= \"paper\" cannot hold an adaptive step, which is checked against the contacts' rigorous bound: remove it or give \"rigorous\"",
+                    ));
+                }
+                TimeStep::Adaptive { safety: n.safety.unwrap_or(0.8) }
+            }
+        };
+        let stability = match time_step {
+            TimeStep::Adaptive { .. } => StabilityPolicy::Rigorous,
+            _ => StabilityPolicy::from(n.stability.unwrap_or_default()),
+        };
         if stability == StabilityPolicy::Paper && dt_over_dt_c > 1.0 {
             return Err(self.error(
                 key("dt_over_dt_c"),
@@ -728,6 +776,7 @@ impl Scene {
         Ok(Numerics {
             damping_ratio: n.damping_ratio.unwrap_or(0.1),
             dt_over_dt_c,
+            time_step,
             stability,
             precision,
             math,
@@ -805,14 +854,15 @@ impl Scene {
         st.iter().rposition(|s| s.kind().is_shear()).unwrap_or(st.len().saturating_sub(1))
     }
 
-    /// The kernel's parameters this scene gives: ν, μ, ξ, Δt as a fraction of the paper's Δt_c,
-    /// the policy and the skin (the kernel resolves α̃ and Δt̃ from its particles).
+    /// The kernel's parameters this scene gives: ν, μ, ξ, the step (a fraction of the paper's
+    /// Δt_c, or adaptive), the policy and the skin (the kernel resolves α̃ and Δt̃ from its
+    /// particles).
     pub fn params(&self) -> Params {
         let n = &self.numerics;
         Params {
             material: self.material,
             damping: Damping::Ratio(n.damping_ratio),
-            time_step: TimeStep::FractionOfPaper(n.dt_over_dt_c),
+            time_step: n.time_step,
             policy: n.stability,
             skin: n.skin,
             ..Params::default()

@@ -17,6 +17,10 @@ pub struct Counts {
     pub worst_dt_over_dt_crit: f64,
     /// refused steps
     pub refused_steps: u64,
+    /// the smallest Δt̃ taken
+    pub dt_min: Option<f64>,
+    /// the largest Δt̃ taken
+    pub dt_max: Option<f64>,
 }
 
 /// Counts and forwards kernel events.
@@ -56,6 +60,12 @@ impl Shim {
     pub fn margin(&mut self, dt_over_dt_crit: f64) {
         let c = &mut self.counts;
         c.worst_dt_over_dt_crit = c.worst_dt_over_dt_crit.max(dt_over_dt_crit);
+    }
+    /// Takes a step of `dt` into the smallest and largest so far.
+    pub fn step_taken(&mut self, dt: f64) {
+        let c = &mut self.counts;
+        c.dt_min = Some(c.dt_min.map_or(dt, |m| m.min(dt)));
+        c.dt_max = Some(c.dt_max.map_or(dt, |m| m.max(dt)));
     }
     /// Event counts as JSON.
     pub fn to_json(&self) -> serde_json::Value {

@@ -56,6 +56,38 @@ fn energy_balance_closes_as_dt_shrinks() {
     }
 }
 
+/// The same balance with an adaptive step: the variable-step leapfrog books damping over the
+/// kick interval and the boundary work and tangential increments over the actual step, so the
+/// closure error still shrinks as the safety (and so every step) is halved.
+#[test]
+fn energy_balance_closes_with_an_adaptive_step() {
+    for (mu, xi) in [(0.0, 0.0), (0.5, 0.1)] {
+        let mut errs = [0.0f64; 3];
+        for (k, safety) in [0.4, 0.2, 0.1].into_iter().enumerate() {
+            let mut params =
+                Params { damping: Damping::Ratio(xi), time_step: TimeStep::Adaptive { safety }, ..Params::default() };
+            params.material.friction = mu;
+            let mut w = world::<f64, Libm>(params);
+            w.prepare().unwrap();
+            let m0 = w.measure();
+            while w.time() < 600.0 {
+                w.step().unwrap();
+            }
+            w.set_control(CellControl::triaxial(1e-4, 1e-4, 1e-3)).unwrap();
+            let t1 = w.time();
+            while w.time() < t1 + 300.0 {
+                w.step().unwrap();
+            }
+            let m = w.measure();
+            let stored = (m.kinetic - m0.kinetic) + (m.elastic - m0.elastic);
+            let lost = m.damping_loss + m.friction_loss + m.mindlin_loss;
+            errs[k] = (m.boundary_work - stored - lost).abs() / m.boundary_work.abs();
+            eprintln!("mu={mu} xi={xi} safety={safety}: closure error {:.3e} ({} steps)", errs[k], w.steps());
+        }
+        assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu={mu}: {errs:?}");
+    }
+}
+
 #[test]
 fn f32_follows_f64_over_a_short_run() {
     let mut a = world::<f64, Libm>(Params::default());

@@ -275,3 +275,100 @@ fn a_step_above_the_rigorous_bound_is_refused_and_nothing_changes() {
     w.set_time_step(TimeStep::Absolute(0.99 * dtc)).unwrap();
     w.step().unwrap();
 }
+
+#[test]
+fn an_adaptive_step_never_reaches_the_true_stability_limit() {
+    // Random assemblies (overlaps from none to large, so the spheres fly apart), frictional or
+    // not, undamped, with an adaptive step at a random safety: before every step the true
+    // highest eigenfrequency of the state (dense eigen-solve) times the step the kernel is about
+    // to take stays below 2. A step may be refused for moving a sphere too far (the dynamics of
+    // a large overlap), never for instability.
+    let worst = core::cell::Cell::new(0.0f64);
+    runner(12)
+        .run(&(assembly(), 0.3f64..0.95), |((side, spheres, frictional), safety)| {
+            let mut params =
+                Params { time_step: TimeStep::Adaptive { safety }, damping: Damping::Ratio(0.0), ..Params::default() };
+            params.material.friction = if frictional { 0.5 } else { 0.0 };
+            let Ok(w) = World::<f64, 32, 512>::new(params, [side; 3]) else { return Ok(()) };
+            let mut w = Box::new(w);
+            for (x, r) in &spheres {
+                if w.add_particle(Particle { position: *x, radius: *r, ..Default::default() }).is_err() {
+                    return Ok(());
+                }
+            }
+            if w.prepare().is_err() {
+                return Ok(());
+            }
+            for step in 0..24 {
+                if step % 4 == 0 {
+                    let parts: Vec<Particle> = (0..w.len()).map(|i| w.particle(i).unwrap()).collect();
+                    let close = (0..parts.len()).any(|a| {
+                        (a + 1..parts.len()).any(|b| {
+                            let mut d2 = 0.0;
+                            for k in 0..3 {
+                                let mut x = parts[a].position[k] - parts[b].position[k];
+                                x -= side * (x / side).round();
+                                d2 += x * x;
+                            }
+                            d2 < 0.05 * 0.05
+                        })
+                    });
+                    if close {
+                        return Ok(()); // centres (almost) coincide: no normal direction
+                    }
+                    let truth = true_omega_max(&parts, [side; 3], &params.material, frictional);
+                    prop_assert!(w.dt() * truth < 2.0, "step {step}: dt {} · ω_true {truth} >= 2", w.dt());
+                    prop_assert!(w.dt() * w.omega_bound() <= 2.0 * safety * (1.0 + 1e-12));
+                    worst.set(worst.get().max(w.dt() * truth / 2.0));
+                }
+                match w.step() {
+                    Ok(()) => {}
+                    Err(e @ StepError::Unstable { .. }) => prop_assert!(false, "refused as unstable: {e}"),
+                    Err(_) => return Ok(()),
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+    eprintln!("largest dt/dt_true over the cases: {:.4}", worst.get());
+}
+
+#[test]
+fn the_adaptive_leapfrog_is_second_order() {
+    // The jammed lattice of the fixed-step test, undamped and frictionless, to the same time
+    // with an adaptive step at safety s and s/2: every step halves, and the largest energy
+    // deviation falls by about 4 (accept 2.5–6, as for the fixed step).
+    let run = |safety: f64| {
+        let (side, mut parts) = sc_lattice(0.02);
+        let mut rng = dimdem_tests::SplitMix64(9);
+        for p in &mut parts {
+            p.velocity = [rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3)];
+        }
+        let mut params =
+            Params { time_step: TimeStep::Adaptive { safety }, damping: Damping::Ratio(0.0), ..Params::default() };
+        params.material.friction = 0.0;
+        let mut w = Box::new(World::<f64, 27, 256, Libm>::new(params, [side; 3]).unwrap());
+        for p in &parts {
+            w.add_particle(*p).unwrap();
+        }
+        w.set_control(CellControl::fixed()).unwrap();
+        w.prepare().unwrap();
+        let m0 = w.measure();
+        let e0 = m0.kinetic + m0.elastic;
+        let (mut dev, mut lo, mut hi) = (0.0f64, f64::INFINITY, 0.0f64);
+        while w.time() < 400.0 {
+            w.step().unwrap();
+            lo = lo.min(w.dt_prev());
+            hi = hi.max(w.dt_prev());
+            let m = w.measure();
+            dev = dev.max((m.kinetic + m.elastic - e0).abs() / e0);
+        }
+        (dev, lo, hi)
+    };
+    let (d1, lo, hi) = run(0.8);
+    let (d2, _, _) = run(0.4);
+    eprintln!("energy deviation at safety 0.8: {d1:.3e} (dt {lo:.4}..{hi:.4}); at 0.4: {d2:.3e}; ratio {:.2}", d1 / d2);
+    assert!(hi > lo, "the step varied");
+    assert!(d1 < 0.5, "bounded");
+    assert!(d1 / d2 > 2.5 && d1 / d2 < 6.0, "second order: {}", d1 / d2);
+}

@@ -24,7 +24,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// ([`Synchronise`]).
     fn kinetic_now(&self) -> f64 {
         let p = &self.p;
-        let s = Synchronise::new(self.dt, self.alpha);
+        let s = Synchronise::new(self.dt_prev, self.alpha);
         let mut ke = 0.0f64;
         for i in 0..p.n {
             let r = p.sr[i][LAST].to_f64();

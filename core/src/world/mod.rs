@@ -37,8 +37,9 @@ use crate::isa::Isa;
 use crate::neighbors::Neighbours;
 use crate::particles::{Particles, LAST, NC, T};
 use crate::{
-    alpha_tilde, dt_crit_paper_tilde, stability, AddError, Backend, CapacityError, Cell, CellControl, ConfigError,
-    Damping, Libm, Params, Particle, Real, StabilityPolicy, StepError, TimeStep, Vec3,
+    alpha_tilde, dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError, Cell, CellControl,
+    ConfigError, Damping, Libm, Params, Particle, Real, StabilityPolicy, StepError, TimeStep, Vec3, ADAPTIVE_GROWTH,
+    ADAPTIVE_MAX_OVER_PAPER, MAX_STRAIN_PER_STEP,
 };
 
 /// The largest speed a particle may be given (L0/T0, per component, and spin × radius):
@@ -46,9 +47,9 @@ use crate::{
 /// scene comes within orders of magnitude of it.
 pub const MAX_SPEED: f64 = 1e6;
 
-/// First word of every checkpoint ("dimdem" + format version 4: the step stored as given,
-/// [`TimeStep`], and as resolved).
-pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0004;
+/// First word of every checkpoint ("dimdem" + format version 5: the step stored as given,
+/// [`TimeStep`], and as resolved, this one's and the last one's).
+pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0005;
 
 /// What the last force evaluation found.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -77,9 +78,11 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     h_ref: [f64; 3],
     params: Params,
     law: ContactLaw<R>,
-    /// Δt̃ in use: `params.time_step` resolved at the current R̃_min (∞ for a fraction of
-    /// the paper's step before any particle)
+    /// Δt̃ of the next step: `params.time_step` resolved at the current R̃_min (∞ for a
+    /// fraction of the paper's step before any particle), or the adaptive schedule's
     dt: f64,
+    /// Δt̃ of the last step taken (= `dt` with a fixed step)
+    dt_prev: f64,
     alpha: f64,
     frictional: bool,
     control: CellControl,
@@ -160,6 +163,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             addr_of_mut!((*w).frictional).write(params.material.is_frictional());
             addr_of_mut!((*w).params).write(params);
             addr_of_mut!((*w).dt).write(params.time_step.resolve(f64::INFINITY));
+            addr_of_mut!((*w).dt_prev).write(params.time_step.resolve(f64::INFINITY));
             addr_of_mut!((*w).alpha).write(0.0);
             addr_of_mut!((*w).control).write(CellControl::fixed());
             addr_of_mut!((*w).servo).write([ServoAxis::default(); 3]);
@@ -197,6 +201,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             params: _,
             law: _,
             dt: _,
+            dt_prev: _,
             alpha: _,
             frictional: _,
             control: _,
@@ -305,6 +310,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         self.nb.empty_rows_from(i);
         self.r_min = self.r_min.min(q.radius);
         self.dt = self.params.time_step.resolve(self.r_min);
+        self.dt_prev = self.dt;
         self.r_max = self.r_max.max(q.radius);
         self.vol_particles += m;
         self.ready = false;
@@ -339,10 +345,15 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn control(&self) -> &CellControl {
         &self.control
     }
-    /// Δt̃ in use: [`Params::time_step`] resolved at the particles' R̃_min (∞ for
-    /// [`TimeStep::FractionOfPaper`] while there is no particle).
+    /// Δt̃ of the next step: [`Params::time_step`] resolved at the particles' R̃_min (∞ for
+    /// [`TimeStep::FractionOfPaper`] while there is no particle), or where the adaptive
+    /// schedule has taken it.
     pub fn dt(&self) -> f64 {
         self.dt
+    }
+    /// Δt̃ of the last step taken.
+    pub fn dt_prev(&self) -> f64 {
+        self.dt_prev
     }
     /// α̃ in use (valid once particles are present).
     pub fn alpha(&self) -> f64 {
@@ -418,6 +429,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         p.validate()?;
         self.params = p;
         self.dt = time_step.resolve(self.r_min);
+        if let TimeStep::Adaptive { safety } = time_step {
+            // from the bound of the present contacts
+            self.dt = self.adapted(safety, self.adaptive_candidate(self.dt));
+        }
+        self.dt_prev = self.dt;
         Ok(())
     }
     /// Changes the stability policy.
@@ -455,6 +471,44 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 }
             }
         }
+    }
+
+    /// The stability policy the step is checked against: the scene's, or the rigorous bound's
+    /// for an adaptive step.
+    fn policy(&self) -> StabilityPolicy {
+        if self.params.time_step.is_adaptive() {
+            StabilityPolicy::Rigorous
+        } else {
+            self.params.policy
+        }
+    }
+
+    /// The largest step the loading allows an adaptive schedule: the cell strained by at most
+    /// 0.9·[`MAX_STRAIN_PER_STEP`] (∞ for a fixed cell).
+    fn strain_cap(&self) -> f64 {
+        let r = self.control.axes.iter().fold(0.0f64, |m, a| match *a {
+            AxisControl::Rate(r) => m.max(r.abs()),
+            AxisControl::Stress { max_rate, .. } => m.max(max_rate.abs()),
+        });
+        if r > 0.0 {
+            0.9 * MAX_STRAIN_PER_STEP / r
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// The largest next step an adaptive schedule can choose after a step of `dt`: grown by
+    /// [`ADAPTIVE_GROWTH`], under [`ADAPTIVE_MAX_OVER_PAPER`]·Δt̃_c and the strain cap. The
+    /// force pass bounds the stiffness growth over a step this long, so the bound it finds
+    /// holds for any shorter step.
+    fn adaptive_candidate(&self, dt: f64) -> f64 {
+        (dt * ADAPTIVE_GROWTH).min(ADAPTIVE_MAX_OVER_PAPER * self.dt_crit_paper()).min(self.strain_cap())
+    }
+
+    /// The adaptive schedule after a force evaluation that bounded the stiffness over a step
+    /// of `candidate`: `safety`·2/ω̃_b, and no more than the candidate.
+    fn adapted(&self, safety: f64, candidate: f64) -> f64 {
+        candidate.min(safety * stability::dt_crit_rigorous(self.stats.omega_b))
     }
 
     fn cutoff_max(&self) -> f64 {

@@ -124,10 +124,15 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let (mut tag, mut d) = match pr.time_step {
             TimeStep::Absolute(dt) => (0u64, dt),
             TimeStep::FractionOfPaper(f) => (1u64, f),
+            TimeStep::Adaptive { safety } => (2u64, safety),
         };
         w64(v, &mut tag);
         wf(v, &mut d);
-        pr.time_step = if tag == 0 { TimeStep::Absolute(d) } else { TimeStep::FractionOfPaper(d) };
+        pr.time_step = match tag {
+            0 => TimeStep::Absolute(d),
+            1 => TimeStep::FractionOfPaper(d),
+            _ => TimeStep::Adaptive { safety: d },
+        };
         let mut pol = u64::from(pr.policy == StabilityPolicy::Rigorous);
         w64(v, &mut pol);
         pr.policy = if pol == 0 { StabilityPolicy::Paper } else { StabilityPolicy::Rigorous };
@@ -136,6 +141,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         wf(v, &mut pr.servo.integral_ratio);
         for x in [
             &mut self.dt,
+            &mut self.dt_prev,
             &mut self.alpha,
             &mut self.stats.omega_b,
             &mut self.boundary_work,

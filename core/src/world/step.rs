@@ -7,7 +7,7 @@ use crate::integrate::damping_work;
 use crate::neighbors::must_rebuild;
 use crate::particles::REFERENCE_ERROR;
 use crate::{
-    stability, AxisControl, Backend, ConfigError, Event, Leapfrog, NoObserver, Observer, Real, StepError,
+    stability, AxisControl, Backend, ConfigError, Event, Leapfrog, NoObserver, Observer, Real, StepError, TimeStep,
     MAX_SIZE_RATIO, MAX_STRAIN_PER_STEP,
 };
 
@@ -31,8 +31,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     #[inline(always)]
     pub(super) fn step_body<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
         self.prepare()?;
-        let dt = self.dt;
-        if let Err(e) = stability::check(self.params.policy, dt, self.dt_crit_paper(), self.stats.omega_b) {
+        let adaptive = match self.params.time_step {
+            TimeStep::Adaptive { safety } => Some(safety),
+            _ => None,
+        };
+        // an adaptive step never strains the cell by more than the kernel takes, even right
+        // after the loading changed
+        let dt = if adaptive.is_some() { self.dt.min(self.strain_cap()) } else { self.dt };
+        // the velocities live at half steps: they are kicked over the mean of the step before
+        // and this one (both the same with a fixed step)
+        let kick = 0.5 * (self.dt_prev + dt);
+        if let Err(e) = stability::check(self.policy(), dt, self.dt_crit_paper(), self.stats.omega_b) {
             if let StepError::Unstable { bound, .. } = e {
                 obs.event(Event::Refused { step: self.step, bound: Some(bound) });
             }
@@ -79,7 +88,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             R::from_f64(2.0 / (self.cell.h[2] + h_new[2])),
             R::ZERO,
         ];
-        let kin = Kin { lf: Leapfrog::new(dt, self.alpha), inv_h, frictional: self.frictional };
+        let kin = Kin { lf: Leapfrog::variable(kick, dt, self.alpha), inv_h, frictional: self.frictional };
         // dry run
         let n = self.p.n;
         let (max_disp2, max_du) = self.dry_run(&kin, hr)?;
@@ -99,7 +108,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             self.nb.count(&view, n, hr, skin_r, self.frictional)?;
         }
         // commit
-        let alpha_dt = R::from_f64(self.alpha * dt);
+        let alpha_dt = R::from_f64(self.alpha * kick);
         let damp = self.commit_kinematics(&kin, alpha_dt > R::ZERO);
         self.damping_loss += damping_work(alpha_dt.to_f64(), damp);
         let v_old = self.cell.volume();
@@ -116,8 +125,16 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             self.h_ref = h_new;
             obs.event(Event::NeighbourRebuild { step: self.step, pairs: self.nb.len });
         }
-        let approach = R::from_f64(2.0 * max_du.to_f64() + self.strain_approach(rates, dt));
-        self.force_pass(R::from_f64(dt), R::from_f64(dt), approach);
+        // the next step: the same, or the longest an adaptive schedule may take, which the force
+        // pass bounds the stiffness growth for (the displacements scale with the step)
+        let next = if adaptive.is_some() { self.adaptive_candidate(dt) } else { dt };
+        let approach = R::from_f64(2.0 * max_du.to_f64() * (next / dt) + self.strain_approach(rates, next));
+        self.force_pass(R::from_f64(dt), R::from_f64(next), approach);
+        self.dt_prev = dt;
+        self.dt = match adaptive {
+            Some(safety) => self.adapted(safety, next),
+            None => dt,
+        };
         // boundary work, trapezoidal: V·Σ_k σ_kk·Δε_k with Δε_k = rate_k·Δt̃
         let v_mid = 0.5 * (v_old + self.cell.volume());
         for k in 0..3 {
@@ -158,8 +175,18 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         self.nb.commit(&view, n, h, skin, self.frictional);
         self.p.mark_reference();
         self.h_ref = self.cell.h;
-        let approach = self.approach_now();
-        self.force_pass(R::ZERO, R::from_f64(self.dt), approach);
+        // an adaptive schedule starts from safety·Δt̃_c and takes the bound of the starting
+        // contacts (and the first step is kicked over it: the velocities given are at −½)
+        let next = match self.params.time_step {
+            TimeStep::Adaptive { .. } => self.adaptive_candidate(self.params.time_step.resolve(self.r_min)),
+            _ => self.dt,
+        };
+        let approach = self.approach_now(next);
+        self.force_pass(R::ZERO, R::from_f64(next), approach);
+        if let TimeStep::Adaptive { safety } = self.params.time_step {
+            self.dt = self.adapted(safety, next);
+            self.dt_prev = self.dt;
+        }
         self.ready = true;
         Ok(())
     }
@@ -167,14 +194,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// How much closer two listed particles can come in one step at the present velocities
     /// (the next step's velocities are not known yet; this step's are the estimate): twice the
     /// largest L1 displacement plus the cell's largest compression across a pair cut-off.
-    fn approach_now(&self) -> R {
+    fn approach_now(&self, dt_next: f64) -> R {
         let p = &self.p;
-        let dt = R::from_f64(self.dt);
+        let dt = R::from_f64(dt_next);
         let mut m = R::ZERO;
         for i in 0..p.n {
             m = m.max((p.um[i][0].abs() + p.um[i][1].abs() + p.um[i][2].abs()) * dt);
         }
-        R::from_f64(2.0 * m.to_f64() + self.strain_approach(self.rates, self.dt))
+        R::from_f64(2.0 * m.to_f64() + self.strain_approach(self.rates, dt_next))
     }
 
     fn strain_approach(&self, rates: [f64; 3], dt: f64) -> f64 {

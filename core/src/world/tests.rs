@@ -59,8 +59,8 @@ fn the_dry_run_names_the_first_particle_that_moves_too_far() {
 }
 
 /// 216 spheres of random radii and velocities on a loose lattice, frictional.
-fn lattice_world() -> World<f64, 216, 2048> {
-    let mut w = World::new(Params::default(), [6.3, 6.3, 6.3]).unwrap();
+fn lattice_world_with(params: Params) -> World<f64, 216, 2048> {
+    let mut w = World::new(params, [6.3, 6.3, 6.3]).unwrap();
     let mut seed = 0x2017_0319_u64;
     let mut uniform = || {
         seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
@@ -82,7 +82,14 @@ fn lattice_world() -> World<f64, 216, 2048> {
 
 #[test]
 fn every_instruction_set_gives_the_same_bits() {
-    let mut base = lattice_world();
+    let adaptive = Params { time_step: TimeStep::Adaptive { safety: 0.8 }, ..Params::default() };
+    for params in [Params::default(), adaptive] {
+        same_bits_on_every_instruction_set(params);
+    }
+}
+
+fn same_bits_on_every_instruction_set(params: Params) {
+    let mut base = lattice_world_with(params);
     base.set_isa(Isa::Baseline).unwrap();
     base.run(600).unwrap();
     assert!(base.measure().contacts > 100, "the test must exercise contacts");
@@ -91,7 +98,7 @@ fn every_instruction_set_gives_the_same_bits() {
             assert!(base.clone().set_isa(*isa).is_err(), "an unavailable set is refused");
             continue;
         }
-        let mut other = lattice_world();
+        let mut other = lattice_world_with(params);
         other.set_isa(*isa).unwrap();
         other.run(600).unwrap();
         assert_eq!(base.checksum(), other.checksum(), "{isa:?}");
@@ -106,6 +113,7 @@ fn every_instruction_set_gives_the_same_bits() {
             );
         }
         assert_eq!(base.measure().p.to_bits(), other.measure().p.to_bits());
+        assert_eq!(base.dt().to_bits(), other.dt().to_bits());
     }
 }
 
@@ -264,8 +272,15 @@ fn frictional_shear_builds_history_spin_and_equal_opposite_forces() {
 
 #[test]
 fn checkpoint_resume_is_bit_identical() {
+    checkpoint_resume_with(Params::default(), 300);
+    // in the middle of an adaptive run (its longer steps compress this small cell sooner):
+    // the step, the last step and the schedule come back
+    checkpoint_resume_with(Params { time_step: TimeStep::Adaptive { safety: 0.7 }, ..Params::default() }, 20);
+}
+
+fn checkpoint_resume_with(params: Params, steps: u64) {
     let mk = || {
-        let mut w: World<f64, 8, 32> = World::new(Params::default(), [5.0; 3]).unwrap();
+        let mut w: World<f64, 8, 32> = World::new(params, [5.0; 3]).unwrap();
         for k in 0..8 {
             let (x, y, z) = ((k & 1) as f64, ((k >> 1) & 1) as f64, (k >> 2) as f64);
             let q = Particle {
@@ -280,15 +295,16 @@ fn checkpoint_resume_is_bit_identical() {
         w
     };
     let mut a = mk();
-    a.run(300).unwrap();
+    a.run(steps).unwrap();
     let mut buf = [0u64; 4096];
     let used = a.save(&mut buf).unwrap();
     assert_eq!(used, a.state_words());
     let mut b = mk();
     b.load(&buf[..used]).unwrap();
     assert_eq!(a.checksum(), b.checksum());
-    a.run(300).unwrap();
-    b.run(300).unwrap();
+    assert_eq!((a.dt().to_bits(), a.dt_prev().to_bits()), (b.dt().to_bits(), b.dt_prev().to_bits()));
+    a.run(steps).unwrap();
+    b.run(steps).unwrap();
     assert_eq!(a.checksum(), b.checksum());
     assert_eq!(a.measure(), b.measure());
     // a truncated or foreign checkpoint is refused

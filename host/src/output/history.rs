@@ -1,10 +1,10 @@
 //! `history.csv`: one row per output interval (and at the end of each stage).
 //!
 //! Columns: `step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,
-//! elastic,work,damping,friction,mindlin,dt_over_dt_crit`. t in T0, stresses in E
+//! elastic,work,damping,friction,mindlin,dt_over_dt_crit,dt`. t in T0, stresses in E
 //! (compression positive), strains are log strains measured from the start of the stage
 //! (compression positive, docs/PHYSICS.md §5), energies in E·L0³, `dt_over_dt_crit` against the
-//! rigorous bound of the current contacts.
+//! rigorous bound of the current contacts, `dt` the Δt̃ of the next step (T0).
 
 use std::fmt::Write as _;
 use std::io::Write;
@@ -12,7 +12,7 @@ use std::io::Write;
 use dimdem_core::Measures;
 
 /// The header line.
-pub const HEADER: &str = "step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,elastic,work,damping,friction,mindlin,dt_over_dt_crit";
+pub const HEADER: &str = "step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,elastic,work,damping,friction,mindlin,dt_over_dt_crit,dt";
 
 /// One row.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,7 +33,7 @@ impl Row {
         let ratio = m.dt_over_dt_crit();
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             m.step,
             m.time,
             self.stage,
@@ -56,7 +56,8 @@ impl Row {
             m.damping_loss,
             m.friction_loss,
             m.mindlin_loss,
-            ratio
+            ratio,
+            m.dt
         );
         s
     }

@@ -64,6 +64,9 @@ pub struct Summary {
     pub capacity: [usize; 2],
     /// inputs
     pub inputs: Inputs,
+    /// the steps taken: how Δt̃ was chosen, its smallest, mean and largest value, the paper's
+    /// Δt̃_c and the steps 0.3·Δt̃_c would have taken to the same time
+    pub step: serde_json::Value,
     /// what the scene asks for that is probably not meant ([`crate::resolve::warnings`])
     pub warnings: Vec<String>,
     /// stage by stage
