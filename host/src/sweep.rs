@@ -18,7 +18,7 @@ use crate::error::InputError;
 use crate::output::{shear_curve, ShearCurve};
 use crate::run::{execute, prepare, RunOptions, STOP};
 use crate::scale::{curve_difference, scale_scene, Technique};
-use crate::scene::{Math, Precision, Scene, Stability, StageKind, DEFAULT_MAX_STEPS};
+use crate::scene::{Math, Precision, Scene, Stability, StageKind, StepKind, DEFAULT_MAX_STEPS};
 
 /// One run of the sweep.
 #[derive(Debug, Clone)]
@@ -65,21 +65,24 @@ pub struct Outcome {
     pub curve: Vec<(f64, f64, f64)>,
 }
 
-/// The scene with other numerics; step budgets scaled by the change of Δt (same physical time).
-fn with_numerics(
-    s: &Scene,
-    dt: f64,
-    policy: Stability,
-    precision: Precision,
-    math: Math,
-    rates: f64,
-) -> Result<Scene, InputError> {
+/// How the step of a case is chosen: a fixed fraction of the paper's Δt_c under a policy, or
+/// adaptive at a safety.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Step {
+    Fixed(f64, Stability),
+    Adaptive(f64),
+}
+
+/// The scene with other numerics. Step budgets follow the step: a budget is a simulated time,
+/// `max_steps` at the scene's Δt/Δt_c, so a smaller step gets more steps (an adaptive one is
+/// budgeted as a fixed step of a quarter of the paper's, the smallest it is likely to take).
+fn with_numerics(s: &Scene, step: Step, precision: Precision, math: Math, rates: f64) -> Result<Scene, InputError> {
+    let dt = match step {
+        Step::Fixed(dt, _) => dt,
+        Step::Adaptive(_) => 0.25,
+    };
     let f = s.numerics.dt_over_dt_c / dt;
-    let how = format!(
-        "dt_over_dt_c = {dt}, stability = {policy:?}, precision = {}, math = {}, rates x {rates}",
-        precision.name(),
-        math.name()
-    );
+    let how = format!("{step:?}, precision = {}, math = {}, rates x {rates}", precision.name(), math.name());
     s.derive(&how, |k| {
         for st in &mut k.stages {
             if f > 1.0 {
@@ -91,8 +94,20 @@ fn with_numerics(
             }
         }
         let n = &mut k.numerics;
-        n.dt_over_dt_c = Some(dt);
-        n.stability = Some(policy);
+        match step {
+            Step::Fixed(dt, policy) => {
+                n.time_step = None;
+                n.safety = None;
+                n.dt_over_dt_c = Some(dt);
+                n.stability = Some(policy);
+            }
+            Step::Adaptive(safety) => {
+                n.time_step = Some(StepKind::Adaptive);
+                n.safety = Some(safety);
+                n.dt_over_dt_c = None;
+                n.stability = None;
+            }
+        }
         n.precision = Some(precision);
         n.math = Some(math);
     })
@@ -105,40 +120,59 @@ pub fn cases(base: &Scene) -> Vec<Case> {
     let (f64_, libm) = (Precision::F64, Math::Libm);
     let mut v = Vec::new();
     let mut push = |knob, value, scene, map| v.push(Case { knob, value, scene, map });
-    push("reference", 0.05, with_numerics(base, 0.05, p, f64_, libm, 1.0), false);
+    push("reference", 0.05, with_numerics(base, Step::Fixed(0.05, p), f64_, libm, 1.0), false);
     let dt0 = base.numerics.dt_over_dt_c;
+    let fixed = Step::Fixed(dt0, p);
     for f in [2.0, 4.0, 8.0] {
-        push("strain_rate", f, with_numerics(base, dt0, p, f64_, libm, f), false);
+        push("strain_rate", f, with_numerics(base, fixed, f64_, libm, f), false);
     }
     for dt in [0.1, 0.2, 0.3, 0.5, 0.8, 1.0] {
-        push("dt_over_dt_c", dt, with_numerics(base, dt, p, f64_, libm, 1.0), false);
+        push("dt_over_dt_c", dt, with_numerics(base, Step::Fixed(dt, p), f64_, libm, 1.0), false);
     }
     for dt in [1.2, 1.5, 2.0] {
-        push("rigorous_policy", dt, with_numerics(base, dt, r, f64_, libm, 1.0), false);
+        push("rigorous_policy", dt, with_numerics(base, Step::Fixed(dt, r), f64_, libm, 1.0), false);
     }
-    push("precision_f32", dt0, with_numerics(base, dt0, p, Precision::F32, libm, 1.0), false);
-    push("math_micromath", dt0, with_numerics(base, dt0, p, Precision::F32, Math::Micromath, 1.0), false);
+    for safety in [0.5, 0.8] {
+        push("adaptive", safety, with_numerics(base, Step::Adaptive(safety), f64_, libm, 1.0), false);
+    }
+    push("precision_f32", dt0, with_numerics(base, fixed, Precision::F32, libm, 1.0), false);
+    push("math_micromath", dt0, with_numerics(base, fixed, Precision::F32, Math::Micromath, 1.0), false);
     // the stability map: stiffness scaling raises σ̃; isotropic stage only, rigorous policy;
     // the servo's largest rate is a numerical knob, not a physical rate: the scene's (in
-    // dimensionless terms: stiffness scaling by s multiplied it by √s)
+    // dimensionless terms: stiffness scaling by s multiplied it by √s). Every case gets the
+    // same simulated time, MAP_TIME T0 at Δt/Δt_c = 1: a small step is never failed for
+    // running out of steps.
     for s in [1.0, 10.0, 100.0, 300.0] {
         let map = scale_scene(base, Technique::Stiffness(s)).and_then(|sc| {
             sc.derive("isotropic stages only", |k| {
                 k.stages.retain(|st| st.kind() == StageKind::Isotropic);
                 for st in &mut k.stages {
-                    let m = st.max_steps().unwrap_or(i64::MAX).min(20_000);
-                    *st.max_steps_mut() = Some(m);
                     st.map_rates(|r| r / s.sqrt());
                 }
             })
         });
         let Ok(sc) = map else { continue };
+        let budget = |sc: &Scene, dt: f64| {
+            sc.derive("the map's budget", |k| {
+                for st in &mut k.stages {
+                    let m = st.max_steps().unwrap_or(i64::MAX).min((MAP_TIME / dt).ceil() as i64);
+                    *st.max_steps_mut() = Some(m);
+                }
+            })
+        };
         for dt in [0.25, 0.5, 1.0, 1.5, 2.0] {
-            push("stability_map", s, with_numerics(&sc, dt, r, f64_, libm, 1.0), true);
+            let case = budget(&sc, dt).and_then(|b| with_numerics(&b, Step::Fixed(dt, r), f64_, libm, 1.0));
+            push("stability_map", s, case, true);
         }
+        // the adaptive step on the map, drawn at the mean Δt/Δt_c it took
+        let case = budget(&sc, 0.25).and_then(|b| with_numerics(&b, Step::Adaptive(0.8), f64_, libm, 1.0));
+        push("stability_map_adaptive", s, case, true);
     }
     v
 }
+
+/// The simulated time (T0 at Δt/Δt_c = 1) every case of the stability map may take.
+pub const MAP_TIME: f64 = 20_000.0;
 
 /// The output directory of one case. The map's cases share a knob value (the stiffness
 /// scale) and differ in the step: each needs its own directory, or runs in parallel would read
@@ -164,15 +198,22 @@ fn run_case(c: &Case, out: &Path) -> Outcome {
             st.stress
         }
     });
-    let (status, message, wall, steps) = match job.map_err(Into::into).and_then(|j| execute(j, &opts)) {
-        Ok(s) => ("ok", String::new(), s.wall_s, s.steps),
-        Err(f) => {
-            let (wall, steps) = f.summary.as_ref().map_or((0.0, 0), |s| (s.wall_s, s.steps));
-            (f.error.status(), f.error.to_string(), wall, steps)
-        }
+    let (status, message, summary) = match job.map_err(Into::into).and_then(|j| execute(j, &opts)) {
+        Ok(s) => ("ok", String::new(), Some(Box::new(s))),
+        Err(f) => (f.error.status(), f.error.to_string(), f.summary),
     };
+    let (wall, steps) = summary.as_ref().map_or((0.0, 0), |s| (s.wall_s, s.steps));
     let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
-    Outcome { sigma, ..outcome(c, status, message, wall, steps, &hist) }
+    let o = outcome(c, status, message, wall, steps, &hist);
+    // an adaptive step is placed at the mean Δt/Δt_c it took
+    let adaptive = c.scene.as_ref().is_ok_and(|s| s.numerics.time_step.is_adaptive());
+    let mean = summary.as_ref().and_then(|s| Some(s.step["dt_mean"].as_f64()? / s.step["dt_paper"].as_f64()?));
+    match mean.filter(|_| adaptive) {
+        Some(dt) => {
+            Outcome { sigma, dt_over_dt_c: dt, rigorous_over_paper: o.rigorous_over_paper * dt / o.dt_over_dt_c, ..o }
+        }
+        None => Outcome { sigma, ..o },
+    }
 }
 
 /// The row of one case from how its run ended and its history text.
@@ -316,7 +357,7 @@ fn speed_accuracy(path: &Path, res: &[Outcome]) -> Result<(), String> {
         .draw()
         .map_err(|e| e.to_string())?;
     let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
-    let knobs = ["strain_rate", "dt_over_dt_c", "rigorous_policy", "precision_f32", "math_micromath"];
+    let knobs = ["strain_rate", "dt_over_dt_c", "rigorous_policy", "adaptive", "precision_f32", "math_micromath"];
     for (k, knob) in knobs.iter().enumerate() {
         let c = colors[k % colors.len()];
         let good: Vec<(f64, f64)> = ok.iter().filter(|r| r.knob == *knob).map(|r| (e(r), r.wall_s.max(1e-3))).collect();
@@ -373,6 +414,17 @@ fn stability_map(path: &Path, res: &[Outcome]) -> Result<(), String> {
         .x_label_formatter(&|x| format!("{x:.0e}"))
         .draw()
         .map_err(|e| e.to_string())?;
+    let (adaptive, map): (Vec<&Outcome>, Vec<&Outcome>) =
+        map.into_iter().partition(|r| r.knob == "stability_map_adaptive");
+    ch.draw_series(
+        adaptive
+            .iter()
+            .filter(|r| r.status == "ok")
+            .map(|r| TriangleMarker::new((r.sigma, r.dt_over_dt_c), 8, GREEN.filled())),
+    )
+    .map_err(|e| e.to_string())?
+    .label("adaptive step, safety 0.8: its mean dt")
+    .legend(|(x, y)| TriangleMarker::new((x + 10, y), 8, GREEN.filled()));
     ch.draw_series(
         map.iter().filter(|r| r.status == "ok").map(|r| Circle::new((r.sigma, r.dt_over_dt_c), 6, BLUE.filled())),
     )

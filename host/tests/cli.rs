@@ -595,13 +595,17 @@ fn sweep_writes_its_csv_and_two_charts_and_keeps_failures() {
         "rigorous_policy",
         "precision_f32",
         "math_micromath",
+        "adaptive",
         "stability_map",
+        "stability_map_adaptive",
     ] {
         assert!(rows.iter().any(|r| r.starts_with(&format!("{knob},"))), "knob {knob} missing");
     }
     // the reference is exact against itself; a run refused by the stability check is kept
     let reference = rows.iter().find(|r| r.starts_with("reference,")).unwrap();
     assert!(reference.contains(",0,0,0,") && reference.ends_with(",ok,\"\""), "{reference}");
+    // the adaptive step is never refused for stability
+    assert!(rows.iter().filter(|r| r.starts_with("adaptive,")).all(|r| r.contains(",ok,")), "{csv}");
     let refused = rows.iter().find(|r| r.contains(",unstable,")).expect("a failed run is kept as a failure");
     assert!(refused.contains("stability bound"), "its message is kept beside its status: {refused}");
     for chart in ["speed_accuracy.svg", "stability_map.svg"] {
@@ -800,4 +804,25 @@ fn warnings_and_progress_lines_in_a_log() {
     assert_eq!(s["warnings"].as_array().unwrap().len(), 1, "{}", s["warnings"]);
     let o = dimdem(&["run", "s.toml", "--out", "q", "--quiet"], &d);
     assert!(!stderr(&o).contains("progress:"), "--quiet prints no progress");
+}
+
+#[test]
+fn resume_in_the_middle_of_an_adaptive_run_is_bit_identical() {
+    let d = tmp("resume-adaptive");
+    let scene = SMALL.replace("dt_over_dt_c = 0.4", "time_step = \"adaptive\"\nsafety = 0.8");
+    assert_every_resume_is_identical(&d, &scene, 500, |c| {
+        vec![c[0].clone(), c[c.len() / 2].clone(), c[c.len() - 1].clone()]
+    });
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("full/summary.json")).unwrap()).unwrap();
+    let st = &s["step"];
+    assert_eq!(st["time_step"]["kind"], "adaptive");
+    let (lo, mean, hi) =
+        (st["dt_min"].as_f64().unwrap(), st["dt_mean"].as_f64().unwrap(), st["dt_max"].as_f64().unwrap());
+    assert!(lo <= mean && mean <= hi && lo < hi, "{st}");
+    // it ran at 0.8 of the rigorous bound, never above it
+    let worst = s["events"]["worst_dt_over_dt_crit"].as_f64().unwrap();
+    assert!(worst <= 0.8 * (1.0 + 1e-12) && worst > 0.7, "worst dt/dt_crit {worst}");
+    let hist = std::fs::read_to_string(d.join("full/history.csv")).unwrap();
+    assert!(hist.lines().next().unwrap().ends_with(",dt"), "history.csv has a dt column");
 }

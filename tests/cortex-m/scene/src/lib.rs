@@ -1,11 +1,12 @@
 //! The scene both sides run: 125 spheres (f32, libm) on a periodic 5×5×5 lattice with random
-//! radii and velocities, 300 steps of isotropic compression by the servo and 100 of relaxation.
+//! radii and velocities, 300 steps of isotropic compression by the servo and 100 of relaxation
+//! at a fixed step, then 200 steps of compression to twice the stress with the adaptive step.
 //! Everything derives from a fixed seed with integer arithmetic, so both sides start from the
 //! same bits.
 #![no_std]
 #![forbid(unsafe_code)]
 
-use dimdem_core::{CellControl, Damping, Libm, Params, Particle, World, TimeStep};
+use dimdem_core::{CellControl, Damping, Libm, Params, Particle, TimeStep, World};
 
 /// Capacities of the scene's world.
 pub const N: usize = 125;
@@ -58,6 +59,9 @@ pub fn run(w: &mut SceneWorld) -> Result<Outcome, dimdem_core::StepError> {
     w.run(300)?;
     w.set_control(CellControl::fixed())?;
     w.run(100)?;
+    w.set_time_step(TimeStep::Adaptive { safety: 0.8 })?;
+    w.set_control(CellControl::isotropic(2e-4, 2e-3))?;
+    w.run(200)?;
     let m = w.measure();
     Ok(Outcome { checksum: w.checksum(), steps: w.steps(), p_bits: m.p.to_bits() })
 }
