@@ -284,6 +284,18 @@ fn cmd_run(a: RunArgs) -> Result<(), Exit> {
                 _ => "peak q/p = n/a (no shear stage)".to_string(),
             };
             out!("ok: {} steps in {:.1} s ({}); {peak}; outputs in {}", s.steps, s.wall_s, s.kernel, a.out.display());
+            let st = &s.step;
+            if st["time_step"]["kind"] == "adaptive" {
+                let f = |k: &str| st[k].as_f64().unwrap_or(f64::NAN);
+                out!(
+                    "adaptive step: dt = {:.4} to {:.4} T0 (mean {:.4}); the paper's dt_c = {:.4} T0, and 0.3 dt_c would have taken {} steps",
+                    f("dt_min"),
+                    f("dt_max"),
+                    f("dt_mean"),
+                    f("dt_paper"),
+                    f("steps_at_0_3_dt_c")
+                );
+            }
             Ok(())
         }
         Err(f) if f.summary.is_some() => {
