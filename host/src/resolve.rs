@@ -5,7 +5,7 @@
 //! both call it, with the same inputs (a checkpoint stores R_min as the file gave it);
 //! nothing downstream converts a unit, finds R_min or computes Δt̃ again.
 
-use dimdem_core::{CellControl, Number, Params, PerSecond, Scales, MAX_STRAIN_PER_STEP};
+use dimdem_core::{CellControl, Number, Params, Scales, MAX_STRAIN_PER_STEP};
 use serde::Serialize;
 
 use crate::error::InputError;
@@ -51,10 +51,6 @@ impl Door {
             None => (r, "per T0"),
             Some(s) => (r / s.t0().0, "1/s"),
         }
-    }
-    /// The physical rate of a dimensionless rate, for an SI scene.
-    pub fn rate_si(&self, r: f64) -> Option<PerSecond> {
-        self.scales.map(|s| s.rate_si(r))
     }
 }
 

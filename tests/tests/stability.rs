@@ -191,30 +191,36 @@ fn paper_heuristic_against_the_truth_and_the_kernel_catches_where_it_is_unsafe()
     assert!(t > 2.0, "expected the heuristic to be unsafe at delta/R = 0.3, true ω = {t}");
 }
 
+/// The jammed lattice (δ/R = 0.02) with small random velocities, frictionless, in a fixed
+/// cell, prepared: the world of the second-order tests.
+fn jiggled_lattice(mut params: Params) -> Box<World<f64, 27, 256, Libm>> {
+    let (side, mut parts) = sc_lattice(0.02);
+    let mut rng = dimdem_tests::SplitMix64(9);
+    for p in &mut parts {
+        p.velocity = [rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3)];
+    }
+    params.material.friction = 0.0;
+    let mut w = Box::new(World::<f64, 27, 256, Libm>::new(params, [side; 3]).unwrap());
+    for p in &parts {
+        w.add_particle(*p).unwrap();
+    }
+    w.set_control(CellControl::fixed()).unwrap();
+    w.prepare().unwrap();
+    w
+}
+
 #[test]
 fn stepping_just_below_the_bound_keeps_energy_bounded_and_second_order() {
     // A jammed lattice with random velocities, no damping, frictionless, fixed cell: the
     // leapfrog's energy error is O((ωΔt)²); halving Δt must cut the largest deviation by
     // about 4 (second order; accept 2.5–6 for the nonlinearity of Hertz contacts).
     let run = |dt: f64, steps: usize, xi: f64| {
-        let (side, mut parts) = sc_lattice(0.02);
-        let mut rng = dimdem_tests::SplitMix64(9);
-        for p in &mut parts {
-            p.velocity = [rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3)];
-        }
-        let mut params = Params {
+        let mut w = jiggled_lattice(Params {
             time_step: TimeStep::Absolute(dt),
             damping: Damping::Ratio(xi),
             policy: StabilityPolicy::Rigorous,
             ..Params::default()
-        };
-        params.material.friction = 0.0;
-        let mut w = Box::new(World::<f64, 27, 256, Libm>::new(params, [side; 3]).unwrap());
-        for p in &parts {
-            w.add_particle(*p).unwrap();
-        }
-        w.set_control(CellControl::fixed()).unwrap();
-        w.prepare().unwrap();
+        });
         let m0 = w.measure();
         let e0 = m0.kinetic + m0.elastic;
         let (mut dev, mut emax, mut last, mut dtc) = (0.0f64, e0, e0, w.dt_crit_rigorous());
@@ -339,20 +345,9 @@ fn the_adaptive_leapfrog_is_second_order() {
     // with an adaptive step at safety s and s/2: every step halves, and the largest energy
     // deviation falls by about 4 (accept 2.5–6, as for the fixed step).
     let run = |safety: f64| {
-        let (side, mut parts) = sc_lattice(0.02);
-        let mut rng = dimdem_tests::SplitMix64(9);
-        for p in &mut parts {
-            p.velocity = [rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3), rng.range(-1e-3, 1e-3)];
-        }
-        let mut params =
+        let params =
             Params { time_step: TimeStep::Adaptive { safety }, damping: Damping::Ratio(0.0), ..Params::default() };
-        params.material.friction = 0.0;
-        let mut w = Box::new(World::<f64, 27, 256, Libm>::new(params, [side; 3]).unwrap());
-        for p in &parts {
-            w.add_particle(*p).unwrap();
-        }
-        w.set_control(CellControl::fixed()).unwrap();
-        w.prepare().unwrap();
+        let mut w = jiggled_lattice(params);
         let m0 = w.measure();
         let e0 = m0.kinetic + m0.elastic;
         let (mut dev, mut lo, mut hi) = (0.0f64, f64::INFINITY, 0.0f64);
