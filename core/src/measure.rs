@@ -75,6 +75,25 @@ pub struct Measures {
     pub max_overlap: f64,
 }
 
+/// One contact of the last force evaluation ([`crate::World::for_each_contact`]), in f64.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactForce {
+    /// the first particle (i < j)
+    pub i: usize,
+    /// the second particle
+    pub j: usize,
+    /// branch vector d from i to the nearest image of j (L0)
+    pub branch: [f64; 3],
+    /// normal force magnitude F_n ≥ 0 (E·L0²)
+    pub normal_force: f64,
+    /// tangential force on i (E·L0²)
+    pub tangential_force: [f64; 3],
+    /// the whole contact force on i from j, −F_n·n + F_t (E·L0²): σ = −(1/V)·Σ f ⊗ d
+    pub force: [f64; 3],
+    /// the tangential force is at the Coulomb cap μ·F_n (to 1e-9)
+    pub sliding: bool,
+}
+
 impl Measures {
     /// Δt̃ over the rigorous Δt̃_crit of this state ([`crate::stability::dt_over_dt_crit`]).
     pub fn dt_over_dt_crit(&self) -> f64 {

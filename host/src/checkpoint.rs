@@ -53,6 +53,8 @@ pub struct Header {
     pub stages_done: Vec<crate::output::StageReport>,
     /// the kernel's events counted so far
     pub events: crate::shim::Counts,
+    /// the VTK series so far, when the run writes one
+    pub vtk: Option<crate::output::VtkState>,
 }
 
 const MAGIC: &[u8; 8] = b"DIMDEMCK";
@@ -158,6 +160,7 @@ mod tests {
             history_digest: digest(b"step\n0\n"),
             stages_done: Vec::new(),
             events: crate::shim::Counts { worst_dt_over_dt_crit: 0.1 + 0.7, ..Default::default() },
+            vtk: None,
         }
     }
 

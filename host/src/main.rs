@@ -128,6 +128,16 @@ struct RunArgs {
     /// no progress bar (and no progress lines)
     #[arg(long)]
     quiet: bool,
+    /// write VTK snapshots for ParaView every K steps and at the end of every stage
+    /// (DIR/vtk/*.vtu, DIR/particles.pvd, contacts.pvd, cell.pvd); overrides `[output] vtk_every`
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
+    vtk_every: Option<u64>,
+    /// VTK positions continuous across the periodic boundary (default: wrapped into the cell)
+    #[arg(long)]
+    vtk_unwrapped: bool,
+    /// write the packing at the end of every stage (DIR/packing-stageK.csv and .txt, Yade's text)
+    #[arg(long)]
+    save_packing: bool,
     /// seconds between progress lines when stderr is not a terminal (a log)
     #[arg(long, value_name = "S", default_value_t = 5.0, value_parser = parse_seconds)]
     progress_every: f64,
@@ -272,6 +282,9 @@ fn cmd_run(a: RunArgs) -> Result<(), Exit> {
         warnings: true,
         keep_checkpoints: a.keep_checkpoints,
         progress_every: std::time::Duration::from_secs_f64(a.progress_every),
+        vtk_every: a.vtk_every,
+        vtk_unwrapped: a.vtk_unwrapped,
+        save_packing: a.save_packing,
     };
     let job = match &a.resume {
         Some(ck) => resume(ck)?,

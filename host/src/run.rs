@@ -18,7 +18,7 @@ pub static STOP: AtomicBool = AtomicBool::new(false);
 
 use crate::checkpoint::{self, Header};
 use crate::error::{Error, InputError};
-use crate::output::{stress_strain_chart, History, Inputs, Row, Series, StageReport, Summary};
+use crate::output::{stress_strain_chart, History, Inputs, Row, Series, StageReport, Summary, Vtk};
 use crate::packing::{generate, Packing};
 use crate::resolve::{resolve, Door, Resolved};
 use crate::scene::{Key, Math, ParticleSource, Precision, Scene, StageKind};
@@ -56,6 +56,12 @@ pub struct RunOptions {
     pub keep_checkpoints: usize,
     /// when stderr is not a terminal, the interval between progress lines
     pub progress_every: std::time::Duration,
+    /// VTK snapshots every K steps (overrides the scene's `[output] vtk_every`)
+    pub vtk_every: Option<u64>,
+    /// VTK positions continuous across the periodic boundary (else wrapped into the cell)
+    pub vtk_unwrapped: bool,
+    /// write the packing at the end of every stage (`packing-stageK.csv`, `.txt`)
+    pub save_packing: bool,
 }
 
 impl RunOptions {
@@ -68,6 +74,9 @@ impl RunOptions {
             warnings: false,
             keep_checkpoints: 1,
             progress_every: PROGRESS_EVERY,
+            vtk_every: None,
+            vtk_unwrapped: false,
+            save_packing: false,
         }
     }
 }
@@ -98,6 +107,8 @@ pub struct Resume {
     pub words: Vec<u64>,
     /// the history text up to the checkpoint
     pub history: String,
+    /// the directory of the checkpoint (its run's outputs)
+    pub dir: PathBuf,
 }
 
 /// How a run ended when it did not end well: the error, and the summary of what was computed
@@ -244,7 +255,8 @@ pub fn resume(path: &Path) -> Result<Job, InputError> {
     let door = Door::new(&scene, header.source_r_min)?;
     let resolved = resolve(&scene, door, header.r_min)?;
     let cell = header.cell;
-    Ok(Job { scene, resolved, particles: Vec::new(), cell, resume: Some(Resume { header, words, history }) })
+    let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    Ok(Job { scene, resolved, particles: Vec::new(), cell, resume: Some(Resume { header, words, history, dir }) })
 }
 
 /// Runs a job to the end (in a thread of its own; the world is on the heap).
@@ -353,6 +365,37 @@ fn inputs(job: &Job, count: usize, r_max: f64, alpha: f64) -> Inputs {
     Inputs { dimensionless, physical }
 }
 
+/// Writes the world's spheres as `packing-stageK.csv` (dimdem CSV with `# cell`, positions,
+/// radii and velocities) and `packing-stageK.txt` (Yade's text: `x y z r`, and a `# cell`
+/// comment), in the scene's units (m and m/s for an SI scene), so that a prepared sample can
+/// start another scene, here or in another code. Tangential contact histories are not part of
+/// a packing: a frictional sample read back starts with none.
+fn save_packing<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+    out: &Path,
+    stage: usize,
+    w: &World<R, N, P, B>,
+    door: &Door,
+) -> Result<(), Error> {
+    let (length, velocity) = match door.scales {
+        None => (1.0, 1.0),
+        Some(s) => (s.l0().0, s.velocity_unit().0),
+    };
+    let particles: Vec<Particle> = (0..w.len())
+        .filter_map(|i| w.particle(i))
+        .map(|p| Particle {
+            position: p.position.map(|x| x * length),
+            radius: p.radius * length,
+            velocity: p.velocity.map(|v| v * velocity),
+            spin: p.spin,
+        })
+        .collect();
+    let packing = Packing { cell: Some(w.cell().h.map(|x| x * length)), particles };
+    let csv = out.join(format!("packing-stage{stage}.csv"));
+    std::fs::write(&csv, crate::packing::write_csv(&packing)).map_err(|e| Error::io(&csv, e))?;
+    let txt = out.join(format!("packing-stage{stage}.txt"));
+    std::fs::write(&txt, crate::packing::write_yade(&packing)).map_err(|e| Error::io(&txt, e))
+}
+
 /// The peak of the shear stages so far: the q/p of largest magnitude, with its sign (an
 /// extension stage peaks at a negative q/p), and the ε_a where it was.
 fn larger_peak(peak: Option<[f64; 2]>, q_over_p: f64, eps_a: f64) -> [f64; 2] {
@@ -425,7 +468,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     ) = (0, 0, None, 0.0, Vec::new());
     let mut previous_history = None;
     let mut shim = Shim::default();
-    if let Some(Resume { header: h, words, history }) = &job.resume {
+    if let Some(Resume { header: h, words, history, .. }) = &job.resume {
         w.load(words).map_err(|e| InputError::new(format!("checkpoint does not fit this scene's kernel: {e}")))?;
         stage0 = h.stage;
         stage_start = h.stage_start;
@@ -465,6 +508,20 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     let mut last_line = Instant::now();
     let hist_path = opts.out.join("history.csv");
     let mut history = History::create(&hist_path, previous_history.as_deref()).map_err(|e| Error::io(&hist_path, e))?;
+    let vtk_every = opts.vtk_every.or(job.scene.numerics.vtk_every);
+    let t0_s = res.door.scales.map(|s| s.t0().0);
+    let vtk_state = job.resume.as_ref().and_then(|r| r.header.vtk.clone());
+    let mut vtk = match vtk_every {
+        Some(_) => Some(
+            Vtk::create(&opts.out, opts.vtk_unwrapped, t0_s, vtk_state)
+                .map_err(|e| Error::io(opts.out.join("vtk"), e))?,
+        ),
+        None => None,
+    };
+    // a run resumed into another directory takes the snapshots written before its checkpoint
+    if let (Some(v), Some(r)) = (&vtk, &job.resume) {
+        v.adopt(&r.dir).map_err(|e| Error::io(r.dir.join("vtk"), e))?;
+    }
     let started = Instant::now();
     let kernel = format!("{}/{}", R::NAME, B::NAME);
     let mut status: Result<(), Error> = Ok(());
@@ -484,6 +541,9 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             if let Err(e) = history.push(Row { stage: si, kind: st.kind.name(), m: w.measure() }) {
                 status = Err(Error::io(&hist_path, e));
                 break;
+            }
+            if let Some(v) = &mut vtk {
+                v.stage_started(w);
             }
         }
         let pb = if opts.progress && !log_progress {
@@ -578,6 +638,13 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                 pb.set_position(step - stage_start);
                 pb.set_message(format!("p={:.4e} q/p={:.4} eps_a={:.4} ufr={:.4}", m.p, m.q_over_p, m.eps_a, m.ufr));
             }
+            if let (Some(v), Some(k)) = (&mut vtk, vtk_every) {
+                if step % k == 0 {
+                    if let Err(e) = v.snapshot(w) {
+                        break Err(Error::io(opts.out.join("vtk"), e));
+                    }
+                }
+            }
             let stop = STOP.load(Ordering::Relaxed);
             if stop || opts.checkpoint_every.is_some_and(|kc| step % kc == 0) {
                 let hdr = Header {
@@ -597,6 +664,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                     history_digest: checkpoint::digest(history.text.as_bytes()),
                     stages_done: stage_reports.clone(),
                     events: shim.counts.clone(),
+                    vtk: vtk.as_ref().map(|v| v.state.clone()),
                 };
                 let mut buf = vec![0u64; w.state_words()];
                 let path = opts.out.join(format!("checkpoint-{step:09}.bin"));
@@ -628,6 +696,21 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         }
         if history.points.last().is_none_or(|r| r.step != m.step) && w.steps() != stage_start {
             let _ = history.push(Row { stage: si, kind: st.kind.name(), m });
+        }
+        // the end of every stage: a snapshot and, when asked, the packing
+        if let Some(v) = &mut vtk {
+            if v.state.snapshots.last().is_none_or(|s| s.0 != w.steps()) {
+                if let Err(e) = v.snapshot(w) {
+                    status = Err(Error::io(opts.out.join("vtk"), e));
+                    break 'stages;
+                }
+            }
+        }
+        if opts.save_packing && outcome.is_ok() {
+            if let Err(e) = save_packing(&opts.out, si + 1, w, &res.door) {
+                status = Err(e);
+                break 'stages;
+            }
         }
         let steps = w.steps() - stage_start;
         match outcome {

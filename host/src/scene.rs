@@ -206,6 +206,16 @@ pub struct NumericsKeys {
     pub skin: Option<f64>,
 }
 
+/// `[output]` as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputKeys {
+    /// write VTK snapshots every K steps (and at the end of every stage); `--vtk-every`
+    /// overrides it
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vtk_every: Option<i64>,
+}
+
 /// One `[[stage]]` as written: its `kind` and the keys of that kind, nothing else (a key of
 /// another kind is refused as unknown). Values in the file's units, compression positive.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -381,6 +391,9 @@ pub struct SceneKeys {
     /// `[numerics]`
     #[serde(default)]
     pub numerics: NumericsKeys,
+    /// `[output]`
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub output: OutputKeys,
     /// `[[stage]]`, in order
     #[serde(default, rename = "stage")]
     pub stages: Vec<StageSpec>,
@@ -431,6 +444,8 @@ pub struct Numerics {
     pub output_every: u64,
     /// Verlet skin (L0)
     pub skin: f64,
+    /// VTK snapshots every K steps (`[output] vtk_every`)
+    pub vtk_every: Option<u64>,
 }
 
 /// A checked scene, in the file's units.
@@ -574,6 +589,7 @@ impl Scene {
                 math: Math::Libm,
                 output_every: 1,
                 skin: 0.0,
+                vtk_every: None,
             },
             keys,
         };
@@ -605,6 +621,11 @@ impl Scene {
         self.material = Material { poisson: m.poisson.unwrap_or(0.3), friction: m.friction.unwrap_or(0.5) };
         self.particles = self.check_particles(&k.particles)?;
         self.numerics = self.check_numerics(&k.numerics)?;
+        self.numerics.vtk_every = match k.output.vtk_every {
+            Some(v) if v >= 1 => Some(v as u64),
+            Some(v) => return Err(self.error(Key::of("output", "vtk_every"), format!("= {v}: must be >= 1"))),
+            None => None,
+        };
         // the kernel's own validation of what the scene gives it, mapped back to the keys
         self.params().validate().map_err(|e| self.config_error(e))?;
         self.check_stages(&k.stages)
@@ -782,6 +803,7 @@ impl Scene {
             math,
             output_every,
             skin: n.skin.unwrap_or(0.1),
+            vtk_every: None,
         })
     }
 
@@ -879,6 +901,10 @@ impl Scene {
                 .map_err(|e| InputError::at(&self.source, None, None, e)),
         }
     }
+}
+
+fn is_default(o: &OutputKeys) -> bool {
+    *o == OutputKeys::default()
 }
 
 /// The step budget of a stage that gives none.

@@ -826,3 +826,84 @@ fn resume_in_the_middle_of_an_adaptive_run_is_bit_identical() {
     let hist = std::fs::read_to_string(d.join("full/history.csv")).unwrap();
     assert!(hist.lines().next().unwrap().ends_with(",dt"), "history.csv has a dt column");
 }
+
+#[test]
+fn vtk_snapshots_and_saved_packings() {
+    let d = tmp("vtk");
+    // frictionless: a packing holds no tangential history, so read back it must give the
+    // stress it was saved with
+    let scene = SMALL.replace("friction = 0.5", "friction = 0.0");
+    std::fs::write(d.join("s.toml"), &scene).unwrap();
+    let args = [
+        "run",
+        "s.toml",
+        "--out",
+        "o",
+        "--quiet",
+        "--vtk-every",
+        "400",
+        "--save-packing",
+        "--checkpoint-every",
+        "3000",
+    ];
+    let o = dimdem(&args, &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for what in ["particles", "contacts", "cell"] {
+        let pvd = std::fs::read_to_string(d.join(format!("o/{what}.pvd"))).unwrap();
+        let files: Vec<&str> = pvd.split("file=\"").skip(1).map(|s| s.split('"').next().unwrap()).collect();
+        assert!(files.len() > 3, "{what}: {files:?}");
+        for f in &files {
+            let vtu = std::fs::read_to_string(d.join("o").join(f)).unwrap();
+            assert!(vtu.starts_with("<?xml") && vtu.contains("<UnstructuredGrid>"), "{f}");
+        }
+    }
+    // the packing at the end of the isotropic stage, read back by a scene that relaxes it
+    let hist = std::fs::read_to_string(d.join("o/history.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = hist.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let end1 = rows.iter().rev().find(|r| r[2] == "0").unwrap();
+    let relax = scene
+        .replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"o/packing-stage1.csv\"\n");
+    let relax = relax[..relax.find("[[stage]]").unwrap()].to_string() + "[[stage]]\nkind = \"relax\"\nmax_steps = 10\n";
+    std::fs::write(d.join("r.toml"), &relax).unwrap();
+    let o = dimdem(&["run", "r.toml", "--out", "r", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let again = std::fs::read_to_string(d.join("r/history.csv")).unwrap();
+    let start: Vec<&str> = again.lines().nth(1).unwrap().split(',').collect();
+    let p: f64 = end1[9].parse().unwrap();
+    for c in [6, 7, 8] {
+        let (a, b): (f64, f64) = (end1[c].parse().unwrap(), start[c].parse().unwrap());
+        assert!((a - b).abs() <= 1e-9 * p, "column {c}: {a} saved, {b} read back");
+    }
+    // the Yade text of the same packing holds the same spheres
+    let yade = relax.replace("o/packing-stage1.csv", "o/packing-stage1.txt");
+    std::fs::write(d.join("y.toml"), yade).unwrap();
+    let o = dimdem(&["run", "y.toml", "--out", "y", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (r1, y1) =
+        (again.lines().nth(1).unwrap().to_string(), std::fs::read_to_string(d.join("y/history.csv")).unwrap());
+    assert_eq!(
+        r1.split(',').take(12).collect::<Vec<_>>(),
+        y1.lines().nth(1).unwrap().split(',').take(12).collect::<Vec<_>>()
+    );
+    // resumed, the run writes the same snapshots
+    let ck = checkpoints(&d.join("o"));
+    let o = dimdem(&["run", "--resume", ck[0].to_str().unwrap(), "--out", "res", "--quiet", "--vtk-every", "400"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for what in ["particles.pvd", "contacts.pvd", "cell.pvd"] {
+        assert_eq!(
+            std::fs::read_to_string(d.join("res").join(what)).unwrap(),
+            std::fs::read_to_string(d.join("o").join(what)).unwrap(),
+            "{what}"
+        );
+    }
+    // every snapshot, those before the checkpoint (taken from its run) and those after it
+    let names: Vec<_> = std::fs::read_dir(d.join("o/vtk")).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(names.len() > 9);
+    for name in names {
+        let (a, b) = (
+            std::fs::read(d.join("res/vtk").join(&name)).unwrap(),
+            std::fs::read(d.join("o/vtk").join(&name)).unwrap(),
+        );
+        assert!(a == b, "{name:?} differs after the resume");
+    }
+}

@@ -2,10 +2,10 @@
 //! (full stress tensor, elastic energy, Σ|f_c|, largest overlap) and the kinetic energy
 //! synchronised with the force.
 
-use crate::hertz_mindlin::{elastic_energy, normal};
+use crate::hertz_mindlin::{elastic_energy, normal, Normal};
 use crate::neighbors::{branch, PositionView};
 use crate::particles::{LAST, NC, T};
-use crate::{Backend, Measures, Real, Synchronise, Vec3};
+use crate::{Backend, ContactForce, Measures, Real, Synchronise, Vec3};
 
 use super::kinematics::Current;
 use super::World;
@@ -59,10 +59,34 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// largest overlap.
     fn contact_sums(&self) -> ContactSums {
         let p = &self.p;
-        let h = Self::real_h(self.cell.h);
         let law = self.law;
         let mut st = [[0.0f64; 3]; 3];
         let (mut elastic, mut sum_fc, mut max_overlap) = (0.0f64, 0.0f64, 0.0f64);
+        self.visit_contacts(|i, j, d, c, ft| {
+            let f = c.n * (-c.f_n) + ft;
+            let (fa, da) = (f.to_array().map(Real::to_f64), d.to_array().map(Real::to_f64));
+            for k in 0..3 {
+                for l in 0..3 {
+                    st[k][l] -= fa[k] * da[l];
+                }
+            }
+            let [normal_part, tangential_part] = elastic_energy(&law, c, ft);
+            elastic += normal_part;
+            elastic += tangential_part;
+            sum_fc += crate::math::sqrt64(f.norm2().to_f64());
+            max_overlap = max_overlap.max(c.delta.to_f64() / p.sr[i][LAST].min(p.sr[j][LAST]).to_f64());
+        });
+        let inv_v = 1.0 / self.cell.volume();
+        ContactSums { stress: st.map(|r| r.map(|x| x * inv_v)), elastic, sum_fc, max_overlap }
+    }
+
+    /// Every touching pair in list order, with its branch vector d (minimum image, from i to
+    /// j), its normal part and its stored tangential force (the force on i; zero without
+    /// friction): exactly what the last force evaluation applied.
+    fn visit_contacts(&self, mut g: impl FnMut(usize, usize, Vec3<R>, &Normal<R>, Vec3<R>)) {
+        let p = &self.p;
+        let h = Self::real_h(self.cell.h);
+        let law = self.law;
         for i in 0..p.n {
             let (a, b) = self.nb.row(i);
             for q in a..b {
@@ -71,24 +95,32 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 let Some(c) = normal::<R, B>(&law, d, d.norm2(), p.sr[i][LAST], p.sr[j][LAST]) else { continue };
                 let ft =
                     if self.frictional { Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]) } else { Vec3::ZERO };
-                let f = c.n * (-c.f_n) + ft;
-                let (fa, da) = (f.to_array().map(Real::to_f64), d.to_array().map(Real::to_f64));
-                for k in 0..3 {
-                    for l in 0..3 {
-                        st[k][l] -= fa[k] * da[l];
-                    }
-                }
-                let [normal_part, tangential_part] = elastic_energy(&law, &c, ft);
-                elastic += normal_part;
-                elastic += tangential_part;
-                sum_fc += crate::math::sqrt64(f.norm2().to_f64());
-                max_overlap = max_overlap.max(c.delta.to_f64() / p.sr[i][LAST].min(p.sr[j][LAST]).to_f64());
+                g(i, j, d, &c, ft);
             }
         }
-        let inv_v = 1.0 / self.cell.volume();
-        ContactSums { stress: st.map(|r| r.map(|x| x * inv_v)), elastic, sum_fc, max_overlap }
     }
 
+    /// Calls `f` for every contact of the last force evaluation, in list order (for output:
+    /// force chains, per-contact data). Nothing is allocated.
+    pub fn for_each_contact(&self, mut f: impl FnMut(ContactForce)) {
+        let mu = self.law.friction.to_f64();
+        self.visit_contacts(|i, j, d, c, ft| {
+            let f_n = c.f_n.to_f64();
+            let t = ft.to_array().map(Real::to_f64);
+            let n = c.n.to_array().map(Real::to_f64);
+            let t2 = t[0] * t[0] + t[1] * t[1] + t[2] * t[2];
+            let cap = mu * f_n;
+            f(ContactForce {
+                i,
+                j,
+                branch: d.to_array().map(Real::to_f64),
+                normal_force: f_n,
+                tangential_force: t,
+                force: [t[0] - f_n * n[0], t[1] - f_n * n[1], t[2] - f_n * n[2]],
+                sliding: mu > 0.0 && t2 >= cap * cap * (1.0 - 1e-9),
+            });
+        });
+    }
     /// Every measure of the current state.
     pub fn measure(&self) -> Measures {
         let p = &self.p;

@@ -9,7 +9,7 @@ mod yade;
 pub use csv::{read_csv, write_csv};
 pub use distribution::{Distribution, DistributionError, DistributionKeys};
 pub use generate::{generate, SplitMix64, DENSEST_SOLID_FRACTION};
-pub use yade::read_yade;
+pub use yade::{read_yade, write_yade};
 
 use dimdem_core::Particle;
 

@@ -21,6 +21,20 @@ pub fn read_yade(text: &str, file: &str) -> Result<Packing, InputError> {
     })
 }
 
+/// Writes a packing in Yade's text format (`yade.export.text`, read back by `ymport.text`):
+/// a `# x y z r` header, `# cell LX LY LZ` when the cell is known, one sphere per line.
+pub fn write_yade(p: &Packing) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("# x y z r\n");
+    if let Some(c) = p.cell {
+        let _ = writeln!(s, "# cell {} {} {}", c[0], c[1], c[2]);
+    }
+    for q in &p.particles {
+        let _ = writeln!(s, "{} {} {} {}", q.position[0], q.position[1], q.position[2], q.radius);
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -33,5 +47,8 @@ mod tests {
         assert_eq!(p.cell, None);
         assert_eq!(p.particles[1].radius, 0.06);
         assert!(read_yade("1 2 3\n", "y.txt").unwrap_err().to_string().contains("y.txt:1: 3 numbers"));
+        // what write_yade writes reads back exactly, cell included
+        let p = Packing { cell: Some([3.0, 4.5, 0.1 + 0.2]), ..read_yade(t, "y.txt").unwrap() };
+        assert_eq!(read_yade(&write_yade(&p), "w.txt").unwrap(), p);
     }
 }

@@ -1,0 +1,272 @@
+//! VTK XML snapshots that ParaView (or meshio, or the `vtk` Python package) opens as they are:
+//! `vtk/particles-STEP.vtu`, `vtk/contacts-STEP.vtu`, `vtk/cell-STEP.vtu`, and the collections
+//! `particles.pvd`, `contacts.pvd`, `cell.pvd` in the output directory, rewritten after every
+//! snapshot (so a run that fails keeps a valid collection).
+//!
+//! The small subset of the format written by hand: unstructured grids, inline base64 binary
+//! data arrays (little-endian, a UInt32 byte count before each), Float64 values.
+//! - particles: one vertex per centre (wrapped into the cell, or continuous with
+//!   `unwrapped`), point data `radius`, `velocity` (the fluctuating velocity, relative to the
+//!   cell's affine flow), `spin`, `force`, `torque`, `coordination` and `displacement` (since
+//!   the stage began, minimum image: the affine part of the cell's deformation included);
+//! - contacts: one line per touching pair, from i to the nearest image of j, cell data
+//!   `normal_force` (magnitude), `tangential_force`, `force` (the whole force on i from j, so
+//!   that σ = −(1/V)·Σ force ⊗ (p1 − p0)), `sliding` (1 at the Coulomb cap), `i`, `j`;
+//! - cell: one hexahedron, the periodic cell.
+//!
+//! Lengths in L0, forces in E·L0², time in T0 (field `TimeValue`, and `time_s` for SI scenes).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use base64::Engine as _;
+use dimdem_core::{Backend, Real, World};
+use serde::{Deserialize, Serialize};
+
+/// What a snapshot series carries from one snapshot to the next (stored in checkpoints, so a
+/// resumed run writes the same files).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct VtkState {
+    /// fractional positions at the start of the current stage
+    pub stage_start: Vec<[f64; 3]>,
+    /// the periodic images each particle has crossed into, as of the last snapshot
+    pub images: Vec<[i64; 3]>,
+    /// fractional positions at the last snapshot
+    pub last: Vec<[f64; 3]>,
+    /// (step, time in T0) of every snapshot written
+    pub snapshots: Vec<(u64, f64)>,
+}
+
+/// A snapshot series in an output directory.
+#[derive(Debug)]
+pub struct Vtk {
+    out: PathBuf,
+    unwrapped: bool,
+    t0_s: Option<f64>,
+    /// the series so far
+    pub state: VtkState,
+}
+
+const VERTEX: u8 = 1;
+const LINE: u8 = 3;
+const HEXAHEDRON: u8 = 12;
+
+/// One `<DataArray>` of Float64 values, inline base64 binary.
+fn array(name: &str, components: usize, values: &[f64]) -> String {
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    data(name, "Float64", components, &bytes)
+}
+
+fn data(name: &str, ty: &str, components: usize, bytes: &[u8]) -> String {
+    let mut block = (bytes.len() as u32).to_le_bytes().to_vec();
+    block.extend_from_slice(bytes);
+    let b64 = base64::engine::general_purpose::STANDARD.encode(&block);
+    let name = if name.is_empty() { String::new() } else { format!(" Name=\"{name}\"") };
+    format!("<DataArray type=\"{ty}\"{name} NumberOfComponents=\"{components}\" format=\"binary\">{b64}</DataArray>\n")
+}
+
+fn int64(name: &str, values: impl Iterator<Item = i64>) -> String {
+    let bytes: Vec<u8> = values.flat_map(|v| v.to_le_bytes()).collect();
+    data(name, "Int64", 1, &bytes)
+}
+
+fn types(ty: u8, n: usize) -> String {
+    data("types", "UInt8", 1, &vec![ty; n])
+}
+
+/// An unstructured grid: `points` (3 per point), cells of `cell_size` points each, consecutive.
+fn grid(
+    time: f64,
+    time_s: Option<f64>,
+    points: &[f64],
+    cell_size: usize,
+    ty: u8,
+    point_data: &str,
+    cell_data: &str,
+) -> String {
+    let np = points.len() / 3;
+    let nc = np / cell_size;
+    let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n<UnstructuredGrid>\n<FieldData>\n");
+    let _ = writeln!(
+        s,
+        "<DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">{time}</DataArray>"
+    );
+    if let Some(t) = time_s {
+        let _ = writeln!(
+            s,
+            "<DataArray type=\"Float64\" Name=\"time_s\" NumberOfTuples=\"1\" format=\"ascii\">{t}</DataArray>"
+        );
+    }
+    let _ = writeln!(s, "</FieldData>\n<Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{nc}\">");
+    let _ = write!(s, "<PointData>\n{point_data}</PointData>\n<CellData>\n{cell_data}</CellData>\n");
+    let _ = write!(s, "<Points>\n{}</Points>\n<Cells>\n", array("", 3, points));
+    s.push_str(&int64("connectivity", 0..np as i64));
+    s.push_str(&int64("offsets", (1..=nc as i64).map(|k| k * cell_size as i64)));
+    s.push_str(&types(ty, nc));
+    s.push_str("</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    s
+}
+
+/// A `.pvd` collection of `files` at their times.
+fn collection(entries: &[(f64, String)]) -> String {
+    let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n<Collection>\n");
+    for (t, f) in entries {
+        let _ = writeln!(s, "<DataSet timestep=\"{t}\" group=\"\" part=\"0\" file=\"{f}\"/>");
+    }
+    s.push_str("</Collection>\n</VTKFile>\n");
+    s
+}
+
+/// The fractional position s ∈ [0, 1)³ of particle i as f64.
+fn fractional<R: Real, const N: usize, const P: usize, B: Backend<R>>(w: &World<R, N, P, B>, i: usize) -> [f64; 3] {
+    w.fractional(i).map_or([0.0; 3], |v| v.to_array().map(Real::to_f64))
+}
+
+impl Vtk {
+    /// A series in `out` (its `vtk/` folder is made); `t0_s` is T0 in seconds for SI scenes;
+    /// `state` continues a resumed run's series.
+    pub fn create(out: &Path, unwrapped: bool, t0_s: Option<f64>, state: Option<VtkState>) -> std::io::Result<Self> {
+        std::fs::create_dir_all(out.join("vtk"))?;
+        Ok(Self { out: out.to_path_buf(), unwrapped, t0_s, state: state.unwrap_or_default() })
+    }
+
+    /// Copies the snapshots of the series so far from `dir` (the run a resumed one continues),
+    /// where they are not in this series' directory already.
+    pub fn adopt(&self, dir: &Path) -> std::io::Result<()> {
+        for (step, _) in &self.state.snapshots {
+            for what in ["particles", "contacts", "cell"] {
+                let name = format!("vtk/{what}-{step:09}.vtu");
+                let (from, to) = (dir.join(&name), self.out.join(&name));
+                if !to.exists() {
+                    std::fs::copy(&from, &to)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A stage starts: displacements are measured from here.
+    pub fn stage_started<R: Real, const N: usize, const P: usize, B: Backend<R>>(&mut self, w: &World<R, N, P, B>) {
+        self.state.stage_start = (0..w.len()).map(|i| fractional(w, i)).collect();
+        if self.state.last.len() != w.len() {
+            self.state.last = self.state.stage_start.clone();
+            self.state.images = vec![[0; 3]; w.len()];
+        }
+    }
+
+    /// Writes the three files of the world's present state and the collections.
+    pub fn snapshot<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+        &mut self,
+        w: &World<R, N, P, B>,
+    ) -> std::io::Result<()> {
+        let n = w.len();
+        let h = w.cell().h;
+        let st = &mut self.state;
+        if st.stage_start.len() != n {
+            st.stage_start = (0..n).map(|i| fractional(w, i)).collect();
+        }
+        if st.last.len() != n {
+            st.last = st.stage_start.clone();
+            st.images = vec![[0; 3]; n];
+        }
+        // images crossed since the last snapshot: a jump of more than half a cell in s
+        let mut position = Vec::with_capacity(3 * n);
+        let mut displacement = Vec::with_capacity(3 * n);
+        for i in 0..n {
+            let s = fractional(w, i);
+            for k in 0..3 {
+                let jump = s[k] - st.last[i][k];
+                st.images[i][k] -= jump.round() as i64;
+                let d = s[k] - st.stage_start[i][k];
+                displacement.push(h[k] * (d - d.round()));
+                let x = if self.unwrapped { s[k] + st.images[i][k] as f64 } else { s[k] };
+                position.push(h[k] * x);
+            }
+            st.last[i] = s;
+        }
+        let (mut radius, mut velocity, mut spin, mut force, mut torque, mut coordination) =
+            (Vec::with_capacity(n), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for i in 0..n {
+            let Some(p) = w.particle(i) else { continue };
+            radius.push(p.radius);
+            velocity.extend(p.velocity);
+            spin.extend(p.spin);
+            force.extend(w.force(i).map_or([0.0; 3], |f| f.to_array().map(Real::to_f64)));
+            torque.extend(w.torque(i).map_or([0.0; 3], |f| f.to_array().map(Real::to_f64)));
+            coordination.push(w.contacts_of(i).unwrap_or(0) as f64);
+        }
+        let time = w.time();
+        let time_s = self.t0_s.map(|t0| t0 * time);
+        let pd = [
+            array("radius", 1, &radius),
+            array("velocity", 3, &velocity),
+            array("spin", 3, &spin),
+            array("force", 3, &force),
+            array("torque", 3, &torque),
+            array("coordination", 1, &coordination),
+            array("displacement", 3, &displacement),
+        ]
+        .concat();
+        let step = w.steps();
+        let name = |what: &str| format!("vtk/{what}-{step:09}.vtu");
+        std::fs::write(self.out.join(name("particles")), grid(time, time_s, &position, 1, VERTEX, &pd, ""))?;
+        // contacts: a line from i to the nearest image of j
+        let (mut pts, mut fnorm, mut ft, mut fc, mut sliding, mut ij) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        w.for_each_contact(|c| {
+            let a = [position[3 * c.i], position[3 * c.i + 1], position[3 * c.i + 2]];
+            pts.extend(a);
+            pts.extend([a[0] + c.branch[0], a[1] + c.branch[1], a[2] + c.branch[2]]);
+            fnorm.push(c.normal_force);
+            ft.extend(c.tangential_force);
+            fc.extend(c.force);
+            sliding.push(f64::from(u8::from(c.sliding)));
+            ij.push((c.i as i64, c.j as i64));
+        });
+        let cd = [
+            array("normal_force", 1, &fnorm),
+            array("tangential_force", 3, &ft),
+            array("force", 3, &fc),
+            array("sliding", 1, &sliding),
+            int64("i", ij.iter().map(|p| p.0)),
+            int64("j", ij.iter().map(|p| p.1)),
+        ]
+        .concat();
+        std::fs::write(self.out.join(name("contacts")), grid(time, time_s, &pts, 2, LINE, "", &cd))?;
+        // the cell: a hexahedron (VTK's corner order)
+        let corners = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]];
+        let cell: Vec<f64> =
+            corners.iter().flat_map(|c| [c[0] as f64 * h[0], c[1] as f64 * h[1], c[2] as f64 * h[2]]).collect();
+        let volume = array("volume", 1, &[h[0] * h[1] * h[2]]);
+        std::fs::write(self.out.join(name("cell")), grid(time, time_s, &cell, 8, HEXAHEDRON, "", &volume))?;
+        if st.snapshots.last().is_none_or(|s| s.0 != step) {
+            st.snapshots.push((step, time));
+        }
+        for what in ["particles", "contacts", "cell"] {
+            let entries: Vec<(f64, String)> =
+                st.snapshots.iter().map(|(k, t)| (*t, format!("vtk/{what}-{k:09}.vtu"))).collect();
+            std::fs::write(self.out.join(format!("{what}.pvd")), collection(&entries))?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_data_array_is_a_byte_count_then_the_values_in_base64() {
+        let a = array("x", 1, &[1.0]);
+        // 8 as u32 little-endian, then 1.0f64 little-endian: 08000000 000000000000f03f
+        let b64 = base64::engine::general_purpose::STANDARD.encode([8, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0xf0, 0x3f]);
+        assert_eq!(
+            a,
+            format!(
+                "<DataArray type=\"Float64\" Name=\"x\" NumberOfComponents=\"1\" format=\"binary\">{b64}</DataArray>\n"
+            )
+        );
+        let c = collection(&[(0.5, "vtk/a.vtu".into())]);
+        assert!(c.contains("<DataSet timestep=\"0.5\" group=\"\" part=\"0\" file=\"vtk/a.vtu\"/>"));
+    }
+}

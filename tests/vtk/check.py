@@ -1,0 +1,71 @@
+"""Reads a dimdem run's VTK snapshots with an independent reader (meshio) and checks them
+against the run's other outputs:
+
+- the collections list every snapshot, and each file opens;
+- the particles of the last snapshot are the spheres of final_packing.csv (count and radii);
+- the contacts' forces and branch vectors, summed by the Love-Weber formula
+  sigma = -(1/V) sum f (x) d with V from the cell file, give the stress history.csv reports at
+  that step (to round-off: 1e-9 of p);
+- a contact line joins a sphere to the nearest image of its partner (|d| <= r_i + r_j).
+
+Usage: python3 tests/vtk/check.py OUT_DIR
+"""
+import csv
+import re
+import sys
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+out = Path(sys.argv[1])
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what)
+    if not ok:
+        failures.append(what)
+
+
+def collection(name):
+    text = (out / f"{name}.pvd").read_text()
+    return re.findall(r'file="([^"]+)"', text)
+
+
+files = {k: collection(k) for k in ("particles", "contacts", "cell")}
+check(len(files["particles"]) >= 2 and len(set(map(len, files.values()))) == 1, f"collections of {len(files['particles'])} snapshots each")
+last = {k: meshio.read(out / v[-1]) for k, v in files.items()}
+step = int(re.search(r"-(\d+)\.vtu$", files["particles"][-1]).group(1))
+
+# particles against final_packing.csv (the last snapshot is the end of the run)
+rows = [r for r in csv.reader(open(out / "final_packing.csv")) if r and not r[0].startswith("#") and r[0] != "x"]
+radii = np.array([float(r[3]) for r in rows])
+p = last["particles"]
+check(len(p.points) == len(rows), f"{len(p.points)} points for {len(rows)} spheres")
+check(np.array_equal(p.point_data["radius"].ravel(), radii), "the radius array is the packing's")
+for name, comps in (("velocity", 3), ("spin", 3), ("force", 3), ("torque", 3), ("coordination", 1), ("displacement", 3)):
+    a = p.point_data[name]
+    check(a.shape[0] == len(rows) and (a.ndim == 1 or a.shape[1] == comps), f"point data {name}")
+
+# contacts: Love-Weber against history.csv
+c = last["contacts"]
+lines = c.cells_dict["line"]
+f = c.cell_data["force"][0]
+d = c.points[lines[:, 1]] - c.points[lines[:, 0]]
+volume = float(np.ravel(last["cell"].cell_data["volume"][0])[0])
+sigma = -np.einsum("ck,cl->kl", f, d) / volume
+hist = list(csv.DictReader(open(out / "history.csv")))
+row = next(r for r in reversed(hist) if int(r["step"]) == step)
+want = np.array([float(row["s11"]), float(row["s22"]), float(row["s33"])])
+p_mean = float(row["p"])
+err = np.abs(np.diag(sigma) - want).max() / p_mean
+check(len(lines) > 100 and err < 1e-9, f"{len(lines)} contacts sum to the stress of history.csv at step {step} (error {err:.1e} of p)")
+i, j = c.cell_data["i"][0].ravel(), c.cell_data["j"][0].ravel()
+reach = radii[i] + radii[j]
+check(bool(np.all(np.linalg.norm(d, axis=1) <= reach * (1 + 1e-12))), "every contact line is shorter than r_i + r_j")
+check(bool(np.all(c.cell_data["normal_force"][0] > 0)), "normal forces are compressive (> 0)")
+check(len(last["cell"].cells_dict["hexahedron"]) == 1, "the cell is one hexahedron")
+
+print(f"{len(failures)} failed" if failures else "all VTK checks passed")
+sys.exit(1 if failures else 0)
