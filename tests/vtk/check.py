@@ -8,7 +8,10 @@ against the run's other outputs:
   that step (to round-off: 1e-9 of p);
 - a contact line joins a sphere to the nearest image of its partner (|d| <= r_i + r_j).
 
-Usage: python3 tests/vtk/check.py OUT_DIR
+and, given the same run's snapshots written with --vtk-unwrapped as UNWRAPPED_DIR, that its
+positions are the wrapped ones plus whole cell sides, its displacements the same.
+
+Usage: python3 tests/vtk/check.py OUT_DIR [UNWRAPPED_DIR]
 """
 import csv
 import re
@@ -66,6 +69,15 @@ reach = radii[i] + radii[j]
 check(bool(np.all(np.linalg.norm(d, axis=1) <= reach * (1 + 1e-12))), "every contact line is shorter than r_i + r_j")
 check(bool(np.all(c.cell_data["normal_force"][0] > 0)), "normal forces are compressive (> 0)")
 check(len(last["cell"].cells_dict["hexahedron"]) == 1, "the cell is one hexahedron")
+
+if len(sys.argv) > 2:
+    other = Path(sys.argv[2])
+    u = meshio.read(other / re.findall(r'file="([^"]+)"', (other / "particles.pvd").read_text())[-1])
+    h = last["cell"].points.max(axis=0)
+    k = (u.points - p.points) / h
+    inside = bool(np.all(p.points >= 0) and np.all(p.points < h))
+    check(inside and np.allclose(k, np.round(k), atol=1e-9), f"unwrapped = wrapped + whole cells ({int((np.round(k) != 0).sum())} crossings)")
+    check(np.array_equal(u.point_data["displacement"], p.point_data["displacement"]), "the same displacements, wrapped or not")
 
 print(f"{len(failures)} failed" if failures else "all VTK checks passed")
 sys.exit(1 if failures else 0)
