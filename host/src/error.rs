@@ -51,6 +51,12 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// `PATH: cannot write: …`: an output file or directory that cannot be made, found before any
+/// step (so it is bad input, exit 2, as an unreadable input is).
+pub fn cannot_write(path: &std::path::Path, e: impl fmt::Display) -> InputError {
+    InputError::at(&path.display().to_string(), None, None, format!("cannot write: {e}"))
+}
+
 /// Shorthand: an `Err(InputError)` from anything displayable, with no location of its own.
 pub fn bad<T>(msg: impl fmt::Display) -> Result<T, InputError> {
     Err(InputError::new(msg))

@@ -478,8 +478,7 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
         .map_err(|e| InputError { file: None, line: None, key: Some("--count".into()), message: e })?;
     let csv = write_csv(&p);
     match a.out {
-        Some(path) => std::fs::write(&path, csv)
-            .map_err(|e| InputError::at(&path.display().to_string(), None, None, format!("cannot write: {e}")))?,
+        Some(path) => std::fs::write(&path, csv).map_err(|e| dimdem::error::cannot_write(&path, e))?,
         None => print!("{csv}"),
     }
     Ok(())
@@ -533,8 +532,7 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     dimdem::sweep::check(&scene)?;
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // an output directory that cannot be made is bad input (exit 2), as for `run`
-    std::fs::create_dir_all(&a.out)
-        .map_err(|e| InputError::at(&a.out.display().to_string(), None, None, format!("cannot write: {e}")))?;
+    std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
     let res = dimdem::sweep::sweep(&scene, &a.out, jobs).map_err(|e| Error::io(&a.out, std::io::Error::other(e)))?;
     out!("knob,value,wall_s,max_dq_over_p,status");
     for r in res.iter().filter(|r| !r.map) {

@@ -444,8 +444,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     let res = &job.resolved;
     let src = &res.source;
     // an output directory that cannot be made is bad input, found before any step
-    std::fs::create_dir_all(&opts.out)
-        .map_err(|e| InputError::at(&opts.out.display().to_string(), None, None, format!("cannot write: {e}")))?;
+    std::fs::create_dir_all(&opts.out).map_err(|e| crate::error::cannot_write(&opts.out, e))?;
     // built in place on the heap: no world-sized value on the stack, whatever the capacity
     let mut slot = Box::<World<R, N, P, B>>::new_uninit();
     let w = World::new_in_place(&mut slot, res.params, job.cell).map_err(|e| InputError::at(src, None, None, e))?;

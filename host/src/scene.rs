@@ -546,8 +546,16 @@ impl Scene {
 
     /// The error at `key`, with the line where it is written when it is.
     pub fn error(&self, key: Key<'_>, msg: impl std::fmt::Display) -> InputError {
-        let line = if self.derived { None } else { locate(&self.text, key.table, key.index, key.key) };
-        InputError::at(&self.source, line, Some(key.shown()), msg)
+        InputError::at(&self.source, self.line_of(key), Some(key.shown()), msg)
+    }
+
+    /// The line where `key` is written (none in a derived scene, whose text the user has not).
+    fn line_of(&self, key: Key<'_>) -> Option<usize> {
+        if self.derived {
+            None
+        } else {
+            locate(&self.text, key.table, key.index, key.key)
+        }
     }
 
     /// A derived scene: these keys changed by `change`, written as TOML and read back, so it
@@ -677,9 +685,8 @@ impl Scene {
             _ => return InputError::at(&self.source, None, None, e),
         };
         // the kernel's message names the value itself: show the location, then the message
-        let line = if self.derived { None } else { locate(&self.text, key.table, key.index, key.key) };
         let table = if key.table.is_empty() { String::new() } else { format!("[{}]", key.table) };
-        InputError::at(&self.source, line, (!table.is_empty()).then_some(table), e)
+        InputError::at(&self.source, self.line_of(key), (!table.is_empty()).then_some(table), e)
     }
 
     fn check_particles(&self, p: &ParticleKeys) -> Result<ParticleSource, InputError> {

@@ -37,20 +37,9 @@ fn energy_balance_closes_as_dt_shrinks() {
     for (mu, xi) in [(0.0, 0.0), (0.5, 0.1)] {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
-            let mut params =
-                Params { damping: Damping::Ratio(xi), time_step: TimeStep::Absolute(dt), ..Params::default() };
-            params.material.friction = mu;
-            let mut w = world::<f64, Libm>(params);
-            w.prepare().unwrap();
-            let m0 = w.measure();
-            w.run((600.0 / dt) as u64).unwrap();
-            w.set_control(CellControl::triaxial(1e-4, 1e-4, 1e-3)).unwrap();
-            w.run((300.0 / dt) as u64).unwrap();
-            let m = w.measure();
-            let stored = (m.kinetic - m0.kinetic) + (m.elastic - m0.elastic);
-            let lost = m.damping_loss + m.friction_loss + m.mindlin_loss;
-            errs[k] = (m.boundary_work - stored - lost).abs() / m.boundary_work.abs();
-            eprintln!("mu={mu} xi={xi} dt={dt}: closure error {:.3e} of the work {:.4e}", errs[k], m.boundary_work);
+            let (err, work) = closure_error(TimeStep::Absolute(dt), mu, xi, |w, t| w.run((t / dt) as u64).unwrap());
+            errs[k] = err;
+            eprintln!("mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
         assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu={mu}: {errs:?}");
     }
@@ -64,28 +53,41 @@ fn energy_balance_closes_with_an_adaptive_step() {
     for (mu, xi) in [(0.0, 0.0), (0.5, 0.1)] {
         let mut errs = [0.0f64; 3];
         for (k, safety) in [0.4, 0.2, 0.1].into_iter().enumerate() {
-            let mut params =
-                Params { damping: Damping::Ratio(xi), time_step: TimeStep::Adaptive { safety }, ..Params::default() };
-            params.material.friction = mu;
-            let mut w = world::<f64, Libm>(params);
-            w.prepare().unwrap();
-            let m0 = w.measure();
-            while w.time() < 600.0 {
-                w.step().unwrap();
-            }
-            w.set_control(CellControl::triaxial(1e-4, 1e-4, 1e-3)).unwrap();
-            let t1 = w.time();
-            while w.time() < t1 + 300.0 {
-                w.step().unwrap();
-            }
-            let m = w.measure();
-            let stored = (m.kinetic - m0.kinetic) + (m.elastic - m0.elastic);
-            let lost = m.damping_loss + m.friction_loss + m.mindlin_loss;
-            errs[k] = (m.boundary_work - stored - lost).abs() / m.boundary_work.abs();
-            eprintln!("mu={mu} xi={xi} safety={safety}: closure error {:.3e} ({} steps)", errs[k], w.steps());
+            let until = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| {
+                let t1 = w.time();
+                while w.time() < t1 + t {
+                    w.step().unwrap();
+                }
+            };
+            let (err, _) = closure_error(TimeStep::Adaptive { safety }, mu, xi, until);
+            errs[k] = err;
+            eprintln!("mu={mu} xi={xi} safety={safety}: closure error {err:.3e}");
         }
         assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu={mu}: {errs:?}");
     }
+}
+
+/// The relative closure error |work − Δkinetic − Δelastic − losses|/|work| (and the work) of
+/// 600 T0 of isotropic compression then 300 T0 of triaxial shear, `advance` stepping the world
+/// through a duration.
+fn closure_error(
+    time_step: TimeStep,
+    mu: f64,
+    xi: f64,
+    advance: impl Fn(&mut Box<World<f64, N, P, Libm>>, f64),
+) -> (f64, f64) {
+    let mut params = Params { damping: Damping::Ratio(xi), time_step, ..Params::default() };
+    params.material.friction = mu;
+    let mut w = world::<f64, Libm>(params);
+    w.prepare().unwrap();
+    let m0 = w.measure();
+    advance(&mut w, 600.0);
+    w.set_control(CellControl::triaxial(1e-4, 1e-4, 1e-3)).unwrap();
+    advance(&mut w, 300.0);
+    let m = w.measure();
+    let stored = (m.kinetic - m0.kinetic) + (m.elastic - m0.elastic);
+    let lost = m.damping_loss + m.friction_loss + m.mindlin_loss;
+    ((m.boundary_work - stored - lost).abs() / m.boundary_work.abs(), m.boundary_work)
 }
 
 #[test]

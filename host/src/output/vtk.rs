@@ -148,9 +148,15 @@ impl Vtk {
     /// A stage starts: displacements are measured from here.
     pub fn stage_started<R: Real, const N: usize, const P: usize, B: Backend<R>>(&mut self, w: &World<R, N, P, B>) {
         self.state.stage_start = (0..w.len()).map(|i| fractional(w, i)).collect();
-        if self.state.last.len() != w.len() {
-            self.state.last = self.state.stage_start.clone();
-            self.state.images = vec![[0; 3]; w.len()];
+        self.track(w.len());
+    }
+
+    /// Starts tracking the images of `n` particles from the stage's start, unless it does.
+    fn track(&mut self, n: usize) {
+        let st = &mut self.state;
+        if st.last.len() != n {
+            st.last = st.stage_start.clone();
+            st.images = vec![[0; 3]; n];
         }
     }
 
@@ -161,14 +167,10 @@ impl Vtk {
     ) -> std::io::Result<()> {
         let n = w.len();
         let h = w.cell().h;
+        if self.state.stage_start.len() != n {
+            self.stage_started(w);
+        }
         let st = &mut self.state;
-        if st.stage_start.len() != n {
-            st.stage_start = (0..n).map(|i| fractional(w, i)).collect();
-        }
-        if st.last.len() != n {
-            st.last = st.stage_start.clone();
-            st.images = vec![[0; 3]; n];
-        }
         // images crossed since the last snapshot: a jump of more than half a cell in s
         let mut position = Vec::with_capacity(3 * n);
         let mut displacement = Vec::with_capacity(3 * n);
