@@ -34,6 +34,17 @@ pub fn affine_modulus_term<R: crate::Real>(d2: R, n_k: R, k_n: R, k_t: R) -> R {
     d2 * n2 * (k_n * n2 + k_t * (R::ONE - n2))
 }
 
+/// One contact's part of V·M_ij, the affine stiffness of the tensor shear component (i, j)
+/// (ε_ij = ε_ji = e): |d|²·(2·k_n·a²·b² + k_t·((a² + b²)/2 − 2·a²·b²)) with a = n_i, b = n_j,
+/// the symmetric part of dσ_ij/dε_ij for a contact that follows the affine strain.
+#[inline(always)]
+pub fn affine_shear_modulus_term<R: crate::Real>(d2: R, a: R, b: R, k_n: R, k_t: R) -> R {
+    let (a2, b2) = (a * a, b * b);
+    let ab = a2 * b2;
+    let two = R::ONE + R::ONE;
+    d2 * (two * k_n * ab + k_t * ((a2 + b2) * R::HALF - two * ab))
+}
+
 /// How one axis of the cell is driven (dimensionless; compression positive).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum AxisControl {
@@ -48,12 +59,50 @@ pub enum AxisControl {
     },
 }
 
-/// Controls of the three axes (x, y, z; z is the axial direction of triaxial tests).
+/// Controls of the cell: the three axes, the three shear components and the spin.
+///
+/// The velocity gradient L = D + W (extension positive, v = L·x) is built from them:
+/// D_kk = −ε̇̃_k (axes, compression positive), D_ij = D_ji = −ε̇̃_ij (`shear`, the tensor
+/// shear strain rates of yz, xz, xy, compression positive like the axes: ε̇̃_xy = −γ̇/2 for
+/// v_x = γ̇·y), and W the spin: W·x = w × x (`spin` = w, 1/T0). A stress-controlled component
+/// is held at σ̃_ij (compression positive; the shear stress resisting v_x = γ̇·y is −σ̃_xy).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellControl {
-    /// per-axis control
+    /// per-axis control (x, y, z)
     pub axes: [AxisControl; 3],
+    /// shear components yz, xz, xy: a tensor strain rate ε̇̃_ij or a stress σ̃_ij
+    pub shear: [AxisControl; 3],
+    /// spin w (1/T0), the antisymmetric part of L: W·x = w × x
+    pub spin: [f64; 3],
+    /// a stress path: the targets of the stress-controlled x and y axes follow the measured
+    /// σ̃_zz so that the mean stress and b stay as given
+    pub path: Option<StressPath>,
 }
+
+/// A stress path of a strain-controlled axial (z) stage: the servo targets of x and y are set
+/// every step from the measured σ̃_zz so that p̃ = (σ̃_xx + σ̃_yy + σ̃_zz)/3 = `mean` and
+/// b = (σ̃_yy − σ̃_xx)/(σ̃_zz − σ̃_xx) = `b`:
+/// σ̃_xx* = (3p̃ − (1 + b)·σ̃_zz)/(2 − b), σ̃_yy* = 3p̃ − σ̃_zz − σ̃_xx*. With b = 0 both lateral
+/// targets are (3p̃ − σ̃_zz)/2: triaxial compression (or, with a negative rate, extension) at
+/// constant p; 0 < b < 1 with z the major axis is a true triaxial path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StressPath {
+    /// p̃* (units of E, compression positive)
+    pub mean: f64,
+    /// b ∈ [0, 1]
+    pub b: f64,
+}
+
+impl StressPath {
+    /// The targets of x and y for a measured σ̃_zz.
+    pub fn lateral_targets(&self, szz: f64) -> [f64; 2] {
+        let sxx = (3.0 * self.mean - (1.0 + self.b) * szz) / (2.0 - self.b);
+        [sxx, 3.0 * self.mean - szz - sxx]
+    }
+}
+
+/// The axes (i, j) of shear component k (yz, xz, xy).
+pub const SHEAR_AXES: [(usize, usize); 3] = [(1, 2), (0, 2), (0, 1)];
 
 impl Default for CellControl {
     fn default() -> Self {
@@ -64,30 +113,85 @@ impl Default for CellControl {
 impl CellControl {
     /// All sides held (no applied strain): a relaxation stage.
     pub const fn fixed() -> Self {
-        Self { axes: [AxisControl::Rate(0.0); 3] }
+        Self::axes([AxisControl::Rate(0.0); 3])
+    }
+    /// The axes as given, no shear, no spin.
+    pub const fn axes(axes: [AxisControl; 3]) -> Self {
+        Self { axes, shear: [AxisControl::Rate(0.0); 3], spin: [0.0; 3], path: None }
     }
     /// Isotropic compression to σ̃0 on all axes.
     pub const fn isotropic(stress: f64, max_rate: f64) -> Self {
-        Self { axes: [AxisControl::Stress { target: stress, max_rate }; 3] }
+        Self::axes([AxisControl::Stress { target: stress, max_rate }; 3])
     }
-    /// Drained triaxial compression: axial (z) rate fixed, lateral stress held.
+    /// Drained triaxial compression: axial (z) rate fixed, lateral stress held (a negative
+    /// rate is triaxial extension).
     pub const fn triaxial(axial_rate: f64, lateral_stress: f64, max_rate: f64) -> Self {
         let lat = AxisControl::Stress { target: lateral_stress, max_rate };
-        Self { axes: [lat, lat, AxisControl::Rate(axial_rate)] }
+        Self::axes([lat, lat, AxisControl::Rate(axial_rate)])
     }
     /// Constant-volume shear: axial rate ε̇̃, lateral sides at −ε̇̃/2 (log strains sum to 0).
     pub const fn constant_volume(axial_rate: f64) -> Self {
         let lat = AxisControl::Rate(-0.5 * axial_rate);
-        Self { axes: [lat, lat, AxisControl::Rate(axial_rate)] }
+        Self::axes([lat, lat, AxisControl::Rate(axial_rate)])
+    }
+    /// A stress path at constant mean stress `mean` and `b` (see [`StressPath`]): axial (z)
+    /// rate given, x and y held by the servo on the path's targets.
+    pub const fn stress_path(axial_rate: f64, mean: f64, b: f64, max_rate: f64) -> Self {
+        let lat = AxisControl::Stress { target: mean, max_rate };
+        let mut c = Self::axes([lat, lat, AxisControl::Rate(axial_rate)]);
+        c.path = Some(StressPath { mean, b });
+        c
     }
     /// Oedometric (one-dimensional) compression: axial rate, lateral sides fixed.
     pub const fn oedometric(axial_rate: f64) -> Self {
-        Self { axes: [AxisControl::Rate(0.0), AxisControl::Rate(0.0), AxisControl::Rate(axial_rate)] }
+        Self::axes([AxisControl::Rate(0.0), AxisControl::Rate(0.0), AxisControl::Rate(axial_rate)])
+    }
+    /// Simple shear v_i = γ̇·x_j in the plane (i, j) (`i ≠ j`, axes 0–2): D_ij = γ̇/2 and the
+    /// spin W_ij = γ̇/2; axis j (the normal of the shear plane) under `normal` (a stress for a
+    /// drained test, `Rate(0.0)` for constant volume), the other axes held.
+    pub fn simple_shear(i: usize, j: usize, shear_rate: f64, normal: AxisControl) -> Self {
+        let mut c = Self::fixed();
+        let (i, j) = (i.min(2), j.min(2));
+        c.axes[j] = normal;
+        if let Some(k) = SHEAR_AXES.iter().position(|&(a, b)| (a, b) == (i.min(j), i.max(j))) {
+            c.shear[k] = AxisControl::Rate(-0.5 * shear_rate);
+            // W_ij = γ̇/2 with W·x = w × x: W_xy = −w_z, W_xz = w_y, W_yz = −w_x
+            let m = 3 - i - j;
+            let sign = if (i + 1) % 3 == j { -1.0 } else { 1.0 };
+            c.spin[m] = sign * 0.5 * shear_rate;
+        }
+        c
+    }
+    /// The rate part of a velocity gradient `l` (extension positive, v = L·x): every
+    /// component given as a rate. Components named in `stress` ((i, j, σ̃) with i ≤ j) are held
+    /// by the servo instead, with |ε̇̃| ≤ `max_rate`; the spin is always L's.
+    pub fn from_velocity_gradient(l: &[[f64; 3]; 3], stress: &[(usize, usize, f64)], max_rate: f64) -> Self {
+        let mut c = Self::fixed();
+        for k in 0..3 {
+            c.axes[k] = AxisControl::Rate(-l[k][k]);
+        }
+        for (k, &(i, j)) in SHEAR_AXES.iter().enumerate() {
+            c.shear[k] = AxisControl::Rate(-0.5 * (l[i][j] + l[j][i]));
+        }
+        c.spin = [0.5 * (l[2][1] - l[1][2]), 0.5 * (l[0][2] - l[2][0]), 0.5 * (l[1][0] - l[0][1])];
+        for &(i, j, target) in stress {
+            let s = AxisControl::Stress { target, max_rate };
+            if i == j && i < 3 {
+                c.axes[i] = s;
+            } else if let Some(k) = SHEAR_AXES.iter().position(|&(a, b)| (a, b) == (i.min(j), i.max(j))) {
+                c.shear[k] = s;
+            }
+        }
+        c
+    }
+    /// `true` when nothing shears or spins the cell (the axes alone).
+    pub fn is_axial(&self) -> bool {
+        self.shear.iter().all(|a| *a == AxisControl::Rate(0.0)) && self.spin == [0.0; 3]
     }
     /// Checks that every rate and target is finite and every `max_rate` positive.
     pub fn validate(&self) -> Result<(), crate::ConfigError> {
-        for a in self.axes {
-            match a {
+        for a in self.axes.iter().chain(self.shear.iter()) {
+            match *a {
                 AxisControl::Rate(r) if !r.is_finite() => return Err(crate::ConfigError::NonFinite("strain_rate")),
                 AxisControl::Stress { target, .. } if !target.is_finite() => {
                     return Err(crate::ConfigError::NonFinite("stress"))
@@ -98,7 +202,72 @@ impl CellControl {
                 _ => {}
             }
         }
+        if self.spin.iter().any(|w| !w.is_finite()) {
+            return Err(crate::ConfigError::NonFinite("spin"));
+        }
+        if let Some(p) = self.path {
+            if !p.mean.is_finite() {
+                return Err(crate::ConfigError::NonFinite("mean_stress"));
+            }
+            if !(0.0..=1.0).contains(&p.b) {
+                return Err(crate::ConfigError::OutOfRange { name: "b", value: p.b, min: 0.0, max: 1.0 });
+            }
+            let stressed = |a: AxisControl| matches!(a, AxisControl::Stress { .. });
+            if !(stressed(self.axes[0]) && stressed(self.axes[1]) && !stressed(self.axes[2])) {
+                return Err(crate::ConfigError::Unsupported {
+                    name: "path",
+                    value: "a stress path needs x and y stress-controlled and z rate-controlled",
+                });
+            }
+        }
         Ok(())
+    }
+}
+
+/// The loading of one step: the rates of the axes and shear components (compression
+/// positive, as [`CellControl`]) and the spin.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Flow {
+    /// ε̇̃_k of the axes
+    pub rates: [f64; 3],
+    /// ε̇̃_ij of yz, xz, xy (tensor components)
+    pub shear: [f64; 3],
+    /// w (1/T0)
+    pub spin: [f64; 3],
+}
+
+impl Flow {
+    /// The velocity gradient L = D + W (extension positive).
+    pub fn gradient(&self) -> [[f64; 3]; 3] {
+        let mut l = self.stretching();
+        let w = self.spin;
+        l[0][1] -= w[2];
+        l[1][0] += w[2];
+        l[0][2] += w[1];
+        l[2][0] -= w[1];
+        l[1][2] -= w[0];
+        l[2][1] += w[0];
+        l
+    }
+    /// The stretching D, L's symmetric part (extension positive).
+    pub fn stretching(&self) -> [[f64; 3]; 3] {
+        let mut d = [[0.0; 3]; 3];
+        for k in 0..3 {
+            d[k][k] = -self.rates[k];
+        }
+        for (k, &(i, j)) in SHEAR_AXES.iter().enumerate() {
+            d[i][j] = -self.shear[k];
+            d[j][i] = -self.shear[k];
+        }
+        d
+    }
+    /// `true` with no shear and no spin: L is diagonal.
+    pub fn is_axial(&self) -> bool {
+        self.shear == [0.0; 3] && self.spin == [0.0; 3]
+    }
+    /// The largest |component| of L times Δt̃ may not exceed this for the step to be taken.
+    pub fn largest(&self) -> f64 {
+        self.rates.iter().chain(self.shear.iter()).chain(self.spin.iter()).fold(0.0f64, |m, x| m.max(x.abs()))
     }
 }
 

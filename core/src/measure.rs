@@ -21,6 +21,10 @@ pub struct Measures {
     pub time: f64,
     /// stress tensor σ̃_kl (units of E, compression positive)
     pub stress: [[f64; 3]; 3],
+    /// principal stresses σ̃_1 ≥ σ̃_2 ≥ σ̃_3 of the symmetric part of σ̃
+    pub principal: [f64; 3],
+    /// unit direction of the major principal stress σ̃_1 (sign arbitrary)
+    pub major_direction: [f64; 3],
     /// p̃ = tr σ̃/3
     pub p: f64,
     /// q̃ = σ̃_33 − (σ̃_11 + σ̃_22)/2
@@ -45,10 +49,18 @@ pub struct Measures {
     pub sliding: usize,
     /// solid fraction φ
     pub solid_fraction: f64,
-    /// cell sides (L0)
+    /// cell sides (L0): the diagonal of h
     pub cell: [f64; 3],
+    /// the cell matrix h (L0), columns the cell vectors
+    pub cell_matrix: [[f64; 3]; 3],
+    /// shear strains γ_yz, γ_xz, γ_xy since the strain reference ([`crate::Cell::shear_strain`])
+    pub shear_strain: [f64; 3],
+    /// flips of the cell so far
+    pub flips: u64,
     /// applied rates ε̇̃ of the last step (compression positive)
     pub rates: [f64; 3],
+    /// applied tensor shear rates ε̇̃_yz, ε̇̃_xz, ε̇̃_xy of the last step (compression positive)
+    pub shear_rates: [f64; 3],
     /// kinetic energy (units of E·L0³)
     pub kinetic: f64,
     /// elastic energy stored in the contacts

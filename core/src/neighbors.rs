@@ -15,7 +15,8 @@
 //! grid only costs speed). Any size ratio up to [`MAX_SIZE_RATIO`] is supported; one particle
 //! may have at most [`MAX_NEIGHBOURS`] listed partners of higher index.
 
-use crate::{Real, StepError, Vec3};
+use crate::metric::Metric;
+use crate::{Real, StepError};
 
 /// The Verlet criterion (see the module docs): the list must be rebuilt before a step that
 /// would bring two particles closer than their listing margin allows, i.e. when
@@ -37,25 +38,6 @@ pub const MAX_SIZE_RATIO: f64 = 4.0;
 pub(crate) trait PositionView<R> {
     fn s(&self, i: usize) -> [R; 3];
     fn r(&self, i: usize) -> R;
-}
-
-/// Minimum image of a fractional difference in (−1, 1): the result is in [−½, ½].
-#[inline(always)]
-pub(crate) fn wrap<R: Real>(d: R) -> R {
-    // two selects of a constant, not branches: which pairs cross the boundary is not
-    // predictable. Exact: d − 1 for d ∈ (½, 1) and d + 1 for d ∈ (−1, −½) are exact
-    // (Sterbenz), and adding or subtracting zero changes nothing but the sign of a zero.
-    let up = if d > R::HALF { R::ONE } else { R::ZERO };
-    let down = if d < -R::HALF { R::ONE } else { R::ZERO };
-    d - up + down
-}
-
-/// Branch vector d = h ⊙ wrap(s_j − s_i) (L0, minimum image) from the fractional centres of
-/// i and j and the cell's sides: the one formula of the rebuild, the force pass's walk and the
-/// contact sums, so that they agree bit for bit on which pairs touch and how far apart.
-#[inline(always)]
-pub(crate) fn branch<R: Real>(si: [R; 3], sj: [R; 3], h: [R; 3]) -> Vec3<R> {
-    Vec3::new(wrap(sj[0] - si[0]) * h[0], wrap(sj[1] - si[1]) * h[1], wrap(sj[2] - si[2]) * h[2])
 }
 
 #[derive(Debug, Clone)]
@@ -176,7 +158,9 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         self.hz[to] = self.hz[from];
     }
 
-    /// Bins the `n` particles of `v` into a grid of cells at least `cutoff` wide.
+    /// Bins the `n` particles of `v` into a grid of the fractional lattice whose cells are at
+    /// least `cutoff` wide across, for a cell of perpendicular widths `h` (a pair within the
+    /// cut-off is then at most one grid cell apart on every axis, however tilted the cell).
     #[inline(always)]
     pub fn build_grid<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [f64; 3], cutoff: f64) {
         let cap = N.saturating_sub(1).max(1);
@@ -235,11 +219,11 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
 
     /// Sorted partners j > i of particle i within R_i + R_j + skin, into `buf`.
     #[inline(always)]
-    fn candidates<V: PositionView<R>>(
+    fn candidates<V: PositionView<R>, const G: bool>(
         &self,
         v: &V,
         i: usize,
-        h: [R; 3],
+        h: &Metric<R, G>,
         skin: R,
         buf: &mut [u32; MAX_NEIGHBOURS],
     ) -> Result<usize, StepError> {
@@ -269,7 +253,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
                         }
                         let sj = v.s(j);
                         let cut = ri + v.r(j) + skin;
-                        if branch(si, sj, h).norm2() < cut * cut {
+                        if h.branch(si, sj).norm2() < cut * cut {
                             if m == MAX_NEIGHBOURS {
                                 return Err(StepError::NeighbourOverflow { particle: i, limit: MAX_NEIGHBOURS });
                             }
@@ -297,11 +281,11 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     /// candidates and the old pairs with history) into the scratch `new_end`. Fails, with
     /// nothing changed, when the list would not fit.
     #[inline(always)]
-    pub fn count<V: PositionView<R>>(
+    pub fn count<V: PositionView<R>, const G: bool>(
         &mut self,
         v: &V,
         n: usize,
-        h: [R; 3],
+        h: &Metric<R, G>,
         skin: R,
         history: bool,
     ) -> Result<usize, StepError> {
@@ -339,12 +323,12 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     }
 
     /// For the error message: the total the list would need (candidates only for the rest).
-    fn count_rest<V: PositionView<R>>(
+    fn count_rest<V: PositionView<R>, const G: bool>(
         &self,
         v: &V,
         from: usize,
         n: usize,
-        h: [R; 3],
+        h: &Metric<R, G>,
         skin: R,
         mut total: usize,
     ) -> usize {
@@ -358,7 +342,14 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     /// Second half of a rebuild, after [`Self::count`] on the same positions: writes the new
     /// rows and carries every history over.
     #[inline(always)]
-    pub fn commit<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [R; 3], skin: R, history: bool) {
+    pub fn commit<V: PositionView<R>, const G: bool>(
+        &mut self,
+        v: &V,
+        n: usize,
+        h: &Metric<R, G>,
+        skin: R,
+        history: bool,
+    ) {
         if history {
             // compact the histories to the front (moves left only: safe in ascending order)
             let mut w = 0usize;

@@ -30,14 +30,22 @@ pub enum Event {
         /// the paper's Δt̃_c
         dt_paper: f64,
     },
-    /// A stress-controlled axis came within 1 % of its target.
+    /// A stress-controlled component came within 1 % of its target (a shear component: within
+    /// 1 % of the mean stress).
     ServoConverged {
         /// step index
         step: u64,
-        /// axis 0, 1, 2
+        /// axis 0, 1, 2, or shear component 3, 4, 5 (yz, xz, xy)
         axis: usize,
         /// measured σ̃
         stress: f64,
+    },
+    /// The cell was re-mapped to its less skewed twin ([`crate::Cell::reduced`]).
+    Flip {
+        /// step index after which it happened
+        step: u64,
+        /// flips since the world was built
+        flips: u64,
     },
     /// A step was refused.
     Refused {
@@ -73,6 +81,8 @@ pub struct EventCounts {
     pub servo_converged: u64,
     /// refused steps
     pub refused: u64,
+    /// flips of the cell
+    pub flips: u64,
 }
 
 impl Observer for EventCounts {
@@ -83,6 +93,7 @@ impl Observer for EventCounts {
             Event::HeuristicUnsafe { .. } => self.heuristic_unsafe += 1,
             Event::ServoConverged { .. } => self.servo_converged += 1,
             Event::Refused { .. } => self.refused += 1,
+            Event::Flip { .. } => self.flips += 1,
         }
     }
 }

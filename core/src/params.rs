@@ -78,6 +78,10 @@ pub struct Params {
     pub skin: f64,
     /// servo gains (dimensionless)
     pub servo: ServoGains,
+    /// a general cell is re-mapped when a cell vector leans over another by more than this
+    /// fraction of it (default [`crate::FLIP_TILT`]; at least 0.5; ∞ never flips, which is
+    /// valid while every perpendicular width stays above twice the largest cut-off)
+    pub flip_tilt: f64,
 }
 
 impl Default for Params {
@@ -89,6 +93,7 @@ impl Default for Params {
             policy: StabilityPolicy::Paper,
             skin: 0.1,
             servo: ServoGains::default(),
+            flip_tilt: crate::FLIP_TILT,
         }
     }
 }
@@ -134,6 +139,10 @@ impl Params {
         positive("skin", self.skin)?;
         positive("servo_relaxation", self.servo.relaxation)?;
         positive("servo_integral_ratio", self.servo.integral_ratio)?;
+        if self.flip_tilt.is_nan() || self.flip_tilt < 0.5 {
+            let value = self.flip_tilt;
+            return Err(ConfigError::OutOfRange { name: "flip_tilt", value, min: 0.5, max: f64::INFINITY });
+        }
         Ok(())
     }
 }

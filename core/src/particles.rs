@@ -8,6 +8,7 @@
 //! Footprint: 19 numbers of the precision plus 14 bytes per particle (see
 //! [`crate::World::BYTES_PER_PARTICLE_BASE`] for the whole world).
 
+use crate::metric::Metric;
 use crate::Real;
 
 /// One sphere as given to or read from a world (dimensionless, `f64`).
@@ -149,22 +150,21 @@ impl<R: Real, const N: usize> Particles<R, N> {
         }
     }
 
-    /// |h ⊙ (s − s_ref)|² (minimum image; the fourth lane of `s` is ignored): the square of
+    /// |h·wrap(s − s_ref)|² (minimum image; the fourth lane of `s` is ignored): the square of
     /// how far particle i at fractional position `s` has moved from its reference, in the
     /// metric of the cell `h` (squared, so that the per-particle work needs no square root;
     /// the largest is rooted once). The
     /// reference is the packed one, so this is within √3·2⁻²¹·max(h) of the true distance
     /// ([`REFERENCE_ERROR`]).
     #[inline(always)]
-    pub fn displacement2_from_reference(&self, i: usize, s: [R; 4], h: [R; 3]) -> R {
+    pub fn displacement2_from_reference<const G: bool>(&self, i: usize, s: [R; 4], h: &Metric<R, G>) -> R {
         let r = self.rf[i];
-        let d = |a: R, shift: u32, hk: R| {
+        let d = |a: R, shift: u32| {
             // < 2²¹, so exact through i32 (which vectorises where u64 → float does not)
             let q = ((r >> shift) & REF_MASK) as i32;
-            crate::neighbors::wrap(a - R::from_f64(f64::from(q) * REF_STEP)) * hk
+            crate::metric::wrap(a - R::from_f64(f64::from(q) * REF_STEP))
         };
-        let (x, y, z) = (d(s[0], 0, h[0]), d(s[1], REF_BITS, h[1]), d(s[2], 2 * REF_BITS, h[2]));
-        x * x + y * y + z * z
+        h.image([d(s[0], 0), d(s[1], REF_BITS), d(s[2], 2 * REF_BITS)]).norm2()
     }
 }
 

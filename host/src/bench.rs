@@ -114,7 +114,7 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     for k in 0..s1 {
         let (a, b) = (1.0 - erate1 * dt * k as f64, 1.0 - erate1 * dt * (k + 1) as f64);
         let rate = (a / b).ln() / dt;
-        w.set_control(CellControl { axes: [AxisControl::Rate(rate); 3] }).map_err(|e| e.to_string())?;
+        w.set_control(CellControl::axes([AxisControl::Rate(rate); 3])).map_err(|e| e.to_string())?;
         w.step_with(&mut events).map_err(|e| format!("stage 1 step {k}: {e}"))?;
     }
     let e1 = t1.elapsed().as_secs_f64();

@@ -389,7 +389,7 @@ fn save_packing<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             spin: p.spin,
         })
         .collect();
-    let packing = Packing { cell: Some(w.cell().h.map(|x| x * length)), particles };
+    let packing = Packing { cell: Some(w.cell().sides().map(|x| x * length)), particles };
     let csv = out.join(format!("packing-stage{stage}.csv"));
     std::fs::write(&csv, crate::packing::write_csv(&packing)).map_err(|e| Error::io(&csv, e))?;
     let txt = out.join(format!("packing-stage{stage}.txt"));
@@ -781,7 +781,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     // the final state as a packing (dimensionless: lengths in L0, velocities in L0/T0), so a
     // run can start from where this one ended
     let final_packing =
-        Packing { cell: Some(w.cell().h), particles: (0..w.len()).filter_map(|i| w.particle(i)).collect() };
+        Packing { cell: Some(w.cell().sides()), particles: (0..w.len()).filter_map(|i| w.particle(i)).collect() };
     let ppath = opts.out.join("final_packing.csv");
     std::fs::write(&ppath, crate::packing::write_csv(&final_packing)).map_err(|e| Error::io(&ppath, e))?;
     let cpath = opts.out.join("stress_strain.svg");

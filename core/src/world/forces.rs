@@ -3,8 +3,9 @@
 //! (their history dropped, their possible contact entered in the stability bound).
 
 use crate::batch::{Batch, PassConsts, LANES};
-use crate::control::affine_modulus_term;
-use crate::neighbors::{branch, PositionView};
+use crate::control::{affine_modulus_term, affine_shear_modulus_term, SHEAR_AXES};
+use crate::metric::{Affine, Metric};
+use crate::neighbors::PositionView;
 use crate::particles::{LAST, NC, T};
 use crate::{stability, AxisControl, Backend, Real, Vec3};
 
@@ -18,6 +19,10 @@ struct PassSums<R> {
     sd: [R; 3],
     /// the affine modulus times the volume, per axis (only while a servo runs)
     md: [R; 3],
+    /// −Σ (f_i·d_j + f_j·d_i)/2 of yz, xz, xy (a general cell only)
+    so: [R; 3],
+    /// the affine shear moduli times the volume (only while a shear servo runs)
+    ms: [R; 3],
     contacts: usize,
     sliding: usize,
     friction: R,
@@ -61,11 +66,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// history, and enter the bound if they may touch next step); a full batch is completed
     /// by [`Self::gather`], evaluated and added to the particles by [`Self::flush`].
     #[inline(always)]
-    pub(super) fn force_pass(&mut self, dt_hist: R, dt_next: R, approach: R) {
+    pub(super) fn force_pass<const G: bool>(&mut self, dt_hist: R, dt_next: R, approach: R) {
         let n = self.p.n;
-        let h = Self::real_h(self.cell.h);
-        // velocity gradient of the cell (extension positive)
-        let grad = [R::from_f64(-self.rates[0]), R::from_f64(-self.rates[1]), R::from_f64(-self.rates[2])];
+        let h = Metric::<R, G>::new(&self.cell.h);
+        // the flow of the cell: stretching and turn of the histories
+        let aff = Affine::<R, G>::new(&self.flow, dt_hist.to_f64());
         let law = self.law;
         {
             let p = &mut self.p;
@@ -74,10 +79,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             }
         }
         let servo = self.control.axes.iter().any(|a| matches!(a, AxisControl::Stress { .. }));
+        let shear_servo = G && self.control.shear.iter().any(|a| matches!(a, AxisControl::Stress { .. }));
         let consts = PassConsts { law, dt_hist, dt_next };
         let mut acc = PassSums::<R>::default();
         let mut batch = Batch::<R>::new();
-        let grad_v = Vec3::from_array(grad);
         let mut gap = Gap::<R>::new();
         for i in 0..n {
             let (a, b) = self.nb.row(i);
@@ -90,7 +95,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 // follows the packing's geometry, and a branch on it was mispredicted often)
                 let j = self.nb.j[q] as usize;
                 let sj = self.p.sr[j];
-                let d = branch(si, [sj[0], sj[1], sj[2]], h);
+                let d = h.branch(si, [sj[0], sj[1], sj[2]]);
                 let d2 = d.norm2();
                 let rj = sj[LAST];
                 let rsum = ri + rj;
@@ -114,25 +119,27 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 gap.d[m] = [d.x, d.y, d.z, d2];
                 gap.len = m + usize::from(apart);
                 if batch.len == LANES {
-                    self.flush(&mut batch, &consts, servo, approach, grad_v, &mut acc);
+                    self.flush(&mut batch, &consts, (servo, shear_servo), approach, &aff, &mut acc);
                 }
                 if gap.len == LANES {
-                    self.gaps(&mut gap, approach, dt_next, grad_v);
+                    self.gaps(&mut gap, approach, dt_next, &aff);
                 }
             }
         }
         if gap.len > 0 {
-            self.gaps(&mut gap, approach, dt_next, grad_v);
+            self.gaps(&mut gap, approach, dt_next, &aff);
         }
         if batch.len > 0 {
-            self.flush(&mut batch, &consts, servo, approach, grad_v, &mut acc);
+            self.flush(&mut batch, &consts, (servo, shear_servo), approach, &aff, &mut acc);
         }
-        let PassSums { sd, md, contacts, sliding, friction, mindlin } = acc;
+        let PassSums { sd, md, so, ms, contacts, sliding, friction, mindlin } = acc;
         let inv_v = 1.0 / self.cell.volume();
         let mut s = Stats::default();
         for k in 0..3 {
             s.diag[k] = sd[k].to_f64() * inv_v;
             s.modulus[k] = md[k].to_f64() * inv_v;
+            s.shear[k] = so[k].to_f64() * inv_v;
+            s.shear_modulus[k] = ms[k].to_f64() * inv_v;
         }
         let mut wmax = R::ZERO;
         for i in 0..n {
@@ -151,7 +158,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// the stability bound.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn apart(&mut self, q: usize, i: usize, j: usize, d: Vec3<R>, d2: R, approach: R, dt_next: R, grad: Vec3<R>) {
+    fn apart<const G: bool>(
+        &mut self,
+        q: usize,
+        i: usize,
+        j: usize,
+        d: Vec3<R>,
+        d2: R,
+        approach: R,
+        dt_next: R,
+        aff: &Affine<R, G>,
+    ) {
         let frictional = self.frictional;
         if frictional {
             self.nb.hx[q] = R::ZERO;
@@ -166,7 +183,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
         // closing speed along the line of centres, twice over the step
         let dist = d2.sqrt_exact();
-        let v = Vec3::new(p.um[j][0] - p.um[i][0], p.um[j][1] - p.um[i][1], p.um[j][2] - p.um[i][2]) + d.hadamard(grad);
+        let v = Vec3::new(p.um[j][0] - p.um[i][0], p.um[j][1] - p.um[i][1], p.um[j][2] - p.um[i][2]) + aff.relative(d);
         let closing = -(v.dot(d)) / dist;
         let dp = ri + rj + stability::next_step_approach(closing, dt_next) - dist;
         if dp > R::ZERO && dist > R::ZERO {
@@ -186,17 +203,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     }
 
     /// The rest of a batch's inputs, read from the particles and the list by index: the
-    /// relative velocity u_j − u_i + d ⊙ ∇v, the inverse masses and, with friction, the spins,
-    /// inverse inertias and stored tangential forces.
+    /// relative velocity u_j − u_i + D·d, the inverse masses and, with friction, the spins,
+    /// inverse inertias and stored tangential forces (turned with the cell).
     #[inline(always)]
-    fn gather(&self, batch: &mut Batch<R>, grad: Vec3<R>) {
+    fn gather<const G: bool>(&self, batch: &mut Batch<R>, aff: &Affine<R, G>) {
         let p = &self.p;
         let frictional = self.frictional;
         for l in 0..batch.len.min(LANES) {
             let (q, i, j) = (batch.slot[l] as usize, batch.pi[l] as usize, batch.pj[l] as usize);
             let (ui, uj) = (p.um[i], p.um[j]);
             let d = Vec3::new(batch.dx[l], batch.dy[l], batch.dz[l]);
-            let v = Vec3::new(uj[0], uj[1], uj[2]) - Vec3::new(ui[0], ui[1], ui[2]) + d.hadamard(grad);
+            let v = Vec3::new(uj[0], uj[1], uj[2]) - Vec3::new(ui[0], ui[1], ui[2]) + aff.relative(d);
             batch.vx[l] = v.x;
             batch.vy[l] = v.y;
             batch.vz[l] = v.z;
@@ -212,20 +229,21 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 batch.wjz[l] = wj[2];
                 batch.iii[l] = wi[LAST];
                 batch.iij[l] = wj[LAST];
-                batch.hx[l] = self.nb.hx[q];
-                batch.hy[l] = self.nb.hy[q];
-                batch.hz[l] = self.nb.hz[q];
+                let [hx, hy, hz] = aff.turn([self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]]);
+                batch.hx[l] = hx;
+                batch.hy[l] = hy;
+                batch.hz[l] = hz;
             }
         }
     }
 
     /// The listed pairs of a gap buffer, which do not touch: see [`Self::apart`].
     #[inline(always)]
-    fn gaps(&mut self, gap: &mut Gap<R>, approach: R, dt_next: R, grad: Vec3<R>) {
+    fn gaps<const G: bool>(&mut self, gap: &mut Gap<R>, approach: R, dt_next: R, aff: &Affine<R, G>) {
         for m in 0..gap.len.min(LANES) {
             let (q, i, j) = (gap.slot[m] as usize, gap.pi[m] as usize, gap.pj[m] as usize);
             let [dx, dy, dz, d2] = gap.d[m];
-            self.apart(q, i, j, Vec3::new(dx, dy, dz), d2, approach, dt_next, grad);
+            self.apart(q, i, j, Vec3::new(dx, dy, dz), d2, approach, dt_next, aff);
         }
         gap.len = 0;
     }
@@ -233,16 +251,16 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// Evaluates a batch of touching pairs and adds the results to the particles, the list
     /// and the sums, in batch order (the order of the list).
     #[inline(always)]
-    fn flush(
+    fn flush<const G: bool>(
         &mut self,
         batch: &mut Batch<R>,
         consts: &PassConsts<R>,
-        servo: bool,
+        (servo, shear_servo): (bool, bool),
         approach: R,
-        grad: Vec3<R>,
+        aff: &Affine<R, G>,
         acc: &mut PassSums<R>,
     ) {
-        self.gather(batch, grad);
+        self.gather(batch, aff);
         if self.frictional {
             batch.evaluate::<B, true>(consts);
         } else {
@@ -251,13 +269,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let frictional = self.frictional;
         // the sums live in registers over the batch (through `acc` they would be a chain of
         // stores and reloads, one per contact)
-        let PassSums { mut sd, mut md, mut contacts, mut sliding, mut friction, mut mindlin } = *acc;
+        let PassSums { mut sd, mut md, mut so, mut ms, mut contacts, mut sliding, mut friction, mut mindlin } = *acc;
         for l in 0..batch.len.min(LANES) {
             let (q, i, j) = (batch.slot[l] as usize, batch.pi[l] as usize, batch.pj[l] as usize);
             if !batch.valid[l] {
                 // touching before rounding, apart after it
                 let d = Vec3::new(batch.dx[l], batch.dy[l], batch.dz[l]);
-                self.apart(q, i, j, d, batch.d2[l], approach, consts.dt_next, grad);
+                self.apart(q, i, j, d, batch.d2[l], approach, consts.dt_next, aff);
                 continue;
             }
             let p = &mut self.p;
@@ -285,15 +303,26 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             sd[0] -= fx * batch.dx[l];
             sd[1] -= fy * batch.dy[l];
             sd[2] -= fz * batch.dz[l];
-            if servo {
+            if G {
+                let (f, d) = ([fx, fy, fz], [batch.dx[l], batch.dy[l], batch.dz[l]]);
+                for (k, &(a, b)) in SHEAR_AXES.iter().enumerate() {
+                    so[k] -= (f[a] * d[b] + f[b] * d[a]) * R::HALF;
+                }
+            }
+            if servo || shear_servo {
                 let na = [batch.nx[l], batch.ny[l], batch.nz[l]];
                 for k in 0..3 {
                     md[k] += affine_modulus_term(batch.d2[l], na[k], batch.kn[l], batch.kt[l]);
                 }
+                if shear_servo {
+                    for (k, &(a, b)) in SHEAR_AXES.iter().enumerate() {
+                        ms[k] += affine_shear_modulus_term(batch.d2[l], na[a], na[b], batch.kn[l], batch.kt[l]);
+                    }
+                }
             }
             contacts += 1;
         }
-        *acc = PassSums { sd, md, contacts, sliding, friction, mindlin };
+        *acc = PassSums { sd, md, so, ms, contacts, sliding, friction, mindlin };
         batch.len = 0;
     }
 }

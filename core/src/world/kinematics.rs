@@ -2,19 +2,30 @@
 //! only place it is written), the dry run that refuses a step before anything is written, and
 //! the commit of the new velocities, spins and positions.
 
+use crate::metric::Metric;
 use crate::neighbors::PositionView;
 use crate::particles::{Particles, LAST, T};
 use crate::{Backend, Leapfrog, Real, StepError};
 
 use super::World;
 
+/// A 3×3 matrix in the working precision.
+pub(super) type Mat3R<R> = [[R; 3]; 3];
+
 /// Integration constants shared by the dry run and the commit.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Kin<R> {
     /// the leapfrog's constants at this step's Δt̃ and α̃
     pub(super) lf: Leapfrog<R>,
-    /// 2/(h_old + h_new) per axis, and 0 in the padding lane
+    /// 2/(h_old + h_new) per axis, and 0 in the padding lane (a box)
     pub(super) inv_h: [R; 4],
+    /// ((h_old + h_new)/2)⁻¹ (a general cell)
+    pub(super) inv_m: [[R; 3]; 3],
+    /// the re-mapping of fractional positions by a flip of the cell this step
+    pub(super) flip: Option<[[R; 3]; 3]>,
+    /// exp(W·Δt̃) of a spinning cell and its transpose: velocities and spins turn with it
+    /// (a general cell)
+    pub(super) turn: Option<(Mat3R<R>, Mat3R<R>)>,
     /// the scene has friction (spins move)
     pub(super) frictional: bool,
 }
@@ -31,6 +42,20 @@ struct Advanced<R> {
     du: R,
     /// L1 norm of the surface displacement by spin this step (L0)
     spin_du: R,
+    /// the velocity and spin at the start of the step, turned with a spinning cell
+    u0: [R; 4],
+    w0: [R; 4],
+}
+
+/// t·v on the first three lanes (the fourth carried through).
+#[inline(always)]
+fn turned<R: Real>(t: &[[R; 3]; 3], v: [R; 4]) -> [R; 4] {
+    [
+        t[0][0] * v[0] + t[0][1] * v[1] + t[0][2] * v[2],
+        t[1][0] * v[0] + t[1][1] * v[1] + t[1][2] * v[2],
+        t[2][0] * v[0] + t[2][1] * v[1] + t[2][2] * v[2],
+        v[LAST],
+    ]
 }
 
 impl<R: Real> Advanced<R> {
@@ -47,6 +72,18 @@ impl<R: Real> Advanced<R> {
 #[inline(always)]
 fn finite3<R: Real>(v: [R; 4]) -> bool {
     v[0].is_finite() & v[1].is_finite() & v[2].is_finite()
+}
+
+/// s − ⌊s⌋ in [0, 1), for any finite s (after a flip's re-mapping).
+#[inline(always)]
+fn wrap_any<R: Real>(s: R) -> R {
+    let f = R::from_f64(libm::floor(s.to_f64()));
+    let s = s - f;
+    if s >= R::ONE || s < R::ZERO {
+        R::ZERO
+    } else {
+        s
+    }
 }
 
 #[inline(always)]
@@ -66,17 +103,17 @@ fn wrap01<R: Real>(s: R) -> R {
 /// The leapfrog update of particle i (the only place it is written: the dry run, the
 /// rebuild's predicted positions and the commit all call it, so they agree bit for bit).
 #[inline(always)]
-fn advance<R: Real, const N: usize>(p: &Particles<R, N>, k: &Kin<R>, i: usize) -> Advanced<R> {
+fn advance<R: Real, const N: usize, const G: bool>(p: &Particles<R, N>, k: &Kin<R>, i: usize) -> Advanced<R> {
     if k.frictional {
-        advance_with::<R, N, true>(p, k, i)
+        advance_with::<R, N, true, G>(p, k, i)
     } else {
-        advance_with::<R, N, false>(p, k, i)
+        advance_with::<R, N, false, G>(p, k, i)
     }
 }
 
 /// [`advance`] with the frictional switch known at compile time (no branch in the loops).
 #[inline(always)]
-fn advance_with<R: Real, const N: usize, const FRICTION: bool>(
+fn advance_with<R: Real, const N: usize, const FRICTION: bool, const G: bool>(
     p: &Particles<R, N>,
     k: &Kin<R>,
     i: usize,
@@ -85,22 +122,61 @@ fn advance_with<R: Real, const N: usize, const FRICTION: bool>(
     // each line is one vector operation on the group (the padding lane's arithmetic is
     // discarded by the selects)
     let (um, ft, sr) = (p.um[i], p.ft[i], p.sr[i]);
+    let wi = p.wi[i];
+    // the fluctuation velocity and the relative spin, kicked in the cell's old frame, turn
+    // with a spinning cell (so that a rigid rotation of the whole cell changes nothing)
+    let turn = if G { k.turn.as_ref().map(|t| &t.0) } else { None };
     let im = um[LAST];
     let mut u = [R::ZERO; 4];
     let mut s = [R::ZERO; 4];
     let mut du = R::ZERO;
-    for c in 0..4 {
-        let uc = k.lf.kick(um[c], ft[c] * im);
-        let d = k.lf.dt * uc;
-        let sc = wrap01(sr[c] + d * k.inv_h[c]);
-        u[c] = if c == LAST { um[c] } else { uc };
-        s[c] = if c == LAST { sr[c] } else { sc };
-        if c != LAST {
-            du += d.abs();
+    if G {
+        // a general cell: ds = ((h_old + h_new)/2)⁻¹·Δx, then a flip's re-mapping; in a
+        // spinning cell Δx takes the mean of the new velocity in the new and the old frame,
+        // ½·(I + exp(W·Δt̃)ᵀ)·u, so that a rigid rotation moves nothing relative to the cell
+        let mut d = [R::ZERO; 3];
+        for c in 0..4 {
+            let uc = k.lf.kick(um[c], ft[c] * im);
+            u[c] = if c == LAST { um[c] } else { uc };
+        }
+        if let Some(t) = turn {
+            u = turned(t, u);
+        }
+        let v = match &k.turn {
+            Some((_, back)) => {
+                let b = turned(back, u);
+                [0, 1, 2].map(|c| (u[c] + b[c]) * R::HALF)
+            }
+            None => [u[0], u[1], u[2]],
+        };
+        for c in 0..3 {
+            d[c] = k.lf.dt * v[c];
+            du += d[c].abs();
+        }
+        let g = &k.inv_m;
+        for c in 0..3 {
+            s[c] = wrap01(sr[c] + (g[c][0] * d[0] + g[c][1] * d[1] + g[c][2] * d[2]));
+        }
+        s[LAST] = sr[LAST];
+        if let Some(t) = &k.flip {
+            let s0 = [s[0], s[1], s[2]];
+            for c in 0..3 {
+                s[c] = wrap_any(t[c][0] * s0[0] + t[c][1] * s0[1] + t[c][2] * s0[2]);
+            }
+        }
+    } else {
+        for c in 0..4 {
+            let uc = k.lf.kick(um[c], ft[c] * im);
+            let d = k.lf.dt * uc;
+            let sc = wrap01(sr[c] + d * k.inv_h[c]);
+            u[c] = if c == LAST { um[c] } else { uc };
+            s[c] = if c == LAST { sr[c] } else { sc };
+            if c != LAST {
+                du += d.abs();
+            }
         }
     }
     let (w, spin_du) = if FRICTION {
-        let wi = p.wi[i];
         let ii = wi[LAST];
         let mut w = [R::ZERO; 4];
         let mut sum = R::ZERO;
@@ -113,9 +189,13 @@ fn advance_with<R: Real, const N: usize, const FRICTION: bool>(
         }
         (w, sum * sr[LAST] * k.lf.dt)
     } else {
-        (p.wi[i], R::ZERO)
+        (wi, R::ZERO)
     };
-    Advanced { u, w, s, du, spin_du }
+    let (w, u0, w0) = match turn {
+        Some(t) => (if FRICTION { turned(t, w) } else { w }, turned(t, um), turned(t, wi)),
+        None => (w, um, wi),
+    };
+    Advanced { u, w, s, du, spin_du, u0, w0 }
 }
 
 /// The particles' positions as they are.
@@ -133,12 +213,15 @@ impl<R: Real, const N: usize> PositionView<R> for Current<'_, R, N> {
 }
 
 /// The particles' positions after the step `Kin` describes (for the rebuild before the commit).
-pub(super) struct Predicted<'a, R, const N: usize>(pub(super) &'a Particles<R, N>, pub(super) &'a Kin<R>);
+pub(super) struct Predicted<'a, R, const N: usize, const G: bool>(
+    pub(super) &'a Particles<R, N>,
+    pub(super) &'a Kin<R>,
+);
 
-impl<R: Real, const N: usize> PositionView<R> for Predicted<'_, R, N> {
+impl<R: Real, const N: usize, const G: bool> PositionView<R> for Predicted<'_, R, N, G> {
     #[inline(always)]
     fn s(&self, i: usize) -> [R; 3] {
-        let s = advance(self.0, self.1, i).s;
+        let s = advance::<R, N, G>(self.0, self.1, i).s;
         [s[0], s[1], s[2]]
     }
     #[inline(always)]
@@ -154,29 +237,33 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// of any particle. One branch-free loop, so that it vectorises; the first offending
     /// particle is found by a second, scalar scan only when one exists.
     #[inline(always)]
-    pub(super) fn dry_run(&self, kin: &Kin<R>, hr: [R; 3]) -> Result<(R, R), StepError> {
+    pub(super) fn dry_run<const G: bool>(&self, kin: &Kin<R>, hr: &Metric<R, G>) -> Result<(R, R), StepError> {
         if kin.frictional {
-            self.dry_run_with::<true>(kin, hr)
+            self.dry_run_with::<true, G>(kin, hr)
         } else {
-            self.dry_run_with::<false>(kin, hr)
+            self.dry_run_with::<false, G>(kin, hr)
         }
     }
 
     #[inline(always)]
-    fn dry_run_with<const FRICTION: bool>(&self, kin: &Kin<R>, hr: [R; 3]) -> Result<(R, R), StepError> {
+    fn dry_run_with<const FRICTION: bool, const G: bool>(
+        &self,
+        kin: &Kin<R>,
+        hr: &Metric<R, G>,
+    ) -> Result<(R, R), StepError> {
         let n = self.p.n.min(N);
         let limit = R::from_f64(self.r_min);
         // maxima of values ≥ 0 taken on their bit patterns (the order of IEEE numbers ≥ 0 is
         // that of their bits), which vectorises where a float max reduction does not
         let (mut bad, mut md, mut mu) = (false, 0u64, 0u64);
         for i in 0..n {
-            let a = advance_with::<R, N, FRICTION>(&self.p, kin, i);
+            let a = advance_with::<R, N, FRICTION, G>(&self.p, kin, i);
             bad |= !a.acceptable(limit);
             md = md.max(self.p.displacement2_from_reference(i, a.s, hr).to_bits_u64());
             mu = mu.max(a.du.to_bits_u64());
         }
         if bad {
-            return Err(self.first_refusal(kin));
+            return Err(self.first_refusal::<G>(kin));
         }
         Ok((R::from_bits_u64(md), R::from_bits_u64(mu)))
     }
@@ -184,10 +271,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// The refusal of the first particle (in index order) whose step the dry run rejects:
     /// the same test, [`Advanced::acceptable`], then which part of it failed.
     #[cold]
-    fn first_refusal(&self, kin: &Kin<R>) -> StepError {
+    fn first_refusal<const G: bool>(&self, kin: &Kin<R>) -> StepError {
         let limit = R::from_f64(self.r_min);
         for i in 0..self.p.n.min(N) {
-            let a = advance(&self.p, kin, i);
+            let a = advance::<R, N, G>(&self.p, kin, i);
             if a.acceptable(limit) {
                 continue;
             }
@@ -212,26 +299,27 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// follows rewrites them), so that the loop is a pure map and vectorises; the sum is then
     /// taken in index order, in `f64`.
     #[inline(always)]
-    pub(super) fn commit_kinematics(&mut self, kin: &Kin<R>, damped: bool) -> f64 {
+    pub(super) fn commit_kinematics<const G: bool>(&mut self, kin: &Kin<R>, damped: bool) -> f64 {
         match (damped, kin.frictional) {
-            (true, true) => self.commit_with::<true, true>(kin),
-            (true, false) => self.commit_with::<true, false>(kin),
-            (false, true) => self.commit_with::<false, true>(kin),
-            (false, false) => self.commit_with::<false, false>(kin),
+            (true, true) => self.commit_with::<true, true, G>(kin),
+            (true, false) => self.commit_with::<true, false, G>(kin),
+            (false, true) => self.commit_with::<false, true, G>(kin),
+            (false, false) => self.commit_with::<false, false, G>(kin),
         }
     }
 
     #[inline(always)]
-    fn commit_with<const DAMPED: bool, const FRICTION: bool>(&mut self, kin: &Kin<R>) -> f64 {
+    fn commit_with<const DAMPED: bool, const FRICTION: bool, const G: bool>(&mut self, kin: &Kin<R>) -> f64 {
         let n = self.p.n.min(N);
         let p = &mut self.p;
         for i in 0..n {
-            let a = advance_with::<R, N, FRICTION>(p, kin, i);
+            let a = advance_with::<R, N, FRICTION, G>(p, kin, i);
             if DAMPED {
                 let r = p.sr[i][LAST].to_f64();
                 let mean = Leapfrog::<R>::mean;
-                let ub = [mean(p.um[i][0], a.u[0]), mean(p.um[i][1], a.u[1]), mean(p.um[i][2], a.u[2])];
-                let wb = [mean(p.wi[i][0], a.w[0]), mean(p.wi[i][1], a.w[1]), mean(p.wi[i][2], a.w[2])];
+                let (u0, w0) = (a.u0, a.w0);
+                let ub = [mean(u0[0], a.u[0]), mean(u0[1], a.u[1]), mean(u0[2], a.u[2])];
+                let wb = [mean(w0[0], a.w[0]), mean(w0[1], a.w[1]), mean(w0[2], a.w[2])];
                 let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
                 let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
                 p.ft[i][LAST] = R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2);

@@ -3,7 +3,8 @@
 //! synchronised with the force.
 
 use crate::hertz_mindlin::{elastic_energy, normal, Normal};
-use crate::neighbors::{branch, PositionView};
+use crate::metric::Metric;
+use crate::neighbors::PositionView;
 use crate::particles::{LAST, NC, T};
 use crate::{Backend, ContactForce, Measures, Real, Synchronise, Vec3};
 
@@ -83,15 +84,23 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// Every touching pair in list order, with its branch vector d (minimum image, from i to
     /// j), its normal part and its stored tangential force (the force on i; zero without
     /// friction): exactly what the last force evaluation applied.
-    fn visit_contacts(&self, mut g: impl FnMut(usize, usize, Vec3<R>, &Normal<R>, Vec3<R>)) {
+    fn visit_contacts(&self, g: impl FnMut(usize, usize, Vec3<R>, &Normal<R>, Vec3<R>)) {
+        if crate::mat3::is_diagonal(&self.cell.h) {
+            self.visit_contacts_in::<false>(g);
+        } else {
+            self.visit_contacts_in::<true>(g);
+        }
+    }
+
+    fn visit_contacts_in<const G: bool>(&self, mut g: impl FnMut(usize, usize, Vec3<R>, &Normal<R>, Vec3<R>)) {
         let p = &self.p;
-        let h = Self::real_h(self.cell.h);
+        let h = Metric::<R, G>::new(&self.cell.h);
         let law = self.law;
         for i in 0..p.n {
             let (a, b) = self.nb.row(i);
             for q in a..b {
                 let j = self.nb.j[q] as usize;
-                let d = branch(Current(p).s(i), Current(p).s(j), h);
+                let d = h.branch(Current(p).s(i), Current(p).s(j));
                 let Some(c) = normal::<R, B>(&law, d, d.norm2(), p.sr[i][LAST], p.sr[j][LAST]) else { continue };
                 let ft =
                     if self.frictional { Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]) } else { Vec3::ZERO };
@@ -145,11 +154,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let ufr =
             if c > 0 && with > 0 && sums.sum_fc > 0.0 { (sum_f / with as f64) / (sums.sum_fc / c as f64) } else { 0.0 };
         let (pp, q, qp) = crate::invariants(&sums.stress);
+        let (principal, major_direction) = crate::mat3::symmetric_eigen(&symmetric(&sums.stress));
         let strain = self.cell.strain();
         Measures {
             step: self.step,
             time: self.time,
             stress: sums.stress,
+            principal,
+            major_direction,
             p: pp,
             q,
             q_over_p: qp,
@@ -162,8 +174,12 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             contacts: c,
             sliding: self.stats.sliding,
             solid_fraction: self.vol_particles / self.cell.volume(),
-            cell: self.cell.h,
-            rates: self.rates,
+            cell: self.cell.sides(),
+            cell_matrix: self.cell.h,
+            shear_strain: self.cell.shear_strain(),
+            flips: self.cell.flips,
+            rates: self.flow.rates,
+            shear_rates: self.flow.shear,
             kinetic: self.kinetic_now(),
             elastic: sums.elastic,
             boundary_work: self.boundary_work,
@@ -182,4 +198,15 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn affine_modulus(&self) -> [f64; 3] {
         self.stats.modulus
     }
+}
+
+/// (σ + σᵀ)/2
+fn symmetric(s: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut m = *s;
+    for r in 0..3 {
+        for c in 0..3 {
+            m[r][c] = 0.5 * (s[r][c] + s[c][r]);
+        }
+    }
+    m
 }

@@ -21,6 +21,8 @@
 
 mod dispatch;
 mod forces;
+#[cfg(test)]
+mod general_tests;
 mod kinematics;
 mod measures;
 mod state;
@@ -34,12 +36,13 @@ use core::mem::MaybeUninit;
 use crate::control::ServoAxis;
 use crate::hertz_mindlin::ContactLaw;
 use crate::isa::Isa;
+use crate::mat3::{self, Mat3};
 use crate::neighbors::Neighbours;
 use crate::particles::{Particles, LAST, NC, T};
 use crate::{
     alpha_tilde, dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError, Cell, CellControl,
-    ConfigError, Damping, Libm, Params, Particle, Real, StabilityPolicy, StepError, TimeStep, Vec3, ADAPTIVE_GROWTH,
-    ADAPTIVE_MAX_OVER_PAPER, MAX_STRAIN_PER_STEP,
+    ConfigError, Damping, Flow, Libm, Params, Particle, Real, StabilityPolicy, StepError, TimeStep, Vec3,
+    ADAPTIVE_GROWTH, ADAPTIVE_MAX_OVER_PAPER, MAX_STRAIN_PER_STEP,
 };
 
 /// The largest speed a particle may be given (L0/T0, per component, and spin × radius):
@@ -47,17 +50,21 @@ use crate::{
 /// scene comes within orders of magnitude of it.
 pub const MAX_SPEED: f64 = 1e6;
 
-/// First word of every checkpoint ("dimdem" + format version 5: the step stored as given,
-/// [`TimeStep`], and as resolved, this one's and the last one's).
-pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0005;
+/// First word of every checkpoint ("dimdem" + format version 6: the cell as a matrix with its
+/// deformation gradient and flips, the shear and spin controls).
+pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0006;
 
 /// What the last force evaluation found.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct Stats {
     /// σ̃_kk (the full tensor and the other measures are computed on demand by `measure`)
     diag: [f64; 3],
+    /// σ̃_yz, σ̃_xz, σ̃_xy, symmetrised (evaluated on a general cell only)
+    shear: [f64; 3],
     /// affine stiffness M_k (evaluated only while an axis is stress-controlled)
     modulus: [f64; 3],
+    /// affine shear stiffnesses M_ij (evaluated only while a shear component is)
+    shear_modulus: [f64; 3],
     omega_b: f64,
     contacts: usize,
     sliding: usize,
@@ -75,7 +82,8 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     p: Particles<R, N>,
     nb: Neighbours<R, N, P>,
     cell: Cell,
-    h_ref: [f64; 3],
+    /// the cell at the last rebuild
+    h_ref: Mat3,
     params: Params,
     law: ContactLaw<R>,
     /// Δt̃ of the next step: `params.time_step` resolved at the current R̃_min (∞ for a
@@ -86,8 +94,10 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     alpha: f64,
     frictional: bool,
     control: CellControl,
-    servo: [ServoAxis; 3],
-    rates: [f64; 3],
+    /// the servo memories of the axes and of the shear components
+    servo: [ServoAxis; 6],
+    /// the loading of the last step
+    flow: Flow,
     stats: Stats,
     boundary_work: f64,
     damping_loss: f64,
@@ -104,7 +114,7 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     poisoned: Option<StepError>,
     margin_band: u8,
     heuristic_unsafe: bool,
-    converged: [bool; 3],
+    converged: [bool; 6],
     _backend: PhantomData<B>,
 }
 
@@ -166,8 +176,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             addr_of_mut!((*w).dt_prev).write(params.time_step.resolve(f64::INFINITY));
             addr_of_mut!((*w).alpha).write(0.0);
             addr_of_mut!((*w).control).write(CellControl::fixed());
-            addr_of_mut!((*w).servo).write([ServoAxis::default(); 3]);
-            addr_of_mut!((*w).rates).write([0.0; 3]);
+            addr_of_mut!((*w).servo).write([ServoAxis::default(); 6]);
+            addr_of_mut!((*w).flow).write(Flow::default());
             addr_of_mut!((*w).stats).write(Stats::default());
             addr_of_mut!((*w).boundary_work).write(0.0);
             addr_of_mut!((*w).damping_loss).write(0.0);
@@ -183,7 +193,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             addr_of_mut!((*w).poisoned).write(None);
             addr_of_mut!((*w).margin_band).write(0);
             addr_of_mut!((*w).heuristic_unsafe).write(false);
-            addr_of_mut!((*w).converged).write([false; 3]);
+            addr_of_mut!((*w).converged).write([false; 6]);
             addr_of_mut!((*w)._backend).write(PhantomData);
             Ok(slot.assume_init_mut())
         }
@@ -206,7 +216,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             frictional: _,
             control: _,
             servo: _,
-            rates: _,
+            flow: _,
             stats: _,
             boundary_work: _,
             damping_loss: _,
@@ -276,8 +286,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 max: 1e12,
             }));
         }
-        let s = |x: f64, h: f64| {
-            let f = x / h;
+        let s = |f: f64| {
             let v = R::from_f64(f - libm::floor(f));
             if v >= R::ONE || v < R::ZERO {
                 R::ZERO
@@ -285,11 +294,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 v
             }
         };
-        let h = self.cell.h;
+        // s = h⁻¹·x (x_k/h_k in a box)
+        let f = if mat3::is_diagonal(&self.cell.h) {
+            let h = self.cell.sides();
+            [q.position[0] / h[0], q.position[1] / h[1], q.position[2] / h[2]]
+        } else {
+            mat3::apply(&mat3::inverse(&self.cell.h).unwrap_or(mat3::IDENTITY), q.position)
+        };
         let p = &mut self.p;
-        p.sr[i][0] = s(q.position[0], h[0]);
-        p.sr[i][1] = s(q.position[1], h[1]);
-        p.sr[i][2] = s(q.position[2], h[2]);
+        p.sr[i][0] = s(f[0]);
+        p.sr[i][1] = s(f[1]);
+        p.sr[i][2] = s(f[2]);
         p.um[i][0] = R::from_f64(q.velocity[0]);
         p.um[i][1] = R::from_f64(q.velocity[1]);
         p.um[i][2] = R::from_f64(q.velocity[2]);
@@ -396,9 +411,15 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             return None;
         }
         let p = &self.p;
-        let h = self.cell.h;
+        let s = [p.sr[i][0].to_f64(), p.sr[i][1].to_f64(), p.sr[i][2].to_f64()];
+        let position = if mat3::is_diagonal(&self.cell.h) {
+            let h = self.cell.sides();
+            [s[0] * h[0], s[1] * h[1], s[2] * h[2]]
+        } else {
+            mat3::apply(&self.cell.h, s)
+        };
         Some(Particle {
-            position: [p.sr[i][0].to_f64() * h[0], p.sr[i][1].to_f64() * h[1], p.sr[i][2].to_f64() * h[2]],
+            position,
             radius: p.sr[i][LAST].to_f64(),
             velocity: [p.um[i][0].to_f64(), p.um[i][1].to_f64(), p.um[i][2].to_f64()],
             spin: [p.wi[i][0].to_f64(), p.wi[i][1].to_f64(), p.wi[i][2].to_f64()],
@@ -440,17 +461,27 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn set_policy(&mut self, policy: StabilityPolicy) {
         self.params.policy = policy;
     }
-    /// Sets the loading of the cell; resets the servo's memory.
+    /// Sets the loading of the cell; resets the servo's memory. The particles' fluctuation
+    /// velocities and spins relative to the cell's spin are kept: the affine motion of the new
+    /// loading is imposed at once, as a change of strain rate is.
     pub fn set_control(&mut self, control: CellControl) -> Result<(), ConfigError> {
         control.validate()?;
         self.control = control;
-        self.servo = [ServoAxis::default(); 3];
-        self.converged = [false; 3];
+        self.servo = [ServoAxis::default(); 6];
+        self.converged = [false; 6];
         Ok(())
     }
-    /// Takes the current cell as the strain reference (ε = 0 now).
+    /// Changes the loading within a stage (a reversal of cyclic loading, a new target),
+    /// keeping the servo's memory and convergence flags.
+    pub fn adjust_control(&mut self, control: CellControl) -> Result<(), ConfigError> {
+        control.validate()?;
+        self.control = control;
+        Ok(())
+    }
+    /// Takes the current cell as the strain reference (ε = 0 and F = I now).
     pub fn reset_strain_reference(&mut self) {
         self.cell.h0 = self.cell.h;
+        self.cell.f = mat3::IDENTITY;
     }
     /// Zeroes the cumulative boundary work, damping, friction and Mindlin terms.
     pub fn reset_energy_terms(&mut self) {
@@ -486,10 +517,12 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// The largest step the loading allows an adaptive schedule: the cell strained by at most
     /// 0.9·[`MAX_STRAIN_PER_STEP`] (∞ for a fixed cell).
     fn strain_cap(&self) -> f64 {
-        let r = self.control.axes.iter().fold(0.0f64, |m, a| match *a {
+        let c = &self.control;
+        let r = c.axes.iter().chain(c.shear.iter()).fold(0.0f64, |m, a| match *a {
             AxisControl::Rate(r) => m.max(r.abs()),
             AxisControl::Stress { max_rate, .. } => m.max(max_rate.abs()),
         });
+        let r = c.spin.iter().fold(r, |m, w| m.max(w.abs()));
         if r > 0.0 {
             0.9 * MAX_STRAIN_PER_STEP / r
         } else {
@@ -515,9 +548,12 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         2.0 * self.r_max + self.params.skin
     }
 
-    fn check_cell(&self, h: [f64; 3]) -> Result<(), (usize, f64, f64)> {
+    /// The minimum-image condition: every perpendicular width of the cell `h` at least twice
+    /// the largest pair cut-off.
+    fn check_cell(&self, h: &Mat3) -> Result<(), (usize, f64, f64)> {
         let min = 2.0 * self.cutoff_max();
-        for (k, &side) in h.iter().enumerate() {
+        let c = Cell { h: *h, ..self.cell };
+        for (k, &side) in c.widths().iter().enumerate() {
             if side.partial_cmp(&min) == Some(core::cmp::Ordering::Less) || side.is_nan() {
                 return Err((k, side, min));
             }
@@ -525,7 +561,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         Ok(())
     }
 
-    fn real_h(h: [f64; 3]) -> [R; 3] {
-        [R::from_f64(h[0]), R::from_f64(h[1]), R::from_f64(h[2])]
+    /// The step needs the general form: the cell is not a box, or the loading shears or spins.
+    fn is_general(&self) -> bool {
+        !(mat3::is_diagonal(&self.cell.h) && self.control.is_axial())
     }
 }

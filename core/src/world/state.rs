@@ -92,25 +92,46 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             wr(v, &mut self.nb.hy[q]);
             wr(v, &mut self.nb.hz[q]);
         }
-        for k in 0..3 {
-            wf(v, &mut self.cell.h[k]);
-            wf(v, &mut self.cell.h0[k]);
-            wf(v, &mut self.h_ref[k]);
-            wf(v, &mut self.rates[k]);
+        for m in [&mut self.cell.h, &mut self.cell.h0, &mut self.cell.f, &mut self.h_ref] {
+            for x in m.iter_mut().flatten() {
+                wf(v, x);
+            }
+        }
+        w64(v, &mut self.cell.flips);
+        let f = &mut self.flow;
+        for x in f.rates.iter_mut().chain(f.shear.iter_mut()).chain(f.spin.iter_mut()) {
+            wf(v, x);
+        }
+        for k in 0..6 {
             wf(v, &mut self.servo[k].integral);
             wb(v, &mut self.converged[k]);
-            wf(v, &mut self.stats.modulus[k]);
-            wf(v, &mut self.stats.diag[k]);
-            let (mut tag, mut a, mut b) = match self.control.axes[k] {
+        }
+        let st = &mut self.stats;
+        for x in st.modulus.iter_mut().chain(st.diag.iter_mut()).chain(st.shear.iter_mut()) {
+            wf(v, x);
+        }
+        for x in st.shear_modulus.iter_mut() {
+            wf(v, x);
+        }
+        let c = &mut self.control;
+        for a in c.axes.iter_mut().chain(c.shear.iter_mut()) {
+            let (mut tag, mut x, mut y) = match *a {
                 AxisControl::Rate(r) => (0u64, r, 0.0),
                 AxisControl::Stress { target, max_rate } => (1u64, target, max_rate),
             };
             w64(v, &mut tag);
-            wf(v, &mut a);
-            wf(v, &mut b);
-            self.control.axes[k] =
-                if tag == 0 { AxisControl::Rate(a) } else { AxisControl::Stress { target: a, max_rate: b } };
+            wf(v, &mut x);
+            wf(v, &mut y);
+            *a = if tag == 0 { AxisControl::Rate(x) } else { AxisControl::Stress { target: x, max_rate: y } };
         }
+        for x in c.spin.iter_mut() {
+            wf(v, x);
+        }
+        let (mut tag, mut mean, mut b) = c.path.map_or((0u64, 0.0, 0.0), |p| (1, p.mean, p.b));
+        w64(v, &mut tag);
+        wf(v, &mut mean);
+        wf(v, &mut b);
+        c.path = (tag != 0).then_some(crate::StressPath { mean, b });
         let pr = &mut self.params;
         wf(v, &mut pr.material.poisson);
         wf(v, &mut pr.material.friction);
@@ -139,6 +160,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         wf(v, &mut pr.skin);
         wf(v, &mut pr.servo.relaxation);
         wf(v, &mut pr.servo.integral_ratio);
+        wf(v, &mut pr.flip_tilt);
         for x in [
             &mut self.dt,
             &mut self.dt_prev,
@@ -192,8 +214,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         self.visit_state(&mut LoadFrom::new(words))?;
         self.params.validate()?;
         self.control.validate()?;
-        Cell::new(self.cell.h)?;
-        Cell::new(self.cell.h0)?;
+        Cell::from_matrix(self.cell.h)?;
+        Cell::from_matrix(self.cell.h0)?;
+        Cell::from_matrix(self.cell.f)?;
         let n = self.p.n;
         let mut prev = 0u32;
         for i in 0..n {
@@ -229,8 +252,15 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let mut hsh = crate::checkpoint::Digest::new();
         hsh.word(self.p.n as u64);
         hsh.word(self.step);
-        for k in 0..3 {
-            hsh.word(self.cell.h[k].to_bits());
+        // a box by its sides (the digest of a box-only kernel), any other cell by all of h
+        if crate::mat3::is_diagonal(&self.cell.h) {
+            for x in self.cell.sides() {
+                hsh.word(x.to_bits());
+            }
+        } else {
+            for x in self.cell.h.iter().flatten() {
+                hsh.word(x.to_bits());
+            }
         }
         let p = &self.p;
         for i in 0..p.n {

@@ -59,7 +59,7 @@ fn the_dry_run_names_the_first_particle_that_moves_too_far() {
 }
 
 /// 216 spheres of random radii and velocities on a loose lattice, frictional.
-fn lattice_world_with(params: Params) -> World<f64, 216, 2048> {
+pub(super) fn lattice_world_with(params: Params) -> World<f64, 216, 2048> {
     let mut w = World::new(params, [6.3, 6.3, 6.3]).unwrap();
     let mut seed = 0x2017_0319_u64;
     let mut uniform = || {
@@ -319,9 +319,9 @@ fn checkpoint_resume_with(params: Params, steps: u64) {
 fn footprint_formula() {
     type W = World<f64, 1000, 8000>;
     let formula = 1000 * W::BYTES_PER_PARTICLE_BASE + 8000 * W::BYTES_PER_PAIR;
-    // everything else is a few hundred bytes of scalars
-    assert!(W::BYTES >= formula && W::BYTES < formula + 1024, "{} vs {formula}", W::BYTES);
+    // everything else is scalars and the cell's four 3×3 matrices: about a kilobyte
+    assert!(W::BYTES >= formula && W::BYTES < formula + 2048, "{} vs {formula}", W::BYTES);
     type F = World<f32, 1000, 8000>;
     let formula = 1000 * F::BYTES_PER_PARTICLE_BASE + 8000 * F::BYTES_PER_PAIR;
-    assert!(F::BYTES >= formula && F::BYTES < formula + 1024);
+    assert!(F::BYTES >= formula && F::BYTES < formula + 2048);
 }

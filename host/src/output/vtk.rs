@@ -20,6 +20,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
+use dimdem_core::mat3;
 use dimdem_core::{Backend, Real, World};
 use serde::{Deserialize, Serialize};
 
@@ -176,14 +177,16 @@ impl Vtk {
         let mut displacement = Vec::with_capacity(3 * n);
         for i in 0..n {
             let s = fractional(w, i);
+            let (mut d, mut x) = ([0.0; 3], [0.0; 3]);
             for k in 0..3 {
                 let jump = s[k] - st.last[i][k];
                 st.images[i][k] -= jump.round() as i64;
-                let d = s[k] - st.stage_start[i][k];
-                displacement.push(h[k] * (d - d.round()));
-                let x = if self.unwrapped { s[k] + st.images[i][k] as f64 } else { s[k] };
-                position.push(h[k] * x);
+                let dk = s[k] - st.stage_start[i][k];
+                d[k] = dk - dk.round();
+                x[k] = if self.unwrapped { s[k] + st.images[i][k] as f64 } else { s[k] };
             }
+            displacement.extend(mat3::apply(&h, d));
+            position.extend(mat3::apply(&h, x));
             st.last[i] = s;
         }
         let (mut radius, mut velocity, mut spin, mut force, mut torque, mut coordination) =
@@ -238,8 +241,8 @@ impl Vtk {
         // the cell: a hexahedron (VTK's corner order)
         let corners = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]];
         let cell: Vec<f64> =
-            corners.iter().flat_map(|c| [c[0] as f64 * h[0], c[1] as f64 * h[1], c[2] as f64 * h[2]]).collect();
-        let volume = array("volume", 1, &[h[0] * h[1] * h[2]]);
+            corners.iter().flat_map(|c| mat3::apply(&h, [c[0] as f64, c[1] as f64, c[2] as f64])).collect();
+        let volume = array("volume", 1, &[w.cell().volume()]);
         std::fs::write(self.out.join(name("cell")), grid(time, time_s, &cell, 8, HEXAHEDRON, "", &volume))?;
         if st.snapshots.last().is_none_or(|s| s.0 != step) {
             st.snapshots.push((step, time));
