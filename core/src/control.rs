@@ -85,6 +85,11 @@ pub struct CellControl {
 /// σ̃_xx* = (3p̃ − (1 + b)·σ̃_zz)/(2 − b), σ̃_yy* = 3p̃ − σ̃_zz − σ̃_xx*. With b = 0 both lateral
 /// targets are (3p̃ − σ̃_zz)/2: triaxial compression (or, with a negative rate, extension) at
 /// constant p; 0 < b < 1 with z the major axis is a true triaxial path.
+///
+/// The targets move with σ̃_zz, so the lateral rates carry a feed-forward besides the servo's
+/// correction: the rates that keep an isotropic elastic packing on the path,
+/// ε̇̃_x = −(1 + b)/(2 − b)·ε̇̃_z and ε̇̃_y = −ε̇̃_z − ε̇̃_x (no volume change at constant p,
+/// the deviatoric strain rates in the ratio b) ([`StressPath::feedforward`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StressPath {
     /// p̃* (units of E, compression positive)
@@ -94,6 +99,11 @@ pub struct StressPath {
 }
 
 impl StressPath {
+    /// The feed-forward rates of x and y for the axial rate ε̇̃_z (compression positive).
+    pub fn feedforward(&self, axial_rate: f64) -> [f64; 2] {
+        let x = -(1.0 + self.b) / (2.0 - self.b) * axial_rate;
+        [x, -axial_rate - x]
+    }
     /// The targets of x and y for a measured σ̃_zz.
     pub fn lateral_targets(&self, szz: f64) -> [f64; 2] {
         let sxx = (3.0 * self.mean - (1.0 + self.b) * szz) / (2.0 - self.b);

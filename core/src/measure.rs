@@ -55,6 +55,8 @@ pub struct Measures {
     pub cell_matrix: [[f64; 3]; 3],
     /// shear strains γ_yz, γ_xz, γ_xy since the strain reference ([`crate::Cell::shear_strain`])
     pub shear_strain: [f64; 3],
+    /// the deformation gradient F since the strain reference
+    pub deformation_gradient: [[f64; 3]; 3],
     /// flips of the cell so far
     pub flips: u64,
     /// applied rates ε̇̃ of the last step (compression positive)

@@ -52,9 +52,11 @@ struct Case {
     skin: Num,
     axes: Option<[Axis; 3]>,
     steps: u8,
-    /// which wider instruction set the world runs (the twin runs the baseline); last, so
-    /// that the inputs of the corpus written before it decode as they did
+    /// which wider instruction set the world runs (the twin runs the baseline)
     isa: u8,
+    /// shear components (yz, xz, xy) and the spin of a general cell; last, so that the inputs
+    /// of the corpus written before it decode as they did (without: none)
+    shear: Option<([Axis; 3], [Num; 3])>,
 }
 
 const N: usize = 12;
@@ -84,13 +86,21 @@ fuzz_target!(|c: Case| {
     // law keeps |F_t| while k_t ∝ √δ → 0 as a contact opens, so the stored energy |F_t|²/2k_t
     // is unbounded: a property of the simplified law (docs/PHYSICS.md §4), not of the step. Such
     // cases are still checked for typed errors, unchanged refused states and finite values.
-    let free = c.axes.is_none() && params.material.friction <= 10.0;
-    if let Some(axes) = &c.axes {
-        let a = axes.each_ref().map(|a| match a {
-            Axis::Rate(r) => AxisControl::Rate(r.range(-1e-3, 1e-3)),
-            Axis::Stress(t, m) => AxisControl::Stress { target: t.range(0.0, 1e-3), max_rate: m.range(1e-5, 1e-2) },
-        });
-        let _ = w.set_control(CellControl { axes: a });
+    let free = c.axes.is_none() && c.shear.is_none() && params.material.friction <= 10.0;
+    let control = |a: &Axis, lo: f64| match a {
+        Axis::Rate(r) => AxisControl::Rate(r.range(-1e-3, 1e-3)),
+        Axis::Stress(t, m) => AxisControl::Stress { target: t.range(lo, 1e-3), max_rate: m.range(1e-5, 1e-2) },
+    };
+    if c.axes.is_some() || c.shear.is_some() {
+        let mut ctl = CellControl::fixed();
+        if let Some(axes) = &c.axes {
+            ctl.axes = axes.each_ref().map(|a| control(a, 0.0));
+        }
+        if let Some((shear, spin)) = &c.shear {
+            ctl.shear = shear.each_ref().map(|a| control(a, -1e-3));
+            ctl.spin = spin.map(|x| x.range(-1e-3, 1e-3));
+        }
+        let _ = w.set_control(ctl);
     }
     if w.prepare().is_err() {
         return;

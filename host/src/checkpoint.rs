@@ -55,6 +55,9 @@ pub struct Header {
     pub events: crate::shim::Counts,
     /// the VTK series so far, when the run writes one
     pub vtk: Option<crate::output::VtkState>,
+    /// the drive of the stage being run (direction and cycles of a cyclic stage)
+    #[serde(default)]
+    pub drive: crate::drive::Drive,
 }
 
 const MAGIC: &[u8; 8] = b"DIMDEMCK";
@@ -161,6 +164,7 @@ mod tests {
             stages_done: Vec::new(),
             events: crate::shim::Counts { worst_dt_over_dt_crit: 0.1 + 0.7, ..Default::default() },
             vtk: None,
+            drive: crate::drive::Drive { direction: -1.0, phase: 1, cycles_done: 3, start_time: 0.1 + 0.2 },
         }
     }
 

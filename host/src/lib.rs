@@ -8,6 +8,7 @@
 
 pub mod bench;
 pub mod checkpoint;
+pub mod drive;
 pub mod error;
 pub mod output;
 pub mod packing;

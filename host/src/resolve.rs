@@ -5,11 +5,13 @@
 //! both call it, with the same inputs (a checkpoint stores R_min as the file gave it);
 //! nothing downstream converts a unit, finds R_min or computes Δt̃ again.
 
-use dimdem_core::{CellControl, Number, Params, Scales, MAX_STRAIN_PER_STEP};
+use dimdem_core::{AxisControl, CellControl, Number, Params, Scales, MAX_STRAIN_PER_STEP};
 use serde::Serialize;
 
 use crate::error::InputError;
-use crate::scene::{Key, Math, Precision, Scene, StageKind, StageSpec, DEFAULT_ISOTROPIC_RATE, DEFAULT_MAX_STEPS};
+use crate::scene::{
+    parse_plane, Key, Math, Precision, Scene, StageKind, StageSpec, DEFAULT_ISOTROPIC_RATE, DEFAULT_MAX_STEPS,
+};
 
 /// The units of a scene, fixed: its SI scales (L0 = 2·R_min of its particles) or none.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,6 +56,17 @@ impl Door {
     }
 }
 
+/// Cyclic loading of a strain-controlled stage (dimensionless).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Cyclic {
+    /// full cycles
+    pub cycles: u32,
+    /// amplitude of the controlled strain (ε_a, or γ) or, with `by_stress`, of q (or τ)
+    pub amplitude: f64,
+    /// the amplitude is a stress
+    pub by_stress: bool,
+}
+
 /// One stage as the run drives it, dimensionless.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Stage {
@@ -61,31 +74,69 @@ pub struct Stage {
     pub kind: StageKind,
     /// isotropic target σ̃
     pub stress: f64,
-    /// triaxial lateral σ̃
+    /// triaxial lateral σ̃, the mean stress of constant_p and true_triaxial, the normal stress
+    /// of a drained simple shear
     pub lateral_stress: f64,
-    /// ε̇̃ (axial for shear stages, the servo's largest rate for isotropic ones)
+    /// ε̇̃ (axial for axial stages, γ̇̃ for simple shear, the servo's largest rate for
+    /// isotropic ones)
     pub strain_rate: f64,
-    /// the lateral servo's largest rate (triaxial stages), the default lowered to the kernel's
-    /// limit
+    /// the servo's largest rate (axial stages with a servo, simple shear, deformation), the
+    /// default lowered to the kernel's limit
     pub servo_max_rate: f64,
-    /// target ε_a (shear stages)
+    /// target ε_a (axial stages) or γ (simple shear); 0 for a cyclic stage
     pub until_axial_strain: f64,
+    /// the plane (i, j) of a simple shear, v_i = γ̇·x_j
+    pub plane: Option<(usize, usize)>,
+    /// a simple shear holds its normal length (undrained)
+    pub constant_volume: bool,
+    /// b of a true triaxial stage
+    pub b: f64,
+    /// the velocity gradient of a deformation stage (1/T0)
+    pub velocity_gradient: [[f64; 3]; 3],
+    /// the stresses a deformation stage holds, (i, j, σ̃) with i ≤ j
+    pub held: [Option<f64>; 6],
+    /// the duration of a deformation stage (T0)
+    pub duration: f64,
+    /// cyclic loading
+    pub cyclic: Option<Cyclic>,
     /// step budget
     pub max_steps: u64,
     /// UFR to reach (isotropic, relax)
     pub ufr_below: Option<f64>,
 }
 
+/// The components of [`Stage::held`]: xx, yy, zz, yz, xz, xy.
+pub const HELD_COMPONENTS: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)];
+
 impl Stage {
-    /// How the stage drives the cell's three axes (the kernel's [`CellControl`]).
-    pub fn control(&self) -> CellControl {
+    /// How the stage drives the cell (the kernel's [`CellControl`]), its controlled rate
+    /// multiplied by `direction` (±1: a cyclic stage's current half cycle).
+    pub fn control_in(&self, direction: f64) -> CellControl {
+        let r = self.strain_rate * direction;
+        let stress = |target| AxisControl::Stress { target, max_rate: self.servo_max_rate };
         match self.kind {
             StageKind::Isotropic => CellControl::isotropic(self.stress, self.strain_rate),
-            StageKind::Triaxial => CellControl::triaxial(self.strain_rate, self.lateral_stress, self.servo_max_rate),
-            StageKind::ConstantVolume => CellControl::constant_volume(self.strain_rate),
-            StageKind::Oedometric => CellControl::oedometric(self.strain_rate),
+            StageKind::Triaxial => CellControl::triaxial(r, self.lateral_stress, self.servo_max_rate),
+            StageKind::ConstantVolume => CellControl::constant_volume(r),
+            StageKind::Oedometric => CellControl::oedometric(r),
+            StageKind::ConstantP => CellControl::stress_path(r, self.lateral_stress, 0.0, self.servo_max_rate),
+            StageKind::TrueTriaxial => CellControl::stress_path(r, self.lateral_stress, self.b, self.servo_max_rate),
+            StageKind::SimpleShear => {
+                let (i, j) = self.plane.unwrap_or((0, 1));
+                let normal = if self.constant_volume { AxisControl::Rate(0.0) } else { stress(self.lateral_stress) };
+                CellControl::simple_shear(i, j, r, normal)
+            }
+            StageKind::Deformation => {
+                let held: Vec<(usize, usize, f64)> =
+                    HELD_COMPONENTS.iter().zip(self.held).filter_map(|(&(i, j), v)| v.map(|v| (i, j, v))).collect();
+                CellControl::from_velocity_gradient(&self.velocity_gradient, &held, self.servo_max_rate)
+            }
             StageKind::Relax => CellControl::fixed(),
         }
+    }
+    /// How the stage drives the cell at its start.
+    pub fn control(&self) -> CellControl {
+        self.control_in(1.0)
     }
 }
 
@@ -154,10 +205,38 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
             strain_rate: 0.0,
             servo_max_rate: 0.0,
             until_axial_strain: 0.0,
+            plane: None,
+            constant_volume: false,
+            b: 0.0,
+            velocity_gradient: [[0.0; 3]; 3],
+            held: [None; 6],
+            duration: 0.0,
+            cyclic: None,
             max_steps: spec.max_steps().map_or(DEFAULT_MAX_STEPS, |k| k.max(1) as u64),
             ufr_below: None,
         };
-        match *spec {
+        // the servo's default largest rate: ten times the stage's, at least 1e-3 per T0,
+        // lowered to the kernel's limit; a written one beyond the limit is refused
+        let servo = |written: Option<f64>, rate: f64| match written {
+            Some(r) if r * rate_f > limit => Err(refuse(i, "servo_max_rate", r * rate_f)),
+            Some(r) => Ok(r * rate_f),
+            None => Ok((10.0 * rate.abs()).max(1e-3).min(MAX_STRAIN_PER_STEP / dt)),
+        };
+        let rate = |key: &'static str, r: f64| {
+            let r = r * rate_f;
+            if r.abs() > limit {
+                Err(refuse(i, key, r))
+            } else {
+                Ok(r)
+            }
+        };
+        if let Some((Some(n), amp, samp)) = spec.cyclic() {
+            st.cyclic = Some(match (amp, samp) {
+                (_, Some(a)) => Cyclic { cycles: n as u32, amplitude: a * stress_f, by_stress: true },
+                (a, None) => Cyclic { cycles: n as u32, amplitude: a.unwrap_or(0.0), by_stress: false },
+            });
+        }
+        match spec {
             StageSpec::Isotropic { stress, strain_rate, ufr_below, .. } => {
                 st.stress = stress * stress_f;
                 st.strain_rate = strain_rate.map_or(DEFAULT_ISOTROPIC_RATE, |r| r * rate_f);
@@ -168,30 +247,71 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
                 }
             }
             StageSpec::Triaxial { lateral_stress, strain_rate, until_axial_strain, servo_max_rate, .. } => {
-                st.strain_rate = strain_rate * rate_f;
-                st.until_axial_strain = until_axial_strain;
+                st.strain_rate = rate("strain_rate", *strain_rate)?;
+                st.until_axial_strain = until_axial_strain.unwrap_or(0.0);
                 // the scene's checks guarantee an earlier isotropic stage when it is absent
                 st.lateral_stress = lateral_stress.map_or(last_stress.unwrap_or(0.0), |x| x * stress_f);
-                if st.strain_rate.abs() > limit {
-                    return Err(refuse(i, "strain_rate", st.strain_rate));
-                }
-                st.servo_max_rate = match servo_max_rate {
-                    Some(r) if r * rate_f > limit => return Err(refuse(i, "servo_max_rate", r * rate_f)),
-                    Some(r) => r * rate_f,
-                    None => (10.0 * st.strain_rate.abs()).max(1e-3).min(MAX_STRAIN_PER_STEP / dt),
+                st.servo_max_rate = servo(*servo_max_rate, st.strain_rate)?;
+            }
+            StageSpec::ConstantP { mean_stress, strain_rate, servo_max_rate, .. }
+            | StageSpec::TrueTriaxial { mean_stress, strain_rate, servo_max_rate, .. } => {
+                st.strain_rate = rate("strain_rate", *strain_rate)?;
+                st.until_axial_strain = match spec {
+                    StageSpec::TrueTriaxial { until_axial_strain, b, .. } => {
+                        st.b = *b;
+                        *until_axial_strain
+                    }
+                    StageSpec::ConstantP { until_axial_strain, .. } => until_axial_strain.unwrap_or(0.0),
+                    _ => 0.0,
                 };
+                st.lateral_stress = mean_stress.map_or(last_stress.unwrap_or(0.0), |x| x * stress_f);
+                st.servo_max_rate = servo(*servo_max_rate, st.strain_rate)?;
             }
             StageSpec::ConstantVolume { strain_rate, until_axial_strain, .. }
             | StageSpec::Oedometric { strain_rate, until_axial_strain, .. } => {
-                st.strain_rate = strain_rate * rate_f;
-                st.until_axial_strain = until_axial_strain;
                 // constant volume moves the lateral sides at half the axial rate: the axial
                 // rate is the largest
-                if st.strain_rate.abs() > limit {
-                    return Err(refuse(i, "strain_rate", st.strain_rate));
-                }
+                st.strain_rate = rate("strain_rate", *strain_rate)?;
+                st.until_axial_strain = until_axial_strain.unwrap_or(0.0);
             }
-            StageSpec::Relax { ufr_below, .. } => st.ufr_below = ufr_below,
+            StageSpec::SimpleShear {
+                shear_rate,
+                plane,
+                normal_stress,
+                constant_volume,
+                until_shear_strain,
+                servo_max_rate,
+                ..
+            } => {
+                // the tensor rate is half the engineering one, the spin the other half: the
+                // limit is on γ̇/2 per step
+                st.strain_rate = shear_rate * rate_f;
+                if (0.5 * st.strain_rate).abs() > limit {
+                    return Err(refuse(i, "shear_rate", st.strain_rate));
+                }
+                st.plane = Some(plane.as_deref().and_then(parse_plane).unwrap_or((0, 1)));
+                st.constant_volume = *constant_volume == Some(true);
+                st.lateral_stress = normal_stress.map_or(last_stress.unwrap_or(0.0), |x| x * stress_f);
+                st.until_axial_strain = until_shear_strain.unwrap_or(0.0);
+                st.servo_max_rate = servo(*servo_max_rate, st.strain_rate)?;
+            }
+            StageSpec::Deformation { velocity_gradient, stress, duration, servo_max_rate, .. } => {
+                let mut largest = 0.0f64;
+                for (r, row) in velocity_gradient.iter().enumerate() {
+                    for (c, x) in row.iter().enumerate() {
+                        st.velocity_gradient[r][c] = rate("velocity_gradient", *x)?;
+                        largest = largest.max(st.velocity_gradient[r][c].abs());
+                    }
+                }
+                st.strain_rate = largest;
+                st.duration = duration / rate_f;
+                for (ci, cj, v, _) in stress.map(|s| s.components()).unwrap_or_default() {
+                    let k = HELD_COMPONENTS.iter().position(|&p| p == (ci, cj)).unwrap_or(0);
+                    st.held[k] = Some(v * stress_f);
+                }
+                st.servo_max_rate = servo(*servo_max_rate, largest)?;
+            }
+            StageSpec::Relax { ufr_below, .. } => st.ufr_below = *ufr_below,
         }
         stages.push(st);
     }
@@ -244,7 +364,8 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
         let name = format!("stage {} ({})", i + 1, st.kind.name());
         let stress = match st.kind {
             StageKind::Isotropic => Some(st.stress),
-            StageKind::Triaxial => Some(st.lateral_stress),
+            StageKind::Triaxial | StageKind::ConstantP | StageKind::TrueTriaxial => Some(st.lateral_stress),
+            StageKind::SimpleShear if !st.constant_volume => Some(st.lateral_stress),
             _ => None,
         };
         if let Some(s) = stress {
@@ -256,7 +377,7 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
                 ));
             }
         }
-        if st.kind.is_shear() {
+        if st.kind.is_shear() || st.kind == StageKind::SimpleShear {
             if let Some(p) = confining.filter(|p| *p > 0.0) {
                 let i_n = dimdem_core::inertial_number(st.strain_rate, 2.0 * r.r_min, p);
                 if i_n > QUASI_STATIC_INERTIAL_NUMBER {
@@ -277,13 +398,16 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
                     )
                 })
             };
-            let (stress, rate) = match *spec {
-                StageSpec::Isotropic { stress, strain_rate, .. } => (Some(stress), strain_rate),
-                StageSpec::Triaxial { lateral_stress, strain_rate, .. } => (lateral_stress, Some(strain_rate)),
+            let (stress, rate) = match spec {
+                StageSpec::Isotropic { stress, strain_rate, .. } => (Some(*stress), *strain_rate),
+                StageSpec::Triaxial { lateral_stress, strain_rate, .. } => (*lateral_stress, Some(*strain_rate)),
+                StageSpec::ConstantP { mean_stress, strain_rate, .. }
+                | StageSpec::TrueTriaxial { mean_stress, strain_rate, .. } => (*mean_stress, Some(*strain_rate)),
                 StageSpec::ConstantVolume { strain_rate, .. } | StageSpec::Oedometric { strain_rate, .. } => {
-                    (None, Some(strain_rate))
+                    (None, Some(*strain_rate))
                 }
-                StageSpec::Relax { .. } => (None, None),
+                StageSpec::SimpleShear { normal_stress, shear_rate, .. } => (*normal_stress, Some(*shear_rate)),
+                StageSpec::Deformation { .. } | StageSpec::Relax { .. } => (None, None),
             };
             w.extend(stress.and_then(|s| small("stress", s, "Pa", 1.0)));
             w.extend(rate.and_then(|x| small("strain_rate", x, "1/s", 1e-6)));
@@ -293,10 +417,31 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use std::path::PathBuf;
 
     use super::*;
+
+    /// A stage of `kind` with every value zero (tests fill in what they need).
+    pub(crate) fn stage(kind: StageKind) -> Stage {
+        Stage {
+            kind,
+            stress: 0.0,
+            lateral_stress: 0.0,
+            strain_rate: 0.0,
+            servo_max_rate: 1e-3,
+            until_axial_strain: 0.0,
+            plane: None,
+            constant_volume: false,
+            b: 0.0,
+            velocity_gradient: [[0.0; 3]; 3],
+            held: [None; 6],
+            duration: 0.0,
+            cyclic: None,
+            max_steps: 1,
+            ufr_below: None,
+        }
+    }
 
     const OK: &str = "units = \"dimensionless\"\n[particles]\ncount = 10\nradius_min = 0.5\nradius_max = 0.75\n[[stage]]\nkind = \"isotropic\"\nstress = 1e-4\n";
 

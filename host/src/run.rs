@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use dimdem_core::{
-    dt_crit_paper_tilde, stability, AddError, Backend, Libm, Measures, Micromath, Number, Particle, Real, World,
+    dt_crit_paper_tilde, stability, AddError, Backend, Cell, Libm, Measures, Micromath, Number, Particle, Real, World,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -17,8 +17,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 pub static STOP: AtomicBool = AtomicBool::new(false);
 
 use crate::checkpoint::{self, Header};
+use crate::drive::{controlled, Action, Drive};
 use crate::error::{Error, InputError};
-use crate::output::{stress_strain_chart, History, Inputs, Row, Series, StageReport, Summary, Vtk};
+use crate::output::{
+    stress_path_chart, stress_strain_chart_with, History, Inputs, Row, Series, StageReport, Summary, Vtk, AXIAL, SHEAR,
+};
 use crate::packing::{generate, Packing};
 use crate::resolve::{resolve, Door, Resolved};
 use crate::scene::{Key, Math, ParticleSource, Precision, Scene, StageKind};
@@ -92,6 +95,8 @@ pub struct Job {
     pub particles: Vec<Particle>,
     /// cell (L0) when the run started
     pub cell: [f64; 3],
+    /// the cell matrix (L0) when the run started from a packing of a sheared cell
+    pub matrix: Option<dimdem_core::Mat3>,
     /// checkpoint to continue from
     pub resume: Option<Resume>,
 }
@@ -241,7 +246,7 @@ pub fn prepare(scene: Scene) -> Result<Job, InputError> {
     let r_min = packing.r_min();
     let resolved = resolve(&scene, door, r_min)?;
     let cell = packing.cell.unwrap_or([1.0; 3]);
-    Ok(Job { scene, resolved, particles: packing.particles, cell, resume: None })
+    Ok(Job { scene, resolved, particles: packing.particles, cell, matrix: packing.matrix, resume: None })
 }
 
 /// The job that continues the run a checkpoint was written by: its scene, resolved with the
@@ -256,7 +261,8 @@ pub fn resume(path: &Path) -> Result<Job, InputError> {
     let resolved = resolve(&scene, door, header.r_min)?;
     let cell = header.cell;
     let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    Ok(Job { scene, resolved, particles: Vec::new(), cell, resume: Some(Resume { header, words, history, dir }) })
+    let resume = Some(Resume { header, words, history, dir });
+    Ok(Job { scene, resolved, particles: Vec::new(), cell, matrix: None, resume })
 }
 
 /// Runs a job to the end (in a thread of its own; the world is on the heap).
@@ -389,11 +395,27 @@ fn save_packing<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             spin: p.spin,
         })
         .collect();
-    let packing = Packing { cell: Some(w.cell().sides().map(|x| x * length)), particles };
+    let (cell, matrix) = cell_of(w, length);
+    let packing = Packing { cell: Some(cell), matrix, particles };
     let csv = out.join(format!("packing-stage{stage}.csv"));
     std::fs::write(&csv, crate::packing::write_csv(&packing)).map_err(|e| Error::io(&csv, e))?;
+    // Yade's text packing knows boxes only: a sheared cell's packing is in the CSV
+    if matrix.is_some() {
+        return Ok(());
+    }
     let txt = out.join(format!("packing-stage{stage}.txt"));
     std::fs::write(&txt, crate::packing::write_yade(&packing)).map_err(|e| Error::io(&txt, e))
+}
+
+/// The cell of a packing written from `w` with lengths times `length`: the sides, and the
+/// matrix when the cell is not a box.
+fn cell_of<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+    w: &World<R, N, P, B>,
+    length: f64,
+) -> ([f64; 3], Option<dimdem_core::Mat3>) {
+    let c = w.cell();
+    let matrix = (!dimdem_core::mat3::is_diagonal(&c.h)).then(|| c.h.map(|r| r.map(|x| x * length)));
+    (c.sides().map(|x| x * length), matrix)
 }
 
 /// The peak of the shear stages so far: the q/p of largest magnitude, with its sign (an
@@ -447,7 +469,13 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     std::fs::create_dir_all(&opts.out).map_err(|e| crate::error::cannot_write(&opts.out, e))?;
     // built in place on the heap: no world-sized value on the stack, whatever the capacity
     let mut slot = Box::<World<R, N, P, B>>::new_uninit();
-    let w = World::new_in_place(&mut slot, res.params, job.cell).map_err(|e| InputError::at(src, None, None, e))?;
+    let cell = match job.matrix {
+        Some(m) => Cell::from_matrix(m),
+        None => Cell::new(job.cell),
+    }
+    .map_err(|e| InputError::at(src, None, None, e))?;
+    let w =
+        World::new_in_place_with_cell(&mut slot, res.params, cell).map_err(|e| InputError::at(src, None, None, e))?;
     for (i, q) in job.particles.iter().enumerate() {
         match w.add_particle(*q) {
             Ok(_) => {}
@@ -467,6 +495,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     ) = (0, 0, None, 0.0, Vec::new());
     let mut previous_history = None;
     let mut shim = Shim::default();
+    let mut drive = Drive::default();
     if let Some(Resume { header: h, words, history, .. }) = &job.resume {
         w.load(words).map_err(|e| InputError::new(format!("checkpoint does not fit this scene's kernel: {e}")))?;
         stage0 = h.stage;
@@ -476,6 +505,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         done = h.stages_done.clone();
         previous_history = Some(history.clone());
         shim.counts = h.events.clone();
+        drive = h.drive;
     } else {
         w.prepare().map_err(|e| InputError::at(src, None, None, e))?;
         // refused before any step: the policy's bound at the starting contacts
@@ -530,6 +560,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     'stages: for (si, st) in res.stages.iter().enumerate().skip(stage0) {
         let resuming_here = job.resume.is_some() && si == stage0;
         if !resuming_here {
+            drive = Drive::starting_at(w.time());
             if let Err(e) = w.set_control(st.control()) {
                 status =
                     Err(InputError::at(src, None, None, format!("stage {} ({}): {e}", si + 1, st.kind.name())).into());
@@ -537,7 +568,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             }
             w.reset_strain_reference();
             stage_start = w.steps();
-            if let Err(e) = history.push(Row { stage: si, kind: st.kind.name(), m: w.measure() }) {
+            if let Err(e) = history.push(Row::of(si, st, &drive, w.measure())) {
                 status = Err(Error::io(&hist_path, e));
                 break;
             }
@@ -546,8 +577,11 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             }
         }
         let pb = if opts.progress && !log_progress {
-            let pb = if st.kind.is_shear() {
+            let pb = if st.cyclic.is_none() && (st.kind.is_shear() || st.kind == StageKind::SimpleShear) {
                 let steps = (st.until_axial_strain / (st.strain_rate * dt)).abs().ceil() as u64;
+                ProgressBar::new(steps)
+            } else if st.kind == StageKind::Deformation {
+                let steps = (st.duration / dt).ceil() as u64;
                 ProgressBar::new(steps)
             } else {
                 ProgressBar::new_spinner()
@@ -567,12 +601,17 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         let outcome: Result<(), Error> = 'steps: loop {
             let k = w.steps() - stage_start;
             // stage end conditions
-            if st.kind.is_shear() {
-                let e = w.cell().strain()[2];
-                if (st.strain_rate > 0.0 && e >= st.until_axial_strain)
-                    || (st.strain_rate < 0.0 && e <= st.until_axial_strain)
-                {
-                    break Ok(());
+            if st.kind.is_shear() || matches!(st.kind, StageKind::SimpleShear | StageKind::Deformation) {
+                match drive.update(st, w.stress_now(), w.cell(), w.time()) {
+                    Action::Done => break Ok(()),
+                    Action::Reverse => {
+                        if let Err(e) = w.adjust_control(st.control_in(drive.direction)) {
+                            break Err(
+                                InputError::at(src, None, None, format!("stage {stage_no} ({kind}): {e}")).into()
+                            );
+                        }
+                    }
+                    Action::Continue => {}
                 }
             } else if k > 0 && k % check_every == 0 {
                 let m = w.measure();
@@ -597,6 +636,9 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                         m.ufr
                     ),
                     StageKind::Relax => format!("UFR did not fall below {} within max_steps = {} (UFR = {:.4})", Number(st.ufr_below.unwrap_or(0.0)), st.max_steps, m.ufr),
+                    StageKind::Deformation => format!("duration {} T0 not reached within max_steps = {}", Number(st.duration), st.max_steps),
+                    _ if st.cyclic.is_some() => format!("{} cycles not completed within max_steps = {} ({} done)", st.cyclic.map_or(0, |c| c.cycles), st.max_steps, drive.cycles_done),
+                    StageKind::SimpleShear => format!("shear strain {} not reached within max_steps = {} (gamma = {:.5})", Number(st.until_axial_strain), st.max_steps, controlled(st, w.stress_now(), w.cell()).0),
                     _ => format!("axial strain {} not reached within max_steps = {} (eps_a = {:.5})", Number(st.until_axial_strain), st.max_steps, m.eps_a),
                 };
                 break Err(Error::Budget { stage: stage_no, kind, step: w.steps(), what });
@@ -631,7 +673,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                 if st.kind.is_shear() {
                     peak = Some(larger_peak(peak, m.q_over_p, m.eps_a));
                 }
-                if let Err(e) = history.push(Row { stage: si, kind, m }) {
+                if let Err(e) = history.push(Row::of(si, st, &drive, m)) {
                     break Err(Error::io(&hist_path, e));
                 }
                 pb.set_position(step - stage_start);
@@ -664,6 +706,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
                     stages_done: stage_reports.clone(),
                     events: shim.counts.clone(),
                     vtk: vtk.as_ref().map(|v| v.state.clone()),
+                    drive,
                 };
                 let mut buf = vec![0u64; w.state_words()];
                 let path = opts.out.join(format!("checkpoint-{step:09}.bin"));
@@ -694,7 +737,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             peak = Some(larger_peak(peak, m.q_over_p, m.eps_a));
         }
         if history.points.last().is_none_or(|r| r.step != m.step) && w.steps() != stage_start {
-            let _ = history.push(Row { stage: si, kind: st.kind.name(), m });
+            let _ = history.push(Row::of(si, st, &drive, m));
         }
         // the end of every stage: a snapshot and, when asked, the packing
         if let Some(v) = &mut vtk {
@@ -759,18 +802,26 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     let spath = opts.out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
     std::fs::write(&spath, text).map_err(|e| Error::io(&spath, e))?;
-    // chart: every shear stage's rows
+    // chart: every axial shear stage's rows (q/p against eps_a) or, with none, every simple
+    // shear stage's (tau/sigma_n against gamma), or the whole history
     let mut series = Vec::new();
+    let simple = !res.stages.iter().any(|st| st.kind.is_shear());
     for (si, st) in res.stages.iter().enumerate() {
-        if !st.kind.is_shear() {
+        let charted = if simple { st.kind == StageKind::SimpleShear } else { st.kind.is_shear() };
+        if !charted {
             continue;
         }
-        let pts: Vec<(f64, f64, f64)> =
-            history.points.iter().filter(|r| r.stage == si).map(|r| (r.eps_a, r.q_over_p, r.eps_v)).collect();
+        let pts: Vec<(f64, f64, f64)> = history
+            .points
+            .iter()
+            .filter(|r| r.stage == si)
+            .map(|r| if simple { (r.gamma, r.tau_over_sigma_n, r.eps_v) } else { (r.eps_a, r.q_over_p, r.eps_v) })
+            .collect();
         if !pts.is_empty() {
             series.push(Series { label: format!("stage {} {}", si + 1, st.kind.name()), points: pts });
         }
     }
+    let axes = if simple && !series.is_empty() { SHEAR } else { AXIAL };
     if series.is_empty() {
         // no shear stage: chart the whole history against step-wise eps_a anyway
         series.push(Series {
@@ -778,15 +829,31 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
             points: history.points.iter().map(|r| (r.eps_a, r.q_over_p, r.eps_v)).collect(),
         });
     }
+    // the stress path of every stage
+    let path_series: Vec<(String, Vec<(f64, f64)>)> = res
+        .stages
+        .iter()
+        .enumerate()
+        .map(|(si, st)| {
+            let pts = history.points.iter().filter(|r| r.stage == si).map(|r| (r.p, r.q)).collect();
+            (format!("stage {} {}", si + 1, st.kind.name()), pts)
+        })
+        .filter(|(_, pts): &(String, Vec<(f64, f64)>)| !pts.is_empty())
+        .collect();
     // the final state as a packing (dimensionless: lengths in L0, velocities in L0/T0), so a
     // run can start from where this one ended
+    let (cell, matrix) = cell_of(w, 1.0);
     let final_packing =
-        Packing { cell: Some(w.cell().sides()), particles: (0..w.len()).filter_map(|i| w.particle(i)).collect() };
+        Packing { cell: Some(cell), matrix, particles: (0..w.len()).filter_map(|i| w.particle(i)).collect() };
     let ppath = opts.out.join("final_packing.csv");
     std::fs::write(&ppath, crate::packing::write_csv(&final_packing)).map_err(|e| Error::io(&ppath, e))?;
     let cpath = opts.out.join("stress_strain.svg");
-    if let Err(e) = stress_strain_chart(&cpath, &format!("dimdem: {src}"), &series) {
+    if let Err(e) = stress_strain_chart_with(&cpath, &format!("dimdem: {src}"), &series, axes) {
         eprintln!("warning: {}: chart not written: {e}", cpath.display());
+    }
+    let qpath = opts.out.join("stress_path.svg");
+    if let Err(e) = stress_path_chart(&qpath, &format!("dimdem: {src}: stress path"), &path_series) {
+        eprintln!("warning: {}: chart not written: {e}", qpath.display());
     }
     match status {
         Ok(()) => Ok(summary),

@@ -218,6 +218,11 @@ pub struct OutputKeys {
 
 /// One `[[stage]]` as written: its `kind` and the keys of that kind, nothing else (a key of
 /// another kind is refused as unknown). Values in the file's units, compression positive.
+///
+/// Every strain-controlled stage may be cyclic: `cycles = n` with `amplitude` (the controlled
+/// strain: ε_a, or γ for simple shear) or `stress_amplitude` (q, or τ for simple shear); the
+/// controlled rate reverses at ±amplitude, and the stage ends after n full cycles
+/// (0 → +A → −A → 0) instead of at its `until_*` strain.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum StageSpec {
@@ -236,19 +241,30 @@ pub enum StageSpec {
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
     },
-    /// Drained triaxial: axial rate given, lateral stress held by the servo.
+    /// Drained triaxial: axial rate given, lateral stress held by the servo. A negative
+    /// `strain_rate` (and `until_axial_strain`) is triaxial extension.
     Triaxial {
         /// lateral σ (default: the stress of the last isotropic stage before)
         #[serde(skip_serializing_if = "Option::is_none")]
         lateral_stress: Option<f64>,
         /// axial ε̇, compression positive; negative is extension
         strain_rate: f64,
-        /// ε_a at which the stage ends (the sign of `strain_rate`)
-        until_axial_strain: f64,
+        /// ε_a at which the stage ends (the sign of `strain_rate`; not with `cycles`)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        until_axial_strain: Option<f64>,
         /// the lateral servo's largest rate (default 10·|strain_rate|, at least 1e-3 per T0,
         /// lowered to the kernel's limit)
         #[serde(skip_serializing_if = "Option::is_none")]
         servo_max_rate: Option<f64>,
+        /// full cycles of cyclic loading
+        #[serde(skip_serializing_if = "Option::is_none")]
+        cycles: Option<i64>,
+        /// axial strain amplitude of the cycles
+        #[serde(skip_serializing_if = "Option::is_none")]
+        amplitude: Option<f64>,
+        /// deviator (q) amplitude of the cycles
+        #[serde(skip_serializing_if = "Option::is_none")]
+        stress_amplitude: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -257,8 +273,18 @@ pub enum StageSpec {
     ConstantVolume {
         /// axial ε̇
         strain_rate: f64,
-        /// ε_a at which the stage ends
-        until_axial_strain: f64,
+        /// ε_a at which the stage ends (not with `cycles`)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        until_axial_strain: Option<f64>,
+        /// full cycles of cyclic loading
+        #[serde(skip_serializing_if = "Option::is_none")]
+        cycles: Option<i64>,
+        /// axial strain amplitude of the cycles
+        #[serde(skip_serializing_if = "Option::is_none")]
+        amplitude: Option<f64>,
+        /// deviator (q) amplitude of the cycles
+        #[serde(skip_serializing_if = "Option::is_none")]
+        stress_amplitude: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -267,8 +293,117 @@ pub enum StageSpec {
     Oedometric {
         /// axial ε̇
         strain_rate: f64,
+        /// ε_a at which the stage ends (not with `cycles`)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        until_axial_strain: Option<f64>,
+        /// full cycles of cyclic loading
+        #[serde(skip_serializing_if = "Option::is_none")]
+        cycles: Option<i64>,
+        /// axial strain amplitude of the cycles
+        #[serde(skip_serializing_if = "Option::is_none")]
+        amplitude: Option<f64>,
+        /// deviator (q) amplitude of the cycles
+        #[serde(skip_serializing_if = "Option::is_none")]
+        stress_amplitude: Option<f64>,
+        /// step budget
+        #[serde(skip_serializing_if = "Option::is_none")]
+        max_steps: Option<i64>,
+    },
+    /// Triaxial compression (or, with a negative rate, extension) at a constant mean stress:
+    /// axial rate given, the lateral servo targets (3p − σ_a)/2.
+    ConstantP {
+        /// p held (default: the stress of the last isotropic stage before)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        mean_stress: Option<f64>,
+        /// axial ε̇, compression positive
+        strain_rate: f64,
+        /// ε_a at which the stage ends (not with `cycles`)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        until_axial_strain: Option<f64>,
+        /// the lateral servo's largest rate (default as triaxial)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        servo_max_rate: Option<f64>,
+        /// full cycles of cyclic loading
+        #[serde(skip_serializing_if = "Option::is_none")]
+        cycles: Option<i64>,
+        /// axial strain amplitude of the cycles
+        #[serde(skip_serializing_if = "Option::is_none")]
+        amplitude: Option<f64>,
+        /// deviator (q) amplitude of the cycles
+        #[serde(skip_serializing_if = "Option::is_none")]
+        stress_amplitude: Option<f64>,
+        /// step budget
+        #[serde(skip_serializing_if = "Option::is_none")]
+        max_steps: Option<i64>,
+    },
+    /// True triaxial: z the major axis at the given rate, p and b = (σ2 − σ3)/(σ1 − σ3) held
+    /// (σ2 on y, σ3 on x).
+    TrueTriaxial {
+        /// b in [0, 1]
+        b: f64,
+        /// p held (default: the stress of the last isotropic stage before)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        mean_stress: Option<f64>,
+        /// axial ε̇, compression positive
+        strain_rate: f64,
         /// ε_a at which the stage ends
         until_axial_strain: f64,
+        /// the lateral servo's largest rate (default as triaxial)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        servo_max_rate: Option<f64>,
+        /// step budget
+        #[serde(skip_serializing_if = "Option::is_none")]
+        max_steps: Option<i64>,
+    },
+    /// Simple shear v_i = γ̇·x_j in `plane` = "ij" (default "xy": v_x = γ̇·y), the lateral
+    /// lengths held; the normal axis j under `normal_stress` (drained) or fixed
+    /// (`constant_volume = true`, undrained).
+    SimpleShear {
+        /// γ̇, engineering shear strain rate (its sign is the direction)
+        shear_rate: f64,
+        /// the plane: direction of motion, then the normal ("xy", "xz", "yx", "yz", "zx", "zy")
+        #[serde(skip_serializing_if = "Option::is_none")]
+        plane: Option<String>,
+        /// σ_n held by the servo (default: the stress of the last isotropic stage before)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        normal_stress: Option<f64>,
+        /// hold the normal length instead (undrained)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        constant_volume: Option<bool>,
+        /// γ at which the stage ends (the sign of `shear_rate`; not with `cycles`)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        until_shear_strain: Option<f64>,
+        /// the normal servo's largest rate (default 10·|shear_rate|, at least 1e-3 per T0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        servo_max_rate: Option<f64>,
+        /// full cycles of cyclic shear
+        #[serde(skip_serializing_if = "Option::is_none")]
+        cycles: Option<i64>,
+        /// γ amplitude of the cycles
+        #[serde(skip_serializing_if = "Option::is_none")]
+        amplitude: Option<f64>,
+        /// τ amplitude of the cycles
+        #[serde(skip_serializing_if = "Option::is_none")]
+        stress_amplitude: Option<f64>,
+        /// step budget
+        #[serde(skip_serializing_if = "Option::is_none")]
+        max_steps: Option<i64>,
+    },
+    /// Any homogeneous deformation: the velocity gradient L (v = L·x, extension positive, per
+    /// unit of time) for `duration`; the components named in `stress` are held by the servo
+    /// instead (their rate in L is ignored; the spin of L is always applied).
+    Deformation {
+        /// L as rows: `[[Lxx, Lxy, Lxz], [Lyx, Lyy, Lyz], [Lzx, Lzy, Lzz]]`
+        velocity_gradient: [[f64; 3]; 3],
+        /// stresses held, compression positive: any of xx, yy, zz, yz, xz, xy
+        #[serde(skip_serializing_if = "Option::is_none")]
+        stress: Option<StressKeys>,
+        /// how long the stage lasts (T0, or s for an SI scene)
+        duration: f64,
+        /// the servo's largest rate (default 10 × the largest |L| component, at least 1e-3
+        /// per T0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        servo_max_rate: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -284,6 +419,49 @@ pub enum StageSpec {
     },
 }
 
+/// The stresses a `deformation` stage holds (compression positive).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StressKeys {
+    /// σ_xx
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub xx: Option<f64>,
+    /// σ_yy
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub yy: Option<f64>,
+    /// σ_zz
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zz: Option<f64>,
+    /// σ_yz
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub yz: Option<f64>,
+    /// σ_xz
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub xz: Option<f64>,
+    /// σ_xy
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub xy: Option<f64>,
+}
+
+impl StressKeys {
+    /// (i, j, σ) of each component given, i ≤ j, with its key name.
+    pub fn components(&self) -> Vec<(usize, usize, f64, &'static str)> {
+        let all = [
+            (0, 0, self.xx, "xx"),
+            (1, 1, self.yy, "yy"),
+            (2, 2, self.zz, "zz"),
+            (1, 2, self.yz, "yz"),
+            (0, 2, self.xz, "xz"),
+            (0, 1, self.xy, "xy"),
+        ];
+        all.into_iter().filter_map(|(i, j, v, k)| v.map(|v| (i, j, v, k))).collect()
+    }
+}
+
+/// The cyclic keys of a strain-controlled stage as written: (cycles, amplitude,
+/// stress_amplitude).
+pub type CyclicKeys = (Option<i64>, Option<f64>, Option<f64>);
+
 /// The loading path of one stage.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -296,6 +474,14 @@ pub enum StageKind {
     ConstantVolume,
     /// axial rate, lateral sides fixed
     Oedometric,
+    /// axial rate, p held
+    ConstantP,
+    /// axial rate, p and b held
+    TrueTriaxial,
+    /// shear in a plane
+    SimpleShear,
+    /// a given velocity gradient
+    Deformation,
     /// fixed cell
     Relax,
 }
@@ -308,12 +494,16 @@ impl StageKind {
             Self::Triaxial => "triaxial",
             Self::ConstantVolume => "constant_volume",
             Self::Oedometric => "oedometric",
+            Self::ConstantP => "constant_p",
+            Self::TrueTriaxial => "true_triaxial",
+            Self::SimpleShear => "simple_shear",
+            Self::Deformation => "deformation",
             Self::Relax => "relax",
         }
     }
-    /// Shear stages are driven to an axial strain.
+    /// Stages driven to an axial strain at an axial rate (their curve is q/p against ε_a).
     pub fn is_shear(self) -> bool {
-        matches!(self, Self::Triaxial | Self::ConstantVolume | Self::Oedometric)
+        matches!(self, Self::Triaxial | Self::ConstantVolume | Self::Oedometric | Self::ConstantP | Self::TrueTriaxial)
     }
 }
 
@@ -325,17 +515,11 @@ impl StageSpec {
             Self::Triaxial { .. } => StageKind::Triaxial,
             Self::ConstantVolume { .. } => StageKind::ConstantVolume,
             Self::Oedometric { .. } => StageKind::Oedometric,
+            Self::ConstantP { .. } => StageKind::ConstantP,
+            Self::TrueTriaxial { .. } => StageKind::TrueTriaxial,
+            Self::SimpleShear { .. } => StageKind::SimpleShear,
+            Self::Deformation { .. } => StageKind::Deformation,
             Self::Relax { .. } => StageKind::Relax,
-        }
-    }
-    /// The step budget as written.
-    pub fn max_steps(&self) -> Option<i64> {
-        match self {
-            Self::Isotropic { max_steps, .. }
-            | Self::Triaxial { max_steps, .. }
-            | Self::ConstantVolume { max_steps, .. }
-            | Self::Oedometric { max_steps, .. }
-            | Self::Relax { max_steps, .. } => *max_steps,
         }
     }
     /// The step budget, for derived scenes (a sweep that changes the step).
@@ -345,20 +529,59 @@ impl StageSpec {
             | Self::Triaxial { max_steps, .. }
             | Self::ConstantVolume { max_steps, .. }
             | Self::Oedometric { max_steps, .. }
+            | Self::ConstantP { max_steps, .. }
+            | Self::TrueTriaxial { max_steps, .. }
+            | Self::SimpleShear { max_steps, .. }
+            | Self::Deformation { max_steps, .. }
             | Self::Relax { max_steps, .. } => max_steps,
         }
     }
-    /// Every strain rate the stage writes (`strain_rate`, `servo_max_rate`) mapped by `f`, in
-    /// the file's units. A rate left to its default is not written, and stays the default.
+    /// The step budget as written.
+    pub fn max_steps(&self) -> Option<i64> {
+        self.clone().max_steps_mut().to_owned()
+    }
+    /// The cyclic keys of a strain-controlled stage.
+    pub fn cyclic(&self) -> Option<CyclicKeys> {
+        match *self {
+            Self::Triaxial { cycles, amplitude, stress_amplitude, .. }
+            | Self::ConstantVolume { cycles, amplitude, stress_amplitude, .. }
+            | Self::Oedometric { cycles, amplitude, stress_amplitude, .. }
+            | Self::ConstantP { cycles, amplitude, stress_amplitude, .. }
+            | Self::SimpleShear { cycles, amplitude, stress_amplitude, .. } => {
+                Some((cycles, amplitude, stress_amplitude))
+            }
+            _ => None,
+        }
+    }
+    /// Every strain rate the stage writes (`strain_rate`, `shear_rate`, `servo_max_rate`, the
+    /// velocity gradient) mapped by `f`, in the file's units; a duration scales inversely, so
+    /// the stage keeps its strain. A rate left to its default is not written, and stays the
+    /// default.
     pub fn map_rates(&mut self, f: impl Fn(f64) -> f64) {
         match self {
             Self::Isotropic { strain_rate, .. } => *strain_rate = strain_rate.map(&f),
-            Self::Triaxial { strain_rate, servo_max_rate, .. } => {
+            Self::Triaxial { strain_rate, servo_max_rate, .. }
+            | Self::ConstantP { strain_rate, servo_max_rate, .. }
+            | Self::TrueTriaxial { strain_rate, servo_max_rate, .. } => {
                 *strain_rate = f(*strain_rate);
                 *servo_max_rate = servo_max_rate.map(&f);
             }
             Self::ConstantVolume { strain_rate, .. } | Self::Oedometric { strain_rate, .. } => {
                 *strain_rate = f(*strain_rate);
+            }
+            Self::SimpleShear { shear_rate, servo_max_rate, .. } => {
+                *shear_rate = f(*shear_rate);
+                *servo_max_rate = servo_max_rate.map(&f);
+            }
+            Self::Deformation { velocity_gradient, duration, servo_max_rate, .. } => {
+                let scale = f(1.0);
+                for x in velocity_gradient.iter_mut().flatten() {
+                    *x = f(*x);
+                }
+                if scale != 0.0 {
+                    *duration /= scale;
+                }
+                *servo_max_rate = servo_max_rate.map(&f);
             }
             Self::Relax { .. } => {}
         }
@@ -367,10 +590,38 @@ impl StageSpec {
     pub fn map_stresses(&mut self, f: impl Fn(f64) -> f64) {
         match self {
             Self::Isotropic { stress, .. } => *stress = f(*stress),
-            Self::Triaxial { lateral_stress, .. } => *lateral_stress = lateral_stress.map(&f),
-            _ => {}
+            Self::Triaxial { lateral_stress, stress_amplitude, .. } => {
+                *lateral_stress = lateral_stress.map(&f);
+                *stress_amplitude = stress_amplitude.map(&f);
+            }
+            Self::ConstantVolume { stress_amplitude, .. } | Self::Oedometric { stress_amplitude, .. } => {
+                *stress_amplitude = stress_amplitude.map(&f);
+            }
+            Self::ConstantP { mean_stress, stress_amplitude, .. } => {
+                *mean_stress = mean_stress.map(&f);
+                *stress_amplitude = stress_amplitude.map(&f);
+            }
+            Self::TrueTriaxial { mean_stress, .. } => *mean_stress = mean_stress.map(&f),
+            Self::SimpleShear { normal_stress, stress_amplitude, .. } => {
+                *normal_stress = normal_stress.map(&f);
+                *stress_amplitude = stress_amplitude.map(&f);
+            }
+            Self::Deformation { stress: Some(st), .. } => {
+                for x in [&mut st.xx, &mut st.yy, &mut st.zz, &mut st.yz, &mut st.xz, &mut st.xy] {
+                    *x = x.map(&f);
+                }
+            }
+            Self::Deformation { stress: None, .. } | Self::Relax { .. } => {}
         }
     }
+}
+
+/// The axes (i, j) of a simple-shear plane written "ij" (v_i = γ̇·x_j).
+pub fn parse_plane(p: &str) -> Option<(usize, usize)> {
+    let axis = |c: char| "xyz".find(c);
+    let mut ch = p.chars();
+    let (i, j) = (axis(ch.next()?)?, axis(ch.next()?)?);
+    (ch.next().is_none() && i != j).then_some((i, j))
 }
 
 /// The isotropic servo's largest rate when the scene gives none (per T0).
@@ -828,6 +1079,41 @@ impl Scene {
                     Err(self.error(key(k), "must be a finite number"))
                 }
             };
+            // a stress that may default to the last isotropic stage's
+            let inherited = |k: &'static str, v: Option<f64>| -> Result<(), InputError> {
+                self.positive(key(k), v)?;
+                if v.is_none() && !isotropic_before {
+                    return Err(self.error(key(k), "is required (no earlier isotropic stage to take it from)"));
+                }
+                Ok(())
+            };
+            // the rate and the end of a strain-controlled stage: `until` of the rate's sign,
+            // or the cyclic keys
+            let driven = |rate_key: &'static str, rate: f64, until_key: &'static str, until: Option<f64>| {
+                finite(rate_key, rate)?;
+                if rate == 0.0 {
+                    return Err(self.error(
+                        key(rate_key),
+                        "= 0: a strain-controlled stage needs a non-zero rate (compression positive)",
+                    ));
+                }
+                let cyclic = st.cyclic().unwrap_or((None, None, None));
+                self.check_cycles(i, cyclic, until_key, until.is_some())?;
+                if cyclic.0.is_some() {
+                    return Ok(());
+                }
+                let Some(e) = until else {
+                    return Err(self.error(key(until_key), "is required (or give cycles and amplitude)"));
+                };
+                finite(until_key, e)?;
+                if !(e != 0.0 && e.signum() == rate.signum() && e.abs() < 1.0) {
+                    return Err(self.error(
+                        key(until_key),
+                        format!("= {}: must have the sign of {rate_key} and |e| < 1", Number(e)),
+                    ));
+                }
+                Ok(())
+            };
             self.max_steps(i, st.max_steps())?;
             match st {
                 StageSpec::Isotropic { stress, strain_rate, ufr_below, .. } => {
@@ -836,34 +1122,96 @@ impl Scene {
                     self.ufr(i, *ufr_below)?;
                     isotropic_before = true;
                 }
-                StageSpec::Triaxial { strain_rate, until_axial_strain, .. }
-                | StageSpec::ConstantVolume { strain_rate, until_axial_strain, .. }
+                StageSpec::Triaxial { strain_rate, until_axial_strain, lateral_stress, servo_max_rate, .. } => {
+                    driven("strain_rate", *strain_rate, "until_axial_strain", *until_axial_strain)?;
+                    inherited("lateral_stress", *lateral_stress)?;
+                    self.positive(key("servo_max_rate"), *servo_max_rate)?;
+                }
+                StageSpec::ConstantVolume { strain_rate, until_axial_strain, .. }
                 | StageSpec::Oedometric { strain_rate, until_axial_strain, .. } => {
-                    finite("strain_rate", *strain_rate)?;
-                    if *strain_rate == 0.0 {
+                    driven("strain_rate", *strain_rate, "until_axial_strain", *until_axial_strain)?;
+                }
+                StageSpec::ConstantP { strain_rate, until_axial_strain, mean_stress, servo_max_rate, .. } => {
+                    driven("strain_rate", *strain_rate, "until_axial_strain", *until_axial_strain)?;
+                    inherited("mean_stress", *mean_stress)?;
+                    self.positive(key("servo_max_rate"), *servo_max_rate)?;
+                }
+                StageSpec::TrueTriaxial { b, strain_rate, until_axial_strain, mean_stress, servo_max_rate, .. } => {
+                    driven("strain_rate", *strain_rate, "until_axial_strain", Some(*until_axial_strain))?;
+                    if *strain_rate < 0.0 {
                         return Err(self.error(
                             key("strain_rate"),
-                            "= 0: a shear stage needs a non-zero axial rate (compression positive)",
+                            "< 0: a true triaxial stage loads z as the major axis (compression positive)",
                         ));
                     }
-                    finite("until_axial_strain", *until_axial_strain)?;
-                    let e = *until_axial_strain;
-                    if !(e != 0.0 && e.signum() == strain_rate.signum() && e.abs() < 1.0) {
-                        return Err(self.error(
-                            key("until_axial_strain"),
-                            format!("= {}: must have the sign of strain_rate and |e| < 1", Number(e)),
-                        ));
+                    if !(0.0..=1.0).contains(b) {
+                        return Err(self.error(key("b"), format!("= {}: allowed 0 <= b <= 1", Number(*b))));
                     }
-                    if let StageSpec::Triaxial { lateral_stress, servo_max_rate, .. } = st {
-                        self.positive(key("lateral_stress"), *lateral_stress)?;
-                        self.positive(key("servo_max_rate"), *servo_max_rate)?;
-                        if lateral_stress.is_none() && !isotropic_before {
+                    inherited("mean_stress", *mean_stress)?;
+                    self.positive(key("servo_max_rate"), *servo_max_rate)?;
+                }
+                StageSpec::SimpleShear {
+                    shear_rate,
+                    plane,
+                    normal_stress,
+                    constant_volume,
+                    until_shear_strain,
+                    servo_max_rate,
+                    ..
+                } => {
+                    if let Some(p) = plane {
+                        if parse_plane(p).is_none() {
                             return Err(self.error(
-                                key("lateral_stress"),
-                                "is required (no earlier isotropic stage to take it from)",
+                                key("plane"),
+                                format!(
+                                    "= \"{p}\": allowed \"xy\", \"xz\", \"yx\", \"yz\", \"zx\", \"zy\" (motion, then normal)"
+                                ),
                             ));
                         }
                     }
+                    finite("shear_rate", *shear_rate)?;
+                    if *shear_rate == 0.0 {
+                        return Err(self.error(key("shear_rate"), "= 0: a simple shear stage needs a non-zero rate"));
+                    }
+                    let cyclic = st.cyclic().unwrap_or((None, None, None));
+                    self.check_cycles(i, cyclic, "until_shear_strain", until_shear_strain.is_some())?;
+                    if cyclic.0.is_none() {
+                        let Some(g) = *until_shear_strain else {
+                            return Err(
+                                self.error(key("until_shear_strain"), "is required (or give cycles and amplitude)")
+                            );
+                        };
+                        finite("until_shear_strain", g)?;
+                        if !(g != 0.0 && g.signum() == shear_rate.signum() && g.abs() <= 100.0) {
+                            return Err(self.error(
+                                key("until_shear_strain"),
+                                format!("= {}: must have the sign of shear_rate and |g| <= 100", Number(g)),
+                            ));
+                        }
+                    }
+                    if *constant_volume == Some(true) {
+                        if normal_stress.is_some() {
+                            return Err(self.error(
+                                key("normal_stress"),
+                                "cannot be combined with constant_volume = true (the normal length is held)",
+                            ));
+                        }
+                    } else {
+                        inherited("normal_stress", *normal_stress)?;
+                    }
+                    self.positive(key("servo_max_rate"), *servo_max_rate)?;
+                }
+                StageSpec::Deformation { velocity_gradient, stress, duration, servo_max_rate, .. } => {
+                    for x in velocity_gradient.iter().flatten() {
+                        finite("velocity_gradient", *x)?;
+                    }
+                    self.require(key("duration"), Some(*duration))?;
+                    for (_, _, v, name) in stress.map(|s| s.components()).unwrap_or_default() {
+                        if !v.is_finite() {
+                            return Err(self.error(key("stress"), format!("`{name}` must be a finite number")));
+                        }
+                    }
+                    self.positive(key("servo_max_rate"), *servo_max_rate)?;
                 }
                 StageSpec::Relax { max_steps, ufr_below } => {
                     self.ufr(i, *ufr_below)?;
@@ -874,6 +1222,47 @@ impl Scene {
             }
         }
         Ok(())
+    }
+
+    /// The cyclic keys of stage `i`: `cycles` ≥ 1 with exactly one of `amplitude` and
+    /// `stress_amplitude` (> 0), and no `until_*` strain; neither amplitude without `cycles`.
+    fn check_cycles(
+        &self,
+        i: usize,
+        (cycles, amp, samp): CyclicKeys,
+        until: &str,
+        has_until: bool,
+    ) -> Result<(), InputError> {
+        let key = |k| Key::stage(i, k);
+        self.positive(key("amplitude"), amp)?;
+        self.positive(key("stress_amplitude"), samp)?;
+        match cycles {
+            None => {
+                for (k, set) in [("amplitude", amp.is_some()), ("stress_amplitude", samp.is_some())] {
+                    if set {
+                        return Err(self.error(key(k), "needs `cycles` (the number of full cycles)"));
+                    }
+                }
+                Ok(())
+            }
+            Some(n) if !(1..=1_000_000).contains(&n) => {
+                Err(self.error(key("cycles"), format!("= {n}: allowed 1 to 1000000")))
+            }
+            Some(_) => {
+                if has_until {
+                    return Err(self.error(key(until), "cannot be combined with `cycles` (the cycles end the stage)"));
+                }
+                match (amp, samp) {
+                    (Some(_), Some(_)) => {
+                        Err(self.error(key("stress_amplitude"), "cannot be combined with `amplitude`: give one"))
+                    }
+                    (None, None) => {
+                        Err(self.error(key("amplitude"), "is required with `cycles` (or give stress_amplitude)"))
+                    }
+                    _ => Ok(()),
+                }
+            }
+        }
     }
 
     /// The stage whose curve a run is judged by (0-based): the last shear stage, or the last
@@ -991,7 +1380,7 @@ mod tests {
             ),
             ("[particles\n", "s.toml:1:"),
             (&(OK.to_string() + "[numerics]\nmath = \"micromath\"\n"), "needs precision = \"f32\""),
-            (&(OK.to_string() + &shear.replace("1e-5", "0.0")), "`strain_rate` = 0: a shear stage needs"),
+            (&(OK.to_string() + &shear.replace("1e-5", "0.0")), "`strain_rate` = 0: a strain-controlled stage needs"),
             (&(OK.to_string() + &shear.replace("= 0.1", "= -0.1")), "`until_axial_strain` = -0.1: must have the sign"),
             (&(OK.to_string() + shear + "ufr_below = 0.01\n"), "unknown field `ufr_below`"),
             (

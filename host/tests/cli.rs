@@ -421,7 +421,7 @@ fn assert_every_resume_is_identical(d: &Path, scene: &str, every: u64, pick: imp
         assert!(o.status.success(), "{}: {}", ck.display(), stderr(&o));
         let resumed = std::fs::read_to_string(d.join(&out).join("history.csv")).unwrap();
         assert!(resumed == full, "history.csv resumed from {} differs", ck.display());
-        for file in ["stress_strain.svg", "final_packing.csv"] {
+        for file in ["stress_strain.svg", "stress_path.svg", "final_packing.csv"] {
             let (a, b) =
                 (std::fs::read(d.join(&out).join(file)).unwrap(), std::fs::read(d.join("full").join(file)).unwrap());
             assert!(a == b, "{file} resumed from {} differs", ck.display());
@@ -824,7 +824,7 @@ fn resume_in_the_middle_of_an_adaptive_run_is_bit_identical() {
     let worst = s["events"]["worst_dt_over_dt_crit"].as_f64().unwrap();
     assert!(worst <= 0.8 * (1.0 + 1e-12) && worst > 0.7, "worst dt/dt_crit {worst}");
     let hist = std::fs::read_to_string(d.join("full/history.csv")).unwrap();
-    assert!(hist.lines().next().unwrap().ends_with(",dt"), "history.csv has a dt column");
+    assert!(hist.lines().next().unwrap().split(',').any(|c| c == "dt"), "history.csv has a dt column");
 }
 
 #[test]
@@ -906,4 +906,139 @@ fn vtk_snapshots_and_saved_packings() {
         );
         assert!(a == b, "{name:?} differs after the resume");
     }
+}
+
+/// SMALL with its triaxial stage replaced by `stage` (a `[[stage]]` table's text).
+fn small_with(stage: &str) -> String {
+    let i = SMALL.find("[[stage]]\nkind = \"triaxial\"").unwrap();
+    format!("{}{stage}", &SMALL[..i])
+}
+
+#[test]
+fn the_general_cell_stages_run_and_write_their_columns() {
+    // each stage kind of the general cell on the small scene: it runs, ends as its keys say,
+    // and its columns carry the shear plane's measures
+    let d = tmp("stages");
+    let cases: [(&str, &str); 5] = [
+        (
+            "[[stage]]\nkind = \"simple_shear\"\nshear_rate = 1e-3\nnormal_stress = 1e-4\nuntil_shear_strain = 0.05\n",
+            "simple_shear",
+        ),
+        (
+            "[[stage]]\nkind = \"simple_shear\"\nplane = \"zx\"\nconstant_volume = true\nshear_rate = -1e-4\ncycles = 2\namplitude = 0.005\n",
+            "cyclic",
+        ),
+        ("[[stage]]\nkind = \"constant_p\"\nstrain_rate = 1e-4\nuntil_axial_strain = 0.01\n", "constant_p"),
+        ("[[stage]]\nkind = \"true_triaxial\"\nb = 0.5\nstrain_rate = 1e-4\nuntil_axial_strain = 0.01\n", "true_triaxial"),
+        (
+            "[[stage]]\nkind = \"deformation\"\nvelocity_gradient = [[0.0, 1e-3, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]\nstress = { yy = 1e-4 }\nduration = 20.0\n",
+            "deformation",
+        ),
+    ];
+    for (stage, what) in cases {
+        std::fs::write(d.join("s.toml"), small_with(stage)).unwrap();
+        let out = format!("res-{what}");
+        let o = dimdem(&["run", "s.toml", "--out", &out, "--quiet"], &d);
+        assert!(o.status.success(), "{what}: {}", stderr(&o));
+        let hist = std::fs::read_to_string(d.join(&out).join("history.csv")).unwrap();
+        let mut lines = hist.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |n: &str| header.iter().position(|h| *h == n).unwrap_or_else(|| panic!("{n} missing"));
+        let rows: Vec<Vec<f64>> = lines
+            .filter(|l| l.split(',').nth(2) == Some("1"))
+            .map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect())
+            .collect();
+        let last = rows.last().unwrap();
+        let (gamma, tau, cycle, t) = (last[col("gamma")], last[col("tau")], last[col("cycle")], last[col("t")]);
+        match what {
+            "simple_shear" => assert!(gamma >= 0.05 && tau > 0.0 && last[col("tau_over_sigma_n")] > 0.0),
+            "cyclic" => {
+                // γ_zx went to −A first (the negative rate), the stage ended after two cycles;
+                // the rows, every 50 steps of 0.4·1e-4 in γ, come within 0.002 of ±A
+                let g: Vec<f64> = rows.iter().map(|r| r[col("gamma")]).collect();
+                let (lo, hi) = g.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+                assert!((-0.005 - 1e-5..-0.003).contains(&lo) && (0.003..=0.005 + 1e-5).contains(&hi), "{lo} {hi}");
+                let first_negative = g.iter().position(|x| *x < -0.002).unwrap();
+                assert!(g[..first_negative].iter().all(|x| *x <= 1e-12), "the first half cycle goes to -A");
+                assert_eq!(cycle, 2.0);
+                assert!(rows.iter().any(|r| r[col("cycle")] == 1.0));
+                assert!(last[col("eps_v")].abs() < 1e-12);
+            }
+            "constant_p" | "true_triaxial" => {
+                assert!(last[col("eps_a")] >= 0.01);
+                let p = last[col("p")];
+                assert!((p - 1e-4).abs() < 0.05e-4, "{what}: p = {p}");
+            }
+            "deformation" => {
+                let t0 = rows[0][col("t")];
+                assert!(t - t0 >= 20.0 * (1.0 - 1e-9) && t - t0 < 21.0, "{t} {t0}");
+                // γ_xz of the default plane is 0: the shear went into xy, F_xy = 1e-3·20
+                assert_eq!(gamma, 0.0);
+            }
+            _ => unreachable!(),
+        }
+        assert!(d.join(&out).join("stress_path.svg").exists());
+    }
+    // the sheared cell's final packing states its matrix and starts another run as it is
+    let text = std::fs::read_to_string(d.join("res-simple_shear/final_packing.csv")).unwrap();
+    let cell: Vec<f64> =
+        text.lines().next().unwrap()["# cell".len()..].split_whitespace().map(|x| x.parse().unwrap()).collect();
+    assert_eq!(cell.len(), 9, "{}", text.lines().next().unwrap());
+    assert!(cell[1] > 0.0, "the xy tilt of a shear to gamma = 0.05 is positive");
+    let again = SMALL.replace(
+        "count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n",
+        "packing = \"res-simple_shear/final_packing.csv\"\n",
+    );
+    let i = again.find("[[stage]]").unwrap();
+    std::fs::write(d.join("again.toml"), format!("{}[[stage]]\nkind = \"relax\"\nmax_steps = 10\n", &again[..i]))
+        .unwrap();
+    let o = dimdem(&["run", "again.toml", "--out", "again", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text2 = std::fs::read_to_string(d.join("again/final_packing.csv")).unwrap();
+    assert_eq!(text2.lines().next(), text.lines().next(), "the same cell");
+}
+
+#[test]
+fn bad_general_cell_stages_are_one_line_errors() {
+    let d = tmp("bad-stages");
+    let cases = [
+        ("[[stage]]\nkind = \"simple_shear\"\nplane = \"xx\"\nshear_rate = 1e-3\nuntil_shear_strain = 0.1\n", "`plane` = \"xx\""),
+        ("[[stage]]\nkind = \"simple_shear\"\nshear_rate = 1e-3\n", "`until_shear_strain` is required"),
+        (
+            "[[stage]]\nkind = \"simple_shear\"\nshear_rate = 1e-3\nconstant_volume = true\nnormal_stress = 1e-4\nuntil_shear_strain = 0.1\n",
+            "cannot be combined with constant_volume",
+        ),
+        ("[[stage]]\nkind = \"triaxial\"\nstrain_rate = 1e-4\ncycles = 2\n", "`amplitude` is required with `cycles`"),
+        (
+            "[[stage]]\nkind = \"triaxial\"\nstrain_rate = 1e-4\nuntil_axial_strain = 0.1\ncycles = 2\namplitude = 0.01\n",
+            "cannot be combined with `cycles`",
+        ),
+        ("[[stage]]\nkind = \"triaxial\"\nstrain_rate = 1e-4\namplitude = 0.01\n", "needs `cycles`"),
+        ("[[stage]]\nkind = \"true_triaxial\"\nb = 1.5\nstrain_rate = 1e-4\nuntil_axial_strain = 0.1\n", "`b` = 1.5"),
+        (
+            "[[stage]]\nkind = \"deformation\"\nvelocity_gradient = [[0.0, 1e-3, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]\nstress = { qq = 1e-4 }\nduration = 20.0\n",
+            "unknown field `qq`",
+        ),
+        (
+            "[[stage]]\nkind = \"simple_shear\"\nshear_rate = 1.0\nuntil_shear_strain = 0.1\n",
+            "`shear_rate` = 1 per T0: moves the cell by",
+        ),
+    ];
+    for (stage, expect) in cases {
+        std::fs::write(d.join("s.toml"), small_with(stage)).unwrap();
+        let o = dimdem(&["run", "s.toml", "--out", "res", "--quiet"], &d);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{stage}: {e}");
+        assert!(e.contains(expect), "{stage}: expected {expect:?} in {e}");
+        assert_eq!(e.trim().lines().count(), 1, "{e}");
+    }
+}
+
+#[test]
+fn resume_in_a_cyclic_simple_shear_is_bit_identical() {
+    let d = tmp("resume-cyclic");
+    let scene = small_with(
+        "[[stage]]\nkind = \"simple_shear\"\nshear_rate = 1e-3\nnormal_stress = 1e-4\ncycles = 2\namplitude = 0.01\n",
+    );
+    assert_every_resume_is_identical(&d, &scene, 1500, |c| c.iter().rev().take(3).cloned().collect());
 }

@@ -40,5 +40,10 @@ if grep -qw avx2 /proc/cpuinfo 2>/dev/null; then
   a=$(sed -n 's/.*dimdem-host checksum=\([0-9a-f]*\).*/\1/p' <<<"$aout")
   echo "checksum host-avx2=${a:-missing}"
 fi
+# the scene shears the cell through one flip on both sides
+fq=$(sed -n 's/.*dimdem-cortex-m .*flips=\([0-9]*\).*/\1/p' <<<"$out")
+fh=$(sed -n 's/.*dimdem-host checksum=.*flips=\([0-9]*\).*/\1/p' <<<"$hout")
+echo "flips host=${fh:-missing} qemu=${fq:-missing}"
+[ "${fq:-0}" -ge 1 ] && [ "$fq" = "$fh" ] || { echo "the scene did not flip the cell on both sides" >&2; exit 1; }
 echo "checksum host=${h:-missing} qemu=${q:-missing}"
 [ -n "$h" ] && [ "$h" = "$q" ] && [ "$h" = "$a" ] && [ "$h" = "$d" ]

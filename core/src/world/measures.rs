@@ -177,6 +177,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             cell: self.cell.sides(),
             cell_matrix: self.cell.h,
             shear_strain: self.cell.shear_strain(),
+            deformation_gradient: self.cell.f,
             flips: self.cell.flips,
             rates: self.flow.rates,
             shear_rates: self.flow.shear,

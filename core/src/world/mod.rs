@@ -148,12 +148,22 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         params: Params,
         cell: [f64; 3],
     ) -> Result<&mut Self, ConfigError> {
+        Self::new_in_place_with_cell(slot, params, Cell::new(cell)?)
+    }
+
+    /// [`Self::new_in_place`] with any cell ([`Cell::from_matrix`]: a sheared one, say), whose
+    /// current matrix becomes the strain reference.
+    pub fn new_in_place_with_cell(
+        slot: &mut MaybeUninit<Self>,
+        params: Params,
+        cell: Cell,
+    ) -> Result<&mut Self, ConfigError> {
         const {
             assert!(N >= 1, "capacity N must be at least 1");
             assert!(N < u32::MAX as usize && P < u32::MAX as usize, "capacities must fit in u32");
         }
         params.validate()?;
-        let cell = Cell::new(cell)?;
+        let cell = Cell::from_matrix(cell.h)?;
         let w = slot.as_mut_ptr();
         // SAFETY: `w` points to memory valid for writes and aligned for `Self` (it comes from
         // a `&mut MaybeUninit<Self>`). Each field is written once through `addr_of_mut!`,
@@ -399,6 +409,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// ω̃_b, the rigorous upper bound of the highest eigenfrequency at the current contacts.
     pub fn omega_bound(&self) -> f64 {
         self.stats.omega_b
+    }
+    /// The stress of the last force evaluation without a pass over the contacts: σ̃_xx, σ̃_yy,
+    /// σ̃_zz and the symmetrised σ̃_yz, σ̃_xz, σ̃_xy (units of E, compression positive; the shear
+    /// components are summed only on a general cell or under a shearing load, else 0).
+    /// [`Self::measure`] gives the full tensor.
+    pub fn stress_now(&self) -> ([f64; 3], [f64; 3]) {
+        (self.stats.diag, self.stats.shear)
     }
     /// The error that stopped this world for good, if any (see [`StepError`]).
     pub fn poisoned(&self) -> Option<StepError> {

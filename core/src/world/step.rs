@@ -57,6 +57,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         for k in 0..3 {
             flow.rates[k] = rate(k, axes[k], self.stats.diag[k], self.stats.modulus[k], widths[k]);
         }
+        if let Some(path) = self.control.path {
+            let ff = path.feedforward(flow.rates[2]);
+            flow.rates[0] += ff[0];
+            flow.rates[1] += ff[1];
+        }
         for (k, &(a, b)) in SHEAR_AXES.iter().enumerate() {
             let side = widths[a].min(widths[b]);
             flow.shear[k] = rate(3 + k, self.control.shear[k], self.stats.shear[k], self.stats.shear_modulus[k], side);

@@ -1,4 +1,5 @@
-//! `stress_strain.svg`: q/p and ε_v against ε_a (plotters, SVG backend: no system fonts).
+//! `stress_strain.svg`: q/p and ε_v against ε_a, or τ/σ_n and ε_v against γ for simple
+//! shear; `stress_path.svg`: q against p (plotters, SVG backend: no system fonts).
 
 use plotters::prelude::*;
 
@@ -27,15 +28,40 @@ fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Writes the two-panel chart of `series` to `path`.
+/// The axis titles of [`stress_strain_chart`]: x, the top panel's y.
+#[derive(Debug, Clone, Copy)]
+pub struct Axes {
+    /// the strain
+    pub x: &'static str,
+    /// the stress ratio
+    pub y: &'static str,
+}
+
+/// q/p against ε_a (axial stages).
+pub const AXIAL: Axes = Axes { x: "axial strain eps_a (log, compression +)", y: "q/p" };
+/// τ/σ_n against γ (simple shear).
+pub const SHEAR: Axes = Axes { x: "shear strain gamma", y: "tau/sigma_n" };
+
+/// Writes the two-panel chart of `series` (AXIAL axes) to `path`.
 pub fn stress_strain_chart(path: &std::path::Path, title: &str, series: &[Series]) -> Result<(), String> {
+    stress_strain_chart_with(path, title, series, AXIAL)
+}
+
+/// Writes the two-panel chart of `series` with the axis titles `axes` to `path`.
+pub fn stress_strain_chart_with(
+    path: &std::path::Path,
+    title: &str,
+    series: &[Series],
+    axes: Axes,
+) -> Result<(), String> {
     let root = SVGBackend::new(path, (800, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (top, bottom) = root.split_vertically(450);
     let all = || series.iter().flat_map(|s| s.points.iter());
     let xr = range(all().map(|p| p.0));
     let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
-    for (area, which, ylabel) in [(&top, 1usize, "q/p"), (&bottom, 2usize, "volumetric strain eps_v (compression +)")] {
+    for (area, which, ylabel) in [(&top, 1usize, axes.y), (&bottom, 2usize, "volumetric strain eps_v (compression +)")]
+    {
         let yr = range(all().map(|p| if which == 1 { p.1 } else { p.2 }));
         let mut chart = ChartBuilder::on(area)
             .caption(if which == 1 { title } else { "" }, ("sans-serif", 20))
@@ -44,12 +70,7 @@ pub fn stress_strain_chart(path: &std::path::Path, title: &str, series: &[Series
             .y_label_area_size(70)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("axial strain eps_a (log, compression +)")
-            .y_desc(ylabel)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        chart.configure_mesh().x_desc(axes.x).y_desc(ylabel).draw().map_err(|e| e.to_string())?;
         for (k, s) in series.iter().enumerate() {
             let c = colors[k % colors.len()];
             let pts = s.points.iter().map(|p| (p.0, if which == 1 { p.1 } else { p.2 }));
@@ -67,5 +88,48 @@ pub fn stress_strain_chart(path: &std::path::Path, title: &str, series: &[Series
             .draw()
             .map_err(|e| e.to_string())?;
     }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes the stress path, q against p (units of E), one curve per series (points (p, q)).
+pub fn stress_path_chart(
+    path: &std::path::Path,
+    title: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), String> {
+    let root = SVGBackend::new(path, (800, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let all = || series.iter().flat_map(|s| s.1.iter());
+    let xr = range(all().map(|p| p.0).chain(std::iter::once(0.0)));
+    let yr = range(all().map(|p| p.1));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("mean stress p (E, compression +)")
+        .y_desc("deviator q = s33 - (s11 + s22)/2 (E)")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
+    for (k, (label, pts)) in series.iter().enumerate() {
+        let c = colors[k % colors.len()];
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
 }

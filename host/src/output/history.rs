@@ -1,10 +1,19 @@
 //! `history.csv`: one row per output interval (and at the end of each stage).
 //!
 //! Columns: `step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,
-//! elastic,work,damping,friction,mindlin,dt_over_dt_crit,dt`. t in T0, stresses in E
-//! (compression positive), strains are log strains measured from the start of the stage
-//! (compression positive, docs/PHYSICS.md §5), energies in E·L0³, `dt_over_dt_crit` against the
-//! rigorous bound of the current contacts, `dt` the Δt̃ of the next step (T0).
+//! elastic,work,damping,friction,mindlin,dt_over_dt_crit,dt,s12,s23,s13,sigma1,sigma2,sigma3,
+//! major_angle,gamma,tau,tau_over_sigma_n,phi_mob,cycle`. t in T0, stresses in E (compression
+//! positive, the shear components symmetrised), strains are log strains measured from the
+//! start of the stage (compression positive, docs/PHYSICS.md §5), energies in E·L0³,
+//! `dt_over_dt_crit` against the rigorous bound of the current contacts, `dt` the Δt̃ of the
+//! next step (T0).
+//!
+//! The stage's shear plane (i, j) is a simple shear's (v_i = γ̇·x_j), xz for any other stage:
+//! `gamma` = F_ij since the stage's start, `tau` = −σ_ij (positive when it resists the
+//! shearing), `tau_over_sigma_n` = τ/σ_jj; `sigma1..3` are the principal stresses, largest
+//! first, `major_angle` the angle (degrees, in (−90, 90]) of σ1's direction in the plane, from
+//! axis i towards axis j; `phi_mob` = asin((σ1 − σ3)/(σ1 + σ3)) the mobilised friction angle
+//! (degrees); `cycle` the current cycle of a cyclic stage (1-based, 0 for others).
 
 use std::fmt::Write as _;
 use std::io::Write;
@@ -12,7 +21,7 @@ use std::io::Write;
 use dimdem_core::Measures;
 
 /// The header line.
-pub const HEADER: &str = "step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,elastic,work,damping,friction,mindlin,dt_over_dt_crit,dt";
+pub const HEADER: &str = "step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,elastic,work,damping,friction,mindlin,dt_over_dt_crit,dt,s12,s23,s13,sigma1,sigma2,sigma3,major_angle,gamma,tau,tau_over_sigma_n,phi_mob,cycle";
 
 /// One row.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,17 +32,47 @@ pub struct Row {
     pub kind: &'static str,
     /// the measures
     pub m: Measures,
+    /// the stage's shear plane (i, j)
+    pub plane: (usize, usize),
+    /// the current cycle (0: not cyclic)
+    pub cycle: u32,
+}
+
+/// The shear-plane columns of a row: γ, τ, τ/σ_n, the angle of σ1 in the plane (degrees) and
+/// the mobilised friction angle (degrees).
+fn plane_measures(m: &Measures, (i, j): (usize, usize)) -> [f64; 5] {
+    let gamma = m.deformation_gradient[i][j];
+    let tau = crate::drive::shear_stress(m, (i, j));
+    let sn = m.stress[j][j];
+    let ratio = if sn > 0.0 { tau / sn } else { 0.0 };
+    let d = m.major_direction;
+    let mut angle = d[j].atan2(d[i]).to_degrees();
+    if angle <= -90.0 {
+        angle += 180.0;
+    } else if angle > 90.0 {
+        angle -= 180.0;
+    }
+    let [s1, _, s3] = m.principal;
+    let phi = if s1 + s3 > 0.0 { ((s1 - s3) / (s1 + s3)).clamp(-1.0, 1.0).asin().to_degrees() } else { 0.0 };
+    [gamma, tau, ratio, angle, phi]
 }
 
 impl Row {
+    /// The row of stage `stage` (0-based) `st` driven by `drive`, at the measures `m`.
+    pub fn of(stage: usize, st: &crate::resolve::Stage, drive: &crate::drive::Drive, m: Measures) -> Self {
+        Self { stage, kind: st.kind.name(), m, plane: crate::drive::plane(st), cycle: drive.cycle(st) }
+    }
+
     /// The CSV line (no newline). Numbers are written with Rust's shortest round-trip format.
     pub fn line(&self) -> String {
         let m = &self.m;
         let mut s = String::with_capacity(256);
         let ratio = m.dt_over_dt_crit();
+        let sym = |a: usize, b: usize| 0.5 * (m.stress[a][b] + m.stress[b][a]);
+        let [gamma, tau, ratio_n, angle, phi] = plane_measures(m, self.plane);
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             m.step,
             m.time,
             self.stage,
@@ -57,7 +96,19 @@ impl Row {
             m.friction_loss,
             m.mindlin_loss,
             ratio,
-            m.dt
+            m.dt,
+            sym(0, 1),
+            sym(1, 2),
+            sym(0, 2),
+            m.principal[0],
+            m.principal[1],
+            m.principal[2],
+            angle,
+            gamma,
+            tau,
+            ratio_n,
+            phi,
+            self.cycle
         );
         s
     }
@@ -76,6 +127,14 @@ pub struct Point {
     pub q_over_p: f64,
     /// ε_v
     pub eps_v: f64,
+    /// p
+    pub p: f64,
+    /// q
+    pub q: f64,
+    /// γ of the stage's plane
+    pub gamma: f64,
+    /// τ/σ_n of the stage's plane
+    pub tau_over_sigma_n: f64,
 }
 
 /// The history: written to disk as it comes, flushed row by row so that a failed run keeps
@@ -113,12 +172,17 @@ impl History {
         self.file.flush()?;
         self.text.push_str(&l);
         let m = &row.m;
+        let [gamma, _, ratio, _, _] = plane_measures(m, row.plane);
         self.points.push(Point {
             stage: row.stage,
             step: m.step,
             eps_a: m.eps_a,
             q_over_p: m.q_over_p,
             eps_v: m.eps_v,
+            p: m.p,
+            q: m.q,
+            gamma,
+            tau_over_sigma_n: ratio,
         });
         Ok(())
     }
@@ -133,6 +197,10 @@ fn point(line: &str) -> Option<Point> {
         eps_a: v.get(4)?.parse().ok()?,
         eps_v: v.get(5)?.parse().ok()?,
         q_over_p: v.get(11)?.parse().ok()?,
+        p: v.get(9)?.parse().ok()?,
+        q: v.get(10)?.parse().ok()?,
+        gamma: v.get(31)?.parse().ok()?,
+        tau_over_sigma_n: v.get(33)?.parse().ok()?,
     })
 }
 

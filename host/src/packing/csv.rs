@@ -1,5 +1,6 @@
-//! dimdem's packing CSV: first line `# cell LX LY LZ`, then an optional header
-//! `x,y,z,r[,vx,vy,vz]`, then one sphere per line with 4 or 7 numbers.
+//! dimdem's packing CSV: first line `# cell LX LY LZ` (a box) or `# cell` with the nine
+//! entries of the cell matrix h row by row (a sheared cell: its columns are the cell vectors),
+//! then an optional header `x,y,z,r[,vx,vy,vz]`, then one sphere per line with 4 or 7 numbers.
 
 use std::fmt::Write as _;
 
@@ -8,8 +9,12 @@ use dimdem_core::Particle;
 use super::Packing;
 use crate::error::{bad_at, InputError};
 
-/// Parses a `# cell LX LY LZ` comment; `Ok(None)` if the line is another comment.
-pub(super) fn parse_cell(line: &str, file: &str, n: usize) -> Result<Option<[f64; 3]>, InputError> {
+/// The cell of a `# cell` line: its sides, and the matrix when nine numbers were given.
+pub(super) type CellLine = ([f64; 3], Option<dimdem_core::Mat3>);
+
+/// Parses a `# cell LX LY LZ` (or nine-number matrix) comment; `Ok(None)` if the line is
+/// another comment.
+pub(super) fn parse_cell(line: &str, file: &str, n: usize) -> Result<Option<CellLine>, InputError> {
     let body = line.trim_start_matches('#').trim();
     let Some(rest) = body.strip_prefix("cell") else {
         return Ok(None);
@@ -20,10 +25,21 @@ pub(super) fn parse_cell(line: &str, file: &str, n: usize) -> Result<Option<[f64
         .map(str::parse)
         .collect::<Result<_, _>>()
         .map_err(|_| InputError::at(file, Some(n), None, "`# cell` needs three numbers LX LY LZ"))?;
-    if v.len() != 3 || v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-        return bad_at(file, n, format!("`# cell` needs three finite numbers > 0, got {v:?}"));
+    if v.len() == 9 {
+        let m = [[v[0], v[1], v[2]], [v[3], v[4], v[5]], [v[6], v[7], v[8]]];
+        return match dimdem_core::Cell::from_matrix(m) {
+            Ok(_) => Ok(Some(([v[0], v[4], v[8]], Some(m)))),
+            Err(e) => bad_at(file, n, format!("`# cell` matrix: {e}")),
+        };
     }
-    Ok(Some([v[0], v[1], v[2]]))
+    if v.len() != 3 || v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+        return bad_at(
+            file,
+            n,
+            format!("`# cell` needs three finite numbers > 0 (or the nine of a matrix), got {v:?}"),
+        );
+    }
+    Ok(Some(([v[0], v[1], v[2]], None)))
 }
 
 /// Checks one sphere's numbers.
@@ -47,6 +63,7 @@ pub(super) fn read_rows(
     mut row: impl FnMut(&str, usize) -> Result<Option<Vec<f64>>, InputError>,
 ) -> Result<Packing, InputError> {
     let mut cell = None;
+    let mut matrix = None;
     let mut particles = Vec::new();
     for (k, line) in text.lines().enumerate() {
         let n = k + 1;
@@ -55,11 +72,12 @@ pub(super) fn read_rows(
             continue;
         }
         if t.starts_with('#') {
-            if let Some(c) = parse_cell(t, file, n)? {
+            if let Some((c, m)) = parse_cell(t, file, n)? {
                 if cell.is_some() {
                     return bad_at(file, n, "a second `# cell` line: a packing has one cell");
                 }
                 cell = Some(c);
+                matrix = m;
             }
             continue;
         }
@@ -70,7 +88,7 @@ pub(super) fn read_rows(
     if particles.is_empty() {
         return Err(InputError::at(file, None, None, "no sphere in the file"));
     }
-    Ok(Packing { cell, particles })
+    Ok(Packing { cell, matrix, particles })
 }
 
 /// Reads dimdem CSV text from `file`.
@@ -96,8 +114,15 @@ pub fn read_csv(text: &str, file: &str) -> Result<Packing, InputError> {
 /// Writes a packing as dimdem CSV (velocities included).
 pub fn write_csv(p: &Packing) -> String {
     let mut s = String::new();
-    if let Some(c) = p.cell {
-        let _ = writeln!(s, "# cell {} {} {}", c[0], c[1], c[2]);
+    match (p.matrix, p.cell) {
+        (Some(m), _) => {
+            let v: Vec<String> = m.iter().flatten().map(|x| x.to_string()).collect();
+            let _ = writeln!(s, "# cell {}", v.join(" "));
+        }
+        (None, Some(c)) => {
+            let _ = writeln!(s, "# cell {} {} {}", c[0], c[1], c[2]);
+        }
+        (None, None) => {}
     }
     s.push_str("x,y,z,r,vx,vy,vz\n");
     for q in &p.particles {
@@ -118,6 +143,7 @@ mod tests {
     fn round_trip_is_exact() {
         let p = Packing {
             cell: Some([3.0, 4.5, 5.0]),
+            matrix: None,
             particles: vec![
                 Particle {
                     position: [0.1, 0.2, 0.30000000000000004],

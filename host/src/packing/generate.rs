@@ -135,7 +135,7 @@ pub fn generate(count: usize, dist: &Distribution, phi: f64, seed: u64, skin: f6
             ));
         }
     }
-    Ok(Packing { cell: Some([side; 3]), particles: placed })
+    Ok(Packing { cell: Some([side; 3]), matrix: None, particles: placed })
 }
 
 #[cfg(test)]

@@ -18,6 +18,9 @@ use dimdem_core::Particle;
 pub struct Packing {
     /// cell sides, when known
     pub cell: Option<[f64; 3]>,
+    /// the cell matrix h (rows; columns the cell vectors) of a cell that is not a box, when
+    /// known (`cell` is then its diagonal)
+    pub matrix: Option<dimdem_core::Mat3>,
     /// the spheres
     pub particles: Vec<Particle>,
 }
@@ -35,6 +38,7 @@ impl Packing {
     pub fn scaled(&self, s: f64) -> Self {
         Self {
             cell: self.cell.map(|c| c.map(|x| x * s)),
+            matrix: self.matrix.map(|m| m.map(|r| r.map(|x| x * s))),
             particles: self
                 .particles
                 .iter()
@@ -61,28 +65,36 @@ impl Packing {
     /// The largest overlap δ/min(R_i, R_j) between any two spheres (minimum image), with a
     /// cell list: O(N). `None` without a cell.
     pub fn max_overlap_ratio(&self) -> Option<(f64, usize, usize)> {
-        let cell = self.cell?;
+        use dimdem_core::mat3;
+        let h = match (self.matrix, self.cell) {
+            (Some(m), _) => m,
+            (None, Some(c)) => mat3::diag(c),
+            (None, None) => return None,
+        };
+        let inv = mat3::inverse(&h)?;
+        let widths = dimdem_core::Cell::from_matrix(h).ok()?.widths();
         let r_max = self.r_max();
-        // cells at least 2·R_max wide, and not many more of them than spheres (a huge cell
-        // must not ask for a huge grid)
+        // grid cells of the fractional lattice at least 2·R_max across, and not many more of
+        // them than spheres (a huge cell must not ask for a huge grid)
         let most = (2 * (self.particles.len() as f64).cbrt().ceil() as usize + 1).min(256);
-        let g: Vec<usize> = cell.iter().map(|&h| ((h / (2.0 * r_max)).floor() as usize).clamp(1, most)).collect();
-        let idx = |x: &[f64; 3]| -> [usize; 3] {
+        let g: Vec<usize> = widths.iter().map(|&w| ((w / (2.0 * r_max)).floor() as usize).clamp(1, most)).collect();
+        let frac: Vec<[f64; 3]> =
+            self.particles.iter().map(|p| mat3::apply(&inv, p.position).map(|x| x.rem_euclid(1.0))).collect();
+        let idx = |s: &[f64; 3]| -> [usize; 3] {
             let mut c = [0; 3];
             for k in 0..3 {
-                let s = (x[k] / cell[k]).rem_euclid(1.0);
-                c[k] = ((s * g[k] as f64) as usize).min(g[k] - 1);
+                c[k] = ((s[k] * g[k] as f64) as usize).min(g[k] - 1);
             }
             c
         };
         let mut bins: Vec<Vec<usize>> = vec![Vec::new(); g[0] * g[1] * g[2]];
-        for (i, p) in self.particles.iter().enumerate() {
-            let c = idx(&p.position);
+        for (i, s) in frac.iter().enumerate() {
+            let c = idx(s);
             bins[(c[2] * g[1] + c[1]) * g[0] + c[0]].push(i);
         }
         let mut worst: Option<(f64, usize, usize)> = None;
         for (i, p) in self.particles.iter().enumerate() {
-            let c = idx(&p.position);
+            let c = idx(&frac[i]);
             let mut seen = Vec::new();
             for dz in -1i64..=1 {
                 for dy in -1i64..=1 {
@@ -102,12 +114,13 @@ impl Packing {
                                 continue;
                             }
                             let q = &self.particles[j];
-                            let mut d2 = 0.0;
-                            for k in 0..3 {
-                                let mut d = q.position[k] - p.position[k];
-                                d -= cell[k] * (d / cell[k]).round();
-                                d2 += d * d;
-                            }
+                            // the minimum image in the lattice, then its length
+                            let ds = [0, 1, 2].map(|k| {
+                                let d = frac[j][k] - frac[i][k];
+                                d - d.round()
+                            });
+                            let d = mat3::apply(&h, ds);
+                            let d2 = mat3::dot(d, d);
                             let delta = p.radius + q.radius - d2.sqrt();
                             if delta > 0.0 {
                                 let r = delta / p.radius.min(q.radius);

@@ -48,7 +48,7 @@ mod tests {
         assert_eq!(p.particles[1].radius, 0.06);
         assert!(read_yade("1 2 3\n", "y.txt").unwrap_err().to_string().contains("y.txt:1: 3 numbers"));
         // what write_yade writes reads back exactly, cell included
-        let p = Packing { cell: Some([3.0, 4.5, 0.1 + 0.2]), ..read_yade(t, "y.txt").unwrap() };
+        let p = Packing { cell: Some([3.0, 4.5, 0.1 + 0.2]), matrix: None, ..read_yade(t, "y.txt").unwrap() };
         assert_eq!(read_yade(&write_yade(&p), "w.txt").unwrap(), p);
     }
 }

@@ -11,7 +11,7 @@ fn main() -> ! {
     let outcome = dimdem_cm_scene::world().map_err(|_| ()).and_then(|mut w| dimdem_cm_scene::run(&mut w).map_err(|_| ()));
     match outcome {
         Ok(o) => {
-            hprintln!("dimdem-cortex-m checksum={:016x} steps={} p_bits={:016x}", o.checksum, o.steps, o.p_bits);
+            hprintln!("dimdem-cortex-m checksum={:016x} steps={} p_bits={:016x} flips={}", o.checksum, o.steps, o.p_bits, o.flips);
             hprintln!(
                 "dimdem-cortex-m world on the stack: {} B for the scene ({} spheres); World<f32, 1000, 4000> would take {} B",
                 dimdem_cm_scene::SceneWorld::BYTES,

@@ -6,7 +6,7 @@ fn main() {
     let mut w = Box::new(dimdem_cm_scene::world().expect("scene world"));
     w.set_isa(Isa::Baseline).expect("the baseline is always available");
     let o = dimdem_cm_scene::run(&mut w).expect("scene runs");
-    println!("dimdem-host checksum={:016x} steps={} p_bits={:016x}", o.checksum, o.steps, o.p_bits);
+    println!("dimdem-host checksum={:016x} steps={} p_bits={:016x} flips={}", o.checksum, o.steps, o.p_bits, o.flips);
     // every other instruction set this machine has (the world's default, `Isa::best`, last)
     for isa in Isa::ALL.into_iter().skip(1).filter(|i| i.available()) {
         let mut b = Box::new(dimdem_cm_scene::world().expect("scene world"));

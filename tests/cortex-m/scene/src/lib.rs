@@ -1,12 +1,13 @@
 //! The scene both sides run: 125 spheres (f32, libm) on a periodic 5×5×5 lattice with random
 //! radii and velocities, 300 steps of isotropic compression by the servo and 100 of relaxation
-//! at a fixed step, then 200 steps of compression to twice the stress with the adaptive step.
+//! at a fixed step, then 200 steps of compression to twice the stress with the adaptive step,
+//! then 160 steps of drained simple shear at a fixed step (γ = 0.8: the cell flips once).
 //! Everything derives from a fixed seed with integer arithmetic, so both sides start from the
 //! same bits.
 #![no_std]
 #![forbid(unsafe_code)]
 
-use dimdem_core::{CellControl, Damping, Libm, Params, Particle, TimeStep, World};
+use dimdem_core::{AxisControl, CellControl, Damping, Libm, Params, Particle, TimeStep, World};
 
 /// Capacities of the scene's world.
 pub const N: usize = 125;
@@ -40,6 +41,8 @@ pub struct Outcome {
     pub steps: u64,
     /// bits of the final mean stress (f64), to print alongside
     pub p_bits: u64,
+    /// flips of the cell (the scene shears past one)
+    pub flips: u64,
 }
 
 /// Builds the scene in `w` and runs it.
@@ -62,8 +65,14 @@ pub fn run(w: &mut SceneWorld) -> Result<Outcome, dimdem_core::StepError> {
     w.set_time_step(TimeStep::Adaptive { safety: 0.8 })?;
     w.set_control(CellControl::isotropic(2e-4, 2e-3))?;
     w.run(200)?;
+    // v_x = γ̇·y, σ_yy held: γ = 0.005 a step for 160 steps
+    w.set_time_step(TimeStep::Absolute(0.3))?;
+    let normal = AxisControl::Stress { target: 2e-4, max_rate: 2e-3 };
+    w.reset_strain_reference();
+    w.set_control(CellControl::simple_shear(0, 1, 0.005 / 0.3, normal))?;
+    w.run(160)?;
     let m = w.measure();
-    Ok(Outcome { checksum: w.checksum(), steps: w.steps(), p_bits: m.p.to_bits() })
+    Ok(Outcome { checksum: w.checksum(), steps: w.steps(), p_bits: m.p.to_bits(), flips: m.flips })
 }
 
 /// A fresh world for the scene.

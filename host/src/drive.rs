@@ -1,0 +1,165 @@
+//! How a strain-controlled stage ends: at its `until_*` strain, after its duration, or after
+//! its cycles ([`Drive`]), and the measure each kind is driven by ([`controlled`]).
+//!
+//! A cyclic stage goes 0 → +A → −A → 0 in the sense of its rate (A the strain amplitude, or
+//! the stress amplitude of q or τ), reversing its controlled rate at ±A; a cycle is complete
+//! when it comes back through 0, and the stage ends after `cycles` of them.
+
+use dimdem_core::{Cell, Measures, SHEAR_AXES};
+use serde::{Deserialize, Serialize};
+
+use crate::resolve::Stage;
+use crate::scene::StageKind;
+
+/// What the stage does next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Action {
+    /// go on
+    Continue,
+    /// reverse the controlled rate (the stage's control in [`Drive::direction`])
+    Reverse,
+    /// the stage is done
+    Done,
+}
+
+/// The state of a stage's drive (checkpointed with the run).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Drive {
+    /// +1 or −1: the sign the stage's rate is applied with now
+    pub direction: f64,
+    /// 0: towards +A, 1: towards −A, 2: back towards 0
+    pub phase: u8,
+    /// full cycles done
+    pub cycles_done: u32,
+    /// t̃ at the start of the stage
+    pub start_time: f64,
+}
+
+impl Default for Drive {
+    fn default() -> Self {
+        Self::starting_at(0.0)
+    }
+}
+
+/// The shear plane of a stage, (i, j) with v_i = γ̇·x_j: a simple shear's, else xz.
+pub fn plane(st: &Stage) -> (usize, usize) {
+    st.plane.unwrap_or((0, 2))
+}
+
+/// τ = −σ_ij (symmetric part) on the plane (i, j): positive when it resists v_i = γ̇·x_j.
+pub fn shear_stress(m: &Measures, (i, j): (usize, usize)) -> f64 {
+    -0.5 * (m.stress[i][j] + m.stress[j][i])
+}
+
+/// The strain and the stress a stage is driven by: ε_a and q for axial stages, γ = F_ij and
+/// τ = −σ_ij for simple shear (both 0 for other kinds), from the cell and the stress of the
+/// last force evaluation (`diag`, `shear` as [`dimdem_core::World::stress_now`]).
+pub fn controlled(st: &Stage, (diag, shear): ([f64; 3], [f64; 3]), cell: &Cell) -> (f64, f64) {
+    match st.kind {
+        StageKind::SimpleShear => {
+            let (i, j) = plane(st);
+            let k = SHEAR_AXES.iter().position(|&p| p == (i.min(j), i.max(j))).unwrap_or(2);
+            (cell.f[i][j], -shear[k])
+        }
+        k if k.is_shear() => (cell.strain()[2], diag[2] - 0.5 * (diag[0] + diag[1])),
+        _ => (0.0, 0.0),
+    }
+}
+
+impl Drive {
+    /// The drive of a stage starting at t̃ = `time`.
+    pub fn starting_at(time: f64) -> Self {
+        Self { direction: 1.0, phase: 0, cycles_done: 0, start_time: time }
+    }
+
+    /// The current cycle, 1-based, for a cyclic stage (0 otherwise; the last once all are
+    /// done).
+    pub fn cycle(&self, st: &Stage) -> u32 {
+        st.cyclic.map_or(0, |c| (self.cycles_done + 1).min(c.cycles))
+    }
+
+    /// What a strain-controlled stage does after a step that left it with `stress`
+    /// ([`controlled`]) in `cell` at t̃ = `time`; stages ended by their stress or UFR always
+    /// continue here.
+    pub fn update(&mut self, st: &Stage, stress: ([f64; 3], [f64; 3]), cell: &Cell, time: f64) -> Action {
+        if st.kind == StageKind::Deformation {
+            // (the same test whatever the rounding of the accumulated time: a step less than
+            // 1e-9 of the duration short counts as there)
+            let elapsed = time - self.start_time;
+            return if elapsed >= st.duration * (1.0 - 1e-9) { Action::Done } else { Action::Continue };
+        }
+        if !(st.kind.is_shear() || st.kind == StageKind::SimpleShear) {
+            return Action::Continue;
+        }
+        let sense = st.strain_rate.signum();
+        let (strain, stress) = controlled(st, stress, cell);
+        let Some(c) = st.cyclic else {
+            let e = strain * sense;
+            return if e >= st.until_axial_strain * sense { Action::Done } else { Action::Continue };
+        };
+        let x = if c.by_stress { stress } else { strain } * sense;
+        match self.phase {
+            0 if x >= c.amplitude => {
+                self.phase = 1;
+                self.direction = -1.0;
+                Action::Reverse
+            }
+            1 if x <= -c.amplitude => {
+                self.phase = 2;
+                self.direction = 1.0;
+                Action::Reverse
+            }
+            2 if x >= 0.0 => {
+                self.cycles_done += 1;
+                self.phase = 0;
+                if self.cycles_done >= c.cycles {
+                    Action::Done
+                } else {
+                    Action::Continue
+                }
+            }
+            _ => Action::Continue,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::resolve::Cyclic;
+
+    #[test]
+    fn a_cycle_goes_up_down_and_back_through_zero() {
+        // a simple shear cycled twice by γ, amplitude 2⁻⁷, in steps of 2⁻⁹ (exact in binary),
+        // its rate negative (the first half cycle goes to −A): it reverses at ±A and ends at
+        // the second return through 0, after 2·16 increments
+        let mut st = crate::resolve::tests::stage(StageKind::SimpleShear);
+        st.plane = Some((0, 1));
+        st.strain_rate = -1e-5;
+        let a = 1.0 / 128.0;
+        st.cyclic = Some(Cyclic { cycles: 2, amplitude: a, by_stress: false });
+        let mut d = Drive::default();
+        let mut cell = Cell::new([10.0; 3]).unwrap();
+        let mut actions = Vec::new();
+        let mut extreme = 0.0f64;
+        for _ in 0..100 {
+            let act = d.update(&st, ([0.0; 3], [0.0; 3]), &cell, 0.0);
+            actions.push(act);
+            if act == Action::Done {
+                break;
+            }
+            cell.f[0][1] += d.direction * st.strain_rate.signum() / 512.0;
+            extreme = extreme.max(cell.f[0][1].abs());
+        }
+        let reversals = actions.iter().filter(|x| **x == Action::Reverse).count();
+        assert_eq!(reversals, 4);
+        assert_eq!(actions.last(), Some(&Action::Done));
+        assert_eq!((d.cycles_done, d.cycle(&st)), (2, 2));
+        assert_eq!(cell.f[0][1], 0.0);
+        assert_eq!(extreme, a);
+        assert_eq!(actions.len(), 2 * 16 + 1);
+        // the first reversal came at γ = −A (the rate's sense)
+        let first = actions.iter().position(|x| *x == Action::Reverse).unwrap();
+        assert_eq!(first, 4);
+    }
+}
