@@ -47,6 +47,9 @@ pub struct Cell {
     pub f: Mat3,
     /// flips since the world was built
     pub flips: u64,
+    /// the product of every flip's map since the world was built: fractional positions now are
+    /// `basis`·(those in the cell the world was built with), modulo 1
+    pub basis: FlipMap,
 }
 
 impl Cell {
@@ -77,7 +80,7 @@ impl Cell {
         if !(v > 0.0 && v.is_finite()) {
             return Err(ConfigError::NonPositive("cell volume"));
         }
-        Ok(Self { h, h0: h, f: mat3::IDENTITY, flips: 0 })
+        Ok(Self { h, h0: h, f: mat3::IDENTITY, flips: 0, basis: [[1, 0, 0], [0, 1, 0], [0, 0, 1]] })
     }
 
     /// `true` when the cell and its strain reference are boxes (diagonal h and h₀).
@@ -181,7 +184,13 @@ impl Cell {
                 any = true;
             }
         }
-        any.then(|| (Self { h, h0: self.h0, f: self.f, flips: self.flips + 1 }, t))
+        let mut basis = [[0i32; 3]; 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                basis[r][c] = (0..3).map(|k| t[r][k].wrapping_mul(self.basis[k][c])).fold(0i32, i32::wrapping_add);
+            }
+        }
+        any.then(|| (Self { h, h0: self.h0, f: self.f, flips: self.flips + 1, basis }, t))
     }
 }
 
@@ -269,8 +278,10 @@ mod tests {
                 flips += 1;
             }
         }
-        // γ = 2 over a side of 10: the tilt passes 0.51 at γ = 0.51, 1.51
+        // γ = 2 over a side of 10: the tilt passes 0.51 at γ = 0.51, 1.51; each flip takes
+        // b ← b − a, so s_x ← s_x + s_y, twice
         assert_eq!(flips, 2);
+        assert_eq!(c.basis, [[1, 2, 0], [0, 1, 0], [0, 0, 1]]);
         assert!((c.shear_strain()[2] - 2.0).abs() < 1e-12);
         assert!(c.strain().iter().all(|e| e.abs() < 1e-15));
         assert!(c.volumetric_strain().abs() < 1e-14);

@@ -21,6 +21,9 @@ pub struct Counts {
     pub dt_min: Option<f64>,
     /// the largest Δt̃ taken
     pub dt_max: Option<f64>,
+    /// flips of a sheared cell
+    #[serde(default)]
+    pub flips: u64,
 }
 
 /// Counts and forwards kernel events.
@@ -50,6 +53,7 @@ impl Observer for Shim {
                 ));
             }
             Event::Refused { .. } => c.refused_steps += 1,
+            Event::Flip { .. } => c.flips += 1,
             _ => {}
         }
     }

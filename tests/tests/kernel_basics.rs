@@ -1,7 +1,9 @@
 //! Basic promises of the kernel seen from outside: determinism, precision agreement, the
 //! energy balance, refusal of unstable steps with the state unchanged.
 
-use dimdem_core::{Bound, CellControl, Damping, Libm, Micromath, Params, StabilityPolicy, StepError, TimeStep, World};
+use dimdem_core::{
+    AxisControl, Bound, CellControl, Damping, Libm, Micromath, Params, StabilityPolicy, StepError, TimeStep, World,
+};
 use dimdem_tests::loose_packing;
 
 const N: usize = 200;
@@ -37,7 +39,8 @@ fn energy_balance_closes_as_dt_shrinks() {
     for (mu, xi) in [(0.0, 0.0), (0.5, 0.1)] {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
-            let (err, work) = closure_error(TimeStep::Absolute(dt), mu, xi, |w, t| w.run((t / dt) as u64).unwrap());
+            let (err, work) =
+                closure_error(TimeStep::Absolute(dt), mu, xi, TRIAXIAL, |w, t| w.run((t / dt) as u64).unwrap());
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
@@ -59,7 +62,7 @@ fn energy_balance_closes_with_an_adaptive_step() {
                     w.step().unwrap();
                 }
             };
-            let (err, _) = closure_error(TimeStep::Adaptive { safety }, mu, xi, until);
+            let (err, _) = closure_error(TimeStep::Adaptive { safety }, mu, xi, TRIAXIAL, until);
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} safety={safety}: closure error {err:.3e}");
         }
@@ -67,13 +70,35 @@ fn energy_balance_closes_with_an_adaptive_step() {
     }
 }
 
+/// The same balance in drained simple shear on the general cell (v_x = γ̇·y at γ̇ = 2e-4, σ_yy
+/// held): the boundary work V·Σ σ_ij·ε̇_ij·Δt̃ takes the shear components, the spin turns the
+/// velocities, spins and tangential forces with the cell without changing their energy.
+#[test]
+fn energy_balance_closes_in_simple_shear() {
+    let shear = CellControl::simple_shear(0, 1, 2e-4, AxisControl::Stress { target: 1e-4, max_rate: 1e-3 });
+    for (mu, xi) in [(0.0, 0.0), (0.5, 0.1)] {
+        let mut errs = [0.0f64; 3];
+        for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
+            let (err, work) =
+                closure_error(TimeStep::Absolute(dt), mu, xi, shear, |w, t| w.run((t / dt) as u64).unwrap());
+            errs[k] = err;
+            eprintln!("simple shear mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
+        }
+        assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu={mu}: {errs:?}");
+    }
+}
+
+/// The second stage of the balance tests: drained triaxial shear.
+const TRIAXIAL: CellControl = CellControl::triaxial(1e-4, 1e-4, 1e-3);
+
 /// The relative closure error |work − Δkinetic − Δelastic − losses|/|work| (and the work) of
-/// 600 T0 of isotropic compression then 300 T0 of triaxial shear, `advance` stepping the world
-/// through a duration.
+/// 600 T0 of isotropic compression then 300 T0 under `second` (a shear), `advance` stepping
+/// the world through a duration.
 fn closure_error(
     time_step: TimeStep,
     mu: f64,
     xi: f64,
+    second: CellControl,
     advance: impl Fn(&mut Box<World<f64, N, P, Libm>>, f64),
 ) -> (f64, f64) {
     let mut params = Params { damping: Damping::Ratio(xi), time_step, ..Params::default() };
@@ -82,7 +107,7 @@ fn closure_error(
     w.prepare().unwrap();
     let m0 = w.measure();
     advance(&mut w, 600.0);
-    w.set_control(CellControl::triaxial(1e-4, 1e-4, 1e-3)).unwrap();
+    w.set_control(second).unwrap();
     advance(&mut w, 300.0);
     let m = w.measure();
     let stored = (m.kinetic - m0.kinetic) + (m.elastic - m0.elastic);

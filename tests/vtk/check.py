@@ -9,7 +9,9 @@ against the run's other outputs:
 - a contact line joins a sphere to the nearest image of its partner (|d| <= r_i + r_j).
 
 and, given the same run's snapshots written with --vtk-unwrapped as UNWRAPPED_DIR, that its
-positions are the wrapped ones plus whole cell sides, its displacements the same.
+positions are the wrapped ones plus whole cell vectors (of the cell as it is, sheared or not),
+its displacements the same, and that from one snapshot to the next neither the unwrapped
+positions nor the displacements jump by a cell (a flip of a sheared cell changes neither).
 
 Usage: python3 tests/vtk/check.py OUT_DIR [UNWRAPPED_DIR]
 """
@@ -72,12 +74,27 @@ check(len(last["cell"].cells_dict["hexahedron"]) == 1, "the cell is one hexahedr
 
 if len(sys.argv) > 2:
     other = Path(sys.argv[2])
-    u = meshio.read(other / re.findall(r'file="([^"]+)"', (other / "particles.pvd").read_text())[-1])
-    h = last["cell"].points.max(axis=0)
-    k = (u.points - p.points) / h
-    inside = bool(np.all(p.points >= 0) and np.all(p.points < h))
-    check(inside and np.allclose(k, np.round(k), atol=1e-9), f"unwrapped = wrapped + whole cells ({int((np.round(k) != 0).sum())} crossings)")
+    snaps = re.findall(r'file="([^"]+)"', (other / "particles.pvd").read_text())
+    u = meshio.read(other / snaps[-1])
+    corners = last["cell"].points
+    # the hexahedron's corners 1, 3, 4 are the cell vectors a, b, c (corner 0 the origin)
+    h = np.column_stack([corners[1], corners[3], corners[4]])
+    inv = np.linalg.inv(h)
+    k = (u.points - p.points) @ inv.T
+    s = p.points @ inv.T
+    inside = bool(np.all(s >= -1e-12) and np.all(s < 1 + 1e-12))
+    check(inside and np.allclose(k, np.round(k), atol=1e-9), f"unwrapped = wrapped + whole cell vectors ({int((np.round(k) != 0).sum())} crossings)")
     check(np.array_equal(u.point_data["displacement"], p.point_data["displacement"]), "the same displacements, wrapped or not")
+    width = 1.0 / np.linalg.norm(inv, axis=1).max()
+    jump = 0.0
+    prev = None
+    for f in snaps:
+        m = meshio.read(other / f)
+        now = (m.points, m.point_data["displacement"])
+        if prev is not None:
+            jump = max(jump, np.abs(now[0] - prev[0]).max(), np.abs(now[1] - prev[1]).max())
+        prev = now
+    check(jump < 0.5 * width, f"no jump between snapshots (largest move {jump:.3f}, half the narrowest cell width {0.5 * width:.3f})")
 
 print(f"{len(failures)} failed" if failures else "all VTK checks passed")
 sys.exit(1 if failures else 0)

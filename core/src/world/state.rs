@@ -98,6 +98,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             }
         }
         w64(v, &mut self.cell.flips);
+        for x in self.cell.basis.iter_mut().flatten() {
+            let mut w = u64::from(*x as u32);
+            v.word(&mut w);
+            *x = w as u32 as i32;
+        }
         let f = &mut self.flow;
         for x in f.rates.iter_mut().chain(f.shear.iter_mut()).chain(f.spin.iter_mut()) {
             wf(v, x);

@@ -8,11 +8,13 @@
 //! - particles: one vertex per centre (wrapped into the cell, or continuous with
 //!   `unwrapped`), point data `radius`, `velocity` (the fluctuating velocity, relative to the
 //!   cell's affine flow), `spin`, `force`, `torque`, `coordination` and `displacement` (since
-//!   the stage began, minimum image: the affine part of the cell's deformation included);
+//!   the stage began, minimum image: the affine part of the cell's deformation included; a
+//!   flip of a sheared cell re-expresses the stored positions in the new lattice basis, so
+//!   neither the displacements nor the unwrapped positions jump);
 //! - contacts: one line per touching pair, from i to the nearest image of j, cell data
 //!   `normal_force` (magnitude), `tangential_force`, `force` (the whole force on i from j, so
 //!   that σ = −(1/V)·Σ force ⊗ (p1 − p0)), `sliding` (1 at the Coulomb cap), `i`, `j`;
-//! - cell: one hexahedron, the periodic cell.
+//! - cell: one hexahedron, the periodic cell (its corners 1, 3, 4 are the cell vectors).
 //!
 //! Lengths in L0, forces in E·L0², time in T0 (field `TimeValue`, and `time_s` for SI scenes).
 
@@ -36,6 +38,27 @@ pub struct VtkState {
     pub last: Vec<[f64; 3]>,
     /// (step, time in T0) of every snapshot written
     pub snapshots: Vec<(u64, f64)>,
+    /// the cell's lattice basis ([`dimdem_core::Cell::basis`]) the fractional positions above
+    /// are in (a flip of the cell changes it)
+    #[serde(default)]
+    pub basis: Option<[[i32; 3]; 3]>,
+}
+
+/// The inverse of a unimodular integer matrix (its adjugate, det = ±1).
+fn unimodular_inverse(m: &[[i32; 3]; 3]) -> [[i64; 3]; 3] {
+    let a = m.map(|r| r.map(i64::from));
+    let c = |r: usize, k: usize| {
+        let (r1, r2, k1, k2) = ((r + 1) % 3, (r + 2) % 3, (k + 1) % 3, (k + 2) % 3);
+        a[r1][k1] * a[r2][k2] - a[r1][k2] * a[r2][k1]
+    };
+    let det = a[0][0] * c(0, 0) + a[0][1] * c(0, 1) + a[0][2] * c(0, 2);
+    let mut inv = [[0i64; 3]; 3];
+    for r in 0..3 {
+        for k in 0..3 {
+            inv[k][r] = c(r, k) * det;
+        }
+    }
+    inv
 }
 
 /// A snapshot series in an output directory.
@@ -148,8 +171,38 @@ impl Vtk {
 
     /// A stage starts: displacements are measured from here.
     pub fn stage_started<R: Real, const N: usize, const P: usize, B: Backend<R>>(&mut self, w: &World<R, N, P, B>) {
+        self.follow_flips(w);
         self.state.stage_start = (0..w.len()).map(|i| fractional(w, i)).collect();
         self.track(w.len());
+    }
+
+    /// Re-expresses the stored fractional positions in the cell's present lattice basis when
+    /// the cell flipped since they were taken: s' = T·s with T = basis_now·basis_then⁻¹, the
+    /// images crossed carried over, so displacements and unwrapped positions go on smoothly.
+    fn follow_flips<R: Real, const N: usize, const P: usize, B: Backend<R>>(&mut self, w: &World<R, N, P, B>) {
+        let now = w.cell().basis;
+        let st = &mut self.state;
+        let then = st.basis.unwrap_or(now);
+        st.basis = Some(now);
+        if then == now {
+            return;
+        }
+        let back = unimodular_inverse(&then);
+        let mut t = [[0.0f64; 3]; 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                t[r][c] = (0..3).map(|k| i64::from(now[r][k]) * back[k][c]).sum::<i64>() as f64;
+            }
+        }
+        for s in st.stage_start.iter_mut() {
+            *s = mat3::apply(&t, *s);
+        }
+        for (last, img) in st.last.iter_mut().zip(st.images.iter_mut()) {
+            let u = mat3::apply(&t, [0, 1, 2].map(|k| last[k] + img[k] as f64));
+            let l = u.map(|x| x.rem_euclid(1.0));
+            *img = [0, 1, 2].map(|k| (u[k] - l[k]).round() as i64);
+            *last = l;
+        }
     }
 
     /// Starts tracking the images of `n` particles from the stage's start, unless it does.
@@ -171,6 +224,7 @@ impl Vtk {
         if self.state.stage_start.len() != n {
             self.stage_started(w);
         }
+        self.follow_flips(w);
         let st = &mut self.state;
         // images crossed since the last snapshot: a jump of more than half a cell in s
         let mut position = Vec::with_capacity(3 * n);
