@@ -134,6 +134,27 @@ impl Stage {
             StageKind::Relax => CellControl::fixed(),
         }
     }
+    /// A stage of `kind` with a budget of `max_steps` and every value zero or absent, for
+    /// [`resolve`] to fill in from the scene.
+    pub fn empty(kind: StageKind, max_steps: u64) -> Self {
+        Self {
+            kind,
+            stress: 0.0,
+            lateral_stress: 0.0,
+            strain_rate: 0.0,
+            servo_max_rate: 0.0,
+            until_axial_strain: 0.0,
+            plane: None,
+            constant_volume: false,
+            b: 0.0,
+            velocity_gradient: [[0.0; 3]; 3],
+            held: [None; 6],
+            duration: 0.0,
+            cyclic: None,
+            max_steps,
+            ufr_below: None,
+        }
+    }
     /// How the stage drives the cell at its start.
     pub fn control(&self) -> CellControl {
         self.control_in(1.0)
@@ -198,23 +219,7 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
     let mut stages = Vec::with_capacity(scene.keys.stages.len());
     let mut last_stress = None;
     for (i, spec) in scene.keys.stages.iter().enumerate() {
-        let mut st = Stage {
-            kind: spec.kind(),
-            stress: 0.0,
-            lateral_stress: 0.0,
-            strain_rate: 0.0,
-            servo_max_rate: 0.0,
-            until_axial_strain: 0.0,
-            plane: None,
-            constant_volume: false,
-            b: 0.0,
-            velocity_gradient: [[0.0; 3]; 3],
-            held: [None; 6],
-            duration: 0.0,
-            cyclic: None,
-            max_steps: spec.max_steps().map_or(DEFAULT_MAX_STEPS, |k| k.max(1) as u64),
-            ufr_below: None,
-        };
+        let mut st = Stage::empty(spec.kind(), spec.max_steps().map_or(DEFAULT_MAX_STEPS, |k| k.max(1) as u64));
         // the servo's default largest rate: ten times the stage's, at least 1e-3 per T0,
         // lowered to the kernel's limit; a written one beyond the limit is refused
         let servo = |written: Option<f64>, rate: f64| match written {
@@ -424,23 +429,7 @@ pub(crate) mod tests {
 
     /// A stage of `kind` with every value zero (tests fill in what they need).
     pub(crate) fn stage(kind: StageKind) -> Stage {
-        Stage {
-            kind,
-            stress: 0.0,
-            lateral_stress: 0.0,
-            strain_rate: 0.0,
-            servo_max_rate: 1e-3,
-            until_axial_strain: 0.0,
-            plane: None,
-            constant_volume: false,
-            b: 0.0,
-            velocity_gradient: [[0.0; 3]; 3],
-            held: [None; 6],
-            duration: 0.0,
-            cyclic: None,
-            max_steps: 1,
-            ufr_below: None,
-        }
+        Stage { servo_max_rate: 1e-3, ..Stage::empty(kind, 1) }
     }
 
     const OK: &str = "units = \"dimensionless\"\n[particles]\ncount = 10\nradius_min = 0.5\nradius_max = 0.75\n[[stage]]\nkind = \"isotropic\"\nstress = 1e-4\n";
