@@ -69,6 +69,10 @@ pub struct Params {
     pub material: Material,
     /// mass damping (default ξ = 0.1)
     pub damping: Damping,
+    /// whether the mass damping also acts on the spins (default `false`: the paper's eqs. 2–5
+    /// damp the translational motion only; with friction the tangential forces still drain
+    /// the spins through the damped translations)
+    pub damp_rotations: bool,
     /// the step Δt̃ = Δt/T0 (default `Absolute(0.2)`, a fifth of the paper's Δt̃_c at the
     /// default L0)
     pub time_step: TimeStep,
@@ -89,6 +93,7 @@ impl Default for Params {
         Self {
             material: Material::default(),
             damping: Damping::Ratio(0.1),
+            damp_rotations: false,
             time_step: TimeStep::Absolute(0.2),
             policy: StabilityPolicy::Paper,
             skin: 0.1,

@@ -57,6 +57,9 @@ struct Case {
     /// shear components (yz, xz, xy) and the spin of a general cell; last, so that the inputs
     /// of the corpus written before it decode as they did (without: none)
     shear: Option<([Axis; 3], [Num; 3])>,
+    /// the damping acts on the spins too (last, as `shear` was: older inputs decode as before,
+    /// with the default `false`)
+    damp_rotations: bool,
 }
 
 const N: usize = 12;
@@ -66,6 +69,7 @@ fuzz_target!(|c: Case| {
     let params = Params {
         material: Material { poisson: c.poisson.range(0.0, 0.49), friction: c.friction.range(0.0, 1.0) },
         damping: Damping::Ratio(if c.axes.is_none() { 0.0 } else { c.xi.range(0.0, 1.0) }),
+        damp_rotations: c.damp_rotations,
         time_step: TimeStep::Absolute(c.dt.range(0.01, 2.0)),
         policy: if c.rigorous { StabilityPolicy::Rigorous } else { StabilityPolicy::Paper },
         skin: c.skin.range(0.02, 0.3),

@@ -93,8 +93,14 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
 ) -> Result<BenchResult, String> {
     let (side, parts) = lattice(m, 4321);
     let n = parts.len();
-    let params =
-        Params { damping: Damping::Coefficient(0.05), time_step: TimeStep::Absolute(0.2), ..Params::default() };
+    // the spins damped too, as the reference scene was first run (its checksum ties benchmark
+    // runs across versions; the cost is the same either way)
+    let params = Params {
+        damping: Damping::Coefficient(0.05),
+        damp_rotations: true,
+        time_step: TimeStep::Absolute(0.2),
+        ..Params::default()
+    };
     // built in place on the heap: no world-sized value on the stack
     let mut slot = Box::<World<R, N, P, B>>::new_uninit();
     let w = World::new_in_place(&mut slot, params, [side; 3]).map_err(|e| e.to_string())?;

@@ -6,6 +6,7 @@
 #![forbid(unsafe_code)]
 #![allow(clippy::std_instead_of_core, clippy::alloc_instead_of_core)]
 
+pub mod advise;
 pub mod bench;
 pub mod checkpoint;
 pub mod drive;

@@ -46,6 +46,9 @@ enum Cmd {
     Bench(BenchArgs),
     /// Run a scene over the knobs that trade accuracy for speed; sweep.csv and two charts.
     Sweep(SweepArgs),
+    /// The cheapest numerics within a tolerance of the quasi-static answer, verified on the
+    /// replicas: advice.toml, advice.json and a short table.
+    Advise(AdviseArgs),
     /// Run several scenes and chart their q/p–ε_a curves together (e.g. the same dimensionless
     /// scene in different units: the paper's invariance).
     Compare(CompareArgs),
@@ -71,6 +74,32 @@ struct SweepArgs {
     /// parallel runs, at least 1 (default: the cores)
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     jobs: Option<usize>,
+    /// packings per configuration, from the seeds seed, seed+1, ... (default 4 for at most
+    /// 2,000 spheres, 2 above; 1 for a packing file)
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
+    replicas: Option<usize>,
+}
+
+#[derive(Debug, Args)]
+struct AdviseArgs {
+    /// scene file (TOML); the built-in default scene when absent
+    scene: Option<PathBuf>,
+    /// the largest error allowed, at 2 standard errors, in each of q/p at eps_a <= 0.02, q/p
+    /// over the last 20 % of the strain and eps_v at the end (absolute)
+    #[arg(long, default_value_t = 0.02, allow_negative_numbers = true)]
+    tolerance: f64,
+    /// output directory (the sweep's outputs too, unless --from)
+    #[arg(long, default_value = "out/advise")]
+    out: PathBuf,
+    /// reuse the finished sweep (or advise) in this directory: its packings and reference
+    #[arg(long)]
+    from: Option<PathBuf>,
+    /// parallel runs, at least 1 (default: the cores)
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    jobs: Option<usize>,
+    /// packings per configuration (as for sweep)
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
+    replicas: Option<usize>,
 }
 
 #[derive(Debug, Args)]
@@ -531,14 +560,48 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     let scene = load_scene(&a.scene)?;
     dimdem::sweep::check(&scene)?;
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let replicas = a.replicas.unwrap_or_else(|| dimdem::sweep::replicas::default_replicas(&scene));
     // an output directory that cannot be made is bad input (exit 2), as for `run`
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
-    let res = dimdem::sweep::sweep(&scene, &a.out, jobs).map_err(|e| Error::io(&a.out, std::io::Error::other(e)))?;
-    out!("knob,value,wall_s,max_dq_over_p,status");
-    for r in res.iter().filter(|r| !r.map) {
-        out!("{},{},{:.2},{:.4e},{}", r.knob, r.value, r.wall_s, r.errors[0], r.status);
+    let opts = dimdem::sweep::Options { replicas, threads: jobs };
+    let rep = dimdem::sweep::sweep(&scene, &a.out, opts).map_err(|e| Error::io(&a.out, std::io::Error::other(e)))?;
+    out!("knob,value,replicas,failed,wall_s,err_qp_small,se_qp_small,significant,status");
+    for o in rep.outcomes.iter().filter(|o| !o.map) {
+        let sig = o.significant.map_or("unknown", |s| if s { "yes" } else { "no" });
+        let e = o.errors[0];
+        out!(
+            "{},{},{},{},{:.2},{:.4},{:.4},{sig},{}",
+            o.knob,
+            o.value,
+            o.runs.len(),
+            o.failed(),
+            o.wall_s(),
+            e.mean,
+            e.se,
+            o.status()
+        );
     }
+    for w in &rep.warnings {
+        eprintln!("warning: {w}");
+    }
+    out!("noise floor (the reference's own standard error of q/p): {:.4}", rep.noise_floor);
     out!("sweep.csv, speed_accuracy.svg and stability_map.svg in {}", a.out.display());
+    Ok(())
+}
+
+fn cmd_advise(a: AdviseArgs) -> Result<(), Exit> {
+    let scene = load_scene(&a.scene)?;
+    dimdem::sweep::check(&scene)?;
+    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
+        return Err(InputError::new(format!("--tolerance = {}: must be a finite number > 0", a.tolerance)).into());
+    }
+    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let replicas = a.replicas.unwrap_or_else(|| dimdem::sweep::replicas::default_replicas(&scene));
+    std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
+    let opts = dimdem::sweep::Options { replicas, threads: jobs };
+    let advice = dimdem::advise::advise(&scene, a.from.as_deref(), &a.out, a.tolerance, opts)?;
+    out!("{}", dimdem::advise::table(&advice).trim_end());
+    out!("advice.toml and advice.json in {}", a.out.display());
     Ok(())
 }
 
@@ -596,6 +659,7 @@ fn main() -> ExitCode {
         Cmd::Pack(a) => cmd_pack(a),
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Sweep(a) => cmd_sweep(a),
+        Cmd::Advise(a) => cmd_advise(a),
         Cmd::Compare(a) => cmd_compare(a),
     };
     let interrupted = dimdem::run::STOP.load(std::sync::atomic::Ordering::Relaxed);

@@ -99,6 +99,8 @@ pub struct Stage {
     pub duration: f64,
     /// cyclic loading
     pub cyclic: Option<Cyclic>,
+    /// ξ of the stage: its own `damping_ratio`, or `[numerics]`'s
+    pub damping_ratio: f64,
     /// step budget
     pub max_steps: u64,
     /// UFR to reach (isotropic, relax)
@@ -151,6 +153,7 @@ impl Stage {
             held: [None; 6],
             duration: 0.0,
             cyclic: None,
+            damping_ratio: 0.0,
             max_steps,
             ufr_below: None,
         }
@@ -220,6 +223,7 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
     let mut last_stress = None;
     for (i, spec) in scene.keys.stages.iter().enumerate() {
         let mut st = Stage::empty(spec.kind(), spec.max_steps().map_or(DEFAULT_MAX_STEPS, |k| k.max(1) as u64));
+        st.damping_ratio = spec.damping_ratio().unwrap_or(scene.numerics.damping_ratio);
         // the servo's default largest rate: ten times the stage's, at least 1e-3 per T0,
         // lowered to the kernel's limit; a written one beyond the limit is refused
         let servo = |written: Option<f64>, rate: f64| match written {
@@ -352,10 +356,13 @@ pub const HERTZ_STRESS: f64 = 1e-2;
 pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
     let mut w = Vec::new();
     let n = &scene.numerics;
-    if n.damping_ratio > 1.0 {
+    let mut ratios: Vec<f64> = r.stages.iter().map(|st| st.damping_ratio).chain([n.damping_ratio]).collect();
+    ratios.sort_by(f64::total_cmp);
+    ratios.dedup();
+    if let Some(&xi) = ratios.last().filter(|&&xi| xi > 1.0) {
         w.push(format!(
             "damping_ratio = {}: above 1 the damping is supercritical at the highest frequency, and slows every mode below it",
-            Number(n.damping_ratio)
+            Number(xi)
         ));
     }
     if !n.time_step.is_adaptive() && n.dt_over_dt_c < 1e-3 {

@@ -8,7 +8,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use dimdem_core::{
-    dt_crit_paper_tilde, stability, AddError, Backend, Cell, Libm, Measures, Micromath, Number, Particle, Real, World,
+    dt_crit_paper_tilde, stability, AddError, Backend, Cell, Damping, Libm, Measures, Micromath, Number, Particle,
+    Real, World,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -330,6 +331,7 @@ fn inputs(job: &Job, count: usize, r_max: f64, alpha: f64) -> Inputs {
         "poisson": p.material.poisson,
         "friction": p.material.friction,
         "damping_ratio": job.scene.numerics.damping_ratio,
+        "damp_rotations": p.damp_rotations,
         "alpha": alpha,
         "dt": r.dt,
         "dt_over_dt_c": r.dt_over_dt_c,
@@ -561,7 +563,9 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         let resuming_here = job.resume.is_some() && si == stage0;
         if !resuming_here {
             drive = Drive::starting_at(w.time());
-            if let Err(e) = w.set_control(st.control()) {
+            let damping = Damping::Ratio(st.damping_ratio);
+            if let Err(e) = w.set_control(st.control()).and_then(|()| w.set_damping(damping, res.params.damp_rotations))
+            {
                 status =
                     Err(InputError::at(src, None, None, format!("stage {} ({}): {e}", si + 1, st.kind.name())).into());
                 break;

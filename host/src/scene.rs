@@ -204,6 +204,10 @@ pub struct NumericsKeys {
     /// Verlet skin in L0 (default 0.1)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub skin: Option<f64>,
+    /// whether the mass damping acts on the spins too (default false: the paper damps the
+    /// translations only)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damp_rotations: Option<bool>,
 }
 
 /// `[output]` as written.
@@ -237,6 +241,9 @@ pub enum StageSpec {
         /// UFR to reach (default 0.01)
         #[serde(skip_serializing_if = "Option::is_none")]
         ufr_below: Option<f64>,
+        /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        damping_ratio: Option<f64>,
         /// step budget (default 10,000,000)
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -265,6 +272,9 @@ pub enum StageSpec {
         /// deviator (q) amplitude of the cycles
         #[serde(skip_serializing_if = "Option::is_none")]
         stress_amplitude: Option<f64>,
+        /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        damping_ratio: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -285,6 +295,9 @@ pub enum StageSpec {
         /// deviator (q) amplitude of the cycles
         #[serde(skip_serializing_if = "Option::is_none")]
         stress_amplitude: Option<f64>,
+        /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        damping_ratio: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -305,6 +318,9 @@ pub enum StageSpec {
         /// deviator (q) amplitude of the cycles
         #[serde(skip_serializing_if = "Option::is_none")]
         stress_amplitude: Option<f64>,
+        /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        damping_ratio: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -332,6 +348,9 @@ pub enum StageSpec {
         /// deviator (q) amplitude of the cycles
         #[serde(skip_serializing_if = "Option::is_none")]
         stress_amplitude: Option<f64>,
+        /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        damping_ratio: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -351,6 +370,9 @@ pub enum StageSpec {
         /// the lateral servo's largest rate (default as triaxial)
         #[serde(skip_serializing_if = "Option::is_none")]
         servo_max_rate: Option<f64>,
+        /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        damping_ratio: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -385,6 +407,9 @@ pub enum StageSpec {
         /// τ amplitude of the cycles
         #[serde(skip_serializing_if = "Option::is_none")]
         stress_amplitude: Option<f64>,
+        /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        damping_ratio: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -404,12 +429,18 @@ pub enum StageSpec {
         /// per T0)
         #[serde(skip_serializing_if = "Option::is_none")]
         servo_max_rate: Option<f64>,
+        /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        damping_ratio: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
     },
     /// A fixed cell, for `max_steps` or until the UFR is below `ufr_below`.
     Relax {
+        /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        damping_ratio: Option<f64>,
         /// step budget (required without `ufr_below`)
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -536,6 +567,24 @@ impl StageSpec {
             | Self::Relax { max_steps, .. } => max_steps,
         }
     }
+    /// ξ of this stage as written (`None`: the `[numerics]` one).
+    pub fn damping_ratio_mut(&mut self) -> &mut Option<f64> {
+        match self {
+            Self::Isotropic { damping_ratio, .. }
+            | Self::Triaxial { damping_ratio, .. }
+            | Self::ConstantVolume { damping_ratio, .. }
+            | Self::Oedometric { damping_ratio, .. }
+            | Self::ConstantP { damping_ratio, .. }
+            | Self::TrueTriaxial { damping_ratio, .. }
+            | Self::SimpleShear { damping_ratio, .. }
+            | Self::Deformation { damping_ratio, .. }
+            | Self::Relax { damping_ratio, .. } => damping_ratio,
+        }
+    }
+    /// ξ of this stage as written.
+    pub fn damping_ratio(&self) -> Option<f64> {
+        self.clone().damping_ratio_mut().to_owned()
+    }
     /// The step budget as written.
     pub fn max_steps(&self) -> Option<i64> {
         self.clone().max_steps_mut().to_owned()
@@ -584,6 +633,30 @@ impl StageSpec {
                 *servo_max_rate = servo_max_rate.map(&f);
             }
             Self::Relax { .. } => {}
+        }
+    }
+    /// A stress the stage takes from the last isotropic stage before it when it gives none
+    /// (a triaxial `lateral_stress`, a `mean_stress`, a drained simple shear's
+    /// `normal_stress`), written as `stress`, so that the stage stands without that one (a
+    /// sweep runs the shear stages of a scene from packings prepared once).
+    pub fn inherit_stress(&mut self, stress: f64) {
+        match self {
+            Self::Triaxial { lateral_stress: s, .. }
+            | Self::ConstantP { mean_stress: s, .. }
+            | Self::TrueTriaxial { mean_stress: s, .. } => {
+                s.get_or_insert(stress);
+            }
+            Self::SimpleShear { normal_stress, constant_volume, .. } if *constant_volume != Some(true) => {
+                normal_stress.get_or_insert(stress);
+            }
+            _ => {}
+        }
+    }
+    /// The target stress of an isotropic stage.
+    pub fn isotropic_stress(&self) -> Option<f64> {
+        match self {
+            Self::Isotropic { stress, .. } => Some(*stress),
+            _ => None,
         }
     }
     /// Every stress the stage writes mapped by `f`, in the file's units.
@@ -678,8 +751,10 @@ pub enum ParticleSource {
 /// Numerical choices, defaults applied.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Numerics {
-    /// ξ
+    /// ξ (of every stage that does not give its own)
     pub damping_ratio: f64,
+    /// the damping acts on the spins too
+    pub damp_rotations: bool,
     /// Δt/Δt_c (paper's Δt_c) of a fixed step; for an adaptive one, the step it is compared
     /// with (0.3)
     pub dt_over_dt_c: f64,
@@ -841,6 +916,7 @@ impl Scene {
             particles: ParticleSource::File { path: PathBuf::new(), cell: None, scale: 1.0 },
             numerics: Numerics {
                 damping_ratio: 0.0,
+                damp_rotations: false,
                 dt_over_dt_c: 0.0,
                 time_step: TimeStep::FractionOfPaper(0.0),
                 stability: StabilityPolicy::Paper,
@@ -1054,6 +1130,7 @@ impl Scene {
         };
         Ok(Numerics {
             damping_ratio: n.damping_ratio.unwrap_or(0.1),
+            damp_rotations: n.damp_rotations.unwrap_or(false),
             dt_over_dt_c,
             time_step,
             stability,
@@ -1115,6 +1192,14 @@ impl Scene {
                 Ok(())
             };
             self.max_steps(i, st.max_steps())?;
+            if let Some(xi) = st.damping_ratio() {
+                if !(xi.is_finite() && xi >= 0.0) {
+                    return Err(self.error(
+                        key("damping_ratio"),
+                        format!("= {}: allowed a finite damping ratio >= 0", Number(xi)),
+                    ));
+                }
+            }
             match st {
                 StageSpec::Isotropic { stress, strain_rate, ufr_below, .. } => {
                     self.require(key("stress"), Some(*stress))?;
@@ -1213,7 +1298,7 @@ impl Scene {
                     }
                     self.positive(key("servo_max_rate"), *servo_max_rate)?;
                 }
-                StageSpec::Relax { max_steps, ufr_below } => {
+                StageSpec::Relax { max_steps, ufr_below, .. } => {
                     self.ufr(i, *ufr_below)?;
                     if max_steps.is_none() && ufr_below.is_none() {
                         return Err(self.error(key("max_steps"), "is required for a relax stage (or give ufr_below)"));
@@ -1280,6 +1365,7 @@ impl Scene {
         Params {
             material: self.material,
             damping: Damping::Ratio(n.damping_ratio),
+            damp_rotations: n.damp_rotations,
             time_step: n.time_step,
             policy: n.stability,
             skin: n.skin,

@@ -175,6 +175,40 @@ fn pack_then_run_from_the_packing() {
     );
 }
 
+/// A stage's own ξ overrides `[numerics]` for that stage only, and `damp_rotations` reaches
+/// the kernel: the summary reports both, and each changes the run.
+#[test]
+fn damping_per_stage_and_damp_rotations() {
+    let d = tmp("damping");
+    let shear_xi = SMALL.replace("until_axial_strain = 0.02", "until_axial_strain = 0.02\ndamping_ratio = 0.0");
+    let rot = SMALL.replace("output_every = 50", "output_every = 50\ndamp_rotations = true");
+    let mut hist = Vec::new();
+    for (name, scene) in [("base", SMALL.to_string()), ("shear_xi", shear_xi), ("rot", rot)] {
+        std::fs::write(d.join(format!("{name}.toml")), &scene).unwrap();
+        let o = dimdem(&["run", &format!("{name}.toml"), "--out", name, "--quiet"], &d);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join(name).join("summary.json")).unwrap()).unwrap();
+        let st = &s["inputs"]["dimensionless"]["stages"];
+        let rotations = s["inputs"]["dimensionless"]["damp_rotations"].as_bool().unwrap();
+        let xis = (st[0]["damping_ratio"].as_f64().unwrap(), st[1]["damping_ratio"].as_f64().unwrap());
+        match name {
+            "base" => assert_eq!((xis, rotations), ((0.2, 0.2), false)),
+            "shear_xi" => assert_eq!((xis, rotations), ((0.2, 0.0), false)),
+            _ => assert_eq!((xis, rotations), ((0.2, 0.2), true)),
+        }
+        hist.push(std::fs::read_to_string(d.join(name).join("history.csv")).unwrap());
+    }
+    // the stage's ξ changes nothing before its stage starts, and changes the shear; the spins'
+    // damping changes the compression already
+    fn isotropic(h: &str) -> Vec<&str> {
+        h.lines().filter(|l| l.split(',').nth(3) == Some("isotropic")).collect()
+    }
+    assert_eq!(isotropic(&hist[0]), isotropic(&hist[1]));
+    assert_ne!(hist[0], hist[1]);
+    assert_ne!(isotropic(&hist[0]), isotropic(&hist[2]));
+}
+
 #[test]
 fn bad_input_is_one_line_and_exit_code_2() {
     let d = tmp("bad");
@@ -257,6 +291,11 @@ fn bad_input_is_one_line_and_exit_code_2() {
             SMALL.replace("until_axial_strain = 0.02", "until_axial_strain = 0.02\nufr_below = 0.01"),
             "unknown field `ufr_below`",
         ),
+        (
+            SMALL.replace("until_axial_strain = 0.02", "until_axial_strain = 0.02\ndamping_ratio = -0.05"),
+            "s.toml:24: [[stage]] #2 `damping_ratio` = -0.05: allowed a finite damping ratio >= 0",
+        ),
+        (SMALL.replace("output_every = 50", "output_every = 50\ndamp_rotations = 1"), "damp_rotations"),
     ];
     for (scene, want) in cases {
         std::fs::write(d.join("s.toml"), &scene).unwrap();
@@ -272,6 +311,9 @@ fn bad_input_is_one_line_and_exit_code_2() {
     for (args, want) in [
         (vec!["compare", "ok.toml", "missing.toml"], "missing.toml: cannot read"),
         (vec!["sweep", "ok.toml", "--jobs", "0"], "--jobs"),
+        (vec!["sweep", "ok.toml", "--replicas", "0"], "--replicas"),
+        (vec!["advise", "ok.toml", "--tolerance", "-1"], "--tolerance = -1: must be a finite number > 0"),
+        (vec!["advise", "ok.toml", "--from", "nowhere"], "nowhere/scene.toml: cannot read"),
         (vec!["sweep", "ok.toml", "--out", "ok.toml"], "ok.toml: cannot write"),
         (vec!["run", "ok.toml", "--out", "ok.toml", "--quiet"], "ok.toml: cannot write"),
         (vec!["bench", "--n", "0"], "--n"),
@@ -565,52 +607,143 @@ fn a_dense_stressed_packing_is_accepted_as_the_starting_state() {
     assert!(s["final"]["z"].as_f64().unwrap() > 3.0);
 }
 
+/// The columns of `sweep.csv` by name, and its rows split.
+fn sweep_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let csv = std::fs::read_to_string(path).unwrap();
+    let cols: Vec<String> = csv.lines().next().unwrap().split(',').map(String::from).collect();
+    let rows = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            // the last column, the message, is quoted and may hold commas
+            let (head, msg) = l.split_once(",\"").unwrap_or((l, ""));
+            let mut v: Vec<String> = head.split(',').map(String::from).collect();
+            v.push(msg.trim_end_matches('"').to_string());
+            v
+        })
+        .collect();
+    (cols, rows)
+}
+
 #[test]
 fn sweep_writes_its_csv_and_two_charts_and_keeps_failures() {
     let d = tmp("sweep");
     std::fs::write(d.join("s.toml"), SMALL).unwrap();
-    let o = dimdem(&["sweep", "s.toml", "--out", "sw", "--jobs", "2"], &d);
+    let o = dimdem(&["sweep", "s.toml", "--out", "sw", "--jobs", "2", "--replicas", "3"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
-    let csv = std::fs::read_to_string(d.join("sw/sweep.csv")).unwrap();
-    let rows: Vec<&str> = csv.lines().skip(1).collect();
-    let cols: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    for c in [
-        "knob",
-        "value",
-        "wall_s",
-        "steps",
-        "max_dq_over_p",
-        "d_peak_q_over_p",
-        "d_eps_v_end",
-        "max_ufr",
-        "status",
-        "error",
-    ] {
-        assert!(cols.contains(&c), "column {c}");
-    }
+    let (cols, rows) = sweep_csv(&d.join("sw/sweep.csv"));
+    let want = "knob,value,replicas,failed,wall_s,steps,err_qp_small,se_qp_small,err_qp_window,se_qp_window,err_ev_end,se_ev_end,significant,status";
+    assert!(cols.join(",").starts_with(want), "{cols:?}");
+    let col = |name: &str| cols.iter().position(|c| c == name).unwrap();
     for knob in [
         "reference",
+        "reference_check",
+        "scene",
         "strain_rate",
+        "damping_ratio",
+        "damp_rotations",
         "dt_over_dt_c",
         "rigorous_policy",
         "precision_f32",
         "math_micromath",
         "adaptive",
+        "sample_size",
         "stability_map",
         "stability_map_adaptive",
     ] {
-        assert!(rows.iter().any(|r| r.starts_with(&format!("{knob},"))), "knob {knob} missing");
+        assert!(rows.iter().any(|r| r[0] == knob), "knob {knob} missing");
     }
-    // the reference is exact against itself; a run refused by the stability check is kept
-    let reference = rows.iter().find(|r| r.starts_with("reference,")).unwrap();
-    assert!(reference.contains(",0,0,0,") && reference.ends_with(",ok,\"\""), "{reference}");
-    // the adaptive step is never refused for stability
-    assert!(rows.iter().filter(|r| r.starts_with("adaptive,")).all(|r| r.contains(",ok,")), "{csv}");
-    let refused = rows.iter().find(|r| r.contains(",unstable,")).expect("a failed run is kept as a failure");
-    assert!(refused.contains("stability bound"), "its message is kept beside its status: {refused}");
+    let find = |knob: &str, value: &str| rows.iter().find(|r| r[0] == knob && r[1] == value).unwrap();
+    let num = |r: &Vec<String>, c: &str| r[col(c)].parse::<f64>().unwrap();
+    // every configuration ran on the three replicas; the reference is exact against itself
+    let reference = find("reference", "0.125");
+    assert_eq!((num(reference, "replicas"), num(reference, "failed")), (3.0, 0.0));
+    assert_eq!((num(reference, "err_qp_small"), num(reference, "se_qp_small")), (0.0, 0.0));
+    assert_eq!(reference[col("status")], "ok");
+    // the scene's own settings, and the knob that gives them again (its ξ = 0.2), are the
+    // same runs, bit for bit: the same errors
+    let (a, b) = (find("scene", "1"), find("damping_ratio", "0.2"));
+    for c in ["err_qp_small", "se_qp_small", "err_qp_window", "err_ev_end", "steps"] {
+        assert_eq!(num(a, c), num(b, c), "{c}");
+    }
+    // errors carry standard errors; a significant one is beyond 2 SE
+    for r in
+        rows.iter().filter(|r| r[col("status")] == "ok" && !r[0].starts_with("stability_map") && r[0] != "reference")
+    {
+        let (e, se) = (num(r, "err_qp_small"), num(r, "se_qp_small"));
+        assert!(e.is_finite() && se.is_finite() && se > 0.0, "{r:?}");
+        assert_eq!(
+            r[col("significant")] == "true",
+            e.abs() > 2.0 * se
+                || num(r, "err_qp_window").abs() > 2.0 * num(r, "se_qp_window")
+                || num(r, "err_ev_end").abs() > 2.0 * num(r, "se_ev_end"),
+            "{r:?}"
+        );
+    }
+    // the adaptive step is never refused for stability; a refused run is kept with its
+    // replicas counted as failed and its message
+    assert!(rows.iter().filter(|r| r[0] == "adaptive").all(|r| r[col("status")] == "ok"));
+    let refused = rows.iter().find(|r| r[col("status")] == "unstable").expect("a failed run is kept as a failure");
+    assert!(num(refused, "failed") >= 1.0 && refused.last().unwrap().contains("stability bound"), "{refused:?}");
     for chart in ["speed_accuracy.svg", "stability_map.svg"] {
         assert!(std::fs::read_to_string(d.join("sw").join(chart)).unwrap().starts_with("<svg"));
     }
+}
+
+/// `advise` on a small scene writes an `advice.toml` that runs, and whose errors, measured again
+/// on the same prepared packings against the same reference (`advise advice.toml --from`), are
+/// what `advice.json` reports, bit for bit.
+#[test]
+fn advise_writes_a_scene_that_runs_and_whose_errors_it_reports() {
+    let d = tmp("advise");
+    let scene = SMALL
+        .replace("count = 64", "count = 125")
+        .replace("until_axial_strain = 0.02", "until_axial_strain = 0.03")
+        .replace("damping_ratio = 0.2", "damping_ratio = 0.1");
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    let o = dimdem(&["advise", "s.toml", "--tolerance", "0.05", "--replicas", "3", "--out", "a"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("your settings") && table.contains("advice: "), "{table}");
+    let json =
+        |p: &str| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(d.join(p)).unwrap()).unwrap() };
+    let a = json("a/advice.json");
+    for key in [
+        "tolerance",
+        "chosen",
+        "errors",
+        "standard_errors",
+        "wall_s",
+        "scene_wall_s",
+        "speedup_vs_scene",
+        "scene_errors",
+    ] {
+        assert!(!a[key].is_null(), "advice.json has no {key}: {a}");
+    }
+    assert_eq!(a["tolerance"].as_f64(), Some(0.05));
+    // when the advice meets the tolerance, every error is within it at 2 SE
+    if a["met"].as_bool() == Some(true) {
+        for m in ["qp_small", "qp_window", "ev_end"] {
+            let (e, se) = (a["errors"][m].as_f64().unwrap(), a["standard_errors"][m].as_f64().unwrap());
+            assert!(e.abs() + 2.0 * se <= 0.05, "{m}: {e} ± {se}");
+        }
+    }
+    // it runs as it is
+    let o = dimdem(&["run", "a/advice.toml", "--out", "run", "--quiet"], &d);
+    assert!(o.status.success(), "advice.toml runs: {}", stderr(&o));
+    let text = std::fs::read_to_string(d.join("a/advice.toml")).unwrap();
+    assert!(text.contains("# advised") || a["measured_by"] == "scene = 1", "a changed line says why: {text}");
+    // measured again: the same runs, the same errors
+    let o = dimdem(&["advise", "a/advice.toml", "--from", "a", "--tolerance", "0.05", "--out", "b"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let b = json("b/advice.json");
+    assert_eq!(b["scene_errors"], a["errors"], "advice.toml measured again");
+    // a scene with another sample is refused for that sweep
+    let other = std::fs::read_to_string(d.join("s.toml")).unwrap().replace("seed = 5", "seed = 6");
+    std::fs::write(d.join("other.toml"), other).unwrap();
+    let o = dimdem(&["advise", "other.toml", "--from", "a", "--out", "c"], &d);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--from a: was swept from a scene with other particles"), "{}", stderr(&o));
 }
 
 #[test]

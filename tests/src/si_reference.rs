@@ -34,6 +34,8 @@ pub struct Reference {
     g_star: f64,
     mu: f64,
     alpha: f64,
+    /// the damping acts on the spins too (default false, the paper's)
+    pub damp_rotations: bool,
     dt: f64,
     hist: BTreeMap<(usize, usize), [f64; 3]>,
 }
@@ -60,6 +62,7 @@ impl Reference {
             mu,
             // α = 2ξ·ω_max, ω_max = √(E/ρ)/R_min (paper eqs. 6, 10)
             alpha: 2.0 * xi * (e / rho).sqrt() / r_min,
+            damp_rotations: false,
             dt,
             hist: BTreeMap::new(),
         };
@@ -74,6 +77,7 @@ impl Reference {
     /// One step of Δt.
     pub fn step(&mut self) {
         let (dt, h) = (self.dt, 0.5 * self.alpha * self.dt);
+        let hw = if self.damp_rotations { h } else { 0.0 };
         for i in 0..self.bodies.len() {
             let m = self.mass(self.bodies[i].r);
             let inertia = 0.4 * m * self.bodies[i].r * self.bodies[i].r;
@@ -81,7 +85,7 @@ impl Reference {
             for k in 0..3 {
                 b.v[k] = ((1.0 - h) * b.v[k] + dt * b.f[k] / m) / (1.0 + h);
                 if self.mu > 0.0 {
-                    b.w[k] = ((1.0 - h) * b.w[k] + dt * b.t[k] / inertia) / (1.0 + h);
+                    b.w[k] = ((1.0 - hw) * b.w[k] + dt * b.t[k] / inertia) / (1.0 + hw);
                 }
                 b.x[k] += dt * b.v[k];
                 b.x[k] = b.x[k].rem_euclid(self.cell[k]);

@@ -26,17 +26,22 @@ fn cluster() -> impl Strategy<Value = Spheres> {
 fn dimensionless_kernel_matches_an_si_integrator_for_any_rho_e_l0() {
     // (ρ, E, L0) log-uniform over 10³ kg/m³·[0.1, 100], 10⁹ Pa·[1e-3, 1e3], [1e-6, 1] m
     let scales = (-1.0f64..2.0, -3.0f64..3.0, -6.0f64..0.0);
-    let params = (0.0f64..0.6, 0.0f64..0.3, 0.1f64..0.5); // μ, ξ, Δt/Δt_c
+    let params = (0.0f64..0.6, 0.0f64..0.3, 0.1f64..0.5, any::<bool>()); // μ, ξ, Δt/Δt_c, spins damped
     let (with_contacts, compared) = (core::cell::Cell::new(0u32), core::cell::Cell::new(0u32));
     runner(48)
-        .run(&(cluster(), scales, params), |(spheres, (lr, le, ll), (mu, xi, frac))| {
+        .run(&(cluster(), scales, params), |(spheres, (lr, le, ll), (mu, xi, frac, damp_rotations))| {
             let (rho, e, l0) = (1e3 * 10f64.powf(lr), 1e9 * 10f64.powf(le), 10f64.powf(ll));
             let sc = Scales::new(KgPerM3(rho), Pascals(e), Meters(l0)).unwrap();
             let side = 3.2;
             // dimensionless kernel
             let r_min = spheres.iter().map(|s| s.3).fold(f64::INFINITY, f64::min);
             let dt = frac * dimdem_core::dt_crit_paper_tilde(r_min);
-            let mut p = Params { damping: Damping::Ratio(xi), time_step: TimeStep::Absolute(dt), ..Params::default() };
+            let mut p = Params {
+                damping: Damping::Ratio(xi),
+                damp_rotations,
+                time_step: TimeStep::Absolute(dt),
+                ..Params::default()
+            };
             p.material.friction = mu;
             let mut w = Box::new(World::<f64, 8, 64>::new(p, [side; 3]).unwrap());
             for &(x, v, s, r) in &spheres {
@@ -62,6 +67,7 @@ fn dimensionless_kernel_matches_an_si_integrator_for_any_rho_e_l0() {
             let dt_si: Seconds = sc.time_si(dt);
             let mut reference =
                 Reference::new(&si, [sc.length_si(side).0; 3], rho, e, p.material.poisson, mu, xi, dt_si.0);
+            reference.damp_rotations = damp_rotations;
             // short runs: chaotic separation of the two round-off histories stays far below 1e-9
             let mut touched = false;
             for _ in 0..200 {

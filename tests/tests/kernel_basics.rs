@@ -36,13 +36,14 @@ fn identical_inputs_give_identical_bits() {
 /// cut it by at least 1.6 (first order, 2, less 20 % for the chaotic trajectory).
 #[test]
 fn energy_balance_closes_as_dt_shrinks() {
-    for (mu, xi) in [(0.0, 0.0), (0.5, 0.1)] {
+    // (μ, ξ, the spins damped too): the damping loss books Ĩ|ω̄|² only when they are
+    for (mu, xi, rot) in [(0.0, 0.0, false), (0.5, 0.1, false), (0.5, 0.1, true)] {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
-            let (err, work) =
-                closure_error(TimeStep::Absolute(dt), mu, xi, TRIAXIAL, |w, t| w.run((t / dt) as u64).unwrap());
+            let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| w.run((t / dt) as u64).unwrap();
+            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, rot), TRIAXIAL, step);
             errs[k] = err;
-            eprintln!("mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
+            eprintln!("mu={mu} xi={xi} damp_rotations={rot} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
         assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu={mu}: {errs:?}");
     }
@@ -62,7 +63,7 @@ fn energy_balance_closes_with_an_adaptive_step() {
                     w.step().unwrap();
                 }
             };
-            let (err, _) = closure_error(TimeStep::Adaptive { safety }, mu, xi, TRIAXIAL, until);
+            let (err, _) = closure_error(TimeStep::Adaptive { safety }, (mu, xi, false), TRIAXIAL, until);
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} safety={safety}: closure error {err:.3e}");
         }
@@ -79,8 +80,8 @@ fn energy_balance_closes_in_simple_shear() {
     for (mu, xi) in [(0.0, 0.0), (0.5, 0.1)] {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
-            let (err, work) =
-                closure_error(TimeStep::Absolute(dt), mu, xi, shear, |w, t| w.run((t / dt) as u64).unwrap());
+            let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| w.run((t / dt) as u64).unwrap();
+            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, false), shear, step);
             errs[k] = err;
             eprintln!("simple shear mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
@@ -93,15 +94,14 @@ const TRIAXIAL: CellControl = CellControl::triaxial(1e-4, 1e-4, 1e-3);
 
 /// The relative closure error |work − Δkinetic − Δelastic − losses|/|work| (and the work) of
 /// 600 T0 of isotropic compression then 300 T0 under `second` (a shear), `advance` stepping
-/// the world through a duration.
+/// the world through a duration; `(mu, xi, damp_rotations)` the friction and the damping.
 fn closure_error(
     time_step: TimeStep,
-    mu: f64,
-    xi: f64,
+    (mu, xi, damp_rotations): (f64, f64, bool),
     second: CellControl,
     advance: impl Fn(&mut Box<World<f64, N, P, Libm>>, f64),
 ) -> (f64, f64) {
-    let mut params = Params { damping: Damping::Ratio(xi), time_step, ..Params::default() };
+    let mut params = Params { damping: Damping::Ratio(xi), damp_rotations, time_step, ..Params::default() };
     params.material.friction = mu;
     let mut w = world::<f64, Libm>(params);
     w.prepare().unwrap();

@@ -85,6 +85,11 @@ fn assembly() -> impl Strategy<Value = (f64, Vec<([f64; 3], f64)>, bool)> {
     })
 }
 
+/// Mass damping: ξ (none half of the time, else up to 0.3) and whether it acts on the spins.
+fn damping() -> impl Strategy<Value = (f64, bool)> {
+    (prop_oneof![Just(0.0), 0.0f64..0.3], any::<bool>())
+}
+
 fn world_at_rest(side: f64, spheres: &[([f64; 3], f64)], friction: f64) -> Option<Box<World<f64, 32, 512>>> {
     let mut params = Params::default();
     params.material.friction = friction;
@@ -285,15 +290,19 @@ fn a_step_above_the_rigorous_bound_is_refused_and_nothing_changes() {
 #[test]
 fn an_adaptive_step_never_reaches_the_true_stability_limit() {
     // Random assemblies (overlaps from none to large, so the spheres fly apart), frictional or
-    // not, undamped, with an adaptive step at a random safety: before every step the true
+    // not, damped or not (spins too, or not: centred damping never lowers the limit), with an adaptive step at a random safety: before every step the true
     // highest eigenfrequency of the state (dense eigen-solve) times the step the kernel is about
     // to take stays below 2. A step may be refused for moving a sphere too far (the dynamics of
     // a large overlap), never for instability.
     let worst = core::cell::Cell::new(0.0f64);
     runner(12)
-        .run(&(assembly(), 0.3f64..0.95), |((side, spheres, frictional), safety)| {
-            let mut params =
-                Params { time_step: TimeStep::Adaptive { safety }, damping: Damping::Ratio(0.0), ..Params::default() };
+        .run(&(assembly(), 0.3f64..0.95, damping()), |((side, spheres, frictional), safety, (xi, damp_rotations))| {
+            let mut params = Params {
+                time_step: TimeStep::Adaptive { safety },
+                damping: Damping::Ratio(xi),
+                damp_rotations,
+                ..Params::default()
+            };
             params.material.friction = if frictional { 0.5 } else { 0.0 };
             let Ok(w) = World::<f64, 32, 512>::new(params, [side; 3]) else { return Ok(()) };
             let mut w = Box::new(w);

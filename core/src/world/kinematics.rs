@@ -17,6 +17,10 @@ pub(super) type Mat3R<R> = [[R; 3]; 3];
 pub(super) struct Kin<R> {
     /// the leapfrog's constants at this step's Δt̃ and α̃
     pub(super) lf: Leapfrog<R>,
+    /// the same for the spins: undamped unless [`crate::Params::damp_rotations`]
+    pub(super) lf_spin: Leapfrog<R>,
+    /// 1 when the spins are damped, else 0: the weight of Ĩ|ω̄|² in the damping loss
+    pub(super) damp_spin: f64,
     /// 2/(h_old + h_new) per axis, and 0 in the padding lane (a box)
     pub(super) inv_h: [R; 4],
     /// ((h_old + h_new)/2)⁻¹ (a general cell)
@@ -181,7 +185,7 @@ fn advance_with<R: Real, const N: usize, const FRICTION: bool, const G: bool>(
         let mut w = [R::ZERO; 4];
         let mut sum = R::ZERO;
         for c in 0..4 {
-            let wc = k.lf.kick(wi[c], ft[T + c] * ii);
+            let wc = k.lf_spin.kick(wi[c], ft[T + c] * ii);
             w[c] = if c == LAST { wi[c] } else { wc };
             if c != LAST {
                 sum += wc.abs();
@@ -294,7 +298,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     }
 
     /// Writes the step's velocities, spins and positions; returns Σ m̃|ū|² + Ĩ|ω̄|² over the
-    /// particles (ū the step's mean velocity) when `damped`, for the damping loss. The terms
+    /// particles (ū the step's mean velocity; the spin term only when the spins are damped)
+    /// when `damped`, for the damping loss. The terms
     /// go through the stability weights `wb` as scratch (dead until the force pass that
     /// follows rewrites them), so that the loop is a pure map and vectorises; the sum is then
     /// taken in index order, in `f64`.
@@ -322,7 +327,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 let wb = [mean(w0[0], a.w[0]), mean(w0[1], a.w[1]), mean(w0[2], a.w[2])];
                 let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
                 let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
-                p.ft[i][LAST] = R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * w2);
+                p.ft[i][LAST] =
+                    R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * (w2 * kin.damp_spin));
             }
             p.um[i] = a.u;
             p.wi[i] = a.w;

@@ -26,12 +26,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     fn kinetic_now(&self) -> f64 {
         let p = &self.p;
         let s = Synchronise::new(self.dt_prev, self.alpha);
+        let sw = Synchronise::new(self.dt_prev, self.alpha_spin());
         let mut ke = 0.0f64;
         for i in 0..p.n {
             let r = p.sr[i][LAST].to_f64();
             let m = crate::sphere_mass(r);
             let inertia = crate::sphere_inertia(r);
             let sync = |v: R, f: R, inv: R| s.velocity(v.to_f64(), f.to_f64(), inv.to_f64());
+            let syncw = |v: R, f: R, inv: R| sw.velocity(v.to_f64(), f.to_f64(), inv.to_f64());
             let u = [
                 sync(p.um[i][0], p.ft[i][0], p.um[i][LAST]),
                 sync(p.um[i][1], p.ft[i][1], p.um[i][LAST]),
@@ -40,9 +42,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
             let w2 = if self.frictional {
                 let w = [
-                    sync(p.wi[i][0], p.ft[i][T], p.wi[i][LAST]),
-                    sync(p.wi[i][1], p.ft[i][T + 1], p.wi[i][LAST]),
-                    sync(p.wi[i][2], p.ft[i][T + 2], p.wi[i][LAST]),
+                    syncw(p.wi[i][0], p.ft[i][T], p.wi[i][LAST]),
+                    syncw(p.wi[i][1], p.ft[i][T + 1], p.wi[i][LAST]),
+                    syncw(p.wi[i][2], p.ft[i][T + 2], p.wi[i][LAST]),
                 ];
                 w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
             } else {

@@ -52,7 +52,7 @@ pub const MAX_SPEED: f64 = 1e6;
 
 /// First word of every checkpoint ("dimdem" + format version 6: the cell as a matrix with its
 /// deformation gradient and flips, the shear and spin controls).
-pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0006;
+pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0007;
 
 /// What the last force evaluation found.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -384,6 +384,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     pub fn alpha(&self) -> f64 {
         self.damping_alpha()
     }
+    /// α̃ acting on the spins: [`Self::alpha`] when [`Params::damp_rotations`], else 0.
+    pub fn alpha_spin(&self) -> f64 {
+        if self.params.damp_rotations {
+            self.alpha
+        } else {
+            0.0
+        }
+    }
     /// R̃_min of the particles (∞ when empty).
     pub fn r_min(&self) -> f64 {
         self.r_min
@@ -472,6 +480,18 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             self.dt = self.adapted(safety, self.adaptive_candidate(self.dt));
         }
         self.dt_prev = self.dt;
+        Ok(())
+    }
+    /// Changes the mass damping (validated as in [`Params::validate`]) and whether it acts on
+    /// the spins, from the next step on (a stage of a loading path compressed with damping and
+    /// sheared with little). α̃ is resolved at once from the particles' R̃_min.
+    pub fn set_damping(&mut self, damping: Damping, damp_rotations: bool) -> Result<(), ConfigError> {
+        let mut p = self.params;
+        p.damping = damping;
+        p.damp_rotations = damp_rotations;
+        p.validate()?;
+        self.params = p;
+        self.alpha = self.damping_alpha();
         Ok(())
     }
     /// Changes the stability policy.

@@ -166,6 +166,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         wf(v, &mut pr.servo.relaxation);
         wf(v, &mut pr.servo.integral_ratio);
         wf(v, &mut pr.flip_tilt);
+        wb(v, &mut pr.damp_rotations);
         for x in [
             &mut self.dt,
             &mut self.dt_prev,

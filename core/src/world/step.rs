@@ -149,7 +149,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             (t, back)
         });
         let lf = Leapfrog::variable(kick, dt, self.alpha);
-        let kin = Kin { lf, inv_h, inv_m, flip, turn, frictional: self.frictional };
+        let lf_spin = Leapfrog::variable(kick, dt, self.alpha_spin());
+        let damp_spin = if self.params.damp_rotations { 1.0 } else { 0.0 };
+        let kin = Kin { lf, lf_spin, damp_spin, inv_h, inv_m, flip, turn, frictional: self.frictional };
         // dry run
         let n = self.p.n;
         let (max_disp2, max_du) = self.dry_run(&kin, &hr)?;

@@ -325,3 +325,60 @@ fn footprint_formula() {
     let formula = 1000 * F::BYTES_PER_PARTICLE_BASE + 8000 * F::BYTES_PER_PAIR;
     assert!(F::BYTES >= formula && F::BYTES < formula + 2048);
 }
+
+#[test]
+fn damp_rotations_decides_whether_a_spin_decays() {
+    // (damp_rotations, ξ): a frictional pair in contact, sphere 0 spinning about y, and a free
+    // sphere far away spinning about z. The free spin decays as c1ⁿ, c1 = (1 − α̃Δt̃/2)/(1 + α̃Δt̃/2),
+    // when the spins are damped, and keeps its bits when they are not (nor with ξ = 0); the
+    // pair's spin is drained by the contact either way, faster when damped.
+    let steps = 200u64;
+    let mut pair_spin = [0.0f64; 2];
+    for (case, (rot, xi)) in [(false, 0.1), (true, 0.1), (true, 0.0)].into_iter().enumerate() {
+        let params = Params {
+            damping: Damping::Ratio(xi),
+            damp_rotations: rot,
+            time_step: TimeStep::Absolute(0.2),
+            ..Params::default()
+        };
+        let mut w = World::<f64, 3, 8>::new(params, [10.0; 3]).unwrap();
+        let spin0 = [0.0, 1e-3, 0.0];
+        w.add_particle(Particle { position: [4.0, 5.0, 5.0], radius: 0.5, spin: spin0, ..Default::default() }).unwrap();
+        w.add_particle(Particle { position: [4.99, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
+        let free0 = [0.0, 0.0, 2e-3];
+        w.add_particle(Particle { position: [8.0, 8.0, 8.0], radius: 0.5, spin: free0, ..Default::default() }).unwrap();
+        w.run(steps).unwrap();
+        let free = w.particle(2).unwrap().spin;
+        let alpha_dt = w.alpha() * 0.2;
+        if rot && xi > 0.0 {
+            let c1 = (1.0 - alpha_dt / 2.0) / (1.0 + alpha_dt / 2.0);
+            let expect = free0[2] * c1.powi(steps as i32);
+            assert!((free[2] - expect).abs() < 1e-12 * free0[2], "case {case}: {} vs {expect}", free[2]);
+            assert!(free[2] < 0.99 * free0[2]);
+        } else {
+            assert_eq!(free, free0, "case {case}: an undamped free spin keeps its bits");
+        }
+        let spin = w.particle(0).unwrap().spin[1];
+        assert!(spin.abs() < spin0[1], "case {case}: the contact drains the spin");
+        if xi > 0.0 {
+            pair_spin[usize::from(rot)] = spin.abs();
+        }
+    }
+    assert!(pair_spin[1] < pair_spin[0], "damped spins decay faster: {pair_spin:?}");
+}
+
+#[test]
+fn set_damping_changes_alpha_from_the_next_step_and_is_validated() {
+    let mut w = pair(Params::default(), 1.0);
+    w.prepare().unwrap();
+    let a = w.alpha();
+    w.set_damping(Damping::Ratio(0.05), true).unwrap();
+    assert_eq!(w.alpha(), 0.5 * a, "α̃ = 2ξ/R̃_min");
+    assert_eq!((w.alpha_spin(), w.params().damp_rotations), (w.alpha(), true));
+    w.set_damping(Damping::Ratio(0.05), false).unwrap();
+    assert_eq!(w.alpha_spin(), 0.0);
+    let before = *w.params();
+    assert!(w.set_damping(Damping::Ratio(-1.0), true).is_err());
+    assert!(w.set_damping(Damping::Ratio(f64::NAN), true).is_err());
+    assert_eq!(*w.params(), before, "a refused change keeps the old damping");
+}

@@ -67,6 +67,8 @@ pub fn run(w: &mut SceneWorld) -> Result<Outcome, dimdem_core::StepError> {
     w.run(200)?;
     // v_x = γ̇·y, σ_yy held: γ = 0.005 a step for 160 steps
     w.set_time_step(TimeStep::Absolute(0.3))?;
+    // the shear with the spins undamped (the paper's damping), after compression with them damped
+    w.set_damping(Damping::Ratio(0.1), false)?;
     let normal = AxisControl::Stress { target: 2e-4, max_rate: 2e-3 };
     w.reset_strain_reference();
     w.set_control(CellControl::simple_shear(0, 1, 0.005 / 0.3, normal))?;
@@ -77,6 +79,11 @@ pub fn run(w: &mut SceneWorld) -> Result<Outcome, dimdem_core::StepError> {
 
 /// A fresh world for the scene.
 pub fn world() -> Result<SceneWorld, dimdem_core::ConfigError> {
-    let params = Params { damping: Damping::Ratio(0.1), time_step: TimeStep::Absolute(0.3), ..Params::default() };
+    let params = Params {
+        damping: Damping::Ratio(0.1),
+        damp_rotations: true,
+        time_step: TimeStep::Absolute(0.3),
+        ..Params::default()
+    };
     World::new(params, [5.0 * 1.45; 3])
 }

@@ -1,0 +1,256 @@
+//! `dimdem advise`: the cheapest numerics whose errors against the quasi-static reference, at
+//! two standard errors, all stay within a tolerance, verified on the replicas before they are
+//! recommended.
+//!
+//! 1. The sweep ([`crate::sweep`]) measures every knob alone on K prepared packings (or a
+//!    finished sweep is read back, `--from DIR`).
+//! 2. Combinations of knobs are predicted from the single-knob errors ([`model`]): the step,
+//!    the precision and the damping of the spins add their errors; the strain rate and the
+//!    damping ratio of the shear stages interact, because the mass-damping force against the
+//!    contact forces scales with α·v ∝ ξ·ε̇̃: e(f, ξ) = E_ξ(ξ·f) + E_f(f) − E_ξ(ξ_s·f), E_ξ the
+//!    error against ξ at the scene's rate, E_f against the rate at the scene's ξ_s.
+//! 3. The cheapest predicted combinations (at most [`MAX_VERIFIED`]) are run on the replicas,
+//!    cheapest first, and the first whose measured errors meet the tolerance is the advice; a
+//!    single-knob setting is its sweep runs. When none meets it, the closest measured one is
+//!    shown, and said to miss.
+//!
+//! The sample size is not a knob of the advice: it changes what is modelled, not how (the
+//! sweep reports what N/2 and 2N cost and scatter).
+
+mod model;
+mod write;
+
+use std::path::{Path, PathBuf};
+
+use serde_json::json;
+
+use crate::error::{Error, InputError};
+use crate::scene::Scene;
+use crate::sweep::ensemble::Stat;
+use crate::sweep::{self, errors_against, Options, Outcome, RunResult, Setting};
+
+pub use model::{candidates, Candidate};
+
+/// How many predicted combinations are run to verify them, at most.
+pub const MAX_VERIFIED: usize = 3;
+
+/// The measured errors of a setting and what it costs.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// the setting
+    pub setting: Setting,
+    /// q/p at the small strains, q/p over the window, ε_v at the end (config − reference)
+    pub errors: [Stat; 3],
+    /// mean wall seconds of one replica's shear
+    pub wall_s: f64,
+    /// replicas that failed
+    pub failed: usize,
+    /// where it was measured: the sweep's knob, or "verification"
+    pub by: String,
+}
+
+impl Measured {
+    /// The largest |error| + 2·SE of the three (∞ when one is unknown or a replica failed).
+    pub fn worst(&self) -> f64 {
+        if self.failed > 0 {
+            return f64::INFINITY;
+        }
+        model::worst(&self.errors)
+    }
+    fn of(o: &Outcome) -> Option<Self> {
+        Some(Self {
+            setting: o.setting?,
+            errors: o.errors,
+            wall_s: o.wall_s(),
+            failed: o.failed(),
+            by: format!("{} = {}", o.knob, o.value),
+        })
+    }
+}
+
+/// What `advise` decided.
+#[derive(Debug, Clone)]
+pub struct Advice {
+    /// the tolerance T
+    pub tolerance: f64,
+    /// the advised setting, measured (or the closest, when `met` is false)
+    pub chosen: Measured,
+    /// the user's own setting, measured the same way
+    pub scene: Measured,
+    /// the chosen setting meets the tolerance
+    pub met: bool,
+    /// replicas per configuration
+    pub replicas: usize,
+}
+
+/// The scene a finished sweep in `dir` was run on (`scene.toml`, written by the sweep).
+pub fn swept_scene(dir: &Path) -> Result<Scene, InputError> {
+    let path = dir.join(sweep::SCENE_RECORD);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        InputError::at(
+            &path.display().to_string(),
+            None,
+            None,
+            format!("cannot read ({e}): --from needs the directory of a finished `dimdem sweep` or `dimdem advise`"),
+        )
+    })?;
+    Scene::parse_text(&text, &path.display().to_string(), dir.to_path_buf(), true)
+}
+
+/// Runs (or, `from`, reads) the sweep of `base`, picks and verifies the advice, and writes
+/// `advice.toml` and `advice.json` into `out`.
+pub fn advise(base: &Scene, from: Option<&Path>, out: &Path, tolerance: f64, opts: Options) -> Result<Advice, Error> {
+    let io = |e: String| Error::io(out, std::io::Error::other(e));
+    let (swept, outcomes, dir) = match from {
+        Some(dir) => {
+            let swept = swept_scene(dir)?;
+            sweep::same_sample(&swept, base)
+                .map_err(|why| InputError::at(&base.source, None, None, format!("--from {}: {why}", dir.display())))?;
+            let outcomes =
+                sweep::load(&swept, dir).map_err(|e| InputError::at(&dir.display().to_string(), None, None, e))?;
+            (swept, outcomes, dir.to_path_buf())
+        }
+        None => {
+            let rep = sweep::sweep(base, out, opts).map_err(io)?;
+            for w in &rep.warnings {
+                eprintln!("warning: {w}");
+            }
+            (base.clone(), rep.outcomes, out.to_path_buf())
+        }
+    };
+    let reference: Vec<RunResult> = outcomes.first().map(|o| o.runs.clone()).unwrap_or_default();
+    if reference.is_empty() || reference.iter().all(|r| r.status != "ok") {
+        return Err(io("the quasi-static reference did not run: nothing to advise against".into()));
+    }
+    let k = reference.len();
+    let shear = sweep::shear_scenes(&swept, &dir, k);
+    let dt0 = sweep::scene_dt(&swept);
+    let measure = |setting: &Setting, name: &str| -> Measured {
+        let tasks: Vec<usize> = (0..k).collect();
+        let runs = sweep::parallel(&tasks, opts.threads, |&r| {
+            let d = out.join(name).join(format!("r{r}"));
+            match &shear[r] {
+                Ok(sc) => sweep::run_scene(setting.apply(sc, dt0), &d, false),
+                Err(e) => RunResult { status: "failed".into(), ..RunResult::not_run(e) },
+            }
+        });
+        let runs: Vec<RunResult> =
+            runs.into_iter().map(|r| r.unwrap_or_else(|| RunResult::not_run("interrupted"))).collect();
+        let failed = runs.iter().filter(|r| r.status != "ok").count();
+        let wall = crate::sweep::ensemble::stat(&runs.iter().map(|r| r.wall_s).collect::<Vec<_>>()).mean;
+        Measured {
+            setting: *setting,
+            errors: errors_against(&runs, &reference, true),
+            wall_s: wall,
+            failed,
+            by: name.into(),
+        }
+    };
+    // the user's own setting: the sweep's "scene" runs when the user's scene is the swept one;
+    // else (--from) its numerics, rate and shear ξ on the swept packings
+    let scene = match outcomes.iter().find(|o| o.knob == "scene").and_then(Measured::of) {
+        Some(m) if from.is_none() => m,
+        _ => {
+            let rates = sweep::rate_factor(&swept, base);
+            let s = Setting { rates, damping_ratio: Some(sweep::shear_xi(base)), ..Setting::of_scene(base) };
+            measure(&s, "scene")
+        }
+    };
+    // every setting the sweep measured alone, then the predicted combinations, cheapest first
+    let measured: Vec<Measured> = outcomes
+        .iter()
+        .filter(|o| !o.map && !o.knob.starts_with("reference") && o.knob != "sample_size")
+        .filter_map(Measured::of)
+        .chain(std::iter::once(scene.clone()))
+        .collect();
+    // within the tolerance when anything measured is; else as close as the closest measured
+    let closest = measured.iter().map(Measured::worst).fold(f64::INFINITY, f64::min);
+    // (within 5 % of the closest: a cheaper setting as close within the noise is as good)
+    let aim = if closest <= tolerance { tolerance } else { 1.05 * closest };
+    let mut chosen = measured.iter().filter(|m| m.worst() <= aim).min_by(|a, b| a.wall_s.total_cmp(&b.wall_s)).cloned();
+    let predicted = candidates(&swept, &outcomes, aim);
+    let mut verified = 0;
+    for c in predicted
+        .iter()
+        .filter(|c| chosen.as_ref().is_none_or(|m| c.wall_s < m.wall_s))
+        .filter(|c| !measured.iter().any(|m| m.setting == c.setting))
+        .take(MAX_VERIFIED)
+    {
+        verified += 1;
+        let m = measure(&c.setting, &format!("verify-{verified}"));
+        eprintln!(
+            "advise: verified {} -> worst |error| + 2 SE = {:.4} (predicted {:.4}), {:.2} s a replica",
+            c.setting.describe(),
+            m.worst(),
+            c.worst,
+            m.wall_s
+        );
+        if m.worst() <= aim && chosen.as_ref().is_none_or(|x| m.wall_s < x.wall_s) {
+            chosen = Some(m);
+            break;
+        }
+    }
+    let chosen = chosen.unwrap_or_else(|| scene.clone());
+    let met = chosen.worst() <= tolerance;
+    let advice = Advice { tolerance, chosen, scene, met, replicas: k };
+    write::advice_toml(&out.join("advice.toml"), base, &swept, &advice)?;
+    write::advice_json(&out.join("advice.json"), &advice).map_err(io)?;
+    Ok(advice)
+}
+
+/// The keys of `advice.json`.
+pub fn to_json(a: &Advice) -> serde_json::Value {
+    let errs = |m: &Measured| json!({ "qp_small": m.errors[0].mean, "qp_window": m.errors[1].mean, "ev_end": m.errors[2].mean });
+    let ses =
+        |m: &Measured| json!({ "qp_small": m.errors[0].se, "qp_window": m.errors[1].se, "ev_end": m.errors[2].se });
+    json!({
+        "tolerance": a.tolerance,
+        "met": a.met,
+        "replicas": a.replicas,
+        "chosen": write::setting_json(&a.chosen.setting),
+        "measured_by": a.chosen.by,
+        "errors": errs(&a.chosen),
+        "standard_errors": ses(&a.chosen),
+        "wall_s": a.chosen.wall_s,
+        "scene_wall_s": a.scene.wall_s,
+        "speedup_vs_scene": a.scene.wall_s / a.chosen.wall_s,
+        "scene_errors": errs(&a.scene),
+        "scene_standard_errors": ses(&a.scene),
+    })
+}
+
+/// The short table `advise` prints.
+pub fn table(a: &Advice) -> String {
+    let row = |name: &str, m: &Measured| {
+        let e = |k: usize| format!("{:+.4} ± {:.4}", m.errors[k].mean, m.errors[k].se);
+        format!("{name:<16} {:>18} {:>18} {:>18} {:>9.2}\n", e(0), e(1), e(2), m.wall_s)
+    };
+    let mut s = format!(
+        "{:<16} {:>18} {:>18} {:>18} {:>9}\n",
+        "against the quasi-static reference", "q/p (eps_a<=0.02)", "q/p (last 20 %)", "eps_v (end)", "wall (s)"
+    );
+    s.push_str(&row("your settings", &a.scene));
+    s.push_str(&row(if a.met { "advised" } else { "closest" }, &a.chosen));
+    s.push_str(&format!("advice: {}\n", a.chosen.setting.describe()));
+    if a.met {
+        s.push_str(&format!(
+            "every error within {} at 2 SE over {} replicas; speed-up {:.2} against your settings\n",
+            a.tolerance,
+            a.replicas,
+            a.scene.wall_s / a.chosen.wall_s
+        ));
+    } else {
+        s.push_str(&format!(
+            "no setting the sweep measured or verified stays within {} at 2 SE over {} replicas (the closest: {:.4}); more replicas shrink the standard errors\n",
+            a.tolerance,
+            a.replicas,
+            a.chosen.worst()
+        ));
+    }
+    s
+}
+
+/// The directory a verification run writes to (for the tests).
+pub fn verification_dir(out: &Path, i: usize) -> PathBuf {
+    out.join(format!("verify-{i}"))
+}

@@ -1,0 +1,179 @@
+//! The files `advise` writes: `advice.toml`, the user's scene with the advised numerics (its
+//! comments kept, a comment on each changed line saying why; it runs as it is), and
+//! `advice.json`.
+
+use std::path::Path;
+
+use serde_json::json;
+use toml_edit::{DocumentMut, Item, Value};
+
+use super::{to_json, Advice, Setting};
+use crate::error::{Error, InputError};
+use crate::scene::{Scene, Stability};
+use crate::sweep::replicas::first_shear;
+use crate::sweep::{scene_dt, Step};
+
+/// The advised setting as JSON: the step, the kernel, the rates and the damping of the shear.
+pub fn setting_json(s: &Setting) -> serde_json::Value {
+    let step = match s.step {
+        Step::Fixed(dt, pol) => json!({ "time_step": "fixed", "dt_over_dt_c": dt, "stability": stability_name(pol) }),
+        Step::Adaptive(safety) => json!({ "time_step": "adaptive", "safety": safety }),
+    };
+    json!({
+        "step": step,
+        "precision": s.precision.name(),
+        "math": s.math.name(),
+        "strain_rate_factor": s.rates,
+        "damping_ratio_shear": s.damping_ratio,
+        "damp_rotations": s.damp_rotations,
+    })
+}
+
+fn stability_name(s: Stability) -> &'static str {
+    match s {
+        Stability::Paper => "paper",
+        Stability::Rigorous => "rigorous",
+    }
+}
+
+/// Writes `advice.json`.
+pub fn advice_json(path: &Path, a: &Advice) -> Result<(), String> {
+    let text = serde_json::to_string_pretty(&to_json(a)).map_err(|e| e.to_string())?;
+    std::fs::write(path, text + "\n").map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// A TOML value of a scene key (floats, integers, booleans, strings, arrays of them).
+fn edit_value(v: &toml::Value) -> Option<Value> {
+    Some(match v {
+        toml::Value::Float(x) => Value::from(*x),
+        toml::Value::Integer(i) => Value::from(*i),
+        toml::Value::Boolean(b) => Value::from(*b),
+        toml::Value::String(s) => Value::from(s.as_str()),
+        toml::Value::Array(a) => {
+            let mut arr = toml_edit::Array::new();
+            for x in a {
+                arr.push(edit_value(x)?);
+            }
+            Value::Array(arr)
+        }
+        _ => return None,
+    })
+}
+
+/// Sets `key` of `table` to `v` with the comment `why` (and the old value) after it, when it
+/// differs from what is written; `None` removes the key.
+fn set(table: &mut toml_edit::Table, key: &str, v: Option<Value>, why: &str) {
+    let old = table.get(key).and_then(Item::as_value).map(|x| x.to_string().trim().to_string());
+    match v {
+        None => {
+            table.remove(key);
+        }
+        Some(mut v) => {
+            let new = v.to_string().trim().to_string();
+            if old.as_deref() == Some(new.as_str()) {
+                return;
+            }
+            let was = old.map_or("not set".to_string(), |o| format!("was {o}"));
+            v.decor_mut().set_prefix(" ");
+            v.decor_mut().set_suffix(format!("  # advised ({was}): {why}"));
+            table.insert(key, Item::Value(v));
+        }
+    }
+}
+
+/// Writes `advice.toml`: `base`'s text with the chosen setting of `a` (relative to `swept`, the
+/// scene the sweep ran on), then checks that it reads back as a scene.
+pub fn advice_toml(path: &Path, base: &Scene, swept: &Scene, a: &Advice) -> Result<(), Error> {
+    let bad = |e: String| Error::io(path, std::io::Error::other(e));
+    let mut doc: DocumentMut = base.text.parse().map_err(|e: toml_edit::TomlError| bad(e.to_string()))?;
+    let s = &a.chosen.setting;
+    let why = format!(
+        "every error within {} of the quasi-static reference at 2 SE over {} replicas, {:.2}x the speed of the scene's settings",
+        a.tolerance,
+        a.replicas,
+        a.scene.wall_s / a.chosen.wall_s
+    );
+    let why =
+        if a.met { why } else { format!("the closest to tolerance {} the sweep found (it misses it)", a.tolerance) };
+    // [numerics]
+    if !doc.contains_key("numerics") {
+        doc.insert("numerics", Item::Table(toml_edit::Table::new()));
+    }
+    let n = doc["numerics"].as_table_mut().ok_or_else(|| bad("[numerics] is not a table".into()))?;
+    match s.step {
+        Step::Fixed(dt, pol) => {
+            if n.contains_key("time_step") {
+                set(n, "time_step", None, &why);
+                set(n, "safety", None, &why);
+            }
+            set(n, "dt_over_dt_c", Some(Value::from(dt)), &why);
+            if pol == Stability::Rigorous || n.contains_key("stability") {
+                set(n, "stability", Some(Value::from(stability_name(pol))), &why);
+            }
+        }
+        Step::Adaptive(safety) => {
+            set(n, "dt_over_dt_c", None, &why);
+            set(n, "stability", None, &why);
+            set(n, "time_step", Some(Value::from("adaptive")), &why);
+            set(n, "safety", Some(Value::from(safety)), &why);
+        }
+    }
+    for (key, v, default) in [("precision", s.precision.name(), "f64"), ("math", s.math.name(), "libm")] {
+        if v != default || n.contains_key(key) {
+            set(n, key, Some(Value::from(v)), &why);
+        }
+    }
+    if s.damp_rotations || n.contains_key("damp_rotations") {
+        set(n, "damp_rotations", Some(Value::from(s.damp_rotations)), &why);
+    }
+    // the shear stages: the swept scene's rates times the factor, the shear's ξ, the budget
+    let first = first_shear(swept);
+    let budget = (scene_dt(base) / step_budget(s)) / (s.rates / super::sweep::rate_factor(swept, base)).min(1.0);
+    let stages = doc["stage"].as_array_of_tables_mut().ok_or_else(|| bad("no [[stage]] tables".into()))?;
+    for (i, table) in stages.iter_mut().enumerate().skip(first) {
+        let (Some(swept_st), Some(base_st)) = (swept.keys.stages.get(i), base.keys.stages.get(i)) else { continue };
+        let mut st = swept_st.clone();
+        st.map_rates(|r| r * s.rates);
+        let (new, old) = (toml::Value::try_from(&st), toml::Value::try_from(base_st));
+        if let (Ok(toml::Value::Table(new)), Ok(toml::Value::Table(old))) = (new, old) {
+            for key in ["strain_rate", "shear_rate", "servo_max_rate", "velocity_gradient", "duration"] {
+                if let Some(v) = new.get(key).filter(|v| old.get(key) != Some(*v)) {
+                    set(table, key, edit_value(v), &why);
+                }
+            }
+        }
+        if let Some(xi) = s.damping_ratio {
+            set(table, "damping_ratio", Some(Value::from(xi)), &why);
+        }
+        if let Some(m) = base_st.max_steps().filter(|_| budget > 1.0) {
+            let m = ((m as f64) * budget).ceil() as i64;
+            set(table, "max_steps", Some(Value::from(m)), "the same simulated time at the advised step and rate");
+        }
+    }
+    // a relative packing path is relative to the scene's directory, not to this file's
+    if let Some(p) = base.keys.particles.packing.as_ref().filter(|p| Path::new(p).is_relative()) {
+        if let Some(t) = doc.get_mut("particles").and_then(Item::as_table_mut) {
+            let abs = base.dir.join(p).display().to_string();
+            set(t, "packing", Some(Value::from(abs.as_str())), "the path from this file's directory");
+        }
+    }
+    let head = format!(
+        "# advice.toml, written by `dimdem advise --tolerance {}` from {}.\n# Advised: {}.\n# The errors were measured on the shear stages, from samples prepared as in that scene; the\n# preparation stages below run with these numerics too.\n",
+        a.tolerance,
+        base.source,
+        s.describe()
+    );
+    let text = head + &doc.to_string();
+    let dir = path.parent().unwrap_or(Path::new("."));
+    Scene::parse(&text, &path.display().to_string(), dir.to_path_buf())
+        .map_err(|e| InputError::new(format!("advice.toml does not read back as a scene (a bug): {e}")))?;
+    std::fs::write(path, text).map_err(|e| Error::io(path, e))
+}
+
+/// The Δt/Δt_c a setting's budget is scaled by.
+fn step_budget(s: &Setting) -> f64 {
+    match s.step {
+        Step::Fixed(dt, _) => dt,
+        Step::Adaptive(_) => 0.25,
+    }
+}

@@ -1,0 +1,546 @@
+//! `dimdem sweep`: what each numerical knob costs in accuracy, measured against noise.
+//!
+//! - **Replicas** ([`replicas`]): K packings from the seeds seed, seed + 1, …, each prepared
+//!   once by the scene's preparation stages; every configuration runs its shear stages from
+//!   the same K packings (paired).
+//! - **The reference is the quasi-static limit, checked**: the shear at ε̇̃/8 with ξ = 0 and
+//!   Δt = 0.1·Δt_c in f64, and beside it the same at ε̇̃/4. The difference of the two is the
+//!   reference's own convergence; a warning is printed when it exceeds the smallest error the
+//!   sweep reports as significant.
+//! - **Errors** ([`ensemble`]), each with its standard error over the replicas: q/p at
+//!   ε_a = 0.005, 0.01 and 0.02 (the largest of the three), q/p averaged over the last 20 % of
+//!   the shear strain, ε_v at the end; significant when beyond twice the standard error.
+//! - **Knobs** ([`Setting`]): ε̇̃ × ¼, ½, 2, 4, 8 (what density scaling by f², size scaling by
+//!   f or stiffness scaling by f² with its raised stress buy); ξ of the shear stages 0, 0.01,
+//!   0.02, 0.05, 0.1, 0.2; `damp_rotations` the other way; Δt/Δt_c 0.1 … 1.0; the rigorous
+//!   policy past 1; the adaptive step; f32; micromath; the sample size N/2 and 2N (different
+//!   packings: unpaired errors).
+//! - **Outputs**: `sweep.csv` (one row per configuration with all its replicas; failed
+//!   replicas counted and kept), `speed_accuracy.svg` (wall time against error with ±2 SE bars,
+//!   the reference's own standard error as a band, the Pareto front) and `stability_map.svg`
+//!   (the isotropic stage under stiffness scaling at steps up to twice the paper's bound, one
+//!   packing).
+
+mod chart;
+pub mod ensemble;
+pub mod replicas;
+pub mod runs;
+pub mod setting;
+
+use std::path::Path;
+
+pub use ensemble::{CurveMeasures, Stat};
+pub use runs::{parallel, prepare_replicas, run_configs, run_dir, run_scene, scene_dt, RunResult};
+pub use setting::{Setting, Step};
+
+use crate::error::InputError;
+use crate::scale::{scale_scene, Technique};
+use crate::scene::{Math, Precision, Scene, Stability, StageKind};
+use ensemble::{largest, paired, significant, stat, unpaired};
+
+/// How a sweep runs.
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// replicas (packings) per configuration, at least 1
+    pub replicas: usize,
+    /// parallel runs, at least 1
+    pub threads: usize,
+}
+
+/// The strain between history rows of a measured run: q/p at ε_a = 0.005 is read between rows
+/// 1e-4 apart at most (the rows of the scene itself may be far coarser at a high rate).
+pub const ROW_STRAIN: f64 = 1e-4;
+
+/// The simulated time (T0 at Δt/Δt_c = 1) every case of the stability map may take.
+pub const MAP_TIME: f64 = 20_000.0;
+
+/// One configuration of the sweep.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// knob name
+    pub knob: &'static str,
+    /// knob value
+    pub value: f64,
+    /// what the shear stages run with
+    pub setting: Setting,
+}
+
+/// What one configuration gave over its replicas.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// knob name
+    pub knob: &'static str,
+    /// knob value
+    pub value: f64,
+    /// a case of the stability map (one packing, isotropic stage only)
+    pub map: bool,
+    /// what the shear stages ran with (`None` for the stability map)
+    pub setting: Option<Setting>,
+    /// the runs, one per replica
+    pub runs: Vec<RunResult>,
+    /// errors against the reference (config − reference): q/p at the small strains (the
+    /// largest of the three), q/p over the last 20 % of the strain, ε_v at the end
+    pub errors: [Stat; 3],
+    /// any of the errors beyond twice its standard error (`None`: unknown, one replica)
+    pub significant: Option<bool>,
+}
+
+impl Outcome {
+    /// Replicas that did not end "ok".
+    pub fn failed(&self) -> usize {
+        self.runs.iter().filter(|r| r.status != "ok").count()
+    }
+    /// "ok" when every replica ran through; else the first failure's status.
+    pub fn status(&self) -> &str {
+        self.runs.iter().find(|r| r.status != "ok").map_or("ok", |r| &r.status)
+    }
+    /// The first failure's message.
+    pub fn message(&self) -> &str {
+        self.runs.iter().find(|r| r.status != "ok").map_or("", |r| &r.message)
+    }
+    /// The mean over the replicas that ran of `f`.
+    fn mean_of(&self, f: impl Fn(&RunResult) -> f64) -> f64 {
+        let v: Vec<f64> = self.runs.iter().filter(|r| r.status != "not run").map(f).collect();
+        stat(&v).mean
+    }
+    /// Mean wall seconds of one replica.
+    pub fn wall_s(&self) -> f64 {
+        self.mean_of(|r| r.wall_s)
+    }
+    /// Mean steps of one replica.
+    pub fn steps(&self) -> f64 {
+        self.mean_of(|r| r.steps as f64)
+    }
+}
+
+/// What a sweep found.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// every configuration: the reference first, then its check, the scene's own settings, the
+    /// knobs, the stability map
+    pub outcomes: Vec<Outcome>,
+    /// the reference's own standard error of q/p at the small strains (the largest of the
+    /// three): the noise floor of the chart
+    pub noise_floor: f64,
+    /// what the user should know: the reference not converged, replicas that failed
+    pub warnings: Vec<String>,
+}
+
+/// The configurations of a sweep of `base`: the reference and its check first.
+pub fn configs(base: &Scene, sample_knob: bool) -> Vec<Config> {
+    let s = Setting::of_scene(base);
+    let mut v = Vec::new();
+    let mut push = |knob, value, setting| v.push(Config { knob, value, setting });
+    push("reference", 0.125, Setting::reference(base, 0.125));
+    push("reference_check", 0.25, Setting::reference(base, 0.25));
+    push("scene", 1.0, s);
+    for f in [0.25, 0.5, 2.0, 4.0, 8.0] {
+        push("strain_rate", f, Setting { rates: f, ..s });
+    }
+    for xi in [0.0, 0.01, 0.02, 0.05, 0.1, 0.2] {
+        push("damping_ratio", xi, Setting { damping_ratio: Some(xi), ..s });
+    }
+    let other = !s.damp_rotations;
+    push("damp_rotations", f64::from(u8::from(other)), Setting { damp_rotations: other, ..s });
+    for dt in [0.1, 0.2, 0.3, 0.5, 0.8, 1.0] {
+        push("dt_over_dt_c", dt, Setting { step: Step::Fixed(dt, Stability::Paper), ..s });
+    }
+    for dt in [1.2, 1.5, 2.0] {
+        push("rigorous_policy", dt, Setting { step: Step::Fixed(dt, Stability::Rigorous), ..s });
+    }
+    for safety in [0.5, 0.8] {
+        push("adaptive", safety, Setting { step: Step::Adaptive(safety), ..s });
+    }
+    push("precision_f32", 1.0, Setting { precision: Precision::F32, math: Math::Libm, ..s });
+    push("math_micromath", 1.0, Setting { precision: Precision::F32, math: Math::Micromath, ..s });
+    if sample_knob {
+        for f in [0.5, 2.0] {
+            push("sample_size", f, Setting { sample: f, ..s });
+        }
+    }
+    v
+}
+
+/// The cases of the stability map: stiffness scaling raises σ̃; isotropic stages only, rigorous
+/// policy, steps 0.25–2 Δt_c and the adaptive step; one packing. The servo's largest rate is a
+/// numerical knob, not a physical rate: the scene's (stiffness scaling by s multiplied it by
+/// √s in dimensionless terms). Every case gets the same simulated time, [`MAP_TIME`].
+fn map_cases(base: &Scene) -> Vec<(&'static str, f64, Result<Scene, InputError>)> {
+    let mut v = Vec::new();
+    for s in [1.0, 10.0, 100.0, 300.0] {
+        let map = scale_scene(base, Technique::Stiffness(s)).and_then(|sc| {
+            sc.derive("isotropic stages only", |k| {
+                k.stages.retain(|st| st.kind() == StageKind::Isotropic);
+                for st in &mut k.stages {
+                    st.map_rates(|r| r / s.sqrt());
+                }
+            })
+        });
+        let Ok(sc) = map else { continue };
+        let budget = |sc: &Scene, dt: f64| {
+            sc.derive("the map's budget", |k| {
+                for st in &mut k.stages {
+                    let m = st.max_steps().unwrap_or(i64::MAX).min((MAP_TIME / dt).ceil() as i64);
+                    *st.max_steps_mut() = Some(m);
+                }
+            })
+        };
+        let base_setting = Setting::of_scene(&sc);
+        for dt in [0.25, 0.5, 1.0, 1.5, 2.0] {
+            let st = Setting { step: Step::Fixed(dt, Stability::Rigorous), ..base_setting };
+            let case = budget(&sc, dt).and_then(|b| st.apply(&b, b.numerics.dt_over_dt_c.min(dt)));
+            v.push(("stability_map", s, case));
+        }
+        // the adaptive step on the map, drawn at the mean Δt/Δt_c it took
+        let st = Setting { step: Step::Adaptive(0.8), ..base_setting };
+        let case = budget(&sc, 0.25).and_then(|b| st.apply(&b, 0.25));
+        v.push(("stability_map_adaptive", s, case));
+    }
+    v
+}
+
+/// A sweep measures the q/p–ε_a curve of a shear stage against the reference's: a scene
+/// without one has nothing to measure (every knob would score the isotropic stage's noise).
+pub fn check(base: &Scene) -> Result<(), InputError> {
+    if base.keys.stages.iter().any(|s| s.kind().is_shear()) {
+        return Ok(());
+    }
+    let kinds: Vec<&str> = base.keys.stages.iter().map(|s| s.kind().name()).collect();
+    Err(InputError::at(
+        &base.source,
+        None,
+        None,
+        format!(
+            "`sweep` measures the q/p-eps_a curve of a shear stage (triaxial, constant_volume, oedometric, constant_p, true_triaxial); this scene has none (its stages: {})",
+            kinds.join(", ")
+        ),
+    ))
+}
+
+/// The errors of `runs` against `reference` (paired on the same replicas, or unpaired).
+pub fn errors_against(runs: &[RunResult], reference: &[RunResult], pair: bool) -> [Stat; 3] {
+    let diff = |f: &dyn Fn(&CurveMeasures) -> f64| {
+        let a: Vec<f64> = runs.iter().map(|r| f(&r.measures)).collect();
+        let b: Vec<f64> = reference.iter().map(|r| f(&r.measures)).collect();
+        if pair {
+            paired(&a, &b)
+        } else {
+            unpaired(&a, &b)
+        }
+    };
+    let small: Vec<Stat> = (0..3).map(|j| diff(&|m: &CurveMeasures| m.qp_at[j])).collect();
+    [largest(&small), diff(&|m| m.qp_window), diff(&|m| m.ev_end)]
+}
+
+/// Whether any of `errors` is significant (`None` when none is known either way).
+pub fn any_significant(errors: &[Stat; 3]) -> Option<bool> {
+    let s: Vec<bool> = errors.iter().filter_map(|e| significant(*e)).collect();
+    if s.is_empty() {
+        None
+    } else {
+        Some(s.iter().any(|&x| x))
+    }
+}
+
+/// Runs the whole sweep of `base` and writes the CSV and the charts into `out`, which the
+/// caller has made (the command line refuses one it cannot make as bad input).
+pub fn sweep(base: &Scene, out: &Path, opts: Options) -> Result<Report, String> {
+    let generated = !matches!(base.particles, crate::scene::ParticleSource::File { .. });
+    let k = if generated { opts.replicas.max(1) } else { 1 };
+    let mut warnings = Vec::new();
+    if !generated && opts.replicas > 1 {
+        warnings.push(
+            "the scene reads its packing from a file: one replica (there is no seed to vary), no standard errors"
+                .to_string(),
+        );
+    }
+    let samples: Vec<f64> = if generated { vec![1.0, 0.5, 2.0] } else { vec![1.0] };
+    let path = out.join(SCENE_RECORD);
+    std::fs::write(&path, record(base)?).map_err(|e| format!("{}: {e}", path.display()))?;
+    let sets = prepare_replicas(base, &samples, k, out, opts.threads);
+    let all = configs(base, generated);
+    let runs = run_configs(base, &all, &samples, &sets, out, opts.threads);
+    // the stability map, one packing each
+    let maps = map_cases(base);
+    let map_runs = parallel(&maps, opts.threads, |(knob, value, scene)| {
+        let dt = scene.as_ref().map_or(f64::NAN, |s| s.numerics.dt_over_dt_c);
+        let dir = out.join("map").join(format!("{knob}-{value}-dt{dt}"));
+        run_scene(scene.clone(), &dir, false)
+    });
+    let reference = runs[0].clone();
+    let mut outcomes = outcomes_of(&all, runs);
+    for ((knob, value, _), run) in maps.iter().zip(map_runs) {
+        let run = run.unwrap_or_else(|| RunResult::not_run("interrupted (Ctrl-C) before it started"));
+        let none = [Stat::NONE; 3];
+        let o =
+            Outcome { knob, value: *value, map: true, setting: None, runs: vec![run], errors: none, significant: None };
+        outcomes.push(o);
+    }
+    let noise_floor = (0..3)
+        .map(|j| stat(&reference.iter().map(|r| r.measures.qp_at[j]).collect::<Vec<_>>()).se)
+        .filter(|x| x.is_finite())
+        .fold(f64::NAN, f64::max);
+    warnings.extend(convergence_warnings(&outcomes));
+    for o in outcomes.iter().filter(|o| !o.map && o.failed() > 0) {
+        warnings.push(format!(
+            "{} = {}: {} of {} replicas failed ({}: {})",
+            o.knob,
+            o.value,
+            o.failed(),
+            o.runs.len(),
+            o.status(),
+            o.message()
+        ));
+    }
+    write_csv(&out.join("sweep.csv"), &outcomes)?;
+    chart::speed_accuracy(&out.join("speed_accuracy.svg"), &outcomes, noise_floor)?;
+    chart::stability_map(&out.join("stability_map.svg"), &outcomes)?;
+    Ok(Report { outcomes, noise_floor, warnings })
+}
+
+/// The record of the scene a sweep ran on, in its directory (for `advise --from`).
+pub const SCENE_RECORD: &str = "scene.toml";
+
+/// `scene` as TOML that stands on its own: a relative packing path made absolute.
+fn record(scene: &Scene) -> Result<String, String> {
+    let mut keys = scene.keys.clone();
+    if let Some(p) = &keys.particles.packing {
+        keys.particles.packing = Some(scene.dir.join(p).display().to_string());
+    }
+    toml::to_string(&keys).map_err(|e| e.to_string())
+}
+
+/// ξ of the judged shear stage of `scene`: its own, or `[numerics]`'s.
+pub fn shear_xi(scene: &Scene) -> f64 {
+    let st = scene.keys.stages.get(scene.judged_stage());
+    st.and_then(|s| s.damping_ratio()).unwrap_or(scene.numerics.damping_ratio)
+}
+
+/// The strain rate of the judged shear stage of `scene`, in its file's units.
+fn judged_rate(scene: &Scene) -> f64 {
+    // the stage's first rate (its strain or shear rate: map_rates visits it first)
+    let r = std::cell::Cell::new(f64::NAN);
+    if let Some(st) = scene.keys.stages.get(scene.judged_stage()) {
+        st.clone().map_rates(|x| {
+            if r.get().is_nan() {
+                r.set(x);
+            }
+            x
+        });
+    }
+    r.get()
+}
+
+/// How much faster `scene` shears than `swept` (the ratio of their judged stages' rates).
+pub fn rate_factor(swept: &Scene, scene: &Scene) -> f64 {
+    judged_rate(scene) / judged_rate(swept)
+}
+
+/// The scene's keys with every choice a sweep varies taken out: `[numerics]`, each stage's ξ,
+/// rates and budget.
+fn sample_keys(scene: &Scene) -> Result<String, String> {
+    let mut keys = scene.keys.clone();
+    keys.numerics = Default::default();
+    for st in &mut keys.stages {
+        *st.damping_ratio_mut() = None;
+        *st.max_steps_mut() = None;
+        st.map_rates(|_| 1.0);
+    }
+    if let Some(p) = &keys.particles.packing {
+        keys.particles.packing = Some(scene.dir.join(p).display().to_string());
+    }
+    toml::to_string(&keys).map_err(|e| e.to_string())
+}
+
+/// `Ok` when `scene` has the sample and the loading path of `swept` (the same particles,
+/// material and stages; its numerics, damping and rates may differ), so that the sweep's
+/// packings and reference stand for it.
+pub fn same_sample(swept: &Scene, scene: &Scene) -> Result<(), String> {
+    if sample_keys(swept)? == sample_keys(scene)? {
+        Ok(())
+    } else {
+        Err("was swept from a scene with other particles, material or stages (only [numerics], a stage's damping_ratio, rates and max_steps may differ)".into())
+    }
+}
+
+/// The shear scenes of the `k` replicas a sweep of `swept` prepared in `dir`.
+pub fn shear_scenes(swept: &Scene, dir: &Path, k: usize) -> Vec<Result<Scene, String>> {
+    (0..k)
+        .map(|r| {
+            let packing = replicas::preparation(swept, r, 1.0)
+                .map(|_| replicas::prepared_packing(swept, &dir.join("prepared").join(format!("n{}-r{r}", 1.0))));
+            replicas::shear_scene(swept, packing.as_deref(), r, 1.0).map_err(|e| e.to_string())
+        })
+        .collect()
+}
+
+/// The outcomes of a finished sweep of `swept` in `dir`, read back from the records of its runs
+/// (the stability map is not read).
+pub fn load(swept: &Scene, dir: &Path) -> Result<Vec<Outcome>, String> {
+    let generated = !matches!(swept.particles, crate::scene::ParticleSource::File { .. });
+    let all = configs(swept, generated);
+    let k = (0..).take_while(|&r| run_dir(dir, &all[0], r).join(runs::RECORD).exists()).count();
+    if k == 0 {
+        return Err(format!(
+            "no finished sweep here ({} is missing)",
+            run_dir(dir, &all[0], 0).join(runs::RECORD).display()
+        ));
+    }
+    let runs: Vec<Vec<RunResult>> = all
+        .iter()
+        .map(|c| {
+            (0..k)
+                .map(|r| {
+                    RunResult::load(&run_dir(dir, c, r)).unwrap_or_else(|| RunResult::not_run("no record of this run"))
+                })
+                .collect()
+        })
+        .collect();
+    Ok(outcomes_of(&all, runs))
+}
+
+/// Each configuration's runs measured against the reference's (the first).
+fn outcomes_of(all: &[Config], runs: Vec<Vec<RunResult>>) -> Vec<Outcome> {
+    let reference = runs.first().cloned().unwrap_or_default();
+    all.iter()
+        .zip(runs)
+        .map(|(c, runs)| {
+            let errors = if c.knob == "reference" {
+                [Stat::ZERO; 3]
+            } else {
+                errors_against(&runs, &reference, c.setting.sample == 1.0)
+            };
+            let significant = any_significant(&errors);
+            Outcome { knob: c.knob, value: c.value, map: false, setting: Some(c.setting), significant, runs, errors }
+        })
+        .collect()
+}
+
+/// The names of the three error measures, as in the CSV.
+pub const MEASURES: [&str; 3] = ["qp_small", "qp_window", "ev_end"];
+
+/// A warning for each measure whose reference is less converged (ε̇̃/4 against ε̇̃/8) than the
+/// smallest error the sweep reports as significant in it.
+fn convergence_warnings(outcomes: &[Outcome]) -> Vec<String> {
+    let Some(check) = outcomes.iter().find(|o| o.knob == "reference_check") else { return Vec::new() };
+    let mut w = Vec::new();
+    for (m, name) in MEASURES.iter().enumerate() {
+        let smallest = outcomes
+            .iter()
+            .filter(|o| !o.map && !o.knob.starts_with("reference") && significant(o.errors[m]) == Some(true))
+            .map(|o| o.errors[m].mean.abs())
+            .fold(f64::INFINITY, f64::min);
+        let c = check.errors[m].mean.abs();
+        if c.is_finite() && c > smallest {
+            w.push(format!(
+                "the reference is not converged in {name}: shearing at rate/4 instead of rate/8 changes it by {c:.3e}, more than the smallest significant error {smallest:.3e} (errors below it are not resolved; slow the scene's shear)"
+            ));
+        }
+    }
+    w
+}
+
+fn write_csv(path: &Path, res: &[Outcome]) -> Result<(), String> {
+    let mut s = String::from(
+        "knob,value,replicas,failed,wall_s,steps,err_qp_small,se_qp_small,err_qp_window,se_qp_window,err_ev_end,se_ev_end,significant,status,max_ufr,dt_over_dt_c,sigma,rigorous_dt_crit_over_dt_c_end,error\n",
+    );
+    for o in res {
+        let e = &o.errors;
+        let sig = match o.significant {
+            Some(true) => "true",
+            Some(false) => "false",
+            None => "unknown",
+        };
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
+            o.knob,
+            o.value,
+            o.runs.len(),
+            o.failed(),
+            o.wall_s(),
+            o.steps(),
+            e[0].mean,
+            e[0].se,
+            e[1].mean,
+            e[1].se,
+            e[2].mean,
+            e[2].se,
+            sig,
+            o.status(),
+            o.mean_of(|r| r.max_ufr),
+            o.mean_of(|r| r.dt_over_dt_c),
+            o.runs.first().map_or(0.0, |r| r.sigma),
+            o.mean_of(|r| r.rigorous_over_paper),
+            o.message().replace('"', "'")
+        ));
+    }
+    std::fs::write(path, s).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    #[test]
+    fn every_run_writes_to_its_own_directory() {
+        // runs go in parallel: two sharing a directory would read each other's history
+        let base = Scene::default_scene();
+        let all = configs(&base, true);
+        let dirs: std::collections::BTreeSet<PathBuf> =
+            all.iter().flat_map(|c| (0..4).map(move |r| run_dir(Path::new("out"), c, r))).collect();
+        assert_eq!(dirs.len(), 4 * all.len());
+        let maps = map_cases(&base);
+        let map_dirs: std::collections::BTreeSet<String> = maps
+            .iter()
+            .map(|(k, v, s)| format!("{k}-{v}-dt{}", s.as_ref().map_or(f64::NAN, |s| s.numerics.dt_over_dt_c)))
+            .collect();
+        assert_eq!(map_dirs.len(), maps.len());
+    }
+
+    #[test]
+    fn the_convergence_warning_fires_when_the_reference_moves_more_than_a_significant_error() {
+        // (the reference's change from rate/8 to rate/4, a knob's error ± SE, warned)
+        let cases = [
+            (0.05, (0.03, 0.01), true),   // a reference too fast: 0.05 > the significant 0.03
+            (0.02, (0.03, 0.01), false),  // converged well enough
+            (0.05, (0.03, 0.02), false),  // 0.03 ± 0.02 is not significant: nothing to compare
+            (-0.05, (-0.03, 0.01), true), // signs do not matter
+        ];
+        for (check, (e, se), warned) in cases {
+            let o = |knob, mean, se| Outcome {
+                knob,
+                value: 1.0,
+                map: false,
+                setting: None,
+                runs: Vec::new(),
+                errors: [Stat { mean, se, n: 4 }, Stat::ZERO, Stat::ZERO],
+                significant: None,
+            };
+            let w = convergence_warnings(&[
+                o("reference", 0.0, 0.0),
+                o("reference_check", check, 0.04),
+                o("strain_rate", e, se),
+            ]);
+            assert_eq!(w.len(), usize::from(warned), "{check} vs {e} ± {se}: {w:?}");
+            if warned {
+                assert!(w[0].contains("not converged in qp_small"), "{w:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_reference_is_slow_undamped_and_fine_stepped() {
+        let base = Scene::default_scene();
+        let all = configs(&base, false);
+        let (r, c) = (&all[0].setting, &all[1].setting);
+        assert_eq!((all[0].knob, all[1].knob), ("reference", "reference_check"));
+        assert_eq!((r.rates, c.rates), (0.125, 0.25));
+        for s in [r, c] {
+            assert_eq!(s.damping_ratio, Some(0.0));
+            assert_eq!(s.step, Step::Fixed(0.1, Stability::Paper));
+            assert_eq!(s.precision, Precision::F64);
+        }
+        assert!(!all.iter().any(|c| c.knob == "sample_size"));
+    }
+}

@@ -1,0 +1,235 @@
+//! The runs of a sweep, in parallel: the preparation of the replicas
+//! ([`prepare_replicas`]), every configuration on every replica ([`run_configs`]), one run and
+//! what it gave ([`run_scene`], [`RunResult`]).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::sync::Mutex;
+
+use super::{replicas, Config, CurveMeasures, Setting, Step, ROW_STRAIN};
+use crate::error::InputError;
+use crate::output::{shear_curve, ShearCurve};
+use crate::run::{execute, prepare, RunOptions, STOP};
+use crate::scene::{Scene, StageKind};
+use serde::{Deserialize, Serialize};
+
+/// What one run gave; kept beside its outputs as `run.toml`, so that a finished sweep can be
+/// read back ([`RunResult::load`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// "ok", or how the run failed in one word ([`crate::error::Error::status`]), or "not run"
+    pub status: String,
+    /// the failure's message (empty when "ok")
+    pub message: String,
+    /// wall seconds
+    pub wall_s: f64,
+    /// steps
+    pub steps: u64,
+    /// the measures of its judged shear curve
+    pub measures: CurveMeasures,
+    /// largest UFR in the judged stage past ε_a = 0.005
+    pub max_ufr: f64,
+    /// the mean Δt/Δt_c it took (its fixed one, or an adaptive step's mean)
+    pub dt_over_dt_c: f64,
+    /// the rigorous Δt̃_crit/Δt̃_c of the run's last state
+    pub rigorous_over_paper: f64,
+    /// σ̃0 of the first stage
+    pub sigma: f64,
+}
+
+impl RunResult {
+    /// The record of the run in `dir` (`None` when it has none: never run, or interrupted).
+    pub fn load(dir: &Path) -> Option<Self> {
+        toml::from_str(&std::fs::read_to_string(dir.join(RECORD)).ok()?).ok()
+    }
+
+    /// A run that did not take place, and why.
+    pub fn not_run(message: &str) -> Self {
+        Self {
+            status: "not run".into(),
+            message: message.into(),
+            wall_s: 0.0,
+            steps: 0,
+            measures: CurveMeasures::NONE,
+            max_ufr: 0.0,
+            dt_over_dt_c: f64::NAN,
+            rigorous_over_paper: f64::NAN,
+            sigma: 0.0,
+        }
+    }
+}
+
+/// Runs `scene` into `dir`, its history rows [`ROW_STRAIN`] apart in the judged stage.
+pub fn run_scene(scene: Result<Scene, InputError>, dir: &Path, save_packing: bool) -> RunResult {
+    let stage = scene.as_ref().map_or(0, Scene::judged_stage);
+    let opts = RunOptions { save_packing, ..RunOptions::quiet(dir.to_path_buf()) };
+    let job = scene.and_then(prepare).map(|mut j| {
+        if let Some(st) = j.resolved.stages.get(stage).filter(|st| st.kind.is_shear()) {
+            let per_step = (st.strain_rate * j.resolved.dt).abs();
+            if per_step > 0.0 {
+                j.resolved.output_every = ((ROW_STRAIN / per_step).floor() as u64).clamp(1, j.resolved.output_every);
+            }
+        }
+        j
+    });
+    let sigma = job.as_ref().ok().and_then(|j| j.resolved.stages.first()).map_or(0.0, |st| {
+        if st.kind == StageKind::Triaxial {
+            st.lateral_stress
+        } else {
+            st.stress
+        }
+    });
+    let dt_fixed = job.as_ref().map_or(f64::NAN, |j| j.resolved.dt_over_dt_c);
+    let adaptive = job.as_ref().is_ok_and(|j| j.resolved.params.time_step.is_adaptive());
+    let (status, message, summary) = match job.map_err(Into::into).and_then(|j| execute(j, &opts)) {
+        Ok(s) => ("ok".to_string(), String::new(), Some(Box::new(s))),
+        Err(f) => (f.error.status().to_string(), f.error.to_string(), f.summary),
+    };
+    let (wall_s, steps) = summary.as_ref().map_or((0.0, 0), |s| (s.wall_s, s.steps));
+    let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
+    let ShearCurve { points, max_ufr, last_dt_over_dt_crit: worst } = shear_curve(&hist, stage);
+    // an adaptive step is placed at the mean Δt/Δt_c it took
+    let mean = summary.as_ref().and_then(|s| Some(s.step["dt_mean"].as_f64()? / s.step["dt_paper"].as_f64()?));
+    let dt_over_dt_c = mean.filter(|_| adaptive).unwrap_or(dt_fixed);
+    let r = RunResult {
+        measures: if status == "ok" { CurveMeasures::of(&points) } else { CurveMeasures::NONE },
+        status,
+        message,
+        wall_s,
+        steps,
+        max_ufr,
+        dt_over_dt_c,
+        rigorous_over_paper: if worst > 0.0 { dt_over_dt_c / worst } else { f64::INFINITY },
+        sigma,
+    };
+    // the record is what a later `advise --from` reads; a run that cannot keep it is measured
+    // all the same
+    if let Ok(text) = toml::to_string(&r) {
+        let _ = std::fs::create_dir_all(dir).and_then(|()| std::fs::write(dir.join(RECORD), text));
+    }
+    r
+}
+
+/// The record of a run in its directory.
+pub const RECORD: &str = "run.toml";
+
+/// Runs `tasks` on `threads` workers, the first of the list first; a task never started (after
+/// a Ctrl-C) gives `None`.
+pub fn parallel<T: Sync, R: Send>(tasks: &[T], threads: usize, f: impl Fn(&T) -> R + Sync) -> Vec<Option<R>> {
+    let queue = Mutex::new((0..tasks.len()).rev().collect::<Vec<_>>());
+    let results = Mutex::new((0..tasks.len()).map(|_| None).collect::<Vec<Option<R>>>());
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1) {
+            s.spawn(|| {
+                while let Some(k) =
+                    queue.lock().ok().filter(|_| !STOP.load(Ordering::Relaxed)).and_then(|mut q| q.pop())
+                {
+                    let r = f(&tasks[k]);
+                    if let Ok(mut v) = results.lock() {
+                        v[k] = Some(r);
+                    }
+                }
+            });
+        }
+    });
+    results.into_inner().unwrap_or_default()
+}
+
+/// The shear scenes of every replica, prepared: for each sample size of `samples`, K scenes
+/// (or why a replica could not be prepared). The preparations run in parallel.
+pub fn prepare_replicas(
+    base: &Scene,
+    samples: &[f64],
+    k: usize,
+    out: &Path,
+    threads: usize,
+) -> Vec<Vec<Result<Scene, String>>> {
+    let tasks: Vec<(usize, usize)> = (0..samples.len()).flat_map(|s| (0..k).map(move |r| (s, r))).collect();
+    // the larger samples first
+    let mut order: Vec<usize> = (0..tasks.len()).collect();
+    order.sort_by(|&a, &b| samples[tasks[b].0].total_cmp(&samples[tasks[a].0]));
+    let ordered: Vec<(usize, usize)> = order.iter().map(|&i| tasks[i]).collect();
+    let done = parallel(&ordered, threads, |&(s, r)| {
+        let sample = samples[s];
+        match replicas::preparation(base, r, sample) {
+            None => replicas::shear_scene(base, None, r, sample).map_err(|e| e.to_string()),
+            Some(prep) => {
+                let dir = out.join("prepared").join(format!("n{sample}-r{r}"));
+                let run = run_scene(prep, &dir, true);
+                eprintln!("sweep: prepared replica {r} (sample x {sample}) -> {} ({:.1} s)", run.status, run.wall_s);
+                if run.status != "ok" {
+                    return Err(format!("preparation {}: {}", run.status, run.message));
+                }
+                let packing = replicas::prepared_packing(base, &dir);
+                replicas::shear_scene(base, Some(&packing), r, sample).map_err(|e| e.to_string())
+            }
+        }
+    });
+    let mut sets: Vec<Vec<Result<Scene, String>>> =
+        samples.iter().map(|_| (0..k).map(|_| Err("not prepared (interrupted)".to_string())).collect()).collect();
+    for ((s, r), res) in ordered.into_iter().zip(done) {
+        if let Some(res) = res {
+            sets[s][r] = res;
+        }
+    }
+    sets
+}
+
+/// The scene's Δt/Δt_c that budgets are scaled from.
+pub fn scene_dt(base: &Scene) -> f64 {
+    match Setting::of_scene(base).step {
+        Step::Fixed(dt, _) => dt,
+        Step::Adaptive(_) => 0.25,
+    }
+}
+
+/// Runs `configs` on the prepared replicas `sets` (indexed by sample size in `samples`),
+/// every configuration on every replica, in parallel, the longest first; the directory of
+/// configuration c, replica k is `out/runs/KNOB-VALUE/rK`.
+pub fn run_configs(
+    base: &Scene,
+    configs: &[Config],
+    samples: &[f64],
+    sets: &[Vec<Result<Scene, String>>],
+    out: &Path,
+    threads: usize,
+) -> Vec<Vec<RunResult>> {
+    let dt0 = scene_dt(base);
+    let k = sets.first().map_or(0, Vec::len);
+    let mut tasks: Vec<(usize, usize, f64)> = Vec::new();
+    for (c, cfg) in configs.iter().enumerate() {
+        let dt = match cfg.setting.step {
+            Step::Fixed(dt, _) => dt,
+            Step::Adaptive(_) => dt0,
+        };
+        let cost = cfg.setting.sample * (dt0 / dt) / cfg.setting.rates;
+        tasks.extend((0..k).map(|r| (c, r, cost)));
+    }
+    tasks.sort_by(|a, b| b.2.total_cmp(&a.2));
+    let done = parallel(&tasks, threads, |&(c, r, _)| {
+        let cfg = &configs[c];
+        let s = samples.iter().position(|&x| x == cfg.setting.sample).unwrap_or(0);
+        let dir = run_dir(out, cfg, r);
+        let run = match &sets[s][r] {
+            Ok(shear) => run_scene(cfg.setting.apply(shear, dt0), &dir, false),
+            Err(e) => RunResult { status: "failed".into(), ..RunResult::not_run(e) },
+        };
+        eprintln!("sweep: {} = {} replica {r} -> {} ({:.1} s)", cfg.knob, cfg.value, run.status, run.wall_s);
+        run
+    });
+    let mut res: Vec<Vec<RunResult>> = configs
+        .iter()
+        .map(|_| (0..k).map(|_| RunResult::not_run("interrupted (Ctrl-C) before it started")).collect())
+        .collect();
+    for ((c, r, _), run) in tasks.into_iter().zip(done) {
+        if let Some(run) = run {
+            res[c][r] = run;
+        }
+    }
+    res
+}
+
+/// Where replica `replica` of configuration `c` runs.
+pub fn run_dir(out: &Path, c: &Config, replica: usize) -> PathBuf {
+    out.join("runs").join(format!("{}-{}", c.knob, c.value)).join(format!("r{replica}"))
+}
