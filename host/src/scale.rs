@@ -165,6 +165,11 @@ pub fn curve_difference(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)]) -> CurveDi
         for w in b.windows(2) {
             let (x0, x1) = (w[0].0, w[1].0);
             if (x0 <= x && x <= x1) || (x1 <= x && x <= x0) {
+                // a row of b at x itself is taken as it is (q0 + 1·(q1 − q0) may miss q1 by
+                // an ulp, and a curve against its own bits must differ by exactly 0)
+                if x == x1 {
+                    return Some((w[1].1, w[1].2));
+                }
                 let t = if x1 != x0 { (x - x0) / (x1 - x0) } else { 0.0 };
                 return Some((w[0].1 + t * (w[1].1 - w[0].1), w[0].2 + t * (w[1].2 - w[0].2)));
             }
@@ -205,9 +210,10 @@ mod tests {
             "/../scenes/glass_beads_si.toml"
         )))
         .unwrap();
-        // (25: at a size factor of 100 the isotropic servo's 1e-3 per T0 becomes 0.1, beyond
-        // the kernel's limit of 0.01 strain per step, and the scaled scene is refused)
-        let s = 25.0f64;
+        // (9: at Δt = Δt_c the isotropic servo's 1e-3 per T0 size-scaled by 9 is 9e-3 per step,
+        // just within the kernel's limit of 0.01 strain per step; beyond it the scaled scene
+        // is refused)
+        let s = 9.0f64;
         let tol = 1e-12;
         for (base, (t, rate_f, stress_f)) in [&dimensionless, &si].into_iter().flat_map(|b| {
             [

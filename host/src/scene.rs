@@ -1523,7 +1523,7 @@ mod tests {
         assert_eq!(d.source, "built-in default scene (unchanged)");
         let fast = s.derive("rates x 4", |k| k.stages.iter_mut().for_each(|st| st.map_rates(|r| 4.0 * r))).unwrap();
         let StageSpec::Triaxial { strain_rate, .. } = fast.keys.stages[1] else { panic!() };
-        assert_eq!(strain_rate, 4e-5);
+        assert_eq!(strain_rate, 4.0 * 2e-5);
         // a derived value the checks refuse is reported in the derived scene, not the file
         let e = s.derive("zero stress", |k| k.stages[0].map_stresses(|_| 0.0)).unwrap_err().to_string();
         assert!(e.starts_with("built-in default scene (zero stress):"), "{e}");

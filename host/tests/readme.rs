@@ -118,7 +118,8 @@ fn the_invariance_table_and_the_default_run_are_what_compare_prints() {
 fn the_scaling_table_is_what_scale_prints() {
     let d = tmp("scale");
     for (flag, readme_row) in [("--density", "density ×100"), ("--stiffness", "stiffness ÷100")] {
-        let out = dimdem(&["scale", flag, "100", "--run", "--out", "s"], &d);
+        let paper = root().join("scenes/paper_style.toml").display().to_string();
+        let out = dimdem(&["scale", flag, "100", "--run", &paper, "--out", "s"], &d);
         let line = out.lines().find(|l| l.starts_with("measured: ")).expect("a measured line");
         // measured: steps A -> B (speed-up S), ...; max |d(q/p)| = X, |d peak q/p| = Y, |d eps_v(end)| = Z
         let after = |key: &str| -> f64 {
@@ -127,7 +128,7 @@ fn the_scaling_table_is_what_scale_prints() {
         };
         let (a, b) = (after("steps "), after("-> "));
         let shown = row(readme_row);
-        // "1.99 (96,861 → 48,633 steps)"
+        // "1.61 (62,661 → 38,973 steps)"
         let (speedup, steps) = shown[3].split_once(" (").unwrap();
         let (sa, sb) = steps.trim_end_matches(" steps)").split_once(" → ").unwrap();
         assert!(agrees(sa, a) && agrees(sb, b), "{readme_row}: steps {a} -> {b}, the README says {steps}");

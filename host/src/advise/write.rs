@@ -63,7 +63,19 @@ fn edit_value(v: &toml::Value) -> Option<Value> {
 /// Sets `key` of `table` to `v` with the comment `why` (and the old value) after it, when it
 /// differs from what is written; `None` removes the key.
 fn set(table: &mut toml_edit::Table, key: &str, v: Option<Value>, why: &str) {
-    let old = table.get(key).and_then(Item::as_value).map(|x| x.to_string().trim().to_string());
+    let written = table.get(key).and_then(Item::as_value);
+    // the value as written, and the comment after it (kept after the new one)
+    let old = written.map(|x| {
+        let mut bare = x.clone();
+        bare.decor_mut().clear();
+        bare.to_string().trim().to_string()
+    });
+    let note = written
+        .and_then(|x| {
+            x.decor().suffix().and_then(|r| r.as_str()).map(|c| c.trim().trim_start_matches('#').trim().to_string())
+        })
+        .filter(|c| !c.is_empty())
+        .map_or(String::new(), |c| format!("; {c}"));
     match v {
         None => {
             table.remove(key);
@@ -75,7 +87,7 @@ fn set(table: &mut toml_edit::Table, key: &str, v: Option<Value>, why: &str) {
             }
             let was = old.map_or("not set".to_string(), |o| format!("was {o}"));
             v.decor_mut().set_prefix(" ");
-            v.decor_mut().set_suffix(format!("  # advised ({was}): {why}"));
+            v.decor_mut().set_suffix(format!("  # advised ({was}): {why}{note}"));
             table.insert(key, Item::Value(v));
         }
     }
