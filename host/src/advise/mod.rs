@@ -20,7 +20,7 @@
 mod model;
 mod write;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde_json::json;
 
@@ -248,9 +248,4 @@ pub fn table(a: &Advice) -> String {
         ));
     }
     s
-}
-
-/// The directory a verification run writes to (for the tests).
-pub fn verification_dir(out: &Path, i: usize) -> PathBuf {
-    out.join(format!("verify-{i}"))
 }
