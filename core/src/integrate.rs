@@ -6,7 +6,8 @@
 //!
 //! ```text
 //! u(n+½) = [ (1 − α̃Δt̃/2)·u(n−½) + Δt̃·F(n)/m̃ ] / (1 + α̃Δt̃/2)
-//! ω(n+½) = [ (1 − α̃Δt̃/2)·ω(n−½) + Δt̃·T(n)/Ĩ ] / (1 + α̃Δt̃/2)
+//! ω(n+½) = [ (1 − α̃Δt̃/2)·ω(n−½) + Δt̃·T(n)/Ĩ ] / (1 + α̃Δt̃/2)   (α̃ = 0 here unless
+//!                                                                   `Params::damp_rotations`)
 //! x(n+1) = x(n) + Δt̃·u(n+½)            (plus the affine motion of the cell)
 //! ```
 //!
@@ -54,7 +55,8 @@ impl<R: Real> Leapfrog<R> {
     }
 }
 
-/// The work of the centred damping over one step, α̃Δt̃·Σ(m̃|ū|² + Ĩ|ω̄|²), from
+/// The work of the centred damping over one step, α̃Δt̃·Σ(m̃|ū|² + Ĩ|ω̄|²) (the spin term only
+/// when the spins are damped), from
 /// `alpha_dt` = α̃Δt̃ (Δt̃ the kick's, the interval the damping force acts over) and the sum over
 /// the particles.
 #[inline(always)]

@@ -559,11 +559,9 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
 fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     let scene = load_scene(&a.scene)?;
     dimdem::sweep::check(&scene)?;
-    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let replicas = a.replicas.unwrap_or_else(|| dimdem::sweep::replicas::default_replicas(&scene));
+    let opts = dimdem::sweep::Options::for_scene(&scene, a.jobs, a.replicas);
     // an output directory that cannot be made is bad input (exit 2), as for `run`
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
-    let opts = dimdem::sweep::Options { replicas, threads: jobs };
     let rep = dimdem::sweep::sweep(&scene, &a.out, opts).map_err(|e| Error::io(&a.out, std::io::Error::other(e)))?;
     out!("knob,value,replicas,failed,wall_s,err_qp_small,se_qp_small,significant,status");
     for o in rep.outcomes.iter().filter(|o| !o.map) {
@@ -595,10 +593,8 @@ fn cmd_advise(a: AdviseArgs) -> Result<(), Exit> {
     if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
         return Err(InputError::new(format!("--tolerance = {}: must be a finite number > 0", a.tolerance)).into());
     }
-    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let replicas = a.replicas.unwrap_or_else(|| dimdem::sweep::replicas::default_replicas(&scene));
+    let opts = dimdem::sweep::Options::for_scene(&scene, a.jobs, a.replicas);
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
-    let opts = dimdem::sweep::Options { replicas, threads: jobs };
     let advice = dimdem::advise::advise(&scene, a.from.as_deref(), &a.out, a.tolerance, opts)?;
     out!("{}", dimdem::advise::table(&advice).trim_end());
     out!("advice.toml and advice.json in {}", a.out.display());

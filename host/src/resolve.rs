@@ -356,10 +356,8 @@ pub const HERTZ_STRESS: f64 = 1e-2;
 pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
     let mut w = Vec::new();
     let n = &scene.numerics;
-    let mut ratios: Vec<f64> = r.stages.iter().map(|st| st.damping_ratio).chain([n.damping_ratio]).collect();
-    ratios.sort_by(f64::total_cmp);
-    ratios.dedup();
-    if let Some(&xi) = ratios.last().filter(|&&xi| xi > 1.0) {
+    let xi = r.stages.iter().map(|st| st.damping_ratio).fold(n.damping_ratio, f64::max);
+    if xi > 1.0 {
         w.push(format!(
             "damping_ratio = {}: above 1 the damping is supercritical at the highest frequency, and slows every mode below it",
             Number(xi)

@@ -10,6 +10,7 @@
 use dimdem_core::{KgPerM3, Meters, Number, Pascals, Scales};
 
 use crate::error::InputError;
+use crate::output::value_at;
 use crate::resolve::Resolved;
 use crate::scene::{Scene, StageKind, Units};
 
@@ -161,21 +162,7 @@ pub fn curve_difference(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)]) -> CurveDi
     let range = (hi > lo).then_some((lo, hi));
     let widest = (a1 - a0).max(b1 - b0);
     let overlap = if range.is_some() && widest > 0.0 { (hi - lo) / widest } else { 0.0 };
-    let interp = |x: f64| -> Option<(f64, f64)> {
-        for w in b.windows(2) {
-            let (x0, x1) = (w[0].0, w[1].0);
-            if (x0 <= x && x <= x1) || (x1 <= x && x <= x0) {
-                // a row of b at x itself is taken as it is (q0 + 1·(q1 − q0) may miss q1 by
-                // an ulp, and a curve against its own bits must differ by exactly 0)
-                if x == x1 {
-                    return Some((w[1].1, w[1].2));
-                }
-                let t = if x1 != x0 { (x - x0) / (x1 - x0) } else { 0.0 };
-                return Some((w[0].1 + t * (w[1].1 - w[0].1), w[0].2 + t * (w[1].2 - w[0].2)));
-            }
-        }
-        None
-    };
+    let interp = |x: f64| value_at(b, x);
     let mut max = if range.is_some() { 0.0f64 } else { f64::NAN };
     for p in a.iter().filter(|p| range.is_some_and(|(lo, hi)| p.0 >= lo && p.0 <= hi)) {
         if let Some((q, _)) = interp(p.0) {

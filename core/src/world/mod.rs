@@ -50,8 +50,8 @@ use crate::{
 /// scene comes within orders of magnitude of it.
 pub const MAX_SPEED: f64 = 1e6;
 
-/// First word of every checkpoint ("dimdem" + format version 6: the cell as a matrix with its
-/// deformation gradient and flips, the shear and spin controls).
+/// First word of every checkpoint ("dimdem" + format version 7: the cell as a matrix with its
+/// deformation gradient and flips, the shear and spin controls, whether the spins are damped).
 pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0007;
 
 /// What the last force evaluation found.

@@ -128,14 +128,9 @@ pub fn advise(base: &Scene, from: Option<&Path>, out: &Path, tolerance: f64, opt
     let measure = |setting: &Setting, name: &str| -> Measured {
         let tasks: Vec<usize> = (0..k).collect();
         let runs = sweep::parallel(&tasks, opts.threads, |&r| {
-            let d = out.join(name).join(format!("r{r}"));
-            match &shear[r] {
-                Ok(sc) => sweep::run_scene(setting.apply(sc, dt0), &d, false),
-                Err(e) => RunResult { status: "failed".into(), ..RunResult::not_run(e) },
-            }
+            sweep::run_replica(setting, &shear[r], dt0, &out.join(name).join(format!("r{r}")))
         });
-        let runs: Vec<RunResult> =
-            runs.into_iter().map(|r| r.unwrap_or_else(|| RunResult::not_run("interrupted"))).collect();
+        let runs: Vec<RunResult> = runs.into_iter().map(|r| r.unwrap_or_else(RunResult::interrupted)).collect();
         let failed = runs.iter().filter(|r| r.status != "ok").count();
         let wall = crate::sweep::ensemble::stat(&runs.iter().map(|r| r.wall_s).collect::<Vec<_>>()).mean;
         Measured {

@@ -140,7 +140,7 @@ pub fn advice_toml(path: &Path, base: &Scene, swept: &Scene, a: &Advice) -> Resu
     }
     // the shear stages: the swept scene's rates times the factor, the shear's ξ, the budget
     let first = first_shear(swept);
-    let budget = (scene_dt(base) / step_budget(s)) / (s.rates / super::sweep::rate_factor(swept, base)).min(1.0);
+    let budget = (scene_dt(base) / s.step.budgeted_as()) / (s.rates / super::sweep::rate_factor(swept, base)).min(1.0);
     let stages = doc["stage"].as_array_of_tables_mut().ok_or_else(|| bad("no [[stage]] tables".into()))?;
     for (i, table) in stages.iter_mut().enumerate().skip(first) {
         let (Some(swept_st), Some(base_st)) = (swept.keys.stages.get(i), base.keys.stages.get(i)) else { continue };
@@ -180,12 +180,4 @@ pub fn advice_toml(path: &Path, base: &Scene, swept: &Scene, a: &Advice) -> Resu
     Scene::parse(&text, &path.display().to_string(), dir.to_path_buf())
         .map_err(|e| InputError::new(format!("advice.toml does not read back as a scene (a bug): {e}")))?;
     std::fs::write(path, text).map_err(|e| Error::io(path, e))
-}
-
-/// The Δt/Δt_c a setting's budget is scaled by.
-fn step_budget(s: &Setting) -> f64 {
-    match s.step {
-        Step::Fixed(dt, _) => dt,
-        Step::Adaptive(_) => 0.25,
-    }
 }

@@ -215,6 +215,24 @@ pub struct ShearCurve {
     pub last_dt_over_dt_crit: f64,
 }
 
+/// (q/p, ε_v) of the curve `points` (ε_a, q/p, ε_v) at ε_a = `x`: linear between the first two
+/// rows that bracket it, in either direction; `None` when none do. A row at `x` itself is taken
+/// as it is (q0 + 1·(q1 − q0) may miss q1 by an ulp, and a curve against its own bits must
+/// differ by exactly 0).
+pub fn value_at(points: &[(f64, f64, f64)], x: f64) -> Option<(f64, f64)> {
+    for w in points.windows(2) {
+        let (x0, x1) = (w[0].0, w[1].0);
+        if (x0 <= x && x <= x1) || (x1 <= x && x <= x0) {
+            if x == x1 {
+                return Some((w[1].1, w[1].2));
+            }
+            let t = if x1 != x0 { (x - x0) / (x1 - x0) } else { 0.0 };
+            return Some((w[0].1 + t * (w[1].1 - w[0].1), w[0].2 + t * (w[1].2 - w[0].2)));
+        }
+    }
+    None
+}
+
 /// Reads the curve of stage `stage` (0-based; [`crate::scene::Scene::judged_stage`])
 /// from a `history.csv` text.
 pub fn shear_curve(hist: &str, stage: usize) -> ShearCurve {

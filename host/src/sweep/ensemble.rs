@@ -10,6 +10,8 @@
 //! sample standard deviation, K − 1 in the denominator); it is significant when |d̄| > 2·SE
 //! (about 95 % for a normal d̄; with few replicas, a lenient test).
 
+use crate::output::value_at;
+
 /// The strains (|ε_a|) at which q/p is compared: the early, deterministic part of a curve.
 pub const SMALL_STRAINS: [f64; 3] = [0.005, 0.01, 0.02];
 
@@ -35,16 +37,9 @@ impl CurveMeasures {
     /// The measures of a curve; [`Self::NONE`] for one with no rows.
     pub fn of(points: &[(f64, f64, f64)]) -> Self {
         let Some(&(a_end, _, ev_end)) = points.last() else { return Self::NONE };
-        let at = |e: f64| {
-            points.windows(2).find(|w| w[0].0.abs() <= e && w[1].0.abs() >= e).map_or(f64::NAN, |w| {
-                let (a0, a1) = (w[0].0.abs(), w[1].0.abs());
-                if a1 == a0 {
-                    w[1].1
-                } else {
-                    w[0].1 + (w[1].1 - w[0].1) * (e - a0) / (a1 - a0)
-                }
-            })
-        };
+        // in |ε_a|, so that extension is measured as compression is
+        let magnitude: Vec<(f64, f64, f64)> = points.iter().map(|&(a, q, v)| (a.abs(), q, v)).collect();
+        let at = |e: f64| value_at(&magnitude, e).map_or(f64::NAN, |(q, _)| q);
         let from = (1.0 - WINDOW) * a_end.abs();
         let window: Vec<f64> = points.iter().filter(|p| p.0.abs() >= from).map(|p| p.1).collect();
         Self { qp_at: SMALL_STRAINS.map(at), qp_window: mean(&window), ev_end }

@@ -30,7 +30,7 @@ pub mod setting;
 use std::path::Path;
 
 pub use ensemble::{CurveMeasures, Stat};
-pub use runs::{parallel, prepare_replicas, run_configs, run_dir, run_scene, scene_dt, RunResult};
+pub use runs::{parallel, prepare_replicas, run_configs, run_dir, run_replica, run_scene, scene_dt, RunResult};
 pub use setting::{Setting, Step};
 
 use crate::error::InputError;
@@ -45,6 +45,17 @@ pub struct Options {
     pub replicas: usize,
     /// parallel runs, at least 1
     pub threads: usize,
+}
+
+impl Options {
+    /// The options of a sweep of `scene`: `threads` (default the cores) and `replicas`
+    /// (default [`replicas::default_replicas`]) as given on the command line.
+    pub fn for_scene(scene: &Scene, threads: Option<usize>, replicas: Option<usize>) -> Self {
+        Self {
+            replicas: replicas.unwrap_or_else(|| replicas::default_replicas(scene)),
+            threads: threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        }
+    }
 }
 
 /// The strain between history rows of a measured run: q/p at ε_a = 0.005 is read between rows
@@ -245,7 +256,7 @@ pub fn any_significant(errors: &[Stat; 3]) -> Option<bool> {
 /// Runs the whole sweep of `base` and writes the CSV and the charts into `out`, which the
 /// caller has made (the command line refuses one it cannot make as bad input).
 pub fn sweep(base: &Scene, out: &Path, opts: Options) -> Result<Report, String> {
-    let generated = !matches!(base.particles, crate::scene::ParticleSource::File { .. });
+    let generated = replicas::seeded(base);
     let k = if generated { opts.replicas.max(1) } else { 1 };
     let mut warnings = Vec::new();
     if !generated && opts.replicas > 1 {
@@ -267,15 +278,15 @@ pub fn sweep(base: &Scene, out: &Path, opts: Options) -> Result<Report, String> 
         let dir = out.join("map").join(format!("{knob}-{value}-dt{dt}"));
         run_scene(scene.clone(), &dir, false)
     });
-    let reference = runs[0].clone();
     let mut outcomes = outcomes_of(&all, runs);
     for ((knob, value, _), run) in maps.iter().zip(map_runs) {
-        let run = run.unwrap_or_else(|| RunResult::not_run("interrupted (Ctrl-C) before it started"));
+        let run = run.unwrap_or_else(RunResult::interrupted);
         let none = [Stat::NONE; 3];
         let o =
             Outcome { knob, value: *value, map: true, setting: None, runs: vec![run], errors: none, significant: None };
         outcomes.push(o);
     }
+    let reference = &outcomes[0].runs;
     let noise_floor = (0..3)
         .map(|j| stat(&reference.iter().map(|r| r.measures.qp_at[j]).collect::<Vec<_>>()).se)
         .filter(|x| x.is_finite())
@@ -377,7 +388,7 @@ pub fn shear_scenes(swept: &Scene, dir: &Path, k: usize) -> Vec<Result<Scene, St
 /// The outcomes of a finished sweep of `swept` in `dir`, read back from the records of its runs
 /// (the stability map is not read).
 pub fn load(swept: &Scene, dir: &Path) -> Result<Vec<Outcome>, String> {
-    let generated = !matches!(swept.particles, crate::scene::ParticleSource::File { .. });
+    let generated = replicas::seeded(swept);
     let all = configs(swept, generated);
     let k = (0..).take_while(|&r| run_dir(dir, &all[0], r).join(runs::RECORD).exists()).count();
     if k == 0 {

@@ -19,6 +19,11 @@ pub fn first_shear(scene: &Scene) -> usize {
     st.iter().position(|s| !matches!(s.kind(), StageKind::Isotropic | StageKind::Relax)).unwrap_or(st.len())
 }
 
+/// The scene generates its packing from a seed (replicas can be drawn); a packing file has none.
+pub fn seeded(scene: &Scene) -> bool {
+    matches!(scene.particles, ParticleSource::Generate { .. })
+}
+
 /// The replicas a sweep of `scene` runs by default: 4 for a generated sample of at most 2,000
 /// spheres, 2 above, 1 for a packing read from a file (there is no seed to vary).
 pub fn default_replicas(scene: &Scene) -> usize {
@@ -32,7 +37,7 @@ pub fn default_replicas(scene: &Scene) -> usize {
 /// `base` with the generator's seed moved by `replica` and its count times `sample`; the
 /// scene itself for a packing file (replica 0, sample 1 only: the caller asks for no other).
 fn sampled(base: &Scene, replica: usize, sample: f64) -> Result<Scene, InputError> {
-    if matches!(base.particles, ParticleSource::File { .. }) {
+    if !seeded(base) {
         return Ok(base.clone());
     }
     let (seed, count) = match &base.particles {

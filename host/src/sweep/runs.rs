@@ -43,6 +43,11 @@ impl RunResult {
         toml::from_str(&std::fs::read_to_string(dir.join(RECORD)).ok()?).ok()
     }
 
+    /// A run never started: the sweep was interrupted (Ctrl-C) first.
+    pub fn interrupted() -> Self {
+        Self::not_run("interrupted (Ctrl-C) before it started")
+    }
+
     /// A run that did not take place, and why.
     pub fn not_run(message: &str) -> Self {
         Self {
@@ -175,12 +180,18 @@ pub fn prepare_replicas(
     sets
 }
 
+/// The shear of one replica (`shear`, or why it could not be prepared) with `setting`, into
+/// `dir`; `dt0` the scene's Δt/Δt_c ([`Setting::apply`]).
+pub fn run_replica(setting: &Setting, shear: &Result<Scene, String>, dt0: f64, dir: &Path) -> RunResult {
+    match shear {
+        Ok(sc) => run_scene(setting.apply(sc, dt0), dir, false),
+        Err(e) => RunResult { status: "failed".into(), ..RunResult::not_run(e) },
+    }
+}
+
 /// The scene's Δt/Δt_c that budgets are scaled from.
 pub fn scene_dt(base: &Scene) -> f64 {
-    match Setting::of_scene(base).step {
-        Step::Fixed(dt, _) => dt,
-        Step::Adaptive(_) => 0.25,
-    }
+    Setting::of_scene(base).step.budgeted_as()
 }
 
 /// Runs `configs` on the prepared replicas `sets` (indexed by sample size in `samples`),
@@ -210,17 +221,12 @@ pub fn run_configs(
         let cfg = &configs[c];
         let s = samples.iter().position(|&x| x == cfg.setting.sample).unwrap_or(0);
         let dir = run_dir(out, cfg, r);
-        let run = match &sets[s][r] {
-            Ok(shear) => run_scene(cfg.setting.apply(shear, dt0), &dir, false),
-            Err(e) => RunResult { status: "failed".into(), ..RunResult::not_run(e) },
-        };
+        let run = run_replica(&cfg.setting, &sets[s][r], dt0, &dir);
         eprintln!("sweep: {} = {} replica {r} -> {} ({:.1} s)", cfg.knob, cfg.value, run.status, run.wall_s);
         run
     });
-    let mut res: Vec<Vec<RunResult>> = configs
-        .iter()
-        .map(|_| (0..k).map(|_| RunResult::not_run("interrupted (Ctrl-C) before it started")).collect())
-        .collect();
+    let mut res: Vec<Vec<RunResult>> =
+        configs.iter().map(|_| (0..k).map(|_| RunResult::interrupted()).collect()).collect();
     for ((c, r, _), run) in tasks.into_iter().zip(done) {
         if let Some(run) = run {
             res[c][r] = run;

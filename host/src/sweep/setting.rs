@@ -19,7 +19,7 @@ pub enum Step {
 impl Step {
     /// The step as a fraction of the paper's Δt_c it is budgeted as (an adaptive step as a
     /// quarter of the paper's, the smallest it is likely to take).
-    fn budgeted_as(self) -> f64 {
+    pub fn budgeted_as(self) -> f64 {
         match self {
             Self::Fixed(dt, _) => dt,
             Self::Adaptive(_) => 0.25,
