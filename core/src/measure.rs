@@ -92,7 +92,7 @@ pub struct Measures {
 /// One contact of the last force evaluation ([`crate::World::for_each_contact`]), in f64.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactForce {
-    /// the first particle (i < j)
+    /// the first particle: the one of lower rank (size class ⌊log₂ R⌋, then index)
     pub i: usize,
     /// the second particle
     pub j: usize,

@@ -8,6 +8,12 @@
 //! each side shrinks linearly in time to 0.8 of its length over 50,000 steps. Stage 2: 20,000
 //! steps of constant-volume shear, the axial side shrinking at 1e-5 of its stage-start length
 //! per unit time, the lateral sides following to keep the volume.
+//!
+//! `--size-ratio R [--fines F]` replaces the lattice by a bidisperse mixture ([`mixture`]):
+//! diameters 1 and R, a volume fraction F of fines, placed at random (no overlap) at the same
+//! solid fraction 0.29 with the same velocities; everything else is the reference scene. Each
+//! stage then also reports ns per contact-step (per touching pair per step), the cost of the
+//! search and the forces that a size ratio must not raise.
 
 use std::time::Instant;
 
@@ -26,6 +32,10 @@ pub struct BenchResult {
     pub capacity: usize,
     /// ns per particle-step, stage 1 and 2
     pub ns: [f64; 2],
+    /// ns per contact-step (per touching pair per step, counted every step), stage 1 and 2
+    pub ns_per_contact: [f64; 2],
+    /// contacts per particle averaged over each stage
+    pub contacts_per_particle: [f64; 2],
     /// static footprint of the world divided by its particle capacity
     pub bytes_per_particle: f64,
     /// peak resident memory of the process (MB)
@@ -57,22 +67,80 @@ pub fn lattice(m: usize, seed: u64) -> (f64, Vec<Particle>) {
         let v = [0.04 * rng.normal(), 0.04 * rng.normal(), 0.04 * rng.normal()];
         parts.push(Particle { position: [x * a, y * a, z * a], radius: r, velocity: v, spin: [0.0; 3] });
     }
-    // zero net momentum
+    zero_momentum(&mut parts);
+    (m as f64 * a, parts)
+}
+
+/// Removes the net momentum of `parts`.
+fn zero_momentum(parts: &mut [Particle]) {
     let mut p = [0.0; 3];
     let mut mass = 0.0;
-    for q in &parts {
+    for q in parts.iter() {
         let mq = dimdem_core::sphere_mass(q.radius);
         mass += mq;
         for k in 0..3 {
             p[k] += mq * q.velocity[k];
         }
     }
-    for q in &mut parts {
+    for q in parts.iter_mut() {
         for k in 0..3 {
             q.velocity[k] -= p[k] / mass;
         }
     }
-    (m as f64 * a, parts)
+}
+
+/// A bidisperse mixture for `--size-ratio`: diameters 1 and `size_ratio`, a volume fraction
+/// `fines` of the solids in fines.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mixture {
+    /// R = D_coarse/D_fine, in [1, [`dimdem_core::MAX_SIZE_RATIO`]]
+    pub size_ratio: f64,
+    /// volume fraction of fines F in [0, 1] (default 0.3)
+    pub fines: f64,
+}
+
+/// The solid fraction of the reference scene's start (0.35 of the lattice's cubes times the
+/// mean sphere of diameters 1 and 1.3: ≈ 0.29).
+pub const START_SOLID_FRACTION: f64 = 0.29;
+
+/// The narrowest the cell gets over the two stages, as a fraction of its starting side (0.8
+/// after stage 1, then 4 % less on the axis in stage 2).
+const NARROWEST: f64 = 0.8 * 0.96;
+
+/// About `n` spheres of the mixture `mix` (at least as many as a periodic cell of its coarse
+/// spheres needs through both stages, and one of each size), placed at random without overlap
+/// at [`START_SOLID_FRACTION`] in a cube, with the reference's velocities. Returns the side and
+/// the spheres.
+pub fn mixture(n: usize, mix: Mixture, seed: u64) -> Result<(f64, Vec<Particle>), String> {
+    let (r_f, r_c) = (0.5, 0.5 * mix.size_ratio);
+    let (v_f, v_c) = (dimdem_core::sphere_mass(r_f), dimdem_core::sphere_mass(r_c));
+    // number fraction of coarse spheres: (1 − F)/v_c over (1 − F)/v_c + F/v_f
+    let x_c = ((1.0 - mix.fines) / v_c) / ((1.0 - mix.fines) / v_c + mix.fines / v_f);
+    let mean_v = x_c * v_c + (1.0 - x_c) * v_f;
+    let skin = Params::default().skin;
+    // the narrowest of the run, or of the packing's own check at its densest
+    let densest = (START_SOLID_FRACTION / crate::packing::DENSEST_SOLID_FRACTION).cbrt();
+    // (2 % over, for the rounding of the coarse count)
+    let side_min = 2.0 * (2.0 * r_c + skin) / NARROWEST.min(densest) * 1.02;
+    let n_min = (START_SOLID_FRACTION * side_min.powi(3) / mean_v).ceil() as usize;
+    let count = n.max(n_min);
+    let mut n_c = (count as f64 * x_c).round() as usize;
+    if mix.fines < 1.0 {
+        n_c = n_c.max(1);
+    }
+    if mix.fines > 0.0 {
+        n_c = n_c.min(count - 1);
+    }
+    let radii: Vec<f64> = (0..count).map(|k| if k < n_c { r_c } else { r_f }).collect();
+    let mut rng = SplitMix64(seed);
+    let p = crate::packing::place(radii, START_SOLID_FRACTION, &mut rng, skin)?;
+    let side = p.cell.map_or(0.0, |c| c[0]);
+    let mut parts = p.particles;
+    for q in &mut parts {
+        q.velocity = [0.04 * rng.normal(), 0.04 * rng.normal(), 0.04 * rng.normal()];
+    }
+    zero_momentum(&mut parts);
+    Ok((side, parts))
 }
 
 fn peak_rss_mb() -> f64 {
@@ -84,14 +152,15 @@ fn peak_rss_mb() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
-/// Runs the reference scene with `m³` spheres on a world of capacity `N`, `P`; the step counts
-/// of the two stages are divided by `shorten` (the same strains over fewer steps).
+/// Runs the reference scene's two stages on the spheres `parts` in a cube of side `side`, on a
+/// world of capacity `N`, `P`; the step counts of the two stages are divided by `shorten` (the
+/// same strains over fewer steps).
 pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
-    m: usize,
+    side: f64,
+    parts: Vec<Particle>,
     shorten: u64,
     isa: Isa,
 ) -> Result<BenchResult, String> {
-    let (side, parts) = lattice(m, 4321);
     let n = parts.len();
     // the spins damped too, as the reference scene was first run (its checksum ties benchmark
     // runs across versions; the cost is the same either way)
@@ -116,12 +185,14 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     let erate2 = 1e-5 * shorten as f64;
     // stage 1: h(t) = h0 (1 − erate1·t), linear in time: the log rate of step n
     let mut events = EventCounts::default();
+    let mut touching = [0u64; 2];
     let t1 = Instant::now();
     for k in 0..s1 {
         let (a, b) = (1.0 - erate1 * dt * k as f64, 1.0 - erate1 * dt * (k + 1) as f64);
         let rate = (a / b).ln() / dt;
         w.set_control(CellControl::axes([AxisControl::Rate(rate); 3])).map_err(|e| e.to_string())?;
         w.step_with(&mut events).map_err(|e| format!("stage 1 step {k}: {e}"))?;
+        touching[0] += w.contact_count() as u64;
     }
     let e1 = t1.elapsed().as_secs_f64();
     // stage 2: h_z(t) = h_z0 (1 − erate2·t), laterals keep the volume
@@ -131,6 +202,7 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         let rate = (a / b).ln() / dt;
         w.set_control(CellControl::constant_volume(rate)).map_err(|e| e.to_string())?;
         w.step_with(&mut events).map_err(|e| format!("stage 2 step {k}: {e}"))?;
+        touching[1] += w.contact_count() as u64;
     }
     let e2 = t2.elapsed().as_secs_f64();
     let m = w.measure();
@@ -138,6 +210,11 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         n,
         capacity: N,
         ns: [e1 * 1e9 / (s1 as f64 * n as f64), e2 * 1e9 / (s2 as f64 * n as f64)],
+        ns_per_contact: [e1 * 1e9 / touching[0].max(1) as f64, e2 * 1e9 / touching[1].max(1) as f64],
+        contacts_per_particle: [
+            touching[0] as f64 / (s1.max(1) as f64 * n as f64),
+            touching[1] as f64 / (s2.max(1) as f64 * n as f64),
+        ],
         bytes_per_particle: World::<R, N, P, B>::BYTES as f64 / N as f64,
         peak_rss_mb: peak_rss_mb(),
         final_p: m.p,
@@ -153,15 +230,22 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
 /// Pair slots per particle in the benchmark worlds.
 pub const BENCH_PAIRS: usize = 4;
 
-/// Runs the benchmark for about `n` particles (rounded to a cube), f64/libm, with the step
-/// compiled for `isa`, on a thread with a stack large enough for the world.
-pub fn bench(n: usize, shorten: u64, isa: Isa) -> Result<BenchResult, String> {
-    let m = ((n as f64).cbrt().round() as usize).max(4);
-    let count = m * m * m;
+/// Runs the benchmark for about `n` particles (rounded to a cube for the lattice; raised to
+/// what the cell of a mixture's coarse spheres needs), f64/libm, with the step compiled for
+/// `isa`, on a thread with a stack large enough for the world.
+pub fn bench(n: usize, shorten: u64, isa: Isa, mix: Option<Mixture>) -> Result<BenchResult, String> {
+    let (side, parts) = match mix {
+        None => {
+            let m = ((n as f64).cbrt().round() as usize).max(4);
+            lattice(m, 4321)
+        }
+        Some(mix) => mixture(n, mix, 4321)?,
+    };
+    let count = parts.len();
     let go = move || -> Result<BenchResult, String> {
         macro_rules! cap {
             ($($c:literal),*) => {
-                $(if count <= $c { return run::<f64, $c, { $c * BENCH_PAIRS }, Libm>(m, shorten, isa); })*
+                $(if count <= $c { return run::<f64, $c, { $c * BENCH_PAIRS }, Libm>(side, parts, shorten, isa); })*
             };
         }
         cap!(1000, 4096, 8000, 16384, 32768, 65536, 110592);
@@ -188,7 +272,10 @@ mod tests {
         assert!(big > 30_000_000, "{big}");
         let r = std::thread::Builder::new()
             .stack_size(256 << 10)
-            .spawn(|| run::<f64, 110_592, { 110_592 * BENCH_PAIRS }, Libm>(4, 1000, Isa::Baseline))
+            .spawn(|| {
+                let (side, parts) = lattice(4, 4321);
+                run::<f64, 110_592, { 110_592 * BENCH_PAIRS }, Libm>(side, parts, 1000, Isa::Baseline)
+            })
             .unwrap()
             .join()
             .expect("the run thread must not overflow its stack");

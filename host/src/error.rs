@@ -118,6 +118,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// The benchmark could not run its scene (exit code 1).
+    #[error("bench: {0}")]
+    Bench(String),
     /// Ctrl-C: the run stopped after a step and wrote a checkpoint there (exit code 130).
     #[error("interrupted (Ctrl-C); resume with `{resume}`")]
     Interrupted {
@@ -156,7 +159,7 @@ impl Error {
         match self {
             Self::Input(_) => "refused",
             Self::Step { error: StepError::Unstable { .. }, .. } => "unstable",
-            Self::Step { .. } => "failed",
+            Self::Step { .. } | Self::Bench(_) => "failed",
             Self::Budget { .. } => "budget",
             Self::Io { .. } => "io",
             Self::Interrupted { .. } => "interrupted",

@@ -115,6 +115,31 @@ struct BenchArgs {
     /// (`baseline`, `avx2`, `avx512`; bit-identical results either way)
     #[arg(long, default_value = "auto", value_parser = parse_isa)]
     isa: dimdem_core::Isa,
+    /// a bidisperse mixture of diameters 1 and R instead of the lattice, R in [1, 20]; a
+    /// comma-separated list runs each in turn (e.g. `1.25,4,10,20`) and compares the cost per
+    /// contact with the first
+    #[arg(long, value_delimiter = ',', value_parser = parse_size_ratio)]
+    size_ratio: Vec<f64>,
+    /// volume fraction of fines in the mixture, in [0, 1]
+    #[arg(long, default_value_t = 0.3, requires = "size_ratio", value_parser = parse_fraction)]
+    fines: f64,
+}
+
+/// `--size-ratio`: a number in [1, MAX_SIZE_RATIO].
+fn parse_size_ratio(s: &str) -> Result<f64, String> {
+    let max = dimdem_core::MAX_SIZE_RATIO;
+    match s.trim().parse::<f64>() {
+        Ok(x) if (1.0..=max).contains(&x) => Ok(x),
+        _ => Err(format!("a size ratio in [1, {max}]")),
+    }
+}
+
+/// `--fines`: a fraction in [0, 1].
+fn parse_fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if (0.0..=1.0).contains(&x) => Ok(x),
+        _ => Err("a fraction in [0, 1]".into()),
+    }
 }
 
 /// `--progress-every`: a finite number of seconds > 0.
@@ -186,6 +211,9 @@ struct UnitsArgs {
     /// smallest radius R_min (m)
     #[arg(long = "r-min", allow_negative_numbers = true)]
     r_min: f64,
+    /// largest radius R_max (m): what the size ratio costs in steps
+    #[arg(long = "r-max", allow_negative_numbers = true)]
+    r_max: Option<f64>,
     /// characteristic length L0 (m), default 2 R_min
     #[arg(long, allow_negative_numbers = true)]
     l0: Option<f64>,
@@ -239,7 +267,7 @@ struct PackArgs {
     /// number of spheres
     #[arg(long, value_parser = clap::value_parser!(u64).range(2..))]
     count: u64,
-    /// size distribution: uniform, discrete, lognormal
+    /// size distribution: uniform, discrete, lognormal, gradation
     #[arg(long, default_value = "uniform")]
     distribution: String,
     /// smallest radius (uniform, lognormal truncation; default 0.5)
@@ -260,6 +288,12 @@ struct PackArgs {
     /// standard deviation of ln r (lognormal)
     #[arg(long = "log-sigma", allow_negative_numbers = true)]
     log_sigma: Option<f64>,
+    /// sieve sizes (diameters, increasing) of a gradation, comma-separated
+    #[arg(long, allow_negative_numbers = true, value_delimiter = ',')]
+    sizes: Vec<f64>,
+    /// percent passing by mass at each sieve size (gradation), comma-separated
+    #[arg(long, allow_negative_numbers = true, value_delimiter = ',')]
+    passing: Vec<f64>,
     /// solid fraction of the loose packing (at most 0.35)
     #[arg(long = "solid-fraction", allow_negative_numbers = true, default_value_t = 0.3)]
     solid_fraction: f64,
@@ -355,6 +389,7 @@ fn cmd_units(a: UnitsArgs) -> Result<(), Exit> {
         youngs: a.youngs,
         poisson: a.poisson,
         r_min: a.r_min,
+        r_max: a.r_max,
         l0: a.l0,
         strain_rate: a.strain_rate,
         stress: a.stress,
@@ -462,7 +497,7 @@ fn failed_runs(runs: &[CurveRun]) -> Result<(), Exit> {
 }
 
 fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
-    let uses_radius_range = a.distribution != "discrete";
+    let uses_radius_range = a.distribution != "discrete" && a.distribution != "gradation";
     let keys = DistributionKeys {
         kind: Some(&a.distribution),
         radius_min: a.radius_min.or(uses_radius_range.then_some(0.5)),
@@ -471,6 +506,8 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
         fractions: (!a.fractions.is_empty()).then_some(&a.fractions[..]),
         radius_median: a.median,
         log_sigma: a.log_sigma,
+        sizes: (!a.sizes.is_empty()).then_some(&a.sizes[..]),
+        passing: (!a.passing.is_empty()).then_some(&a.passing[..]),
     };
     let dist = Distribution::from_keys(&keys).map_err(|e| {
         let flag = match e.key {
@@ -480,6 +517,8 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
             "log_sigma" => "--log-sigma",
             "radii" => "--radii",
             "fractions" => "--fractions",
+            "sizes" => "--sizes",
+            "passing" => "--passing",
             _ => "--distribution",
         };
         InputError { file: None, line: None, key: Some(flag.into()), message: e.message }
@@ -505,6 +544,14 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
     }
     let p = generate(a.count as usize, &dist, a.solid_fraction, a.seed, 0.2 * dist.r_min())
         .map_err(|e| InputError { file: None, line: None, key: Some("--count".into()), message: e })?;
+    // what was drawn, on stderr (stdout may be the packing itself)
+    let diameters: Vec<f64> = p.particles.iter().map(|q| 2.0 * q.radius).collect();
+    if let Some(c) = dimdem::packing::Characteristic::of(&diameters) {
+        eprintln!("dimdem pack: {} spheres, {}", p.particles.len(), c.line());
+    }
+    if let Some(w) = dist.coarse_end_warning(p.particles.len()) {
+        eprintln!("warning: {w}");
+    }
     let csv = write_csv(&p);
     match a.out {
         Some(path) => std::fs::write(&path, csv).map_err(|e| dimdem::error::cannot_write(&path, e))?,
@@ -602,9 +649,38 @@ fn cmd_advise(a: AdviseArgs) -> Result<(), Exit> {
 }
 
 fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
-    let r = dimdem::bench::bench(a.n, a.shorten, a.isa).map_err(|e| Error::io("bench", std::io::Error::other(e)))?;
-    out!("dimdem stage1 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[0], r.steps[0], r.n);
-    out!("dimdem stage2 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[1], r.steps[1], r.n);
+    let bench = |mix| dimdem::bench::bench(a.n, a.shorten, a.isa, mix).map_err(Error::Bench);
+    if a.size_ratio.is_empty() {
+        let r = bench(None)?;
+        out!("dimdem stage1 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[0], r.steps[0], r.n);
+        out!("dimdem stage2 ns_per_particle_step={:.1} ({} steps, {} particles)", r.ns[1], r.steps[1], r.n);
+        bench_footer(&r);
+        return Ok(());
+    }
+    let mut first: Option<[f64; 2]> = None;
+    for &ratio in &a.size_ratio {
+        let mix = dimdem::bench::Mixture { size_ratio: ratio, fines: a.fines };
+        let r = bench(Some(mix))?;
+        let base = *first.get_or_insert(r.ns_per_contact);
+        for k in 0..2 {
+            out!(
+                "dimdem size_ratio={ratio} fines={} stage{} ns_per_particle_step={:.1} ns_per_contact_step={:.2} ({:.2}x the first) contacts_per_particle={:.2} ({} steps, {} particles)",
+                a.fines,
+                k + 1,
+                r.ns[k],
+                r.ns_per_contact[k],
+                r.ns_per_contact[k] / base[k],
+                r.contacts_per_particle[k],
+                r.steps[k],
+                r.n
+            );
+        }
+        bench_footer(&r);
+    }
+    Ok(())
+}
+
+fn bench_footer(r: &dimdem::bench::BenchResult) {
     out!("dimdem bytes_per_particle={:.1} (capacity {})", r.bytes_per_particle, r.capacity);
     out!("dimdem peak_rss_mb={:.1}", r.peak_rss_mb);
     out!(
@@ -615,7 +691,6 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
         r.rebuilds
     );
     out!("dimdem isa={} checksum={:016x}", r.isa.name(), r.checksum);
-    Ok(())
 }
 
 fn main() -> ExitCode {

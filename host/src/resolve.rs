@@ -369,6 +369,11 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
             Number(n.dt_over_dt_c)
         ));
     }
+    if let crate::scene::ParticleSource::Generate { count, distribution, .. } = &scene.particles {
+        if let Some(msg) = distribution.coarse_end_warning(*count) {
+            w.push(format!("[particles] {msg}"));
+        }
+    }
     let mut confining = None;
     for (i, (st, spec)) in r.stages.iter().zip(&scene.keys.stages).enumerate() {
         let name = format!("stage {} ({})", i + 1, st.kind.name());

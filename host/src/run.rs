@@ -797,6 +797,11 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         kernel,
         capacity: [N, P],
         inputs,
+        gradation: {
+            let to_scene = 2.0 / res.door.length_factor();
+            let d: Vec<f64> = (0..w.len()).filter_map(|i| w.particle(i)).map(|q| q.radius * to_scene).collect();
+            crate::packing::Characteristic::of(&d)
+        },
         step: step_stats,
         warnings: res.warnings.clone(),
         stages: stage_reports,

@@ -140,7 +140,7 @@ pub struct ParticleKeys {
     /// largest radius (uniform, lognormal truncation)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub radius_max: Option<f64>,
-    /// "uniform" (default), "discrete" or "lognormal"
+    /// "uniform" (default), "discrete", "lognormal" or "gradation"
     #[serde(skip_serializing_if = "Option::is_none")]
     pub distribution: Option<String>,
     /// discrete radii
@@ -155,6 +155,12 @@ pub struct ParticleKeys {
     /// lognormal standard deviation of ln r
     #[serde(skip_serializing_if = "Option::is_none")]
     pub log_sigma: Option<f64>,
+    /// gradation: sieve sizes (diameters, increasing)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sizes: Option<Vec<f64>>,
+    /// gradation: percent passing by mass at each size (0 at the first, 100 at the last)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub passing: Option<Vec<f64>>,
     /// generator seed (default 1)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub seed: Option<i64>,
@@ -1028,6 +1034,8 @@ impl Scene {
                 ("fractions", p.fractions.is_some()),
                 ("radius_median", p.radius_median.is_some()),
                 ("log_sigma", p.log_sigma.is_some()),
+                ("sizes", p.sizes.is_some()),
+                ("passing", p.passing.is_some()),
                 ("seed", p.seed.is_some()),
                 ("solid_fraction", p.solid_fraction.is_some()),
             ] {
@@ -1065,6 +1073,8 @@ impl Scene {
             fractions: p.fractions.as_deref(),
             radius_median: p.radius_median,
             log_sigma: p.log_sigma,
+            sizes: p.sizes.as_deref(),
+            passing: p.passing.as_deref(),
         })
         .map_err(|e| self.error(key(e.key), e.message))?;
         let seed = match p.seed {
@@ -1461,8 +1471,8 @@ mod tests {
             (&(OK.to_string() + "[numerics]\nfoo = 1\n"), "s.toml:10: unknown field `foo`"),
             (&(OK.to_string() + "[numerics]\nprecision = \"f16\"\n"), "s.toml:10: `precision`: unknown variant `f16`"),
             (
-                &OK.replace("radius_max = 0.75", "radius_max = 3.0"),
-                "s.toml:5: [particles] `radius_max` gives a size ratio R_max/R_min = 6",
+                &OK.replace("radius_max = 0.75", "radius_max = 10.5"),
+                "s.toml:5: [particles] `radius_max` gives a size ratio R_max/R_min = 21",
             ),
             ("[particles\n", "s.toml:1:"),
             (&(OK.to_string() + "[numerics]\nmath = \"micromath\"\n"), "needs precision = \"f32\""),

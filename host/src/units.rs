@@ -16,6 +16,8 @@ pub struct UnitsInput {
     pub poisson: f64,
     /// R_min (m)
     pub r_min: f64,
+    /// R_max (m), for the cost of a size ratio
+    pub r_max: Option<f64>,
     /// L0 (m), default 2·R_min
     pub l0: Option<f64>,
     /// ε̇ (1/s)
@@ -53,6 +55,10 @@ pub struct UnitsOutput {
     pub inertial_number: Option<f64>,
     /// ε/(ε̇̃·Δt̃)
     pub steps_to_strain: Option<f64>,
+    /// λ = R_max/R_min: Δt_c is set by R_min, so a gradation of ratio λ takes λ times the steps
+    /// of spheres all of R_max to the same strain at the same rate (and holds about λ³ times
+    /// the spheres in a cell of the same size, at equal volume fractions)
+    pub size_ratio: Option<f64>,
 }
 
 fn pos(name: &str, v: f64) -> Result<f64, InputError> {
@@ -78,6 +84,20 @@ pub fn compute(i: &UnitsInput) -> Result<UnitsOutput, InputError> {
     if i.xi.is_some() && i.alpha.is_some() {
         return bad("--xi and --alpha are two ways to give the same damping: give one");
     }
+    let size_ratio = match i.r_max {
+        Some(m) if pos("r-max", m)? < r => {
+            return bad(format!("--r-max = {}: must be >= --r-min = {}", Number(m), Number(r)))
+        }
+        Some(m) if m / r > dimdem_core::MAX_SIZE_RATIO => {
+            return bad(format!(
+                "--r-max = {}: R_max/R_min = {} is above the supported {}",
+                Number(m),
+                Number(m / r),
+                dimdem_core::MAX_SIZE_RATIO
+            ))
+        }
+        m => m.map(|m| m / r),
+    };
     let s = Scales::new(KgPerM3(rho), Pascals(e), Meters(l0)).map_err(InputError::new)?;
     let r_min = Meters(r);
     let dt_c = s.dt_crit_paper(r_min);
@@ -126,6 +146,7 @@ pub fn compute(i: &UnitsInput) -> Result<UnitsOutput, InputError> {
         stress_dimensionless: stress,
         inertial_number: inertial,
         steps_to_strain: steps,
+        size_ratio,
     })
 }
 
@@ -151,7 +172,7 @@ pub fn text(i: &UnitsInput, o: &UnitsOutput) -> String {
          stress                 s~   = sigma/E              = {}\n\
          inertial number        I    = de~ * d~ / sqrt(s~)  = {}\n\
          steps to strain        n    = eps/(de~ * dt~)      = {}\n\
-         contact moduli         E*/E = {:.6}, G*/E = {:.6}\n",
+         contact moduli         E*/E = {:.6}, G*/E = {:.6}\n{}",
         o.t0_s,
         o.dt_c_s,
         o.dt_c_dimensionless,
@@ -162,7 +183,12 @@ pub fn text(i: &UnitsInput, o: &UnitsOutput) -> String {
         opt(o.inertial_number),
         o.steps_to_strain.map_or("-".into(), steps_text),
         m.e_star(),
-        m.g_star()
+        m.g_star(),
+        o.size_ratio.map_or(String::new(), |l| format!(
+            "size ratio             R_max/R_min = {l:.6}: dt_c follows R_min, {l:.3} times shorter than for spheres of R_max\n\
+             {:23}(so {l:.3} times the steps to the same strain at the same rate)\n",
+            ""
+        ))
     )
 }
 
@@ -176,6 +202,7 @@ mod tests {
             youngs: 70e9,
             poisson: 0.3,
             r_min: 0.5e-3,
+            r_max: None,
             l0: None,
             strain_rate: Some(10.0),
             stress: Some(7e6),
@@ -184,6 +211,18 @@ mod tests {
             strain: Some(0.1),
             dt_fraction: Some(0.5),
         }
+    }
+
+    #[test]
+    fn a_size_ratio_costs_its_factor_in_steps() {
+        // spheres all of R_max step at dt_c(R_max); a gradation down to R_min at dt_c(R_min)
+        let wide = compute(&UnitsInput { r_max: Some(10.0 * 0.5e-3), ..glass() }).unwrap();
+        let coarse = compute(&UnitsInput { r_min: 5e-3, l0: Some(1e-3), ..glass() }).unwrap();
+        let lambda = wide.size_ratio.unwrap();
+        assert!((lambda - 10.0).abs() < 1e-12);
+        assert!((coarse.dt_c_s / wide.dt_c_s - lambda).abs() < 1e-9);
+        assert!((wide.steps_to_strain.unwrap() / coarse.steps_to_strain.unwrap() - lambda).abs() < 1e-9);
+        assert!(text(&glass(), &wide).contains("R_max/R_min = 10"));
     }
 
     #[test]
@@ -215,6 +254,8 @@ mod tests {
             (UnitsInput { strain_rate: None, ..glass() }, "--strain needs"),
             (UnitsInput { strain: Some(f64::NAN), ..glass() }, "--strain = NaN"),
             (UnitsInput { strain: Some(f64::INFINITY), ..glass() }, "--strain = inf"),
+            (UnitsInput { r_max: Some(0.4e-3), ..glass() }, "--r-max = 0.0004: must be >= --r-min"),
+            (UnitsInput { r_max: Some(20.5 * 0.5e-3), ..glass() }, "above the supported 20"),
         ] {
             assert!(compute(&f).unwrap_err().to_string().contains(want));
         }

@@ -56,6 +56,59 @@ strain_rate = 1e-4
 until_axial_strain = 0.02
 "#;
 
+/// A scene drawn from a sieve curve: summary.json reports the characteristic sizes of the
+/// spheres drawn (on the curve's own sizes), and a count too small for the coarse end is warned
+/// about with the count that would do.
+#[test]
+fn a_gradation_scene_reports_its_characteristic_sizes_and_warns_of_a_thin_coarse_end() {
+    let d = tmp("gradation");
+    let scene = SMALL
+        .replace(
+            "count = 64\nradius_min = 0.5\nradius_max = 0.75",
+            "count = 600\ndistribution = \"gradation\"\nsizes = [1.0, 1.5, 2.5]\npassing = [0, 40, 100]",
+        )
+        .replace("until_axial_strain = 0.02", "until_axial_strain = 0.002");
+    std::fs::write(d.join("s.toml"), &scene).unwrap();
+    let o = dimdem(&["run", "s.toml", "--out", "res", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("res/summary.json")).unwrap()).unwrap();
+    let g = &s["gradation"];
+    let (d10, d30, d50, d60) = (
+        g["d10"].as_f64().unwrap(),
+        g["d30"].as_f64().unwrap(),
+        g["d50"].as_f64().unwrap(),
+        g["d60"].as_f64().unwrap(),
+    );
+    assert!(1.0 <= d10 && d10 <= d30 && d30 <= d50 && d50 <= d60 && d60 <= 2.5, "{g}");
+    assert!((g["cu"].as_f64().unwrap() - d60 / d10).abs() < 1e-12);
+    let warned = |s: &serde_json::Value| {
+        s["warnings"].as_array().unwrap().iter().any(|w| w.as_str().unwrap().contains("coarser than D90"))
+    };
+    assert!(!warned(&s), "600 spheres represent a narrow curve: {}", s["warnings"]);
+    // a curve over a ratio of 20: 5,000 spheres leave its coarse end thin
+    let o = dimdem(
+        &[
+            "pack",
+            "--count",
+            "5000",
+            "--distribution",
+            "gradation",
+            "--sizes",
+            "1,4,20",
+            "--passing",
+            "0,30,100",
+            "--out",
+            "w.csv",
+        ],
+        &d,
+    );
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("D10=") && err.contains("Cu="), "{err}");
+    assert!(err.contains("coarser than D90") && err.contains("spheres would give it 10"), "{err}");
+}
+
 #[test]
 fn run_writes_the_three_outputs() {
     let d = tmp("run");
@@ -279,9 +332,9 @@ fn bad_input_is_one_line_and_exit_code_2() {
         ),
         (
             SMALL
-                .replace("radius_max = 0.75", "distribution = \"discrete\"\nradii = [0.5, 2.5]")
+                .replace("radius_max = 0.75", "distribution = \"discrete\"\nradii = [0.5, 12.5]")
                 .replace("radius_min = 0.5\n", ""),
-            "[particles] `radii` gives a size ratio R_max/R_min = 5",
+            "[particles] `radii` gives a size ratio R_max/R_min = 25",
         ),
         (
             SMALL.replace("max_steps = 60000", "max_steps = 60000\nservo_max_rate = 1e-3"),
@@ -325,8 +378,31 @@ fn bad_input_is_one_line_and_exit_code_2() {
             vec!["units", "--density", "1", "--youngs", "1", "--r-min", "1", "--strain-rate", "1", "--strain", "nan"],
             "--strain = NaN",
         ),
-        (vec!["pack", "--count", "10", "--radius-min", "0.5", "--radius-max", "3"], "--radius-max"),
+        (vec!["pack", "--count", "10", "--radius-min", "0.5", "--radius-max", "10.5"], "--radius-max"),
         (vec!["pack", "--count", "10", "--radius-min", "-0.5"], "--radius-min"),
+        (vec!["pack", "--count", "100", "--distribution", "gradation"], "--sizes is required"),
+        (
+            vec!["pack", "--count", "100", "--distribution", "gradation", "--sizes", "1,2", "--passing", "10,100"],
+            "--passing must start at 0",
+        ),
+        (
+            vec![
+                "pack",
+                "--count",
+                "100",
+                "--distribution",
+                "gradation",
+                "--sizes",
+                "1,2",
+                "--passing",
+                "0,100",
+                "--radius-min",
+                "1",
+            ],
+            "--radius-min has no meaning with distribution = \"gradation\"",
+        ),
+        (vec!["bench", "--size-ratio", "25"], "a size ratio in [1, 20]"),
+        (vec!["bench", "--size-ratio", "4", "--fines", "1.5"], "a fraction in [0, 1]"),
         (vec!["pack", "--count", "5"], "--count = 5: too few spheres for a periodic cell"),
         (vec!["pack", "--count", "10", "--solid-fraction", "1e-9"], "--count = 10: too few spheres"),
         (vec!["pack", "--count", "1000000000000"], "--count = 1000000000000: exceeds the largest capacity"),

@@ -111,6 +111,19 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
     }
 
+    /// Calls `f(i, j)` for every pair of the neighbour list (centres within R_i + R_j + skin at
+    /// the last rebuild, or still carrying a tangential history), in list order: each pair
+    /// once, in the row of i, the particle of lower rank (size class ⌊log₂ R⌋, then index; see
+    /// the crate's neighbour search). Nothing is allocated.
+    pub fn for_each_listed_pair(&self, mut f: impl FnMut(usize, usize)) {
+        for i in 0..self.p.n {
+            let (a, b) = self.nb.row(i);
+            for q in a..b {
+                f(i, self.nb.j[q] as usize);
+            }
+        }
+    }
+
     /// Calls `f` for every contact of the last force evaluation, in list order (for output:
     /// force chains, per-contact data). Nothing is allocated.
     pub fn for_each_contact(&self, mut f: impl FnMut(ContactForce)) {

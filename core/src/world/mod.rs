@@ -342,6 +342,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         Ok(i)
     }
 
+    /// Touching pairs of the last force evaluation (counted by the force pass: free to read).
+    pub fn contact_count(&self) -> usize {
+        self.stats.contacts
+    }
+
     /// Number of particles.
     pub fn len(&self) -> usize {
         self.p.n

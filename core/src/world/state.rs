@@ -3,6 +3,7 @@
 
 use crate::checkpoint::{CountWords, LoadFrom, SaveTo, StateVisitor};
 use crate::hertz_mindlin::ContactLaw;
+use crate::neighbors::{lists, size_class};
 use crate::particles::{CHECKPOINT_ORDER, LAST, NC};
 use crate::{AxisControl, Backend, Cell, ConfigError, Damping, Real, StabilityPolicy, TimeStep};
 
@@ -230,9 +231,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             if e < prev || e as usize > self.nb.len {
                 return Err(bad);
             }
+            let ci = size_class(self.p.sr[i][LAST].to_f64());
             for q in prev as usize..e as usize {
                 let j = self.nb.j[q] as usize;
-                if j <= i || j >= n {
+                if j >= n || !lists(ci, i, size_class(self.p.sr[j][LAST].to_f64()), j) {
                     return Err(bad);
                 }
             }

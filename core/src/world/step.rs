@@ -164,7 +164,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let skin_r = R::from_f64(skin);
         if rebuild {
             let view = Predicted::<R, N, G>(&self.p, &kin);
-            self.nb.build_grid(&view, n, cell_new.widths(), self.cutoff_max());
+            self.nb.build_grid(&view, n, cell_new.widths(), skin);
             self.nb.count(&view, n, &hr, skin_r, self.frictional)?;
         }
         // commit
@@ -266,7 +266,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let h = Metric::<R, G>::new(&self.cell.h);
         let skin = R::from_f64(self.params.skin);
         let view = Current(&self.p);
-        self.nb.build_grid(&view, n, self.cell.widths(), self.cutoff_max());
+        self.nb.build_grid(&view, n, self.cell.widths(), self.params.skin);
         self.nb.count(&view, n, &h, skin, self.frictional)?;
         let view = Current(&self.p);
         self.nb.commit(&view, n, &h, skin, self.frictional);

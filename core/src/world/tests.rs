@@ -234,9 +234,10 @@ fn bad_particles_are_refused() {
 
 #[test]
 fn scene_limits_are_checked_before_stepping() {
+    // R_max/R_min = 21 > MAX_SIZE_RATIO = 20
     let mut w: World<f64, 4, 8> = World::new(Params::default(), [10.0; 3]).unwrap();
-    w.add_particle(Particle { position: [1.0; 3], radius: 0.25, ..Default::default() }).unwrap();
-    w.add_particle(Particle { position: [5.0; 3], radius: 1.5, ..Default::default() }).unwrap();
+    w.add_particle(Particle { position: [1.0; 3], radius: 0.05, ..Default::default() }).unwrap();
+    w.add_particle(Particle { position: [5.0; 3], radius: 1.05, ..Default::default() }).unwrap();
     assert!(matches!(w.step(), Err(StepError::Config(ConfigError::SizeRatio { .. }))));
     let mut w: World<f64, 4, 8> = World::new(Params::default(), [2.0, 10.0, 10.0]).unwrap();
     w.add_particle(Particle { position: [1.0; 3], radius: 0.5, ..Default::default() }).unwrap();

@@ -64,6 +64,9 @@ pub struct Summary {
     pub capacity: [usize; 2],
     /// inputs
     pub inputs: Inputs,
+    /// D10, D30, D50, D60, Cu and Cc of the spheres by mass, sizes in the scene's length units
+    /// (null without spheres)
+    pub gradation: Option<crate::packing::Characteristic>,
     /// the steps taken: how Δt̃ was chosen, its smallest, mean and largest value, the paper's
     /// Δt̃_c and the steps 0.3·Δt̃_c would have taken to the same time
     pub step: serde_json::Value,

@@ -4,6 +4,8 @@
 use dimdem_core::{Number, MAX_SIZE_RATIO};
 use serde::Serialize;
 
+use super::gradation::Gradation;
+
 /// A size distribution of radii (in the units of whoever holds it: the file's, or L0).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -33,6 +35,8 @@ pub enum Distribution {
         /// truncation above
         max: f64,
     },
+    /// A sieve curve ([`Gradation`]): sizes are diameters, so radii are half of them.
+    Gradation(Gradation),
 }
 
 /// What is wrong with a distribution, naming the scene key (`dimdem pack` maps it to its flag).
@@ -47,7 +51,7 @@ pub struct DistributionError {
 /// The keys of a distribution as written (scene keys; `pack` fills them from its flags).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct DistributionKeys<'a> {
-    /// `distribution`: "uniform" (default), "discrete" or "lognormal"
+    /// `distribution`: "uniform" (default), "discrete", "lognormal" or "gradation"
     pub kind: Option<&'a str>,
     /// `radius_min`
     pub radius_min: Option<f64>,
@@ -61,6 +65,10 @@ pub struct DistributionKeys<'a> {
     pub radius_median: Option<f64>,
     /// `log_sigma`
     pub log_sigma: Option<f64>,
+    /// `sizes` (sieve diameters)
+    pub sizes: Option<&'a [f64]>,
+    /// `passing` (percent by mass)
+    pub passing: Option<&'a [f64]>,
 }
 
 fn err<T>(key: &'static str, message: impl Into<String>) -> Result<T, DistributionError> {
@@ -84,22 +92,24 @@ impl Distribution {
     /// the size ratio at most [`MAX_SIZE_RATIO`].
     pub fn from_keys(k: &DistributionKeys<'_>) -> Result<Self, DistributionError> {
         let kind = k.kind.unwrap_or("uniform");
-        let unused: &[(&'static str, bool)] = match kind {
-            "uniform" => &[
-                ("radii", k.radii.is_some()),
-                ("fractions", k.fractions.is_some()),
-                ("radius_median", k.radius_median.is_some()),
-                ("log_sigma", k.log_sigma.is_some()),
-            ],
-            "discrete" => &[
-                ("radius_min", k.radius_min.is_some()),
-                ("radius_max", k.radius_max.is_some()),
-                ("radius_median", k.radius_median.is_some()),
-                ("log_sigma", k.log_sigma.is_some()),
-            ],
-            "lognormal" => &[("radii", k.radii.is_some()), ("fractions", k.fractions.is_some())],
+        let radius_keys = [
+            ("radius_min", k.radius_min.is_some()),
+            ("radius_max", k.radius_max.is_some()),
+            ("radius_median", k.radius_median.is_some()),
+            ("log_sigma", k.log_sigma.is_some()),
+        ];
+        let sieve_keys = [("sizes", k.sizes.is_some()), ("passing", k.passing.is_some())];
+        let discrete_keys = [("radii", k.radii.is_some()), ("fractions", k.fractions.is_some())];
+        let unused: Vec<(&'static str, bool)> = match kind {
+            "uniform" => [&discrete_keys[..], &radius_keys[2..], &sieve_keys].concat(),
+            "discrete" => [&radius_keys[..], &sieve_keys].concat(),
+            "lognormal" => [&discrete_keys[..], &sieve_keys].concat(),
+            "gradation" => [&radius_keys[..], &discrete_keys].concat(),
             other => {
-                return err("distribution", format!("= \"{other}\": allowed \"uniform\", \"discrete\", \"lognormal\""))
+                return err(
+                    "distribution",
+                    format!("= \"{other}\": allowed \"uniform\", \"discrete\", \"lognormal\", \"gradation\""),
+                )
             }
         };
         if let Some((key, _)) = unused.iter().find(|(_, given)| *given) {
@@ -129,6 +139,19 @@ impl Distribution {
                 let s: f64 = fr.iter().sum();
                 Self::Discrete { radii, fractions: fr.iter().map(|f| f / s).collect() }
             }
+            "gradation" => {
+                let sizes = k.sizes.ok_or(DistributionError {
+                    key: "sizes",
+                    message: "is required for distribution = \"gradation\" (sieve sizes, increasing)".into(),
+                })?;
+                let passing = k.passing.ok_or(DistributionError {
+                    key: "passing",
+                    message: "is required for distribution = \"gradation\" (percent passing by mass)".into(),
+                })?;
+                Self::Gradation(
+                    Gradation::new(sizes, passing).map_err(|(key, message)| DistributionError { key, message })?,
+                )
+            }
             _ => {
                 let median = required("radius_median", k.radius_median, kind)?;
                 let log_sigma = required("log_sigma", k.log_sigma, kind)?;
@@ -142,7 +165,11 @@ impl Distribution {
         };
         let ratio = d.r_max() / d.r_min();
         if ratio > MAX_SIZE_RATIO {
-            let key = if matches!(d, Self::Discrete { .. }) { "radii" } else { "radius_max" };
+            let key = match d {
+                Self::Discrete { .. } => "radii",
+                Self::Gradation(_) => "sizes",
+                _ => "radius_max",
+            };
             return err(key, format!("gives a size ratio R_max/R_min = {}: at most {MAX_SIZE_RATIO}", Number(ratio)));
         }
         Ok(d)
@@ -153,6 +180,7 @@ impl Distribution {
         match self {
             Self::Uniform { min, .. } | Self::Lognormal { min, .. } => *min,
             Self::Discrete { radii, .. } => radii.iter().copied().fold(f64::INFINITY, f64::min),
+            Self::Gradation(g) => g.d_min() / 2.0,
         }
     }
 
@@ -161,7 +189,22 @@ impl Distribution {
         match self {
             Self::Uniform { max, .. } | Self::Lognormal { max, .. } => *max,
             Self::Discrete { radii, .. } => radii.iter().copied().fold(0.0, f64::max),
+            Self::Gradation(g) => g.d_max() / 2.0,
         }
+    }
+
+    /// For a gradation whose `count` spheres leave its coarse end under-represented
+    /// ([`Gradation::coarse_end_shortfall`]), the warning that says so and how many would do.
+    pub fn coarse_end_warning(&self, count: usize) -> Option<String> {
+        let Self::Gradation(g) = self else { return None };
+        g.coarse_end_shortfall(count).map(|(d90, expected, need)| {
+            format!(
+                "count = {count} gives on average {:.1} spheres coarser than D90 = {} (the coarsest tenth of the mass): at least {need} spheres would give it {}",
+                expected,
+                super::gradation::sig4(d90),
+                super::COARSE_END_SPHERES
+            )
+        })
     }
 
     /// Every radius times `s` (fractions and the spread of ln r unchanged).
@@ -174,6 +217,7 @@ impl Distribution {
             Self::Lognormal { median, log_sigma, min, max } => {
                 Self::Lognormal { median: median * s, log_sigma: *log_sigma, min: min * s, max: max * s }
             }
+            Self::Gradation(g) => Self::Gradation(g.scaled(s)),
         }
     }
 }
@@ -184,7 +228,7 @@ mod tests {
 
     #[test]
     fn each_kind_takes_its_keys_and_refuses_the_others() {
-        let radii = [0.5, 2.5];
+        let radii = [0.5, 12.5];
         let two = [0.5, 1.0];
         // (keys, Ok(r_min, r_max) or Err(key, fragment))
         type Case<'a> = (DistributionKeys<'a>, Result<(f64, f64), (&'static str, &'static str)>);
@@ -203,7 +247,7 @@ mod tests {
             (DistributionKeys { kind: Some("discrete"), radii: Some(&two), ..Default::default() }, Ok((0.5, 1.0))),
             (
                 DistributionKeys { kind: Some("discrete"), radii: Some(&radii), ..Default::default() },
-                Err(("radii", "size ratio R_max/R_min = 5")),
+                Err(("radii", "size ratio R_max/R_min = 25")),
             ),
             (
                 DistributionKeys {
@@ -224,8 +268,8 @@ mod tests {
                 Err(("fractions", "one number fraction")),
             ),
             (
-                DistributionKeys { radius_min: Some(0.5), radius_max: Some(3.0), ..Default::default() },
-                Err(("radius_max", "size ratio R_max/R_min = 6")),
+                DistributionKeys { radius_min: Some(0.5), radius_max: Some(10.5), ..Default::default() },
+                Err(("radius_max", "size ratio R_max/R_min = 21")),
             ),
             (
                 DistributionKeys {

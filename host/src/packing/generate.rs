@@ -50,6 +50,7 @@ fn draw(d: &Distribution, rng: &mut SplitMix64) -> f64 {
             }
             radii[radii.len() - 1]
         }
+        Distribution::Gradation(g) => g.draw(rng) / 2.0,
         Distribution::Lognormal { median, log_sigma, min, max } => loop {
             let r = median * (log_sigma * rng.normal()).exp();
             if r >= *min && r <= *max {
@@ -71,7 +72,14 @@ pub const DENSEST_SOLID_FRACTION: f64 = 0.65;
 /// kernel's minimum-image limit); the message says how many spheres of these radii would do.
 pub fn generate(count: usize, dist: &Distribution, phi: f64, seed: u64, skin: f64) -> Result<Packing, String> {
     let mut rng = SplitMix64(seed);
-    let mut radii: Vec<f64> = (0..count).map(|_| draw(dist, &mut rng)).collect();
+    let radii: Vec<f64> = (0..count).map(|_| draw(dist, &mut rng)).collect();
+    place(radii, phi, &mut rng, skin)
+}
+
+/// [`generate`] for given radii (any order: they are placed largest first), drawing the
+/// positions from `rng`.
+pub fn place(mut radii: Vec<f64>, phi: f64, rng: &mut SplitMix64, skin: f64) -> Result<Packing, String> {
+    let count = radii.len();
     radii.sort_by(|a, b| b.total_cmp(a));
     let vol: f64 = radii.iter().map(|&r| dimdem_core::sphere_mass(r)).sum();
     let side = (vol / phi).cbrt();
@@ -85,48 +93,33 @@ pub fn generate(count: usize, dist: &Distribution, phi: f64, seed: u64, skin: f6
             "= {count}: too few spheres for a periodic cell: compressed to a solid fraction of {DENSEST_SOLID_FRACTION} their cell is {dense_side:.3} wide, below the minimum-image limit 2·(2·R_max + skin) = {limit:.3}; at least {need} spheres of these radii are needed"
         ));
     }
-    // cells at least 2·R_max wide (so a sphere's partners are in the 27 around it), and not
-    // many more cells than spheres (a dilute packing would otherwise ask for a huge grid)
-    let most = 2 * (count as f64).cbrt().ceil() as usize + 1;
-    let g = ((side / (2.0 * r_max)).floor() as usize).clamp(1, most);
-    let cell_of = |x: f64| (((x / side) * g as f64) as usize).min(g - 1);
-    let mut bins: Vec<Vec<usize>> = vec![Vec::new(); g * g * g];
+    // largest first, so every placed sphere is of the new one's size class or above
+    let mut bins = super::bins::SizeBins::new([side; 3], count);
     let mut placed: Vec<Particle> = Vec::with_capacity(count);
     for &r in &radii {
+        let class = super::bins::size_class(r);
         let mut ok = false;
-        'attempt: for _ in 0..1_000_000 {
+        for _ in 0..1_000_000 {
             let x = [rng.range(0.0, side), rng.range(0.0, side), rng.range(0.0, side)];
-            let c = [cell_of(x[0]), cell_of(x[1]), cell_of(x[2])];
-            let span = if g >= 3 { -1i64..=1 } else { 0..=(g as i64 - 1) };
-            for dz in span.clone() {
-                for dy in span.clone() {
-                    for dx in span.clone() {
-                        let off =
-                            if g >= 3 { [dx, dy, dz] } else { [dx - c[0] as i64, dy - c[1] as i64, dz - c[2] as i64] };
-                        let mut cc = [0usize; 3];
-                        for k in 0..3 {
-                            cc[k] = (c[k] as i64 + off[k]).rem_euclid(g as i64) as usize;
-                        }
-                        for &j in &bins[(cc[2] * g + cc[1]) * g + cc[0]] {
-                            let q: &Particle = &placed[j];
-                            let mut d2 = 0.0;
-                            for k in 0..3 {
-                                let mut d = x[k] - q.position[k];
-                                d -= side * (d / side).round();
-                                d2 += d * d;
-                            }
-                            let s = r + q.radius;
-                            if d2 < s * s {
-                                continue 'attempt;
-                            }
-                        }
-                    }
+            let s = x.map(|c| c / side);
+            let mut free = true;
+            bins.near(s, class, |j| {
+                let q: &Particle = &placed[j];
+                let mut d2 = 0.0;
+                for k in 0..3 {
+                    let mut d = x[k] - q.position[k];
+                    d -= side * (d / side).round();
+                    d2 += d * d;
                 }
+                let sum = r + q.radius;
+                free &= d2 >= sum * sum;
+            });
+            if free {
+                bins.insert(placed.len(), s, r);
+                placed.push(Particle { position: x, radius: r, ..Default::default() });
+                ok = true;
+                break;
             }
-            bins[(c[2] * g + c[1]) * g + c[0]].push(placed.len());
-            placed.push(Particle { position: x, radius: r, ..Default::default() });
-            ok = true;
-            break;
         }
         if !ok {
             return Err(format!(

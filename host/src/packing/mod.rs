@@ -1,14 +1,17 @@
 //! Packings: generated (random loose placement in a periodic cell) or read from files
 //! (dimdem CSV, Yade text export).
 
+mod bins;
 mod csv;
 mod distribution;
 mod generate;
+mod gradation;
 mod yade;
 
 pub use csv::{read_csv, write_csv};
 pub use distribution::{Distribution, DistributionError, DistributionKeys};
-pub use generate::{generate, SplitMix64, DENSEST_SOLID_FRACTION};
+pub use generate::{generate, place, SplitMix64, DENSEST_SOLID_FRACTION};
+pub use gradation::{Characteristic, Gradation, COARSE_END_SPHERES};
 pub use yade::{read_yade, write_yade};
 
 use dimdem_core::Particle;
@@ -73,65 +76,35 @@ impl Packing {
         };
         let inv = mat3::inverse(&h)?;
         let widths = dimdem_core::Cell::from_matrix(h).ok()?.widths();
-        let r_max = self.r_max();
-        // grid cells of the fractional lattice at least 2·R_max across, and not many more of
-        // them than spheres (a huge cell must not ask for a huge grid)
-        let most = (2 * (self.particles.len() as f64).cbrt().ceil() as usize + 1).min(256);
-        let g: Vec<usize> = widths.iter().map(|&w| ((w / (2.0 * r_max)).floor() as usize).clamp(1, most)).collect();
         let frac: Vec<[f64; 3]> =
             self.particles.iter().map(|p| mat3::apply(&inv, p.position).map(|x| x.rem_euclid(1.0))).collect();
-        let idx = |s: &[f64; 3]| -> [usize; 3] {
-            let mut c = [0; 3];
-            for k in 0..3 {
-                c[k] = ((s[k] * g[k] as f64) as usize).min(g[k] - 1);
-            }
-            c
-        };
-        let mut bins: Vec<Vec<usize>> = vec![Vec::new(); g[0] * g[1] * g[2]];
-        for (i, s) in frac.iter().enumerate() {
-            let c = idx(s);
-            bins[(c[2] * g[1] + c[1]) * g[0] + c[0]].push(i);
+        let mut bins = bins::SizeBins::new(widths, self.particles.len());
+        for (i, (s, p)) in frac.iter().zip(&self.particles).enumerate() {
+            bins.insert(i, *s, p.radius);
         }
         let mut worst: Option<(f64, usize, usize)> = None;
         for (i, p) in self.particles.iter().enumerate() {
-            let c = idx(&frac[i]);
-            let mut seen = Vec::new();
-            for dz in -1i64..=1 {
-                for dy in -1i64..=1 {
-                    for dx in -1i64..=1 {
-                        let n = [dx, dy, dz];
-                        let mut cc = [0usize; 3];
-                        for k in 0..3 {
-                            cc[k] = (c[k] as i64 + n[k]).rem_euclid(g[k] as i64) as usize;
-                        }
-                        let b = (cc[2] * g[1] + cc[1]) * g[0] + cc[0];
-                        if seen.contains(&b) {
-                            continue;
-                        }
-                        seen.push(b);
-                        for &j in &bins[b] {
-                            if j <= i {
-                                continue;
-                            }
-                            let q = &self.particles[j];
-                            // the minimum image in the lattice, then its length
-                            let ds = [0, 1, 2].map(|k| {
-                                let d = frac[j][k] - frac[i][k];
-                                d - d.round()
-                            });
-                            let d = mat3::apply(&h, ds);
-                            let d2 = mat3::dot(d, d);
-                            let delta = p.radius + q.radius - d2.sqrt();
-                            if delta > 0.0 {
-                                let r = delta / p.radius.min(q.radius);
-                                if worst.is_none_or(|w| r > w.0) {
-                                    worst = Some((r, i, j));
-                                }
-                            }
-                        }
+            // each pair once: from the sphere of lower (class, index)
+            let ci = bins::size_class(p.radius);
+            bins.near(frac[i], ci, |j| {
+                let q = &self.particles[j];
+                if (bins::size_class(q.radius), j) <= (ci, i) {
+                    return;
+                }
+                // the minimum image in the lattice, then its length
+                let ds = [0, 1, 2].map(|k| {
+                    let d = frac[j][k] - frac[i][k];
+                    d - d.round()
+                });
+                let d = mat3::apply(&h, ds);
+                let delta = p.radius + q.radius - mat3::dot(d, d).sqrt();
+                if delta > 0.0 {
+                    let r = delta / p.radius.min(q.radius);
+                    if worst.is_none_or(|w| r > w.0) {
+                        worst = Some((r, i.min(j), i.max(j)));
                     }
                 }
-            }
+            });
         }
         Some(worst.unwrap_or((0.0, 0, 0)))
     }

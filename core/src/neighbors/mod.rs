@@ -1,6 +1,7 @@
-//! Neighbour search in fixed memory: a cell grid (counting sort, O(N)) builds a Verlet list of
-//! half pairs (i < j) within R_i + R_j + skin, in compressed rows sorted by (i, j), each pair
-//! carrying its tangential-force history.
+//! Neighbour search in fixed memory: a hierarchical cell grid ([`grid`], counting sort, O(N))
+//! builds a Verlet list of half pairs within R_i + R_j + skin, each pair in the row of the
+//! particle of lower rank (size class, index: [`lists`]), in compressed rows sorted by (i, j),
+//! each pair carrying its tangential-force history.
 //!
 //! The list is rebuilt only when some pair not listed could have come into contact: when
 //! 2·max_i(displacement since the rebuild) + (largest compressive strain since the rebuild)·
@@ -9,14 +10,22 @@
 //! history of every pair in contact into the new list **in place** (no second buffer):
 //! histories are first compacted to the front, then spread right to their new rows, then each
 //! row is merged from its end. The new list is the union of the pairs within the cut-off and
-//! the old pairs that still carry a history, so no history is ever dropped.
+//! the old pairs that still carry a history, so no history is ever dropped. The rank of a pair's
+//! two particles never changes (radii are fixed), so a pair stays in the same row for good.
 //!
-//! Grid cells are at least 2·R_max + skin wide; the grid has at most `N − 1` cells (a coarser
-//! grid only costs speed). Any size ratio up to [`MAX_SIZE_RATIO`] is supported; one particle
-//! may have at most [`MAX_NEIGHBOURS`] listed partners of higher index.
+//! Size ratios up to [`MAX_SIZE_RATIO`] are supported at a cost per pair independent of the
+//! ratio. A row holds only partners of the same size class or above, so [`MAX_NEIGHBOURS`]
+//! bounds what a sphere has of its own size or larger, never its small partners: a sphere twenty
+//! times larger than its neighbours has its thousands of pairs in their rows, within the pair
+//! capacity `P`.
+
+mod grid;
 
 use crate::metric::Metric;
 use crate::{Real, StepError};
+
+use grid::Grid;
+pub(crate) use grid::{lists, size_class};
 
 /// The Verlet criterion (see the module docs): the list must be rebuilt before a step that
 /// would bring two particles closer than their listing margin allows, i.e. when
@@ -27,12 +36,15 @@ pub fn must_rebuild(max_displacement: f64, shrink: f64, cutoff_max: f64, skin: f
     2.0 * max_displacement + shrink * cutoff_max >= skin
 }
 
-/// The largest number of listed neighbours j > i of one particle (the rebuild's fixed buffer).
+/// The largest number of listed partners of one particle, those that rank above it: of its own
+/// size class (radius within a factor 2) or larger (the rebuild's fixed buffer). Spheres of
+/// one size within the cut-off of a dense packing number ≈ 20; twice as large, ≈ 12.
 pub const MAX_NEIGHBOURS: usize = 128;
 
-/// The largest supported size ratio R_max/R_min. At 4, a large sphere in a dense packing of
-/// small ones has ≈ 90 neighbours within the cut-off, inside [`MAX_NEIGHBOURS`].
-pub const MAX_SIZE_RATIO: f64 = 4.0;
+/// The largest supported size ratio R_max/R_min: the paper's Δt̃_c uses R_min, so a wide
+/// gradation costs steps (∝ R_max/R_min for the same strain at a fixed rate of the largest grains'
+/// motion) as well as contacts.
+pub const MAX_SIZE_RATIO: f64 = 20.0;
 
 /// Read access to fractional positions and radii (current, or about to be committed).
 pub(crate) trait PositionView<R> {
@@ -50,43 +62,7 @@ pub(crate) struct Neighbours<R, const N: usize, const P: usize> {
     pub hy: [R; P],
     pub hz: [R; P],
     pub len: usize,
-    dims: [usize; 3],
-    gstart: [u32; N],
-    gsorted: [u32; N],
-}
-
-/// Offsets to visit along an axis with `g` grid cells (no cell twice).
-#[inline(always)]
-fn offsets(g: usize) -> ([isize; 3], usize) {
-    match g {
-        1 => ([0, 0, 0], 1),
-        2 => ([0, 1, 0], 2),
-        _ => ([-1, 0, 1], 3),
-    }
-}
-
-/// (c + d) mod g for a cell c < g and an offset d ∈ {−1, 0, 1}, without a division (an
-/// integer division per visited cell was 10 % of a rebuild).
-#[inline(always)]
-fn periodic(c: usize, d: isize, g: usize) -> usize {
-    let x = c as isize + d;
-    if x < 0 {
-        g - 1
-    } else if x as usize >= g {
-        x as usize - g
-    } else {
-        x as usize
-    }
-}
-
-#[inline(always)]
-fn cell_coord<R: Real>(s: R, g: usize) -> usize {
-    let c = (s.to_f64() * g as f64) as usize; // s ∈ [0, 1): floor; `as` saturates
-    if c >= g {
-        g - 1
-    } else {
-        c
-    }
+    grid: Grid<N>,
 }
 
 impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
@@ -100,9 +76,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
             hy: [R::ZERO; P],
             hz: [R::ZERO; P],
             len: 0,
-            dims: [1, 1, 1],
-            gstart: [0; N],
-            gsorted: [0; N],
+            grid: Grid::new(),
         }
     }
 
@@ -125,9 +99,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
             fill(core::ptr::addr_of_mut!((*slot).hy), R::ZERO);
             fill(core::ptr::addr_of_mut!((*slot).hz), R::ZERO);
             core::ptr::addr_of_mut!((*slot).len).write(0);
-            core::ptr::addr_of_mut!((*slot).dims).write([1, 1, 1]);
-            fill(core::ptr::addr_of_mut!((*slot).gstart), 0u32);
-            fill(core::ptr::addr_of_mut!((*slot).gsorted), 0u32);
+            Grid::init_in_place(core::ptr::addr_of_mut!((*slot).grid));
         }
     }
 
@@ -135,7 +107,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     /// [`Self::init_in_place`].
     #[allow(dead_code)]
     fn every_field_is_written_by_init_in_place(&self) {
-        let Self { end: _, new_end: _, j: _, hx: _, hy: _, hz: _, len: _, dims: _, gstart: _, gsorted: _ } = self;
+        let Self { end: _, new_end: _, j: _, hx: _, hy: _, hz: _, len: _, grid: _ } = self;
     }
 
     /// Row i as a range of pair slots.
@@ -158,66 +130,15 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         self.hz[to] = self.hz[from];
     }
 
-    /// Bins the `n` particles of `v` into a grid of the fractional lattice whose cells are at
-    /// least `cutoff` wide across, for a cell of perpendicular widths `h` (a pair within the
-    /// cut-off is then at most one grid cell apart on every axis, however tilted the cell).
+    /// Bins the particles for the search ([`Grid::build`]), cells at least 2·R_max(level) +
+    /// `skin` wide for perpendicular widths `h`.
     #[inline(always)]
-    pub fn build_grid<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [f64; 3], cutoff: f64) {
-        let cap = N.saturating_sub(1).max(1);
-        let mut g = [1usize; 3];
-        for k in 0..3 {
-            let c = h[k] / cutoff;
-            // each axis at most `cap` cells, so that the product cannot overflow
-            g[k] = if c >= 1.0 { (c as usize).clamp(1, cap) } else { 1 };
-        }
-        while g[0].saturating_mul(g[1]).saturating_mul(g[2]) > cap {
-            let k = if g[0] >= g[1] && g[0] >= g[2] {
-                0
-            } else if g[1] >= g[2] {
-                1
-            } else {
-                2
-            };
-            g[k] -= 1;
-        }
-        self.dims = g;
-        let ncell = g[0] * g[1] * g[2];
-        if N < 2 {
-            return;
-        }
-        for c in 0..=ncell {
-            self.gstart[c] = 0;
-        }
-        for i in 0..n {
-            let c = self.cell_of(v.s(i));
-            self.gstart[c + 1] += 1;
-        }
-        for c in 0..ncell {
-            self.gstart[c + 1] += self.gstart[c];
-        }
-        // place (stable: ascending i within a cell), using gstart[c] as a cursor
-        for i in 0..n {
-            let c = self.cell_of(v.s(i));
-            let at = self.gstart[c] as usize;
-            self.gsorted[at] = i as u32;
-            self.gstart[c] += 1;
-        }
-        for c in (1..=ncell).rev() {
-            self.gstart[c] = self.gstart[c - 1];
-        }
-        self.gstart[0] = 0;
+    pub fn build_grid<V: PositionView<R>>(&mut self, v: &V, n: usize, h: [f64; 3], skin: f64) {
+        self.grid.build(v, n, h, skin);
     }
 
-    #[inline(always)]
-    fn cell_of(&self, s: [R; 3]) -> usize {
-        let g = self.dims;
-        let cx = cell_coord(s[0], g[0]);
-        let cy = cell_coord(s[1], g[1]);
-        let cz = cell_coord(s[2], g[2]);
-        (cz * g[1] + cy) * g[0] + cx
-    }
-
-    /// Sorted partners j > i of particle i within R_i + R_j + skin, into `buf`.
+    /// Sorted partners j of particle i within R_i + R_j + skin that rank above it
+    /// ([`lists`]), into `buf`: its own level, then every coarser one.
     #[inline(always)]
     fn candidates<V: PositionView<R>, const G: bool>(
         &self,
@@ -230,38 +151,35 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         if N < 2 {
             return Ok(0);
         }
-        let g = self.dims;
+        let grid = &self.grid;
         let si = v.s(i);
         let ri = v.r(i);
-        let c = [cell_coord(si[0], g[0]), cell_coord(si[1], g[1]), cell_coord(si[2], g[2])];
-        let (ox, nx) = offsets(g[0]);
-        let (oy, ny) = offsets(g[1]);
-        let (oz, nz) = offsets(g[2]);
+        let ci = size_class(ri.to_f64());
+        let li = grid.level_of(ci);
         let mut m = 0usize;
-        for &dz in &oz[..nz] {
-            let z = periodic(c[2], dz, g[2]);
-            for &dy in &oy[..ny] {
-                let y = periodic(c[1], dy, g[1]);
-                for &dx in &ox[..nx] {
-                    let x = periodic(c[0], dx, g[0]);
-                    let cell = (z * g[1] + y) * g[0] + x;
-                    let (a, b) = (self.gstart[cell] as usize, self.gstart[cell + 1] as usize);
-                    for k in a..b {
-                        let j = self.gsorted[k] as usize;
-                        if j <= i {
-                            continue;
-                        }
-                        let sj = v.s(j);
-                        let cut = ri + v.r(j) + skin;
-                        if h.branch(si, sj).norm2() < cut * cut {
-                            if m == MAX_NEIGHBOURS {
-                                return Err(StepError::NeighbourOverflow { particle: i, limit: MAX_NEIGHBOURS });
-                            }
-                            buf[m] = j as u32;
-                            m += 1;
-                        }
+        let mut full = false;
+        for k in li..grid.levels {
+            if grid.dims[k][0] == 0 {
+                continue;
+            }
+            grid.near(k, si, |j| {
+                // coarser levels rank above i; its own level by (class, index)
+                let above = if grid.uniform { j > i } else { k > li || lists(ci, i, size_class(v.r(j).to_f64()), j) };
+                if !above {
+                    return;
+                }
+                let cut = ri + v.r(j) + skin;
+                if h.branch(si, v.s(j)).norm2() < cut * cut {
+                    if m == MAX_NEIGHBOURS {
+                        full = true;
+                    } else {
+                        buf[m] = j as u32;
+                        m += 1;
                     }
                 }
+            });
+            if full {
+                return Err(StepError::NeighbourOverflow { particle: i, limit: MAX_NEIGHBOURS });
             }
         }
         // insertion sort: rows are short and nearly sorted (cells are visited in order)
