@@ -89,8 +89,16 @@ pub(crate) struct Batch<R> {
     pub nz: [R; LANES],
     pub kn: [R; LANES],
     pub kt: [R; LANES],
-    /// the contact's weight in the rigorous bound, at its stiffness after the next step
+    /// the contact's weight in the rigorous bound at i's end, at its stiffness after the next
+    /// step
     pub weight: [R; LANES],
+    /// the same at j's end
+    pub weight_j: [R; LANES],
+    /// scratch of the weights: k_n, k_t at the deepest overlap of the next step, a²/Ĩ of i, j
+    kn_grown: [R; LANES],
+    kt_grown: [R; LANES],
+    rot_i: [R; LANES],
+    rot_j: [R; LANES],
     /// sliding work dissipated, and the Mindlin term U·Δk_t/k_t booked
     pub loss: [R; LANES],
     pub mindlin: [R; LANES],
@@ -147,6 +155,11 @@ impl<R: Real> Batch<R> {
             kn: z,
             kt: z,
             weight: z,
+            weight_j: z,
+            kn_grown: z,
+            kt_grown: z,
+            rot_i: z,
+            rot_j: z,
             loss: z,
             mindlin: z,
             sliding: [false; LANES],
@@ -225,20 +238,36 @@ impl<R: Real> Batch<R> {
         }
         for l in 0..LANES {
             let grow = crate::stability::stiffness_growth(self.tmp[l], self.delta[l], self.dist[l]);
-            // without friction k_t and the lever arms are zero: the weight is k_n·S_n
+            // without friction k_t and the lever arms are zero: the weight is k_n/m
             let (rot_i, rot_j) = if FRICTION {
                 (self.ai[l] * self.ai[l] * self.iii[l], self.aj[l] * self.aj[l] * self.iij[l])
             } else {
                 (R::ZERO, R::ZERO)
             };
-            self.weight[l] = crate::stability::contact_weight(
-                self.kn[l] * grow,
-                self.kt[l] * grow,
-                self.imi[l],
-                self.imj[l],
-                rot_i,
-                rot_j,
+            let (kn, kt) = (self.kn[l] * grow, self.kt[l] * grow);
+            // kept for the split below
+            self.kn_grown[l] = kn;
+            self.kt_grown[l] = kt;
+            self.rot_i[l] = rot_i;
+            self.rot_j[l] = rot_j;
+            self.weight[l] = crate::stability::end_weight(kn, kt, self.imi[l], rot_i);
+            self.weight_j[l] = crate::stability::end_weight(kn, kt, self.imj[l], rot_j);
+            self.dist[l] = self.weight[l] * self.weight_j[l];
+        }
+        for l in 0..LANES {
+            self.dist[l] = self.dist[l].sqrt_exact();
+        }
+        for l in 0..LANES {
+            let (wi, wj) = crate::stability::contact_weights(
+                self.kn_grown[l],
+                self.kt_grown[l],
+                [self.imi[l], self.imj[l]],
+                [self.rot_i[l], self.rot_j[l]],
+                [self.weight[l], self.weight_j[l]],
+                self.dist[l],
             );
+            self.weight[l] = wi;
+            self.weight_j[l] = wj;
         }
     }
 
@@ -429,15 +458,21 @@ mod tests {
                 } else {
                     (1.0 + a / nc.delta).sqrt()
                 };
-                let w = crate::stability::contact_weight(
-                    nc.k_n * grow,
-                    t.k_t * grow,
-                    input.imi[l],
-                    input.imj[l],
-                    ai * ai * input.iii[l],
-                    aj * aj * input.iij[l],
+                let (kn, kt) = (nc.k_n * grow, t.k_t * grow);
+                let rot = [ai * ai * input.iii[l], aj * aj * input.iij[l]];
+                let g = [
+                    crate::stability::end_weight(kn, kt, input.imi[l], rot[0]),
+                    crate::stability::end_weight(kn, kt, input.imj[l], rot[1]),
+                ];
+                let (wi, wj) = crate::stability::contact_weights(
+                    kn,
+                    kt,
+                    [input.imi[l], input.imj[l]],
+                    rot,
+                    g,
+                    (g[0] * g[1]).sqrt(),
                 );
-                assert_eq!(bits(b.weight[l]), bits(w), "weight, lane {l}");
+                assert_eq!((bits(b.weight[l]), bits(b.weight_j[l])), (bits(wi), bits(wj)), "weights, lane {l}");
                 cases += 1;
                 if t.sliding {
                     cases += 1000;

@@ -7,19 +7,29 @@
 //!   default L0). It ignores how Hertz stiffness grows with overlap: safe (and about 2×
 //!   wasteful) at small overlaps, unsafe near δ/R ≈ 0.2.
 //! - **a rigorous bound** ω̃_b from the current contacts. With y = M^{1/2}·x (mass-scaled
-//!   translations and rotations) and the tangent stiffness K = Σ_c k_n·nnᵀ + k_t·(I − nnᵀ)
-//!   acting on the relative displacement of the contact points, Cauchy–Schwarz on each
-//!   contact gives xᵀKx ≤ Σ_i w_i·|y_i|² with
+//!   translations and rotations) and the tangent stiffness K = Σ_c B_cᵀ(k_n·nnᵀ +
+//!   k_t·(I − nnᵀ))B_c acting on the relative displacement of the contact points, each contact
+//!   is bounded on its own, xᵀK_c x ≤ w_i^c·|y_i|² + w_j^c·|y_j|², so that
+//!   ω_max² ≤ ω̃_b² = max_i w_i with w_i = Σ_{c∋i} w_i^c (a Gershgorin-type bound over all six
+//!   degrees of freedom of every particle). End i moves the contact point through B_ci with
+//!   B_ci·M_i⁻¹·B_ciᵀ = nnᵀ/m_i + (I − nnᵀ)·(1/m_i + a_i²/I_i), a = R − δ/2. Two ways of
+//!   splitting a contact between its ends are used, both valid:
 //!
-//!   w_i = Σ_{c∋i} max(k_n·S_n, k_t·S_t),  S_n = 1/m_i + 1/m_j,
-//!   S_t = 1/m_i + 1/m_j + a_i²/I_i + a_j²/I_j,  a = R − δ/2,
+//!   - Cauchy–Schwarz on the sum of the two ends' compliances (spheres of similar mass):
+//!     w_i^c = w_j^c = max(k_n·S_n, k_t·S_t), S_n = 1/m_i + 1/m_j,
+//!     S_t = S_n + a_i²/I_i + a_j²/I_j; it gives each end the same share, the best split of one
+//!     contact on its own, and is exact for an isolated frictionless pair.
+//!   - Young's inequality with the mass-scaled weights (ends whose g differ by more than
+//!     [`GEOMETRIC_SPLIT_ABOVE`], a size ratio of about 4):
+//!     g_i = max(k_n/m_i, k_t·(1/m_i + a_i²/I_i)), w_i^c = g_i + √(g_i·g_j). A large sphere's
+//!     row then weighs each small partner by √(m_small/m_large) instead of 1: its hundreds of
+//!     contacts with fines would otherwise set the step of a wide gradation (at a size ratio
+//!     of 20 the first split refused Δt = 0.2·Δt_c in the bidisperse benchmark).
 //!
-//!   so ω_max² ≤ ω̃_b² = max_i w_i (a Gershgorin-type bound on M⁻¹ᐟ²KM⁻¹ᐟ² over all six
-//!   degrees of freedom of every particle). Frictionless scenes have no tangential
-//!   stiffness and no rotations: S_t drops out. The geometric stiffness of the normal forces
-//!   (−F_n/|d| on transverse relative motion) is negative semi-definite for repulsive
-//!   contacts and can only lower ω_max, so leaving it out keeps the bound an upper bound.
-//!   The bound is exact for an isolated frictionless pair (k_n·(1/m_i + 1/m_j)).
+//!   Frictionless scenes have no tangential stiffness and no rotations: S_t and the tangential
+//!   g drop out. The geometric stiffness of the normal forces (−F_n/|d| on transverse relative
+//!   motion) is negative semi-definite for repulsive contacts and can only lower ω_max, so
+//!   leaving it out keeps the bound an upper bound.
 //!
 //! The kernel evaluates ω̃_b at every force evaluation and checks the next step against it.
 //! Because the stiffness can grow during that step, each listed pair enters the bound with
@@ -95,14 +105,35 @@ pub fn stiffness_growth<R: crate::Real>(a_next: R, delta: R, root: R) -> R {
     }
 }
 
-/// One contact's contribution max(k_n·S_n, k_t·S_t) to w_i and w_j (see the module docs).
-/// `inv_mi`, `inv_mj` are 1/m̃; `ai2_ii`, `aj2_ij` are a²/Ĩ (0 for frictionless scenes,
-/// together with `k_t` = 0).
+/// Ends of a contact whose mass-scaled weights g differ by more than this factor are split by
+/// Young's inequality ([`contact_weights`]); below it both ends take the Cauchy–Schwarz share.
+/// 64 is the mass ratio of spheres four times larger (the largest ratio before the kernel
+/// supported wide gradations, whose bound is therefore unchanged).
+pub const GEOMETRIC_SPLIT_ABOVE: f64 = 64.0;
+
+/// One end's mass-scaled weight g = max(k_n/m, k_t·(1/m + a²/I)) of a contact (see the
+/// module docs). `inv_m` is 1/m̃, `a2_i` is a²/Ĩ (0 for frictionless scenes, together with
+/// `k_t` = 0).
 #[inline(always)]
-pub fn contact_weight<R: crate::Real>(k_n: R, k_t: R, inv_mi: R, inv_mj: R, ai2_ii: R, aj2_ij: R) -> R {
-    let s_n = inv_mi + inv_mj;
-    let s_t = s_n + ai2_ii + aj2_ij;
-    (k_n * s_n).max(k_t * s_t)
+pub fn end_weight<R: crate::Real>(k_n: R, k_t: R, inv_m: R, a2_i: R) -> R {
+    (k_n * inv_m).max(k_t * (inv_m + a2_i))
+}
+
+/// One contact's contributions (w_i^c, w_j^c) to w_i and w_j (see the module docs): for
+/// stiffnesses `k_n`, `k_t`, 1/m̃ of both ends and a²/Ĩ of both (0 without friction), the
+/// ends' [`end_weight`]s `g` and `root` = √(g_i·g_j) (computed by the caller, in a loop of its
+/// own so that the roots vectorise).
+#[inline(always)]
+pub fn contact_weights<R: crate::Real>(k_n: R, k_t: R, inv_m: [R; 2], a2_i: [R; 2], g: [R; 2], root: R) -> (R, R) {
+    let far = R::from_f64(GEOMETRIC_SPLIT_ABOVE);
+    if g[0] > far * g[1] || g[1] > far * g[0] {
+        (g[0] + root, g[1] + root)
+    } else {
+        let s_n = inv_m[0] + inv_m[1];
+        let s_t = s_n + a2_i[0] + a2_i[1];
+        let w = (k_n * s_n).max(k_t * s_t);
+        (w, w)
+    }
 }
 
 /// Checks a step `dt` against `policy`, given the paper's Δt̃_c and the rigorous ω̃_b.
@@ -144,11 +175,18 @@ mod tests {
 
     #[test]
     fn weight_exact_for_frictionless_pair() {
-        // Two masses on a spring: ω² = k (1/m1 + 1/m2)
-        let w = contact_weight(3.0f64, 0.0, 0.5, 0.25, 0.0, 0.0);
-        assert_eq!(w, 3.0 * 0.75);
+        // two masses on a spring: ω² = k (1/m1 + 1/m2), each end's share
+        let g = [end_weight(3.0f64, 0.0, 0.5, 0.0), end_weight(3.0, 0.0, 0.25, 0.0)];
+        let w = contact_weights(3.0f64, 0.0, [0.5, 0.25], [0.0, 0.0], g, (g[0] * g[1]).sqrt());
+        assert_eq!(w, (3.0 * 0.75, 3.0 * 0.75));
         // with friction, the tangential-rotational mode dominates for spheres
-        let w = contact_weight(1.0f64, 0.8, 1.0, 1.0, 2.5, 2.5);
-        assert!((w - 0.8 * 7.0).abs() < 1e-15);
+        let g = [end_weight(1.0f64, 0.8, 1.0, 2.5); 2];
+        let w = contact_weights(1.0f64, 0.8, [1.0, 1.0], [2.5, 2.5], g, g[0]);
+        assert!((w.0 - 0.8 * 7.0).abs() < 1e-15 && w.0 == w.1);
+        // a large sphere (1/m = 1e-3) on a small one (1/m = 1): Young's split, the large end
+        // weighted by √(g_small·g_large) instead of g_small
+        let g = [end_weight(1.0f64, 0.0, 1e-3, 0.0), end_weight(1.0, 0.0, 1.0, 0.0)];
+        let w = contact_weights(1.0f64, 0.0, [1e-3, 1.0], [0.0, 0.0], g, (g[0] * g[1]).sqrt());
+        assert!((w.0 - (1e-3 + 1e-3f64.sqrt())).abs() < 1e-15 && (w.1 - (1.0 + 1e-3f64.sqrt())).abs() < 1e-15);
     }
 }

@@ -85,6 +85,31 @@ fn assembly() -> impl Strategy<Value = (f64, Vec<([f64; 3], f64)>, bool)> {
     })
 }
 
+/// A graded assembly: 2–30 spheres with radii log-uniform over a ratio of up to 20 (0.25 to 5),
+/// packed around the middle of a cell wide enough for the minimum image (overlaps from none to
+/// large, a large sphere touching many small ones included), centres at least 0.05 apart.
+fn graded_assembly() -> impl Strategy<Value = (f64, Vec<([f64; 3], f64)>, bool)> {
+    (2usize..=30, 0.0f64..1.0, 0.5f64..1.5, any::<bool>()).prop_flat_map(|(n, lr, spread, fr)| {
+        let ratio = 20f64.powf(lr);
+        (prop::collection::vec(([0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0], 0.0f64..1.0), n), Just(fr)).prop_map(
+            move |(v, fr)| {
+                let radii: Vec<f64> = v.iter().map(|(_, u)| 0.25 * ratio.powf(*u)).collect();
+                let r_max = radii.iter().fold(0.0f64, |a, &b| a.max(b));
+                let side = 2.0 * (2.0 * r_max + 0.1) * 1.01;
+                // the centres in a box of `spread`·(the spheres' own volume)^(1/3) in the middle
+                let vol: f64 = radii.iter().map(|&r| dimdem_core::sphere_mass(r)).sum();
+                let box_side = (spread * vol.cbrt()).min(side);
+                let spheres = v
+                    .iter()
+                    .zip(&radii)
+                    .map(|((s, _), &r)| (s.map(|x| side / 2.0 + (x - 0.5) * box_side), r))
+                    .collect();
+                (side, spheres, fr)
+            },
+        )
+    })
+}
+
 /// Mass damping: ξ (none half of the time, else up to 0.3) and whether it acts on the spins.
 fn damping() -> impl Strategy<Value = (f64, bool)> {
     (prop_oneof![Just(0.0), 0.0f64..0.3], any::<bool>())
@@ -101,14 +126,15 @@ fn world_at_rest(side: f64, spheres: &[([f64; 3], f64)], friction: f64) -> Optio
     Some(w)
 }
 
-#[test]
-fn rigorous_bound_is_never_below_the_true_highest_frequency() {
+/// The kernel's bound against the true ω_max over `cases` of `assemblies`; returns the
+/// smallest bound/true ratio seen.
+fn bound_is_never_below_truth(assemblies: impl Strategy<Value = (f64, Vec<([f64; 3], f64)>, bool)>, cases: u32) -> f64 {
     // The true ω_max comes from a dense eigen-solve of M^{-1/2} K M^{-1/2} (Jacobi, relative
     // accuracy ~1e-14); the kernel's bound is an upper bound by construction, so it may not
     // be below the truth by more than round-off (1e-10 relative).
     let worst = core::cell::Cell::new(f64::INFINITY);
-    runner(64)
-        .run(&assembly(), |(side, spheres, frictional)| {
+    runner(cases)
+        .run(&assemblies, |(side, spheres, frictional)| {
             let Some(w) = world_at_rest(side, &spheres, if frictional { 0.5 } else { 0.0 }) else { return Ok(()) };
             let parts: Vec<Particle> = (0..w.len()).map(|i| w.particle(i).unwrap()).collect();
             for a in 0..parts.len() {
@@ -133,7 +159,21 @@ fn rigorous_bound_is_never_below_the_true_highest_frequency() {
             Ok(())
         })
         .unwrap();
-    eprintln!("smallest bound/true ratio over the cases: {:.4}", worst.get());
+    worst.get()
+}
+
+#[test]
+fn rigorous_bound_is_never_below_the_true_highest_frequency() {
+    let worst = bound_is_never_below_truth(assembly(), 64);
+    eprintln!("smallest bound/true ratio over the cases: {worst:.4}");
+}
+
+/// The same at size ratios up to 20, where the bound's mass scaling matters: a large sphere's
+/// row weighs each small partner by √(m_small/m_large).
+#[test]
+fn rigorous_bound_holds_at_size_ratios_up_to_20() {
+    let worst = bound_is_never_below_truth(graded_assembly(), 64);
+    eprintln!("smallest bound/true ratio over the graded cases: {worst:.4}");
 }
 
 /// A periodic 3×3×3 simple cubic lattice of equal spheres (radius 0.5, so ω̃_paper = 2) with

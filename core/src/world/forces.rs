@@ -196,9 +196,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             } else {
                 (R::ZERO, R::ZERO)
             };
-            let w = stability::contact_weight(kn, kt, p.um[i][LAST], p.um[j][LAST], rot.0, rot.1);
-            p.ft[i][LAST] += w;
-            p.ft[j][LAST] += w;
+            let inv_m = [p.um[i][LAST], p.um[j][LAST]];
+            let g = [stability::end_weight(kn, kt, inv_m[0], rot.0), stability::end_weight(kn, kt, inv_m[1], rot.1)];
+            let (wi, wj) = stability::contact_weights(kn, kt, inv_m, [rot.0, rot.1], g, (g[0] * g[1]).sqrt_exact());
+            p.ft[i][LAST] += wi;
+            p.ft[j][LAST] += wj;
         }
     }
 
@@ -280,10 +282,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             }
             let p = &mut self.p;
             let (fx, fy, fz) = (batch.fx[l], batch.fy[l], batch.fz[l]);
-            let w = batch.weight[l];
+            let (wi, wj) = (batch.weight[l], batch.weight_j[l]);
             // force and weight as one group of four (x − f ≡ x + (−f) bit for bit)
-            add4::<R, 0>(&mut p.ft[i], [fx, fy, fz, w]);
-            add4::<R, 0>(&mut p.ft[j], [-fx, -fy, -fz, w]);
+            add4::<R, 0>(&mut p.ft[i], [fx, fy, fz, wi]);
+            add4::<R, 0>(&mut p.ft[j], [-fx, -fy, -fz, wj]);
             if frictional {
                 let (nx, ny, nz) = (batch.nfx[l], batch.nfy[l], batch.nfz[l]);
                 let (ai, aj) = (batch.ai[l], batch.aj[l]);

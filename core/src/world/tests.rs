@@ -164,7 +164,7 @@ fn stress_of_a_compressed_pair_is_compression_positive() {
     // the force on the left sphere points away from the right one
     assert!(w.force(0).unwrap().x < 0.0 && w.force(1).unwrap().x > 0.0);
     assert_eq!(m.contacts, 1);
-    // an isolated frictionless-like pair: ω̃_b² = max(k_n S_n, k_t S_t) exactly
+    // an isolated pair of equal spheres: ω̃_b² = 2·max(k_n/m, k_t·(1/m + a²/I))
     let mat = Material::default();
     let kn = 2.0 * es * (0.25f64 * 0.01).sqrt();
     let kt = 8.0 * mat.g_star() * (0.25f64 * 0.01).sqrt();
