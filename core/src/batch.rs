@@ -13,9 +13,10 @@
 //! results to the particles **in batch order**, the order of the neighbour list, so the sums
 //! are the same on every target and every run.
 //!
-//! The formulas are exactly those of [`crate::hertz_mindlin::normal`] and
-//! [`crate::hertz_mindlin::tangential`] (the unit tests there are the specification; a test
-//! below checks the lanes against them).
+//! The formulas are exactly those of [`crate::hertz_mindlin::normal`],
+//! [`crate::hertz_mindlin::tangential`] and, with rolling resistance,
+//! [`crate::rolling::rolling`] (the unit tests there are the specification; a test below checks
+//! the lanes against them).
 
 use crate::hertz_mindlin::ContactLaw;
 use crate::{Backend, Real};
@@ -69,6 +70,10 @@ pub(crate) struct Batch<R> {
     pub hx: [R; LANES],
     pub hy: [R; LANES],
     pub hz: [R; LANES],
+    /// stored rolling torque on i (with rolling resistance); replaced by the new one
+    pub rhx: [R; LANES],
+    pub rhy: [R; LANES],
+    pub rhz: [R; LANES],
     // ---- results
     /// the overlap is positive after rounding (else the pair is not a contact)
     pub valid: [bool; LANES],
@@ -99,11 +104,16 @@ pub(crate) struct Batch<R> {
     kt_grown: [R; LANES],
     rot_i: [R; LANES],
     rot_j: [R; LANES],
-    /// sliding work dissipated, and the Mindlin term U·Δk_t/k_t booked
+    /// sliding work dissipated, and the Mindlin term U·Δk_t/k_t booked (with rolling
+    /// resistance, plus the rolling spring's U·Δk_r/k_r)
     pub loss: [R; LANES],
     pub mindlin: [R; LANES],
     pub sliding: [bool; LANES],
+    /// work dissipated by rolling at the cap (with rolling resistance)
+    pub rloss: [R; LANES],
     // ---- scratch
+    /// R* (with rolling resistance)
+    rstar: [R; LANES],
     dist: [R; LANES],
     delta: [R; LANES],
     sr: [R; LANES],
@@ -140,6 +150,9 @@ impl<R: Real> Batch<R> {
             hx: z,
             hy: z,
             hz: z,
+            rhx: z,
+            rhy: z,
+            rhz: z,
             valid: [false; LANES],
             fx: z,
             fy: z,
@@ -163,6 +176,8 @@ impl<R: Real> Batch<R> {
             loss: z,
             mindlin: z,
             sliding: [false; LANES],
+            rloss: z,
+            rstar: z,
             dist: z,
             delta: z,
             sr: z,
@@ -172,9 +187,10 @@ impl<R: Real> Batch<R> {
 
     /// Evaluates all [`LANES`] slots (slots past `len` hold stale but finite inputs, or
     /// zeros; their results are ignored). `FRICTION` selects the frictional law (tangential
-    /// history, torques); without it the tangential and rotational results are zero.
+    /// history, torques); without it the tangential and rotational results are zero. `ROLL`
+    /// (only with `FRICTION`) adds the rolling resistance: the torque in `rh*` and `rloss`.
     #[inline(always)]
-    pub fn evaluate<B: Backend<R>, const FRICTION: bool>(&mut self, c: &PassConsts<R>) {
+    pub fn evaluate<B: Backend<R>, const FRICTION: bool, const ROLL: bool>(&mut self, c: &PassConsts<R>) {
         let two_thirds = R::from_f64(2.0 / 3.0);
         for l in 0..LANES {
             self.dist[l] = self.d2[l].sqrt_exact();
@@ -194,6 +210,9 @@ impl<R: Real> Batch<R> {
             self.delta[l] = delta;
             let r_star = self.ri[l] * self.rj[l] / rsum;
             self.sr[l] = r_star * delta;
+            if ROLL {
+                self.rstar[l] = r_star;
+            }
         }
         for l in 0..LANES {
             self.sr[l] = B::sqrt(self.sr[l]);
@@ -212,6 +231,9 @@ impl<R: Real> Batch<R> {
         }
         if FRICTION {
             self.tangential::<B>(c);
+            if ROLL {
+                self.rolling::<B>(c);
+            }
         } else {
             for l in 0..LANES {
                 self.kt[l] = R::ZERO;
@@ -268,6 +290,113 @@ impl<R: Real> Batch<R> {
             );
             self.weight[l] = wi;
             self.weight_j[l] = wj;
+        }
+        if ROLL {
+            self.rolling_weights(c);
+        }
+    }
+
+    /// The rolling spring's share of the weights, added to the contact's: k_r at the grown
+    /// k_n acting on the spins alone ([`crate::stability::rolling_weights`]). `kt_grown`,
+    /// `rot_i` and `rot_j` serve as scratch (the contact's weights are done with them).
+    #[inline(always)]
+    fn rolling_weights(&mut self, c: &PassConsts<R>) {
+        for l in 0..LANES {
+            let k_r = crate::rolling::rolling_stiffness(c.law.rolling_factor, self.rstar[l], self.kn_grown[l]);
+            self.kt_grown[l] = k_r;
+            self.rot_i[l] = crate::stability::end_weight(k_r, R::ZERO, self.iii[l], R::ZERO);
+            self.rot_j[l] = crate::stability::end_weight(k_r, R::ZERO, self.iij[l], R::ZERO);
+            self.dist[l] = self.rot_i[l] * self.rot_j[l];
+        }
+        for l in 0..LANES {
+            self.dist[l] = self.dist[l].sqrt_exact();
+        }
+        for l in 0..LANES {
+            let (wi, wj) = crate::stability::rolling_weights(
+                self.kt_grown[l],
+                [self.iii[l], self.iij[l]],
+                [self.rot_i[l], self.rot_j[l]],
+                self.dist[l],
+            );
+            self.weight[l] += wi;
+            self.weight_j[l] += wj;
+        }
+    }
+
+    /// The rolling part ([`crate::rolling::rolling`]): turn the stored torque into the tangent
+    /// plane (magnitude kept), add −k_r·Δθ_r, cap at μ_r·R*·F_n; the loss at the cap and the
+    /// spring's U·Δk_r/k_r (added to `mindlin`). On entry `tmp` holds the closing speed of the
+    /// contact points (as [`Self::tangential`] leaves it), the torques n × F_t are in `nf*`.
+    #[inline(always)]
+    fn rolling<B: Backend<R>>(&mut self, c: &PassConsts<R>) {
+        let four = R::from_f64(4.0);
+        let mut px = [R::ZERO; LANES];
+        let mut py = [R::ZERO; LANES];
+        let mut pz = [R::ZERO; LANES];
+        let mut ux = [R::ZERO; LANES];
+        let mut uy = [R::ZERO; LANES];
+        let mut uz = [R::ZERO; LANES];
+        let mut old2 = [R::ZERO; LANES];
+        let mut ratio = [R::ZERO; LANES];
+        for l in 0..LANES {
+            let (nx, ny, nz) = (self.nx[l], self.ny[l], self.nz[l]);
+            // Δθ_r = P·(ω_i − ω_j)·Δt̃
+            let wx = self.wix[l] - self.wjx[l];
+            let wy = self.wiy[l] - self.wjy[l];
+            let wz = self.wiz[l] - self.wjz[l];
+            let wn = wx * nx + wy * ny + wz * nz;
+            ux[l] = (wx - nx * wn) * c.dt_hist;
+            uy[l] = (wy - ny * wn) * c.dt_hist;
+            uz[l] = (wz - nz * wn) * c.dt_hist;
+            let (hx, hy, hz) = (self.rhx[l], self.rhy[l], self.rhz[l]);
+            let o2 = hx * hx + hy * hy + hz * hz;
+            old2[l] = o2;
+            let hn = hx * nx + hy * ny + hz * nz;
+            px[l] = hx - nx * hn;
+            py[l] = hy - ny * hn;
+            pz[l] = hz - nz * hn;
+            let p2 = px[l] * px[l] + py[l] * py[l] + pz[l] * pz[l];
+            let r = o2 / p2;
+            ratio[l] = if o2 > R::ZERO && p2 > R::ZERO { r } else { R::ZERO };
+        }
+        for l in 0..LANES {
+            ratio[l] = B::sqrt(ratio[l]);
+        }
+        let mut tx = [R::ZERO; LANES];
+        let mut ty = [R::ZERO; LANES];
+        let mut tz = [R::ZERO; LANES];
+        let mut kr = [R::ZERO; LANES];
+        let mut t2 = [R::ZERO; LANES];
+        for l in 0..LANES {
+            let k_r = crate::rolling::rolling_stiffness(c.law.rolling_factor, self.rstar[l], self.kn[l]);
+            kr[l] = k_r;
+            let s = ratio[l];
+            let o = old2[l] > R::ZERO;
+            tx[l] = if o { px[l] * s } else { self.rhx[l] } - ux[l] * k_r;
+            ty[l] = if o { py[l] * s } else { self.rhy[l] } - uy[l] * k_r;
+            tz[l] = if o { pz[l] * s } else { self.rhz[l] } - uz[l] * k_r;
+            t2[l] = tx[l] * tx[l] + ty[l] * ty[l] + tz[l] * tz[l];
+            // the spring's U·Δk_r/k_r, as the Mindlin term (k_r ∝ k_n ∝ √δ)
+            let m = -(old2[l] * -self.tmp[l] * c.dt_hist / (four * k_r * self.delta[l]));
+            self.mindlin[l] += if old2[l] > R::ZERO && k_r > R::ZERO { m } else { R::ZERO };
+        }
+        let mut mag = [R::ZERO; LANES];
+        for l in 0..LANES {
+            mag[l] = B::sqrt(t2[l]);
+        }
+        for l in 0..LANES {
+            let k_r = kr[l];
+            let f_n = self.kn[l] * self.delta[l] * R::from_f64(2.0 / 3.0);
+            let cap = c.law.rolling_friction * self.rstar[l] * f_n;
+            let capped = t2[l] > cap * cap;
+            let m = mag[l];
+            let scale = if m > R::ZERO { cap / m } else { R::ZERO };
+            let loss = if k_r > R::ZERO { cap * (m - cap).max(R::ZERO) / k_r } else { R::ZERO };
+            let s = if capped { scale } else { R::ONE };
+            self.rloss[l] = if capped { loss } else { R::ZERO };
+            self.rhx[l] = tx[l] * s;
+            self.rhy[l] = ty[l] * s;
+            self.rhz[l] = tz[l] * s;
         }
     }
 
@@ -382,11 +511,21 @@ mod tests {
 
     #[test]
     fn lanes_match_the_scalar_law_bit_for_bit() {
-        // The scalar functions of `hertz_mindlin` are the specification; the lanes evaluate the
-        // same operations in the same order, so every result must have the same bits. Cases:
-        // overlaps from 1e-6 to 0.5 R, stick and slip, no history, history along n, coincident
-        // centres.
-        let law: ContactLaw<f64> = ContactLaw::new(&Material { poisson: 0.3, friction: 0.5 });
+        lanes_match(false);
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_law_bit_for_bit_with_rolling_resistance() {
+        lanes_match(true);
+    }
+
+    fn lanes_match(roll: bool) {
+        // The scalar functions of `hertz_mindlin` (and `rolling`) are the specification; the
+        // lanes evaluate the same operations in the same order, so every result must have the
+        // same bits. Cases: overlaps from 1e-6 to 0.5 R, stick and slip (rolling and at the
+        // rolling cap), no history, history along n, coincident centres.
+        let mu_r = if roll { 0.1 } else { 0.0 };
+        let law: ContactLaw<f64> = ContactLaw::new(&Material { rolling_friction: mu_r, ..Material::default() });
         let c = PassConsts { law, dt_hist: 0.1, dt_next: 0.1 };
         let mut g = Gen(7);
         let mut b = Batch::<f64>::new();
@@ -424,9 +563,22 @@ mod tests {
                 b.hx[l] = h.x;
                 b.hy[l] = h.y;
                 b.hz[l] = h.z;
+                // rolling torque: none, large (at the cap), small, or along the normal
+                let m = if l % 8 == 3 {
+                    dir * 1e-5
+                } else {
+                    Vec3::new(g.next(-1.0, 1.0), g.next(-1.0, 1.0), g.next(-1.0, 1.0)) * [1e-2, 0.0, 1e-7, 1e-4][l % 4]
+                };
+                b.rhx[l] = m.x;
+                b.rhy[l] = m.y;
+                b.rhz[l] = m.z;
             }
             let input = b.clone();
-            b.evaluate::<Libm, true>(&c);
+            if roll {
+                b.evaluate::<Libm, true, true>(&c);
+            } else {
+                b.evaluate::<Libm, true, false>(&c);
+            }
             for l in 0..LANES {
                 let d = Vec3::new(input.dx[l], input.dy[l], input.dz[l]);
                 let nc = normal::<f64, Libm>(&law, d, input.d2[l], input.ri[l], input.rj[l]).expect("touching");
@@ -464,7 +616,7 @@ mod tests {
                     crate::stability::end_weight(kn, kt, input.imi[l], rot[0]),
                     crate::stability::end_weight(kn, kt, input.imj[l], rot[1]),
                 ];
-                let (wi, wj) = crate::stability::contact_weights(
+                let (mut wi, mut wj) = crate::stability::contact_weights(
                     kn,
                     kt,
                     [input.imi[l], input.imj[l]],
@@ -472,6 +624,30 @@ mod tests {
                     g,
                     (g[0] * g[1]).sqrt(),
                 );
+                if roll {
+                    // the rolling law and its share of the weights
+                    let r_star = input.ri[l] * input.rj[l] / (input.ri[l] + input.rj[l]);
+                    let w = Vec3::new(input.wix[l], input.wiy[l], input.wiz[l])
+                        - Vec3::new(input.wjx[l], input.wjy[l], input.wjz[l]);
+                    let dtheta = (w - nc.n * w.dot(nc.n)) * c.dt_hist;
+                    let old = Vec3::new(input.rhx[l], input.rhy[l], input.rhz[l]);
+                    let r = crate::rolling::rolling::<f64, Libm>(&law, &nc, r_star, old, dtheta);
+                    assert_eq!(
+                        [b.rhx[l], b.rhy[l], b.rhz[l]].map(bits),
+                        r.m_r.to_array().map(bits),
+                        "torque, lane {l}"
+                    );
+                    assert_eq!(bits(b.rloss[l]), bits(r.loss), "rolling loss, lane {l}");
+                    let k_r = crate::rolling::rolling_stiffness(law.rolling_factor, r_star, kn);
+                    let inv_i = [input.iii[l], input.iij[l]];
+                    let gr = [k_r * inv_i[0], k_r * inv_i[1]];
+                    let (ri, rj) = crate::stability::rolling_weights(k_r, inv_i, gr, (gr[0] * gr[1]).sqrt());
+                    wi += ri;
+                    wj += rj;
+                    if r.capped {
+                        cases += 1_000_000;
+                    }
+                }
                 assert_eq!((bits(b.weight[l]), bits(b.weight_j[l])), (bits(wi), bits(wj)), "weights, lane {l}");
                 cases += 1;
                 if t.sliding {
@@ -479,7 +655,8 @@ mod tests {
                 }
             }
         }
-        // both regimes were exercised
-        assert!(cases % 1000 > 100 && cases / 1000 > 20, "{cases}");
+        // both regimes were exercised (and, with rolling resistance, the cap)
+        assert!(cases % 1000 > 100 && (cases / 1000) % 1000 > 20, "{cases}");
+        assert!(!roll || cases / 1_000_000 > 20, "{cases}");
     }
 }

@@ -41,6 +41,14 @@ pub enum ConfigError {
     },
     /// The world holds no particle.
     Empty,
+    /// `rolling_friction` > 0 in a world type with no room for the rolling history
+    /// (`World<R, N, P, B, PR>` with `PR` < `P`).
+    RollingHistory {
+        /// the world's rolling-history capacity `PR`
+        capacity: usize,
+        /// the pair capacity `P` it must equal
+        needed: usize,
+    },
     /// The named choice is not available on this machine (or in this build).
     Unsupported {
         /// parameter name
@@ -69,6 +77,10 @@ impl fmt::Display for ConfigError {
                 Number(min)
             ),
             Self::Empty => write!(f, "the world holds no particle"),
+            Self::RollingHistory { capacity, needed } => write!(
+                f,
+                "`rolling_friction` > 0 needs the rolling history of every pair: capacity {capacity}, needed {needed}"
+            ),
             Self::Unsupported { name, value } => write!(f, "`{name}` = {value} is not available on this machine"),
         }
     }

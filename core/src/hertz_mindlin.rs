@@ -30,12 +30,22 @@ pub struct ContactLaw<R> {
     pub g_star: R,
     /// μ
     pub friction: R,
+    /// μ_r, the rolling friction coefficient ([`crate::rolling`])
+    pub rolling_friction: R,
+    /// 2.25·μ_r², the factor of the rolling stiffness ([`crate::rolling::stiffness_factor`])
+    pub rolling_factor: R,
 }
 
 impl<R: Real> ContactLaw<R> {
     /// From a validated material.
     pub fn new(m: &crate::Material) -> Self {
-        Self { e_star: R::from_f64(m.e_star()), g_star: R::from_f64(m.g_star()), friction: R::from_f64(m.friction) }
+        Self {
+            e_star: R::from_f64(m.e_star()),
+            g_star: R::from_f64(m.g_star()),
+            friction: R::from_f64(m.friction),
+            rolling_friction: R::from_f64(m.rolling_friction),
+            rolling_factor: R::from_f64(crate::rolling::stiffness_factor(m.rolling_friction)),
+        }
     }
 
     /// Normal stiffness k_n = dF_n/dδ = 2·E*·√(R*·δ) (units of E·L0), from `sr` = √(R*·δ).
@@ -162,7 +172,7 @@ mod tests {
     use crate::{Libm, Material};
 
     fn law() -> ContactLaw<f64> {
-        ContactLaw::new(&Material { poisson: 0.3, friction: 0.5 })
+        ContactLaw::new(&Material::default())
     }
 
     #[test]

@@ -16,7 +16,9 @@
 //! Memory is fixed by the type: `World::<R, N, P>::BYTES` bytes, about
 //! `N·(20·size_of::<R>() + 24) + P·(4 + 3·size_of::<R>())`. With `P = 4·N` (a dense packing
 //! needs ≈ 3.5 pairs per sphere with the default skin) that is **296 B per particle at f64**
-//! and **168 B per particle at f32**: a 1,000-sphere f32 world takes 164.6 KiB.
+//! and **168 B per particle at f32**: a 1,000-sphere f32 world takes 164.6 KiB. Rolling
+//! resistance ([`rolling`]) needs room for a rolling torque per pair, `World<R, N, P, B, P>`:
+//! 3·size_of::<R>() more per pair, 392 B per particle at f64 with `P = 4·N`.
 //!
 //! ```
 //! use dimdem_core::{CellControl, Params, Particle, World};
@@ -58,6 +60,7 @@ mod observer;
 mod params;
 mod particles;
 mod real;
+pub mod rolling;
 mod scales;
 pub mod stability;
 mod vec3;

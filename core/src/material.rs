@@ -1,4 +1,5 @@
-//! One material: Poisson ratio ν and friction coefficient μ; E = 1 in the dimensionless scale.
+//! One material: Poisson ratio ν, friction coefficient μ and rolling friction coefficient μ_r;
+//! E = 1 in the dimensionless scale.
 //!
 //! Effective moduli of the simplified Hertz–Mindlin law (docs/PHYSICS.md §4), in units of E:
 //! E* = 1/(2·(1 − ν²)), G = 1/(2·(1 + ν)), G* = G/(2·(2 − ν)).
@@ -13,16 +14,21 @@ pub struct Material {
     /// Coulomb friction coefficient μ ≥ 0 (default 0.5). μ = 0 makes the scene frictionless:
     /// no tangential history is kept and rotations are not integrated.
     pub friction: f64,
+    /// Rolling friction coefficient μ_r ≥ 0 (default 0): the rolling torque is capped at
+    /// μ_r·R*·F_n and its spring is k_r = 2.25·k_n·μ_r²·R*² ([`crate::rolling`], docs/PHYSICS.md
+    /// §4). At 0 nothing of it is computed or stored; above 0 it needs μ > 0 (without friction
+    /// the spheres do not spin) and a world with rolling-history capacity (`World<…, PR = P>`).
+    pub rolling_friction: f64,
 }
 
 impl Default for Material {
     fn default() -> Self {
-        Self { poisson: 0.3, friction: 0.5 }
+        Self { poisson: 0.3, friction: 0.5, rolling_friction: 0.0 }
     }
 }
 
 impl Material {
-    /// Checks ν ∈ (−1, 0.5) and μ ∈ [0, ∞).
+    /// Checks ν ∈ (−1, 0.5), μ ∈ [0, ∞) and μ_r ∈ [0, ∞), μ_r = 0 when μ = 0.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if !self.poisson.is_finite() {
             return Err(ConfigError::NonFinite("poisson"));
@@ -39,6 +45,18 @@ impl Material {
                 value: self.friction,
                 min: 0.0,
                 max: f64::INFINITY,
+            });
+        }
+        if !self.rolling_friction.is_finite() {
+            return Err(ConfigError::NonFinite("rolling_friction"));
+        }
+        let max_rolling = if self.friction > 0.0 { f64::INFINITY } else { 0.0 };
+        if self.rolling_friction < 0.0 || self.rolling_friction > max_rolling {
+            return Err(ConfigError::OutOfRange {
+                name: "rolling_friction",
+                value: self.rolling_friction,
+                min: 0.0,
+                max: max_rolling,
             });
         }
         Ok(())
@@ -63,6 +81,10 @@ impl Material {
     pub fn is_frictional(&self) -> bool {
         self.friction > 0.0
     }
+    /// `true` when μ_r > 0 (rolling resistance is computed).
+    pub fn has_rolling_resistance(&self) -> bool {
+        self.rolling_friction > 0.0
+    }
 }
 
 #[cfg(test)]
@@ -78,7 +100,7 @@ mod tests {
             (0.25, 1.0 / 1.875, 1.0 / (2.5 * 3.5), 1.5 / 1.75),
         ];
         for (nu, es, gs, ratio) in table {
-            let m = Material { poisson: nu, friction: 0.5 };
+            let m = Material { poisson: nu, ..Material::default() };
             let tol = 4.0 * f64::EPSILON;
             assert!((m.e_star() - es).abs() < tol, "E* at nu={nu}");
             assert!((m.g_star() - gs).abs() < tol, "G* at nu={nu}");
@@ -88,10 +110,23 @@ mod tests {
 
     #[test]
     fn rejects_meaningless_values() {
-        let bad = [(0.5, 0.5), (-1.0, 0.5), (f64::NAN, 0.5), (0.3, -0.1), (0.3, f64::INFINITY)];
-        for (nu, mu) in bad {
-            assert!(Material { poisson: nu, friction: mu }.validate().is_err(), "nu={nu} mu={mu}");
+        // (ν, μ, μ_r)
+        let bad = [
+            (0.5, 0.5, 0.0),
+            (-1.0, 0.5, 0.0),
+            (f64::NAN, 0.5, 0.0),
+            (0.3, -0.1, 0.0),
+            (0.3, f64::INFINITY, 0.0),
+            (0.3, 0.5, -0.01),
+            (0.3, 0.5, f64::NAN),
+            (0.3, 0.0, 0.05),
+        ];
+        for (nu, mu, mu_r) in bad {
+            let m = Material { poisson: nu, friction: mu, rolling_friction: mu_r };
+            assert!(m.validate().is_err(), "nu={nu} mu={mu} mu_r={mu_r}");
         }
         assert!(Material::default().validate().is_ok());
+        assert!(Material { rolling_friction: 0.1, ..Material::default() }.validate().is_ok());
+        assert!(Material { friction: 0.0, ..Material::default() }.validate().is_ok());
     }
 }

@@ -74,9 +74,13 @@ pub struct Measures {
     /// cumulative friction loss
     pub friction_loss: f64,
     /// cumulative energy the incremental Mindlin law removes as k_t changes with overlap:
-    /// Σ U·Δk_t/k_t, U = |F_t|²/(2k_t) (negative when contacts unload). Not a physical
-    /// dissipation but a property of the simplified law; booked so the balance closes.
+    /// Σ U·Δk_t/k_t, U = |F_t|²/(2k_t) (negative when contacts unload), and with rolling
+    /// resistance the same of the rolling spring, Σ U_r·Δk_r/k_r. Not a physical dissipation
+    /// but a property of the incremental springs; booked so the balance closes.
     pub mindlin_loss: f64,
+    /// cumulative work dissipated by rolling at the cap μ_r·R*·F_n (0 without rolling
+    /// resistance)
+    pub rolling_loss: f64,
     /// Δt̃ of the next step (with an adaptive step, where the schedule has taken it)
     pub dt: f64,
     /// the paper's Δt̃_c = 2·R̃_min
@@ -106,6 +110,8 @@ pub struct ContactForce {
     pub force: [f64; 3],
     /// the tangential force is at the Coulomb cap μ·F_n (to 1e-9)
     pub sliding: bool,
+    /// the rolling torque on i (−it on j; E·L0³), zero without rolling resistance
+    pub rolling_torque: [f64; 3],
 }
 
 impl Measures {

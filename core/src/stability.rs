@@ -26,6 +26,12 @@
 //!     contacts with fines would otherwise set the step of a wide gradation (at a size ratio
 //!     of 20 the first split refused Δt = 0.2·Δt_c in the bidisperse benchmark).
 //!
+//!   With rolling resistance ([`crate::rolling`]) the rolling spring k_r acts on the spins'
+//!   difference alone, xᵀK_r x = k_r·|P(θ_i − θ_j)|², and is bounded on its own in the same
+//!   two ways with the inverse inertias in place of the compliances (g_r = k_r/I; w_i^r =
+//!   w_j^r = k_r·(1/I_i + 1/I_j), or g_r,i + √(g_r,i·g_r,j) when the g_r differ by more than
+//!   [`GEOMETRIC_SPLIT_ABOVE`]); its w^r is added to the contact's ([`rolling_weights`]).
+//!
 //!   Frictionless scenes have no tangential stiffness and no rotations: S_t and the tangential
 //!   g drop out. The geometric stiffness of the normal forces (−F_n/|d| on transverse relative
 //!   motion) is negative semi-definite for repulsive contacts and can only lower ω_max, so
@@ -134,6 +140,15 @@ pub fn contact_weights<R: crate::Real>(k_n: R, k_t: R, inv_m: [R; 2], a2_i: [R; 
         let w = (k_n * s_n).max(k_t * s_t);
         (w, w)
     }
+}
+
+/// The rolling spring's contributions (w_i^r, w_j^r), added to the contact's (see the module
+/// docs): for the rolling stiffness `k_r`, 1/Ĩ of both ends, their weights `g` = k_r/Ĩ
+/// ([`end_weight`] with no tangential part) and `root` = √(g_i·g_j). The same two splits as
+/// [`contact_weights`], the spins in place of the contact point's motion.
+#[inline(always)]
+pub fn rolling_weights<R: crate::Real>(k_r: R, inv_i: [R; 2], g: [R; 2], root: R) -> (R, R) {
+    contact_weights(k_r, R::ZERO, inv_i, [R::ZERO; 2], g, root)
 }
 
 /// Checks a step `dt` against `policy`, given the paper's Δt̃_c and the rigorous ω̃_b.

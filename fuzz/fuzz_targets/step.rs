@@ -7,7 +7,9 @@
 #![no_main]
 
 use arbitrary::Arbitrary;
-use dimdem_core::{AxisControl, CellControl, Damping, Isa, Material, Params, Particle, StabilityPolicy, World, TimeStep};
+use dimdem_core::{
+    AxisControl, CellControl, Damping, Isa, Libm, Material, Params, Particle, StabilityPolicy, TimeStep, World,
+};
 use libfuzzer_sys::fuzz_target;
 
 /// A number: either mapped into a meaningful range (most cases) or raw (to test rejection).
@@ -60,6 +62,8 @@ struct Case {
     /// the damping acts on the spins too (last, as `shear` was: older inputs decode as before,
     /// with the default `false`)
     damp_rotations: bool,
+    /// rolling friction μ_r (last, as `damp_rotations`: older inputs decode as before, without)
+    rolling: Option<Num>,
 }
 
 const N: usize = 12;
@@ -67,7 +71,11 @@ const N: usize = 12;
 fuzz_target!(|c: Case| {
     let cell = [c.cell[0].range(3.0, 8.0), c.cell[1].range(3.0, 8.0), c.cell[2].range(3.0, 8.0)];
     let params = Params {
-        material: Material { poisson: c.poisson.range(0.0, 0.49), friction: c.friction.range(0.0, 1.0) },
+        material: Material {
+            poisson: c.poisson.range(0.0, 0.49),
+            friction: c.friction.range(0.0, 1.0),
+            rolling_friction: c.rolling.map_or(0.0, |r| r.range(0.0, 0.5)),
+        },
         damping: Damping::Ratio(if c.axes.is_none() { 0.0 } else { c.xi.range(0.0, 1.0) }),
         damp_rotations: c.damp_rotations,
         time_step: TimeStep::Absolute(c.dt.range(0.01, 2.0)),
@@ -75,7 +83,8 @@ fuzz_target!(|c: Case| {
         skin: c.skin.range(0.02, 0.3),
         ..Params::default()
     };
-    let Ok(mut w) = World::<f64, N, 96>::new(params, cell) else { return };
+    // with room for the rolling histories (used only when μ_r > 0)
+    let Ok(mut w) = World::<f64, N, 96, Libm, 96>::new(params, cell) else { return };
     for s in c.spheres.iter().take(N + 2) {
         let q = Particle {
             position: [s.pos[0].range(0.0, cell[0]), s.pos[1].range(0.0, cell[1]), s.pos[2].range(0.0, cell[2])],

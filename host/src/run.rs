@@ -283,20 +283,33 @@ fn by_size<R: Real, B: Backend<R>>(job: Job, opts: &RunOptions) -> Result<Summar
     let n = job.resume.as_ref().map_or(job.particles.len(), |r| r.header.count);
     const C: [usize; 4] = CAPACITIES;
     if n <= C[0] {
-        on_thread::<R, { C[0] }, { C[0] * PAIRS_PER_PARTICLE }, B>(job, opts)
+        with_rolling::<R, { C[0] }, { C[0] * PAIRS_PER_PARTICLE }, B>(job, opts)
     } else if n <= C[1] {
-        on_thread::<R, { C[1] }, { C[1] * PAIRS_PER_PARTICLE }, B>(job, opts)
+        with_rolling::<R, { C[1] }, { C[1] * PAIRS_PER_PARTICLE }, B>(job, opts)
     } else if n <= C[2] {
-        on_thread::<R, { C[2] }, { C[2] * PAIRS_PER_PARTICLE }, B>(job, opts)
+        with_rolling::<R, { C[2] }, { C[2] * PAIRS_PER_PARTICLE }, B>(job, opts)
     } else if n <= C[3] {
-        on_thread::<R, { C[3] }, { C[3] * PAIRS_PER_PARTICLE }, B>(job, opts)
+        with_rolling::<R, { C[3] }, { C[3] * PAIRS_PER_PARTICLE }, B>(job, opts)
     } else {
         let msg = format!("{n} particles exceed the largest capacity {}", C[3]);
         Err(InputError::at(&job.resolved.source, None, None, msg).into())
     }
 }
 
-fn on_thread<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+/// A world with room for the pairs' rolling histories only when the material has rolling
+/// resistance (`PR` = `P`; otherwise nothing is stored for it).
+fn with_rolling<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+    job: Job,
+    opts: &RunOptions,
+) -> Result<Summary, Failure> {
+    if job.resolved.params.material.has_rolling_resistance() {
+        on_thread::<R, N, P, B, P>(job, opts)
+    } else {
+        on_thread::<R, N, P, B, 0>(job, opts)
+    }
+}
+
+fn on_thread<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
     job: Job,
     opts: &RunOptions,
 ) -> Result<Summary, Failure> {
@@ -306,7 +319,7 @@ fn on_thread<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     std::thread::Builder::new()
         .name("dimdem-run".into())
         .stack_size(RUN_STACK)
-        .spawn(move || simulate::<R, N, P, B>(job, &opts))
+        .spawn(move || simulate::<R, N, P, B, PR>(job, &opts))
         .map_err(|e| Failure::from(InputError::new(format!("cannot start the run thread: {e}"))))?
         .join()
         .unwrap_or_else(|_| Err(InputError::new("the run thread panicked").into()))
@@ -330,6 +343,7 @@ fn inputs(job: &Job, count: usize, r_max: f64, alpha: f64) -> Inputs {
         "cell": job.cell,
         "poisson": p.material.poisson,
         "friction": p.material.friction,
+        "rolling_friction": p.material.rolling_friction,
         "damping_ratio": job.scene.numerics.damping_ratio,
         "damp_rotations": p.damp_rotations,
         "alpha": alpha,
@@ -378,10 +392,10 @@ fn inputs(job: &Job, count: usize, r_max: f64, alpha: f64) -> Inputs {
 /// comment), in the scene's units (m and m/s for an SI scene), so that a prepared sample can
 /// start another scene, here or in another code. Tangential contact histories are not part of
 /// a packing: a frictional sample read back starts with none.
-fn save_packing<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+fn save_packing<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
     out: &Path,
     stage: usize,
-    w: &World<R, N, P, B>,
+    w: &World<R, N, P, B, PR>,
     door: &Door,
 ) -> Result<(), Error> {
     let (length, velocity) = match door.scales {
@@ -411,8 +425,8 @@ fn save_packing<R: Real, const N: usize, const P: usize, B: Backend<R>>(
 
 /// The cell of a packing written from `w` with lengths times `length`: the sides, and the
 /// matrix when the cell is not a box.
-fn cell_of<R: Real, const N: usize, const P: usize, B: Backend<R>>(
-    w: &World<R, N, P, B>,
+fn cell_of<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
+    w: &World<R, N, P, B, PR>,
     length: f64,
 ) -> ([f64; 3], Option<dimdem_core::Mat3>) {
     let c = w.cell();
@@ -457,11 +471,12 @@ fn measures_json(m: &Measures) -> serde_json::Value {
         "contacts": m.contacts, "sliding": m.sliding, "solid_fraction": m.solid_fraction, "cell": m.cell,
         "rates": m.rates, "ke": m.kinetic, "elastic": m.elastic, "boundary_work": m.boundary_work,
         "damping_loss": m.damping_loss, "friction_loss": m.friction_loss, "mindlin_loss": m.mindlin_loss,
+        "rolling_loss": m.rolling_loss,
         "dt": m.dt, "dt_crit_paper": m.dt_crit_paper, "dt_crit_rigorous": f(m.dt_crit_rigorous), "pairs": m.pairs,
     })
 }
 
-fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
     job: Job,
     opts: &RunOptions,
 ) -> Result<Summary, Failure> {
@@ -470,7 +485,7 @@ fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     // an output directory that cannot be made is bad input, found before any step
     std::fs::create_dir_all(&opts.out).map_err(|e| crate::error::cannot_write(&opts.out, e))?;
     // built in place on the heap: no world-sized value on the stack, whatever the capacity
-    let mut slot = Box::<World<R, N, P, B>>::new_uninit();
+    let mut slot = Box::<World<R, N, P, B, PR>>::new_uninit();
     let cell = match job.matrix {
         Some(m) => Cell::from_matrix(m),
         None => Cell::new(job.cell),

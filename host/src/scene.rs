@@ -4,7 +4,8 @@
 //! uses, in one place.
 //!
 //! Keys (a contract, see the README): `units = "si" | "dimensionless"`; `[material]`
-//! `density`, `youngs_modulus` (SI only), `poisson`, `friction`; `[particles]` `count`,
+//! `density`, `youngs_modulus` (SI only), `poisson`, `friction`, `rolling_friction`;
+//! `[particles]` `count`,
 //! `radius_min`, `radius_max` or `distribution` with its keys, `seed`, `solid_fraction`, or
 //! `packing = "file"` with `cell` (when the file states none) and `packing_scale`;
 //! `[numerics]` `damping_ratio`, `dt_over_dt_c`, `stability`, `precision`, `math`,
@@ -125,6 +126,9 @@ pub struct MaterialKeys {
     /// μ (default 0.5)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub friction: Option<f64>,
+    /// μ_r, the rolling friction coefficient (default 0: no rolling resistance)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rolling_friction: Option<f64>,
 }
 
 /// `[particles]` as written.
@@ -959,7 +963,17 @@ impl Scene {
                 self.require(Key::of("material", "youngs_modulus"), m.youngs_modulus)?,
             )),
         };
-        self.material = Material { poisson: m.poisson.unwrap_or(0.3), friction: m.friction.unwrap_or(0.5) };
+        self.material = Material {
+            poisson: m.poisson.unwrap_or(0.3),
+            friction: m.friction.unwrap_or(0.5),
+            rolling_friction: m.rolling_friction.unwrap_or(0.0),
+        };
+        if self.material.rolling_friction > 0.0 && self.material.friction == 0.0 {
+            return Err(self.error(
+                Key::of("material", "rolling_friction"),
+                "> 0 needs friction > 0: without friction the spheres do not spin".to_string(),
+            ));
+        }
         self.particles = self.check_particles(&k.particles)?;
         self.numerics = self.check_numerics(&k.numerics)?;
         self.numerics.vtk_every = match k.output.vtk_every {
@@ -1013,7 +1027,7 @@ impl Scene {
             _ => "",
         };
         let key = match name {
-            "poisson" | "friction" => Key::of("material", name),
+            "poisson" | "friction" | "rolling_friction" => Key::of("material", name),
             "damping_ratio" | "dt_over_dt_c" | "skin" | "safety" => Key::of("numerics", name),
             _ => return InputError::at(&self.source, None, None, e),
         };
@@ -1452,6 +1466,14 @@ mod tests {
             (
                 &OK.replace("[particles]", "[material]\nfriction = -1\n[particles]"),
                 "s.toml:3: [material] `friction` = -1 is out of range",
+            ),
+            (
+                &OK.replace("[particles]", "[material]\nrolling_friction = -0.1\n[particles]"),
+                "s.toml:3: [material] `rolling_friction` = -0.1 is out of range",
+            ),
+            (
+                &OK.replace("[particles]", "[material]\nfriction = 0\nrolling_friction = 0.1\n[particles]"),
+                "s.toml:4: [material] `rolling_friction` > 0 needs friction > 0",
             ),
             (&OK.replace("[particles]", "[material]\ndensity = 2500.0\n[particles]"), "`density` has no meaning"),
             (&OK.replace("stress = 1e-4", "stress = 0.0"), "s.toml:8: [[stage]] #1 `stress` = 0"),

@@ -1251,3 +1251,19 @@ fn resume_in_a_cyclic_simple_shear_is_bit_identical() {
     );
     assert_every_resume_is_identical(&d, &scene, 1500, |c| c.iter().rev().take(3).cloned().collect());
 }
+
+#[test]
+fn resume_with_rolling_resistance_is_bit_identical() {
+    // the pairs' rolling torques are part of the state: a resumed run must carry them
+    let d = tmp("resume-rolling");
+    let scene = SMALL.replace("friction = 0.5", "friction = 0.5\nrolling_friction = 0.1");
+    assert_every_resume_is_identical(&d, &scene, 1500, |c| vec![c[0].clone(), c[c.len() - 1].clone()]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("full/summary.json")).unwrap()).unwrap();
+    assert_eq!(s["inputs"]["dimensionless"]["rolling_friction"], 0.1);
+    // rolling at the cap happened and is booked in the last column of the history
+    let hist = std::fs::read_to_string(d.join("full/history.csv")).unwrap();
+    assert!(hist.lines().next().unwrap().ends_with(",rolling"));
+    let last: f64 = hist.lines().last().unwrap().rsplit(',').next().unwrap().parse().unwrap();
+    assert!(last > 0.0, "rolling loss {last}");
+}

@@ -84,6 +84,20 @@ pub fn true_omega_max(parts: &[Particle], cell: [f64; 3], m: &Material, friction
                     k[global(l2) * size + global(l1)] += v;
                 }
             }
+            if frictional && m.rolling_friction > 0.0 {
+                // rolling: k_r·(I − nnᵀ) on θ_i − θ_j, k_r = 2.25·μ_r²·R*²·k_n
+                let kr = 2.25 * m.rolling_friction * m.rolling_friction * rs * rs * kn;
+                for r in 0..3 {
+                    for s in 0..3 {
+                        let p = kr * ((r == s) as u8 as f64 - nrm[r] * nrm[s]);
+                        let (ti, tj) = (i * dof + 3, j * dof + 3);
+                        k[(ti + r) * size + ti + s] += p;
+                        k[(tj + r) * size + tj + s] += p;
+                        k[(ti + r) * size + tj + s] -= p;
+                        k[(tj + r) * size + ti + s] -= p;
+                    }
+                }
+            }
         }
     }
     // M^{-1/2} K M^{-1/2}

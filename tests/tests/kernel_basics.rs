@@ -10,6 +10,13 @@ const N: usize = 200;
 const P: usize = 10 * N;
 
 fn world<R: dimdem_core::Real, B: dimdem_core::Backend<R>>(params: Params) -> Box<World<R, N, P, B>> {
+    world_with(params)
+}
+
+/// [`world`] with room for `PR` rolling histories (0 or `P`).
+fn world_with<R: dimdem_core::Real, B: dimdem_core::Backend<R>, const PR: usize>(
+    params: Params,
+) -> Box<World<R, N, P, B, PR>> {
     let (side, parts) = loose_packing(N, 0.5, 0.75, 0.3, 7);
     let mut w = Box::new(World::new(params, [side; 3]).unwrap());
     for q in parts {
@@ -41,7 +48,7 @@ fn energy_balance_closes_as_dt_shrinks() {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
             let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| w.run((t / dt) as u64).unwrap();
-            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, rot), TRIAXIAL, step);
+            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, rot, 0.0), TRIAXIAL, step);
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} damp_rotations={rot} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
@@ -63,7 +70,7 @@ fn energy_balance_closes_with_an_adaptive_step() {
                     w.step().unwrap();
                 }
             };
-            let (err, _) = closure_error(TimeStep::Adaptive { safety }, (mu, xi, false), TRIAXIAL, until);
+            let (err, _) = closure_error(TimeStep::Adaptive { safety }, (mu, xi, false, 0.0), TRIAXIAL, until);
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} safety={safety}: closure error {err:.3e}");
         }
@@ -81,11 +88,39 @@ fn energy_balance_closes_in_simple_shear() {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
             let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| w.run((t / dt) as u64).unwrap();
-            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, false), shear, step);
+            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, false, 0.0), shear, step);
             errs[k] = err;
             eprintln!("simple shear mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
         assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu={mu}: {errs:?}");
+    }
+}
+
+/// The same balance with rolling resistance (μ_r = 0.1 and 0.3, spins damped or not): the
+/// rolling spring's energy is in `elastic`, its work at the cap in `rolling_loss`, the change of
+/// k_r with the overlap in the Mindlin term. First order, as the tangential spring. (Undamped,
+/// the frictional compression is a sequence of impacts whose closure error converges
+/// irregularly, with or without rolling resistance; like the other frictional balances this one
+/// is damped.)
+#[test]
+fn energy_balance_closes_with_rolling_resistance() {
+    for (mu_r, xi, rot) in [(0.1, 0.1, false), (0.3, 0.1, false), (0.1, 0.1, true)] {
+        let mut errs = [0.0f64; 3];
+        let mut rolled = 0.0f64;
+        for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
+            let step = |w: &mut Box<World<f64, N, P, Libm, P>>, t: f64| {
+                w.run((t / dt) as u64).unwrap();
+                rolled = rolled.max(w.measure().rolling_loss);
+            };
+            let (err, work) = closure_error(TimeStep::Absolute(dt), (0.5, xi, rot, mu_r), TRIAXIAL, step);
+            errs[k] = err;
+            eprintln!(
+                "mu_r={mu_r} xi={xi} damp_rotations={rot} dt={dt}: closure error {err:.3e} of the work {work:.4e}"
+            );
+        }
+        // rolling at the cap happened, so the balance tested its loss
+        assert!(rolled > 0.0, "mu_r={mu_r}: no rolling at the cap");
+        assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu_r={mu_r}: {errs:?}");
     }
 }
 
@@ -94,16 +129,18 @@ const TRIAXIAL: CellControl = CellControl::triaxial(1e-4, 1e-4, 1e-3);
 
 /// The relative closure error |work − Δkinetic − Δelastic − losses|/|work| (and the work) of
 /// 600 T0 of isotropic compression then 300 T0 under `second` (a shear), `advance` stepping
-/// the world through a duration; `(mu, xi, damp_rotations)` the friction and the damping.
-fn closure_error(
+/// the world through a duration; `(mu, xi, damp_rotations, mu_r)` the friction, the damping
+/// and the rolling friction.
+fn closure_error<const PR: usize>(
     time_step: TimeStep,
-    (mu, xi, damp_rotations): (f64, f64, bool),
+    (mu, xi, damp_rotations, mu_r): (f64, f64, bool, f64),
     second: CellControl,
-    advance: impl Fn(&mut Box<World<f64, N, P, Libm>>, f64),
+    mut advance: impl FnMut(&mut Box<World<f64, N, P, Libm, PR>>, f64),
 ) -> (f64, f64) {
     let mut params = Params { damping: Damping::Ratio(xi), damp_rotations, time_step, ..Params::default() };
     params.material.friction = mu;
-    let mut w = world::<f64, Libm>(params);
+    params.material.rolling_friction = mu_r;
+    let mut w = world_with::<f64, Libm, PR>(params);
     w.prepare().unwrap();
     let m0 = w.measure();
     advance(&mut w, 600.0);
@@ -111,7 +148,7 @@ fn closure_error(
     advance(&mut w, 300.0);
     let m = w.measure();
     let stored = (m.kinetic - m0.kinetic) + (m.elastic - m0.elastic);
-    let lost = m.damping_loss + m.friction_loss + m.mindlin_loss;
+    let lost = m.damping_loss + m.friction_loss + m.mindlin_loss + m.rolling_loss;
     ((m.boundary_work - stored - lost).abs() / m.boundary_work.abs(), m.boundary_work)
 }
 

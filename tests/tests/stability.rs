@@ -115,10 +115,9 @@ fn damping() -> impl Strategy<Value = (f64, bool)> {
     (prop_oneof![Just(0.0), 0.0f64..0.3], any::<bool>())
 }
 
-fn world_at_rest(side: f64, spheres: &[([f64; 3], f64)], friction: f64) -> Option<Box<World<f64, 32, 512>>> {
-    let mut params = Params::default();
-    params.material.friction = friction;
-    let mut w = Box::new(World::<f64, 32, 512>::new(params, [side; 3]).ok()?);
+fn world_at_rest(side: f64, spheres: &[([f64; 3], f64)], m: Material) -> Option<Box<World<f64, 32, 512, Libm, 512>>> {
+    let params = Params { material: m, ..Params::default() };
+    let mut w = Box::new(World::<f64, 32, 512, Libm, 512>::new(params, [side; 3]).ok()?);
     for (x, r) in spheres {
         w.add_particle(Particle { position: *x, radius: *r, ..Default::default() }).ok()?;
     }
@@ -126,16 +125,27 @@ fn world_at_rest(side: f64, spheres: &[([f64; 3], f64)], friction: f64) -> Optio
     Some(w)
 }
 
-/// The kernel's bound against the true ω_max over `cases` of `assemblies`; returns the
-/// smallest bound/true ratio seen.
-fn bound_is_never_below_truth(assemblies: impl Strategy<Value = (f64, Vec<([f64; 3], f64)>, bool)>, cases: u32) -> f64 {
+/// The kernel's bound against the true ω_max over `cases` of `assemblies`, with rolling
+/// friction `mu_r` (which makes every case frictional); returns the smallest bound/true ratio
+/// seen.
+fn bound_is_never_below_truth(
+    assemblies: impl Strategy<Value = (f64, Vec<([f64; 3], f64)>, bool)>,
+    cases: u32,
+    mu_r: f64,
+) -> f64 {
     // The true ω_max comes from a dense eigen-solve of M^{-1/2} K M^{-1/2} (Jacobi, relative
     // accuracy ~1e-14); the kernel's bound is an upper bound by construction, so it may not
     // be below the truth by more than round-off (1e-10 relative).
     let worst = core::cell::Cell::new(f64::INFINITY);
     runner(cases)
         .run(&assemblies, |(side, spheres, frictional)| {
-            let Some(w) = world_at_rest(side, &spheres, if frictional { 0.5 } else { 0.0 }) else { return Ok(()) };
+            let frictional = frictional || mu_r > 0.0;
+            let m = Material {
+                friction: if frictional { 0.5 } else { 0.0 },
+                rolling_friction: mu_r,
+                ..Material::default()
+            };
+            let Some(w) = world_at_rest(side, &spheres, m) else { return Ok(()) };
             let parts: Vec<Particle> = (0..w.len()).map(|i| w.particle(i).unwrap()).collect();
             for a in 0..parts.len() {
                 for b in a + 1..parts.len() {
@@ -150,7 +160,7 @@ fn bound_is_never_below_truth(assemblies: impl Strategy<Value = (f64, Vec<([f64;
                     }
                 }
             }
-            let truth = true_omega_max(&parts, [side; 3], &Material::default(), frictional);
+            let truth = true_omega_max(&parts, [side; 3], &m, frictional);
             let bound = w.omega_bound();
             prop_assert!(bound >= truth * (1.0 - 1e-10), "bound {bound} < true {truth}");
             if truth > 0.0 {
@@ -164,15 +174,27 @@ fn bound_is_never_below_truth(assemblies: impl Strategy<Value = (f64, Vec<([f64;
 
 #[test]
 fn rigorous_bound_is_never_below_the_true_highest_frequency() {
-    let worst = bound_is_never_below_truth(assembly(), 64);
+    let worst = bound_is_never_below_truth(assembly(), 64, 0.0);
     eprintln!("smallest bound/true ratio over the cases: {worst:.4}");
+}
+
+/// The same with rolling resistance, whose spring k_r = 2.25·k_n·μ_r²·R*² acts on the spins'
+/// difference: at μ_r = 0.1 (typical) and 1 (k_r a sizeable part of the rotational stiffness),
+/// equal and graded spheres.
+#[test]
+fn rigorous_bound_holds_with_rolling_resistance() {
+    for mu_r in [0.1, 1.0] {
+        let worst = bound_is_never_below_truth(assembly(), 32, mu_r);
+        let graded = bound_is_never_below_truth(graded_assembly(), 32, mu_r);
+        eprintln!("mu_r = {mu_r}: smallest bound/true ratio {worst:.4}, graded {graded:.4}");
+    }
 }
 
 /// The same at size ratios up to 20, where the bound's mass scaling matters: a large sphere's
 /// row weighs each small partner by √(m_small/m_large).
 #[test]
 fn rigorous_bound_holds_at_size_ratios_up_to_20() {
-    let worst = bound_is_never_below_truth(graded_assembly(), 64);
+    let worst = bound_is_never_below_truth(graded_assembly(), 64, 0.0);
     eprintln!("smallest bound/true ratio over the graded cases: {worst:.4}");
 }
 

@@ -1,7 +1,8 @@
 //! Neighbour search in fixed memory: a hierarchical cell grid ([`grid`], counting sort, O(N))
 //! builds a Verlet list of half pairs within R_i + R_j + skin, each pair in the row of the
 //! particle of lower rank (size class, index: [`lists`]), in compressed rows sorted by (i, j),
-//! each pair carrying its tangential-force history.
+//! each pair carrying its tangential-force history and, in a list with rolling-history capacity
+//! (`PR` = `P`), its rolling torque.
 //!
 //! The list is rebuilt only when some pair not listed could have come into contact: when
 //! 2·max_i(displacement since the rebuild) + (largest compressive strain since the rebuild)·
@@ -53,7 +54,7 @@ pub(crate) trait PositionView<R> {
 }
 
 #[derive(Debug, Clone)]
-pub(crate) struct Neighbours<R, const N: usize, const P: usize> {
+pub(crate) struct Neighbours<R, const N: usize, const P: usize, const PR: usize> {
     /// exclusive end of row i (row i starts at `end[i − 1]`, or 0)
     pub end: [u32; N],
     new_end: [u32; N],
@@ -61,11 +62,13 @@ pub(crate) struct Neighbours<R, const N: usize, const P: usize> {
     pub hx: [R; P],
     pub hy: [R; P],
     pub hz: [R; P],
+    /// the stored rolling torque of each pair (on the row's particle), when `PR` = `P`
+    roll: [[R; 3]; PR],
     pub len: usize,
     grid: Grid<N>,
 }
 
-impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
+impl<R: Real, const N: usize, const P: usize, const PR: usize> Neighbours<R, N, P, PR> {
     #[cfg(test)]
     pub const fn new() -> Self {
         Self {
@@ -75,8 +78,23 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
             hx: [R::ZERO; P],
             hy: [R::ZERO; P],
             hz: [R::ZERO; P],
+            roll: [[R::ZERO; 3]; PR],
             len: 0,
             grid: Grid::new(),
+        }
+    }
+
+    /// The stored rolling torque of pair slot `q` (zero without rolling history).
+    #[inline(always)]
+    pub fn roll(&self, q: usize) -> [R; 3] {
+        self.roll.get(q).copied().unwrap_or([R::ZERO; 3])
+    }
+
+    /// Stores the rolling torque of pair slot `q` (nothing without rolling history).
+    #[inline(always)]
+    pub fn set_roll(&mut self, q: usize, m: [R; 3]) {
+        if let Some(x) = self.roll.get_mut(q) {
+            *x = m;
         }
     }
 
@@ -98,6 +116,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
             fill(core::ptr::addr_of_mut!((*slot).hx), R::ZERO);
             fill(core::ptr::addr_of_mut!((*slot).hy), R::ZERO);
             fill(core::ptr::addr_of_mut!((*slot).hz), R::ZERO);
+            fill(core::ptr::addr_of_mut!((*slot).roll), [R::ZERO; 3]);
             core::ptr::addr_of_mut!((*slot).len).write(0);
             Grid::init_in_place(core::ptr::addr_of_mut!((*slot).grid));
         }
@@ -107,7 +126,7 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
     /// [`Self::init_in_place`].
     #[allow(dead_code)]
     fn every_field_is_written_by_init_in_place(&self) {
-        let Self { end: _, new_end: _, j: _, hx: _, hy: _, hz: _, len: _, grid: _ } = self;
+        let Self { end: _, new_end: _, j: _, hx: _, hy: _, hz: _, roll: _, len: _, grid: _ } = self;
     }
 
     /// Row i as a range of pair slots.
@@ -117,9 +136,11 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         (s, self.end[i] as usize)
     }
 
+    /// The pair carries a history (tangential force, or rolling torque).
     #[inline(always)]
     fn active(&self, p: usize) -> bool {
-        self.hx[p] != R::ZERO || self.hy[p] != R::ZERO || self.hz[p] != R::ZERO
+        let rolling = PR > 0 && self.roll(p).iter().any(|&x| x != R::ZERO);
+        self.hx[p] != R::ZERO || self.hy[p] != R::ZERO || self.hz[p] != R::ZERO || rolling
     }
 
     #[inline(always)]
@@ -128,6 +149,9 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
         self.hx[to] = self.hx[from];
         self.hy[to] = self.hy[from];
         self.hz[to] = self.hz[from];
+        if PR > 0 {
+            self.set_roll(to, self.roll(from));
+        }
     }
 
     /// Bins the particles for the search ([`Grid::build`]), cells at least 2·R_max(level) +
@@ -320,6 +344,9 @@ impl<R: Real, const N: usize, const P: usize> Neighbours<R, N, P> {
                     self.hx[w] = R::ZERO;
                     self.hy[w] = R::ZERO;
                     self.hz[w] = R::ZERO;
+                    if PR > 0 {
+                        self.set_roll(w, [R::ZERO; 3]);
+                    }
                     b -= 1;
                 }
             }

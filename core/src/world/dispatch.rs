@@ -6,7 +6,7 @@ use crate::{Backend, ConfigError, Observer, Real, StepError};
 
 use super::World;
 
-impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> World<R, N, P, B, PR> {
     /// One step of Δt̃, reporting events to `obs`. On `Err`, nothing changed.
     ///
     /// Runs the copy of the step compiled for [`Self::isa`]; the results do not depend on it.

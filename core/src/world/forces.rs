@@ -27,6 +27,8 @@ struct PassSums<R> {
     sliding: usize,
     friction: R,
     mindlin: R,
+    /// rolling at the cap (with rolling resistance)
+    rolling: R,
 }
 
 /// Listed pairs found apart by the force pass's walk, handled [`LANES`] at a time.
@@ -55,7 +57,7 @@ fn add4<R: Real, const AT: usize>(a: &mut [R; 8], v: [R; 4]) {
     }
 }
 
-impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> World<R, N, P, B, PR> {
     /// Evaluates every contact at the current positions; `dt_hist` is the step over which
     /// the tangential displacement is integrated (0 for the initial evaluation); `approach`
     /// is a cheap upper estimate of how much closer any listed pair can come during the next
@@ -132,7 +134,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         if batch.len > 0 {
             self.flush(&mut batch, &consts, (servo, shear_servo), approach, &aff, &mut acc);
         }
-        let PassSums { sd, md, so, ms, contacts, sliding, friction, mindlin } = acc;
+        let PassSums { sd, md, so, ms, contacts, sliding, friction, mindlin, rolling } = acc;
         let inv_v = 1.0 / self.cell.volume();
         let mut s = Stats::default();
         for k in 0..3 {
@@ -150,6 +152,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         s.sliding = sliding;
         self.friction_loss += friction.to_f64();
         self.mindlin_loss += mindlin.to_f64();
+        if self.rolling {
+            self.rolling_loss += rolling.to_f64();
+        }
         self.stats = s;
     }
 
@@ -174,6 +179,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             self.nb.hx[q] = R::ZERO;
             self.nb.hy[q] = R::ZERO;
             self.nb.hz[q] = R::ZERO;
+        }
+        let rolling = self.rolling;
+        if rolling {
+            self.nb.set_roll(q, [R::ZERO; 3]);
         }
         let p = &mut self.p;
         let (ri, rj) = (p.sr[i][LAST], p.sr[j][LAST]);
@@ -201,6 +210,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let (wi, wj) = stability::contact_weights(kn, kt, inv_m, [rot.0, rot.1], g, (g[0] * g[1]).sqrt_exact());
             p.ft[i][LAST] += wi;
             p.ft[j][LAST] += wj;
+            if rolling {
+                let k_r = crate::rolling::rolling_stiffness(law.rolling_factor, ri * rj / (ri + rj), kn);
+                let inv_i = [p.wi[i][LAST], p.wi[j][LAST]];
+                let g = [
+                    stability::end_weight(k_r, R::ZERO, inv_i[0], R::ZERO),
+                    stability::end_weight(k_r, R::ZERO, inv_i[1], R::ZERO),
+                ];
+                let (wi, wj) = stability::rolling_weights(k_r, inv_i, g, (g[0] * g[1]).sqrt_exact());
+                p.ft[i][LAST] += wi;
+                p.ft[j][LAST] += wj;
+            }
         }
     }
 
@@ -235,6 +255,12 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 batch.hx[l] = hx;
                 batch.hy[l] = hy;
                 batch.hz[l] = hz;
+                if self.rolling {
+                    let [mx, my, mz] = aff.turn(self.nb.roll(q));
+                    batch.rhx[l] = mx;
+                    batch.rhy[l] = my;
+                    batch.rhz[l] = mz;
+                }
             }
         }
     }
@@ -263,15 +289,26 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         acc: &mut PassSums<R>,
     ) {
         self.gather(batch, aff);
-        if self.frictional {
-            batch.evaluate::<B, true>(consts);
-        } else {
-            batch.evaluate::<B, false>(consts);
+        match (self.frictional, self.rolling) {
+            (true, true) => batch.evaluate::<B, true, true>(consts),
+            (true, false) => batch.evaluate::<B, true, false>(consts),
+            _ => batch.evaluate::<B, false, false>(consts),
         }
         let frictional = self.frictional;
+        let rolling = self.rolling;
         // the sums live in registers over the batch (through `acc` they would be a chain of
         // stores and reloads, one per contact)
-        let PassSums { mut sd, mut md, mut so, mut ms, mut contacts, mut sliding, mut friction, mut mindlin } = *acc;
+        let PassSums {
+            mut sd,
+            mut md,
+            mut so,
+            mut ms,
+            mut contacts,
+            mut sliding,
+            mut friction,
+            mut mindlin,
+            rolling: mut roll_loss,
+        } = *acc;
         for l in 0..batch.len.min(LANES) {
             let (q, i, j) = (batch.slot[l] as usize, batch.pi[l] as usize, batch.pj[l] as usize);
             if !batch.valid[l] {
@@ -290,8 +327,17 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 let (nx, ny, nz) = (batch.nfx[l], batch.nfy[l], batch.nfz[l]);
                 let (ai, aj) = (batch.ai[l], batch.aj[l]);
                 // torque and contact count
-                add4::<R, T>(&mut p.ft[i], [nx * ai, ny * ai, nz * ai, R::ONE]);
-                add4::<R, T>(&mut p.ft[j], [nx * aj, ny * aj, nz * aj, R::ONE]);
+                if rolling {
+                    // the rolling torque M_r on i, −M_r on j
+                    let (mx, my, mz) = (batch.rhx[l], batch.rhy[l], batch.rhz[l]);
+                    add4::<R, T>(&mut p.ft[i], [nx * ai + mx, ny * ai + my, nz * ai + mz, R::ONE]);
+                    add4::<R, T>(&mut p.ft[j], [nx * aj - mx, ny * aj - my, nz * aj - mz, R::ONE]);
+                    self.nb.set_roll(q, [mx, my, mz]);
+                    roll_loss += batch.rloss[l];
+                } else {
+                    add4::<R, T>(&mut p.ft[i], [nx * ai, ny * ai, nz * ai, R::ONE]);
+                    add4::<R, T>(&mut p.ft[j], [nx * aj, ny * aj, nz * aj, R::ONE]);
+                }
                 self.nb.hx[q] = batch.hx[l];
                 self.nb.hy[q] = batch.hy[l];
                 self.nb.hz[q] = batch.hz[l];
@@ -324,7 +370,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             }
             contacts += 1;
         }
-        *acc = PassSums { sd, md, so, ms, contacts, sliding, friction, mindlin };
+        *acc = PassSums { sd, md, so, ms, contacts, sliding, friction, mindlin, rolling: roll_loss };
         batch.len = 0;
     }
 }

@@ -234,7 +234,7 @@ impl<R: Real, const N: usize, const G: bool> PositionView<R> for Predicted<'_, R
     }
 }
 
-impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> World<R, N, P, B, PR> {
     /// The kinematics of the step, computed without writing anything: refuses non-finite
     /// velocities or spins and particles moving more than R̃_min, and returns the largest
     /// squared (Euclidean) displacement from the neighbour reference and the largest L1 step

@@ -20,7 +20,7 @@ struct ContactSums {
     max_overlap: f64,
 }
 
-impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> World<R, N, P, B, PR> {
     /// Kinetic energy at the integer step, from the velocities synchronised with the force
     /// ([`Synchronise`]).
     fn kinetic_now(&self) -> f64 {
@@ -65,7 +65,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let law = self.law;
         let mut st = [[0.0f64; 3]; 3];
         let (mut elastic, mut sum_fc, mut max_overlap) = (0.0f64, 0.0f64, 0.0f64);
-        self.visit_contacts(|i, j, d, c, ft| {
+        self.visit_contacts(|i, j, d, c, ft, mr| {
             let f = c.n * (-c.f_n) + ft;
             let (fa, da) = (f.to_array().map(Real::to_f64), d.to_array().map(Real::to_f64));
             for k in 0..3 {
@@ -76,6 +76,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             let [normal_part, tangential_part] = elastic_energy(&law, c, ft);
             elastic += normal_part;
             elastic += tangential_part;
+            if self.rolling {
+                let (ri, rj) = (p.sr[i][LAST], p.sr[j][LAST]);
+                elastic += crate::rolling::rolling_energy(&law, c, ri * rj / (ri + rj), mr);
+            }
             sum_fc += crate::math::sqrt64(f.norm2().to_f64());
             max_overlap = max_overlap.max(c.delta.to_f64() / p.sr[i][LAST].min(p.sr[j][LAST]).to_f64());
         });
@@ -84,9 +88,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     }
 
     /// Every touching pair in list order, with its branch vector d (minimum image, from i to
-    /// j), its normal part and its stored tangential force (the force on i; zero without
-    /// friction): exactly what the last force evaluation applied.
-    fn visit_contacts(&self, g: impl FnMut(usize, usize, Vec3<R>, &Normal<R>, Vec3<R>)) {
+    /// j), its normal part, its stored tangential force (the force on i; zero without
+    /// friction) and rolling torque (on i; zero without rolling resistance): exactly what the
+    /// last force evaluation applied.
+    fn visit_contacts(&self, g: impl FnMut(usize, usize, Vec3<R>, &Normal<R>, Vec3<R>, Vec3<R>)) {
         if crate::mat3::is_diagonal(&self.cell.h) {
             self.visit_contacts_in::<false>(g);
         } else {
@@ -94,7 +99,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         }
     }
 
-    fn visit_contacts_in<const G: bool>(&self, mut g: impl FnMut(usize, usize, Vec3<R>, &Normal<R>, Vec3<R>)) {
+    fn visit_contacts_in<const G: bool>(&self, mut g: impl FnMut(usize, usize, Vec3<R>, &Normal<R>, Vec3<R>, Vec3<R>)) {
         let p = &self.p;
         let h = Metric::<R, G>::new(&self.cell.h);
         let law = self.law;
@@ -106,7 +111,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 let Some(c) = normal::<R, B>(&law, d, d.norm2(), p.sr[i][LAST], p.sr[j][LAST]) else { continue };
                 let ft =
                     if self.frictional { Vec3::new(self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]) } else { Vec3::ZERO };
-                g(i, j, d, &c, ft);
+                let [mx, my, mz] = self.nb.roll(q);
+                g(i, j, d, &c, ft, Vec3::new(mx, my, mz));
             }
         }
     }
@@ -128,7 +134,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
     /// force chains, per-contact data). Nothing is allocated.
     pub fn for_each_contact(&self, mut f: impl FnMut(ContactForce)) {
         let mu = self.law.friction.to_f64();
-        self.visit_contacts(|i, j, d, c, ft| {
+        self.visit_contacts(|i, j, d, c, ft, mr| {
             let f_n = c.f_n.to_f64();
             let t = ft.to_array().map(Real::to_f64);
             let n = c.n.to_array().map(Real::to_f64);
@@ -142,6 +148,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
                 tangential_force: t,
                 force: [t[0] - f_n * n[0], t[1] - f_n * n[1], t[2] - f_n * n[2]],
                 sliding: mu > 0.0 && t2 >= cap * cap * (1.0 - 1e-9),
+                rolling_torque: mr.to_array().map(Real::to_f64),
             });
         });
     }
@@ -202,6 +209,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             damping_loss: self.damping_loss,
             friction_loss: self.friction_loss,
             mindlin_loss: self.mindlin_loss,
+            rolling_loss: self.rolling_loss,
             dt: self.dt,
             dt_crit_paper: self.dt_crit_paper(),
             dt_crit_rigorous: self.dt_crit_rigorous(),

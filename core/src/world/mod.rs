@@ -50,9 +50,10 @@ use crate::{
 /// scene comes within orders of magnitude of it.
 pub const MAX_SPEED: f64 = 1e6;
 
-/// First word of every checkpoint ("dimdem" + format version 7: the cell as a matrix with its
-/// deformation gradient and flips, the shear and spin controls, whether the spins are damped).
-pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0007;
+/// First word of every checkpoint ("dimdem" + format version 8: the cell as a matrix with its
+/// deformation gradient and flips, the shear and spin controls, whether the spins are damped,
+/// the rolling friction, its loss and the pairs' rolling histories).
+pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0008;
 
 /// What the last force evaluation found.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -71,16 +72,18 @@ struct Stats {
 }
 
 /// A DEM world of at most `N` spheres and `P` neighbour pairs, in precision `R` with square
-/// roots from backend `B`.
+/// roots from backend `B`, with room for the rolling-resistance history of `PR` pairs: 0 (the
+/// default: no rolling resistance, nothing stored for it) or `P` (a material with
+/// `rolling_friction` > 0 needs it; see [`crate::rolling`]).
 ///
 /// Memory is fixed by the capacities: `size_of::<World<R, N, P>>()` is about
-/// `N·(20·size_of::<R>() + 24) + P·(4 + 3·size_of::<R>())` bytes (the `BYTES` constant is
-/// exact). `P` must hold the neighbour pairs of the densest state the scene reaches (about
-/// 4–6 per particle for a dense packing with the default skin).
+/// `N·(20·size_of::<R>() + 24) + P·(4 + 3·size_of::<R>())` bytes, plus `PR·3·size_of::<R>()`
+/// (the `BYTES` constant is exact). `P` must hold the neighbour pairs of the densest state the
+/// scene reaches (about 4–6 per particle for a dense packing with the default skin).
 #[derive(Debug, Clone)]
-pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> {
+pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm, const PR: usize = 0> {
     p: Particles<R, N>,
-    nb: Neighbours<R, N, P>,
+    nb: Neighbours<R, N, P, PR>,
     cell: Cell,
     /// the cell at the last rebuild
     h_ref: Mat3,
@@ -93,6 +96,8 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     dt_prev: f64,
     alpha: f64,
     frictional: bool,
+    /// μ_r > 0 (then `PR` = `P`): rolling torques are computed and their history kept
+    rolling: bool,
     control: CellControl,
     /// the servo memories of the axes and of the shear components
     servo: [ServoAxis; 6],
@@ -103,6 +108,7 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     damping_loss: f64,
     friction_loss: f64,
     mindlin_loss: f64,
+    rolling_loss: f64,
     step: u64,
     time: f64,
     r_min: f64,
@@ -118,13 +124,14 @@ pub struct World<R: Real, const N: usize, const P: usize, B: Backend<R> = Libm> 
     _backend: PhantomData<B>,
 }
 
-impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> World<R, N, P, B, PR> {
     /// The exact static footprint of this world type in bytes.
     pub const BYTES: usize = core::mem::size_of::<Self>();
     /// Bytes per particle of the particle arrays and the grid, without the pair list.
     pub const BYTES_PER_PARTICLE_BASE: usize = 20 * R::BYTES + 8 + 4 * 4;
-    /// Bytes per neighbour pair (index and tangential history).
-    pub const BYTES_PER_PAIR: usize = 4 + 3 * R::BYTES;
+    /// Bytes per neighbour pair (index and tangential history, and the rolling history when
+    /// `PR` = `P`).
+    pub const BYTES_PER_PAIR: usize = 4 + 3 * R::BYTES + if PR > 0 { 3 * R::BYTES } else { 0 };
 
     /// An empty world with `params` in a periodic cell of sides `cell` (L0). The world is
     /// returned by value, so it passes through the stack: for large capacities build it in
@@ -161,8 +168,10 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         const {
             assert!(N >= 1, "capacity N must be at least 1");
             assert!(N < u32::MAX as usize && P < u32::MAX as usize, "capacities must fit in u32");
+            assert!(PR == 0 || PR == P, "the rolling-history capacity PR must be 0 or P");
         }
         params.validate()?;
+        Self::rolling_capacity(&params)?;
         let cell = Cell::from_matrix(cell.h)?;
         let w = slot.as_mut_ptr();
         // SAFETY: `w` points to memory valid for writes and aligned for `Self` (it comes from
@@ -181,6 +190,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             addr_of_mut!((*w).cell).write(cell);
             addr_of_mut!((*w).law).write(ContactLaw::new(&params.material));
             addr_of_mut!((*w).frictional).write(params.material.is_frictional());
+            addr_of_mut!((*w).rolling).write(params.material.has_rolling_resistance());
             addr_of_mut!((*w).params).write(params);
             addr_of_mut!((*w).dt).write(params.time_step.resolve(f64::INFINITY));
             addr_of_mut!((*w).dt_prev).write(params.time_step.resolve(f64::INFINITY));
@@ -193,6 +203,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             addr_of_mut!((*w).damping_loss).write(0.0);
             addr_of_mut!((*w).friction_loss).write(0.0);
             addr_of_mut!((*w).mindlin_loss).write(0.0);
+            addr_of_mut!((*w).rolling_loss).write(0.0);
             addr_of_mut!((*w).step).write(0);
             addr_of_mut!((*w).time).write(0.0);
             addr_of_mut!((*w).r_min).write(f64::INFINITY);
@@ -224,6 +235,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             dt_prev: _,
             alpha: _,
             frictional: _,
+            rolling: _,
             control: _,
             servo: _,
             flow: _,
@@ -232,6 +244,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             damping_loss: _,
             friction_loss: _,
             mindlin_loss: _,
+            rolling_loss: _,
             step: _,
             time: _,
             r_min: _,
@@ -245,6 +258,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             converged: _,
             _backend: _,
         } = self;
+    }
+
+    /// Refuses a material with rolling resistance in a world without room for its history.
+    fn rolling_capacity(params: &Params) -> Result<(), ConfigError> {
+        if params.material.has_rolling_resistance() && PR < P {
+            return Err(ConfigError::RollingHistory { capacity: PR, needed: P });
+        }
+        Ok(())
     }
 
     /// Adds a sphere; returns its index. Its position is wrapped into the cell.
@@ -531,6 +552,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         self.damping_loss = 0.0;
         self.friction_loss = 0.0;
         self.mindlin_loss = 0.0;
+        self.rolling_loss = 0.0;
     }
 
     fn damping_alpha(&self) -> f64 {

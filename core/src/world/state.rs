@@ -9,7 +9,7 @@ use crate::{AxisControl, Backend, Cell, ConfigError, Damping, Real, StabilityPol
 
 use super::{World, CHECKPOINT_MAGIC};
 
-impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> World<R, N, P, B, PR> {
     /// Walks every field of the state in a fixed order (see [`crate::checkpoint`]). With a
     /// loading visitor the world is overwritten; call [`Self::load`] rather than this.
     pub fn visit_state<V: StateVisitor>(&mut self, v: &mut V) -> Result<(), ConfigError> {
@@ -37,7 +37,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             *x = w != 0;
         }
         let bad = ConfigError::NonFinite("checkpoint");
-        let mut header = [CHECKPOINT_MAGIC, N as u64, P as u64, R::BYTES as u64, u64::from(B::NAME == "micromath")];
+        let mut header =
+            [CHECKPOINT_MAGIC, N as u64, P as u64, R::BYTES as u64, u64::from(B::NAME == "micromath"), PR as u64];
         let expect = header;
         for h in header.iter_mut() {
             w64(v, h);
@@ -92,6 +93,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             wr(v, &mut self.nb.hx[q]);
             wr(v, &mut self.nb.hy[q]);
             wr(v, &mut self.nb.hz[q]);
+            if PR > 0 {
+                let mut m = self.nb.roll(q);
+                for x in m.iter_mut() {
+                    wr(v, x);
+                }
+                self.nb.set_roll(q, m);
+            }
         }
         for m in [&mut self.cell.h, &mut self.cell.h0, &mut self.cell.f, &mut self.h_ref] {
             for x in m.iter_mut().flatten() {
@@ -141,6 +149,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let pr = &mut self.params;
         wf(v, &mut pr.material.poisson);
         wf(v, &mut pr.material.friction);
+        wf(v, &mut pr.material.rolling_friction);
         let (mut tag, mut d) = match pr.damping {
             Damping::Ratio(x) => (0u64, x),
             Damping::Coefficient(a) => (1u64, a),
@@ -177,6 +186,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             &mut self.damping_loss,
             &mut self.friction_loss,
             &mut self.mindlin_loss,
+            &mut self.rolling_loss,
             &mut self.time,
             &mut self.r_min,
             &mut self.r_max,
@@ -220,6 +230,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         let bad = ConfigError::NonFinite("checkpoint");
         self.visit_state(&mut LoadFrom::new(words))?;
         self.params.validate()?;
+        Self::rolling_capacity(&self.params)?;
         self.control.validate()?;
         Cell::from_matrix(self.cell.h)?;
         Cell::from_matrix(self.cell.h0)?;
@@ -250,12 +261,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
         self.nb.empty_rows_from(n);
         self.law = ContactLaw::new(&self.params.material);
         self.frictional = self.params.material.is_frictional();
+        self.rolling = self.params.material.has_rolling_resistance();
         self.poisoned = None;
         Ok(())
     }
 
     /// A 64-bit FNV-1a digest of the full state's bits (cell, step, positions, velocities,
-    /// spins, pair list and histories), for determinism checks.
+    /// spins, pair list and histories, with the rolling histories when there is rolling
+    /// resistance), for determinism checks.
     pub fn checksum(&self) -> u64 {
         let mut hsh = crate::checkpoint::Digest::new();
         hsh.word(self.p.n as u64);
@@ -283,6 +296,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
             hsh.word(u64::from(self.nb.j[q]));
             for v in [self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]] {
                 hsh.word(v.to_bits_u64());
+            }
+            if self.rolling {
+                for v in self.nb.roll(q) {
+                    hsh.word(v.to_bits_u64());
+                }
             }
         }
         hsh.finish()

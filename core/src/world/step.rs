@@ -16,7 +16,7 @@ use crate::{
 use super::kinematics::{Current, Kin, Predicted};
 use super::World;
 
-impl<R: Real, const N: usize, const P: usize, B: Backend<R>> World<R, N, P, B> {
+impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> World<R, N, P, B, PR> {
     /// One step with no observer.
     pub fn step(&mut self) -> Result<(), StepError> {
         self.step_with(&mut NoObserver)

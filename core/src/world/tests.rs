@@ -60,6 +60,11 @@ fn the_dry_run_names_the_first_particle_that_moves_too_far() {
 
 /// 216 spheres of random radii and velocities on a loose lattice, frictional.
 pub(super) fn lattice_world_with(params: Params) -> World<f64, 216, 2048> {
+    lattice_world_rolling(params)
+}
+
+/// [`lattice_world_with`] with room for `PR` rolling histories.
+pub(super) fn lattice_world_rolling<const PR: usize>(params: Params) -> World<f64, 216, 2048, Libm, PR> {
     let mut w = World::new(params, [6.3, 6.3, 6.3]).unwrap();
     let mut seed = 0x2017_0319_u64;
     let mut uniform = || {
@@ -84,12 +89,16 @@ pub(super) fn lattice_world_with(params: Params) -> World<f64, 216, 2048> {
 fn every_instruction_set_gives_the_same_bits() {
     let adaptive = Params { time_step: TimeStep::Adaptive { safety: 0.8 }, ..Params::default() };
     for params in [Params::default(), adaptive] {
-        same_bits_on_every_instruction_set(params);
+        same_bits_on_every_instruction_set::<0>(params);
     }
+    // rolling resistance: its lanes, torques and histories
+    let mut rolling = Params::default();
+    rolling.material.rolling_friction = 0.1;
+    same_bits_on_every_instruction_set::<2048>(rolling);
 }
 
-fn same_bits_on_every_instruction_set(params: Params) {
-    let mut base = lattice_world_with(params);
+fn same_bits_on_every_instruction_set<const PR: usize>(params: Params) {
+    let mut base = lattice_world_rolling::<PR>(params);
     base.set_isa(Isa::Baseline).unwrap();
     base.run(600).unwrap();
     assert!(base.measure().contacts > 100, "the test must exercise contacts");
@@ -98,7 +107,7 @@ fn same_bits_on_every_instruction_set(params: Params) {
             assert!(base.clone().set_isa(*isa).is_err(), "an unavailable set is refused");
             continue;
         }
-        let mut other = lattice_world_with(params);
+        let mut other = lattice_world_rolling::<PR>(params);
         other.set_isa(*isa).unwrap();
         other.run(600).unwrap();
         assert_eq!(base.checksum(), other.checksum(), "{isa:?}");
@@ -129,7 +138,7 @@ fn built_in_place_equals_the_const_empty_stores() {
     let mut slot = MaybeUninit::<World<f64, 5, 7>>::uninit();
     let w = World::new_in_place(&mut slot, Params::default(), [10.0; 3]).unwrap();
     assert_eq!(format!("{:?}", w.p), format!("{:?}", Particles::<f64, 5>::new()));
-    assert_eq!(format!("{:?}", w.nb), format!("{:?}", Neighbours::<f64, 5, 7>::new()));
+    assert_eq!(format!("{:?}", w.nb), format!("{:?}", Neighbours::<f64, 5, 7, 0>::new()));
     let mut a = pair(Params::default(), -0.01);
     let mut slot = MaybeUninit::<World<f64, 2, 4>>::uninit();
     let b = World::new_in_place(&mut slot, Params::default(), [10.0; 3]).unwrap();
@@ -382,4 +391,22 @@ fn set_damping_changes_alpha_from_the_next_step_and_is_validated() {
     assert!(w.set_damping(Damping::Ratio(-1.0), true).is_err());
     assert!(w.set_damping(Damping::Ratio(f64::NAN), true).is_err());
     assert_eq!(*w.params(), before, "a refused change keeps the old damping");
+}
+
+#[test]
+fn rolling_resistance_needs_room_for_its_history() {
+    let mut params = Params::default();
+    params.material.rolling_friction = 0.1;
+    assert_eq!(
+        World::<f64, 8, 64>::new(params, [4.0; 3]).err(),
+        Some(ConfigError::RollingHistory { capacity: 0, needed: 64 })
+    );
+    assert!(World::<f64, 8, 64, Libm, 64>::new(params, [4.0; 3]).is_ok());
+    // room for it and no rolling friction: nothing computed, the same bits as without the room
+    let mut a = lattice_world_rolling::<0>(Params::default());
+    let mut b = lattice_world_rolling::<2048>(Params::default());
+    a.run(300).unwrap();
+    b.run(300).unwrap();
+    assert_eq!(a.checksum(), b.checksum());
+    assert_eq!(World::<f64, 216, 2048, Libm, 2048>::BYTES - World::<f64, 216, 2048>::BYTES, 2048 * 3 * 8);
 }

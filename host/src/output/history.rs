@@ -2,7 +2,7 @@
 //!
 //! Columns: `step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,
 //! elastic,work,damping,friction,mindlin,dt_over_dt_crit,dt,s12,s23,s13,sigma1,sigma2,sigma3,
-//! major_angle,gamma,tau,tau_over_sigma_n,phi_mob,cycle`. t in T0, stresses in E (compression
+//! major_angle,gamma,tau,tau_over_sigma_n,phi_mob,cycle,rolling`. t in T0, stresses in E (compression
 //! positive, the shear components symmetrised), strains are log strains measured from the
 //! start of the stage (compression positive, docs/PHYSICS.md §5), energies in E·L0³,
 //! `dt_over_dt_crit` against the rigorous bound of the current contacts, `dt` the Δt̃ of the
@@ -13,7 +13,9 @@
 //! shearing), `tau_over_sigma_n` = τ/σ_jj; `sigma1..3` are the principal stresses, largest
 //! first, `major_angle` the angle (degrees, in (−90, 90]) of σ1's direction in the plane, from
 //! axis i towards axis j; `phi_mob` = asin((σ1 − σ3)/(σ1 + σ3)) the mobilised friction angle
-//! (degrees); `cycle` the current cycle of a cyclic stage (1-based, 0 for others).
+//! (degrees); `cycle` the current cycle of a cyclic stage (1-based, 0 for others); `rolling`
+//! the work dissipated by rolling resistance at its cap (0 without it; `mindlin` includes the
+//! rolling spring's U·Δk_r/k_r).
 
 use std::fmt::Write as _;
 use std::io::Write;
@@ -21,7 +23,7 @@ use std::io::Write;
 use dimdem_core::Measures;
 
 /// The header line.
-pub const HEADER: &str = "step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,elastic,work,damping,friction,mindlin,dt_over_dt_crit,dt,s12,s23,s13,sigma1,sigma2,sigma3,major_angle,gamma,tau,tau_over_sigma_n,phi_mob,cycle";
+pub const HEADER: &str = "step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,elastic,work,damping,friction,mindlin,dt_over_dt_crit,dt,s12,s23,s13,sigma1,sigma2,sigma3,major_angle,gamma,tau,tau_over_sigma_n,phi_mob,cycle,rolling";
 
 /// One row.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,7 +74,7 @@ impl Row {
         let [gamma, tau, ratio_n, angle, phi] = plane_measures(m, self.plane);
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             m.step,
             m.time,
             self.stage,
@@ -108,7 +110,8 @@ impl Row {
             tau,
             ratio_n,
             phi,
-            self.cycle
+            self.cycle,
+            m.rolling_loss
         );
         s
     }

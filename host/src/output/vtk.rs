@@ -142,7 +142,10 @@ fn collection(entries: &[(f64, String)]) -> String {
 }
 
 /// The fractional position s ∈ [0, 1)³ of particle i as f64.
-fn fractional<R: Real, const N: usize, const P: usize, B: Backend<R>>(w: &World<R, N, P, B>, i: usize) -> [f64; 3] {
+fn fractional<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
+    w: &World<R, N, P, B, PR>,
+    i: usize,
+) -> [f64; 3] {
     w.fractional(i).map_or([0.0; 3], |v| v.to_array().map(Real::to_f64))
 }
 
@@ -170,7 +173,10 @@ impl Vtk {
     }
 
     /// A stage starts: displacements are measured from here.
-    pub fn stage_started<R: Real, const N: usize, const P: usize, B: Backend<R>>(&mut self, w: &World<R, N, P, B>) {
+    pub fn stage_started<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
+        &mut self,
+        w: &World<R, N, P, B, PR>,
+    ) {
         self.follow_flips(w);
         self.state.stage_start = (0..w.len()).map(|i| fractional(w, i)).collect();
         self.track(w.len());
@@ -179,7 +185,10 @@ impl Vtk {
     /// Re-expresses the stored fractional positions in the cell's present lattice basis when
     /// the cell flipped since they were taken: s' = T·s with T = basis_now·basis_then⁻¹, the
     /// images crossed carried over, so displacements and unwrapped positions go on smoothly.
-    fn follow_flips<R: Real, const N: usize, const P: usize, B: Backend<R>>(&mut self, w: &World<R, N, P, B>) {
+    fn follow_flips<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
+        &mut self,
+        w: &World<R, N, P, B, PR>,
+    ) {
         let now = w.cell().basis;
         let st = &mut self.state;
         let then = st.basis.unwrap_or(now);
@@ -215,9 +224,9 @@ impl Vtk {
     }
 
     /// Writes the three files of the world's present state and the collections.
-    pub fn snapshot<R: Real, const N: usize, const P: usize, B: Backend<R>>(
+    pub fn snapshot<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
         &mut self,
-        w: &World<R, N, P, B>,
+        w: &World<R, N, P, B, PR>,
     ) -> std::io::Result<()> {
         let n = w.len();
         let h = w.cell().h;

@@ -1,7 +1,8 @@
 //! The scene both sides run: 125 spheres (f32, libm) on a periodic 5×5×5 lattice with random
 //! radii and velocities, 300 steps of isotropic compression by the servo and 100 of relaxation
 //! at a fixed step, then 200 steps of compression to twice the stress with the adaptive step,
-//! then 160 steps of drained simple shear at a fixed step (γ = 0.8: the cell flips once).
+//! then 160 steps of drained simple shear at a fixed step (γ = 0.8: the cell flips once), all
+//! with rolling resistance (μ_r = 0.05).
 //! Everything derives from a fixed seed with integer arithmetic, so both sides start from the
 //! same bits.
 #![no_std]
@@ -13,8 +14,8 @@ use dimdem_core::{AxisControl, CellControl, Damping, Libm, Params, Particle, Tim
 pub const N: usize = 125;
 /// Pair slots.
 pub const P: usize = 4 * N;
-/// The world type.
-pub type SceneWorld = World<f32, N, P, Libm>;
+/// The world type (with room for the rolling histories).
+pub type SceneWorld = World<f32, N, P, Libm, P>;
 
 struct Rng(u64);
 
@@ -79,11 +80,12 @@ pub fn run(w: &mut SceneWorld) -> Result<Outcome, dimdem_core::StepError> {
 
 /// A fresh world for the scene.
 pub fn world() -> Result<SceneWorld, dimdem_core::ConfigError> {
-    let params = Params {
+    let mut params = Params {
         damping: Damping::Ratio(0.1),
         damp_rotations: true,
         time_step: TimeStep::Absolute(0.3),
         ..Params::default()
     };
+    params.material.rolling_friction = 0.05;
     World::new(params, [5.0 * 1.45; 3])
 }
