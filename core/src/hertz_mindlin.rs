@@ -145,24 +145,43 @@ pub fn tangential<R: Real, B: Backend<R>>(
     du_t: Vec3<R>,
 ) -> Tangential<R> {
     let k_t = law.k_t(nc.sr);
-    let n = nc.n;
-    let old2 = f_old.norm2();
-    let mut f = f_old;
+    let trial = turned_into_plane::<R, B>(f_old, nc.n) + du_t * k_t;
+    let (f_t, friction_loss, sliding) = capped::<R, B>(trial, law.friction * nc.f_n, k_t);
+    Tangential { f_t, k_t, friction_loss, sliding }
+}
+
+/// A stored spring vector (a tangential force, a rolling torque) turned into the plane normal
+/// to `n`, its magnitude kept: `v − (v·n)·n` scaled back to |v| (zero when v is along n; `v`
+/// itself when zero). The one home of the rotation of a contact's history.
+#[inline(always)]
+pub fn turned_into_plane<R: Real, B: Backend<R>>(v: Vec3<R>, n: Vec3<R>) -> Vec3<R> {
+    let old2 = v.norm2();
     if old2 > R::ZERO {
-        let proj = f_old - n * f_old.dot(n);
+        let proj = v - n * v.dot(n);
         let p2 = proj.norm2();
-        f = if p2 > R::ZERO { proj * B::sqrt(old2 / p2) } else { Vec3::ZERO };
+        if p2 > R::ZERO {
+            proj * B::sqrt(old2 / p2)
+        } else {
+            Vec3::ZERO
+        }
+    } else {
+        v
     }
-    let trial = f + du_t * k_t;
-    let cap = law.friction * nc.f_n;
+}
+
+/// The plastic cap of an incremental spring of stiffness `k`: a `trial` longer than `cap` is
+/// scaled back to it and the work cap·(|trial| − cap)/k is dissipated. Returns the capped
+/// vector, that work (0 below the cap) and whether the cap was active.
+#[inline(always)]
+pub fn capped<R: Real, B: Backend<R>>(trial: Vec3<R>, cap: R, k: R) -> (Vec3<R>, R, bool) {
     let t2 = trial.norm2();
     if t2 > cap * cap {
         let mag = B::sqrt(t2);
         let scale = if mag > R::ZERO { cap / mag } else { R::ZERO };
-        let loss = if k_t > R::ZERO { cap * (mag - cap).max(R::ZERO) / k_t } else { R::ZERO };
-        Tangential { f_t: trial * scale, k_t, friction_loss: loss, sliding: true }
+        let loss = if k > R::ZERO { cap * (mag - cap).max(R::ZERO) / k } else { R::ZERO };
+        (trial * scale, loss, true)
     } else {
-        Tangential { f_t: trial, k_t, friction_loss: R::ZERO, sliding: false }
+        (trial, R::ZERO, false)
     }
 }
 

@@ -20,7 +20,7 @@
 //! unchanged; the rotational stiffness it adds enters the rigorous stability bound
 //! ([`crate::stability`]). With μ_r = 0 (the default) nothing of this is computed or stored.
 
-use crate::hertz_mindlin::{ContactLaw, Normal};
+use crate::hertz_mindlin::{capped, turned_into_plane, ContactLaw, Normal};
 use crate::{Backend, Real, Vec3};
 
 /// 2.25·μ_r², the factor of k_r = 2.25·μ_r²·R*²·k_n (from the material's μ_r, in f64).
@@ -71,25 +71,9 @@ pub fn rolling<R: Real, B: Backend<R>>(
     dtheta: Vec3<R>,
 ) -> Rolling<R> {
     let k_r = rolling_stiffness(law.rolling_factor, r_star, nc.k_n);
-    let n = nc.n;
-    let old2 = m_old.norm2();
-    let mut m = m_old;
-    if old2 > R::ZERO {
-        let proj = m_old - n * m_old.dot(n);
-        let p2 = proj.norm2();
-        m = if p2 > R::ZERO { proj * B::sqrt(old2 / p2) } else { Vec3::ZERO };
-    }
-    let trial = m - dtheta * k_r;
-    let cap = law.rolling_friction * r_star * nc.f_n;
-    let t2 = trial.norm2();
-    if t2 > cap * cap {
-        let mag = B::sqrt(t2);
-        let scale = if mag > R::ZERO { cap / mag } else { R::ZERO };
-        let loss = if k_r > R::ZERO { cap * (mag - cap).max(R::ZERO) / k_r } else { R::ZERO };
-        Rolling { m_r: trial * scale, k_r, loss, capped: true }
-    } else {
-        Rolling { m_r: trial, k_r, loss: R::ZERO, capped: false }
-    }
+    let trial = turned_into_plane::<R, B>(m_old, nc.n) - dtheta * k_r;
+    let (m_r, loss, capped) = capped::<R, B>(trial, law.rolling_friction * r_star * nc.f_n, k_r);
+    Rolling { m_r, k_r, loss, capped }
 }
 
 #[cfg(test)]
