@@ -10,6 +10,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
     /// One step of Δt̃, reporting events to `obs`. On `Err`, nothing changed.
     ///
     /// Runs the copy of the step compiled for [`Self::isa`]; the results do not depend on it.
+    ///
+    /// Never inlined: it is called once per step, and keeping it a symbol of its own lets a
+    /// profiler, and the link proof of `tests/no-alloc`, find the step whatever the optimiser
+    /// decides about its callers.
+    #[inline(never)]
     pub fn step_with<O: Observer>(&mut self, obs: &mut O) -> Result<(), StepError> {
         // SAFETY (both calls): `isa` is `Avx2` or `Avx512` only where `Isa::available()` found
         // those instructions on this processor and their registers saved by the operating
