@@ -125,6 +125,59 @@ fn the_list_equals_brute_force_at_size_ratios_up_to_20() {
         .unwrap();
 }
 
+/// In f32 the pair test and the fractional centres round at ≈ 1e-7, so the list is compared
+/// with brute force in f64 on the world's own (f32) centres within a band of 1e-4 of the
+/// cut-off: every pair clearly inside is listed (the grid's search boxes miss none), and every
+/// listed pair is within the cut-off up to that band.
+#[test]
+fn an_f32_list_holds_every_pair_within_the_cut_off() {
+    runner(48)
+        .run(&gradation_scene(), |scene| {
+            let mut slot = Box::<World<f32, N, P, Libm>>::new_uninit();
+            World::new_in_place_with_cell(&mut slot, Params::default(), Cell::from_matrix(scene.h).unwrap()).unwrap();
+            // SAFETY: `new_in_place_with_cell` returned Ok, so the slot is fully initialised.
+            #[allow(unsafe_code)]
+            let mut w = unsafe { slot.assume_init() };
+            for q in &scene.spheres {
+                w.add_particle(*q).unwrap();
+            }
+            w.prepare().unwrap();
+            let h = w.cell().h;
+            let skin = w.params().skin;
+            let n = w.len();
+            let s: Vec<[f64; 3]> = (0..n).map(|i| w.fractional(i).unwrap().to_array().map(f64::from)).collect();
+            let r: Vec<f64> = (0..n).map(|i| w.particle(i).unwrap().radius).collect();
+            let wrap = |d: f64| d - d.round();
+            let ratio = |i: usize, j: usize| {
+                let ds = [0, 1, 2].map(|k| wrap(s[j][k] - s[i][k]));
+                let d = [0, 1, 2].map(|k| h[k][0] * ds[0] + h[k][1] * ds[1] + h[k][2] * ds[2]);
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / (r[i] + r[j] + skin)
+            };
+            let mut got = BTreeSet::new();
+            w.for_each_listed_pair(|i, j| {
+                got.insert((i.min(j), i.max(j)));
+            });
+            for &(i, j) in &got {
+                prop_assert!(ratio(i, j) < 1.0 + 1e-4, "pair ({}, {}) listed at {} of its cut-off", i, j, ratio(i, j));
+            }
+            for i in 0..n {
+                for j in i + 1..n {
+                    if ratio(i, j) < 1.0 - 1e-4 {
+                        prop_assert!(
+                            got.contains(&(i, j)),
+                            "pair ({}, {}) at {} of its cut-off not listed",
+                            i,
+                            j,
+                            ratio(i, j)
+                        );
+                    }
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+}
+
 /// A sphere twenty times larger than its neighbours, with far more small partners within the
 /// cut-off than one row may hold: they are listed in their own rows, and the list is complete.
 #[test]

@@ -4,8 +4,9 @@
 //!
 //! A pair is listed once, in the row of the particle of lower **rank** (size class, index)
 //! ([`lists`]): the smaller sphere finds the larger one by searching its own level and the
-//! coarser ones, ±1 cell on each axis (a coarser level's cells are at least
-//! R_i + R_max(level) + skin wide, because R_i is below every radius of a coarser class). A large
+//! coarser ones, in each the cells that the box of half-width R_i + R_max(level) + skin around
+//! it overlaps (two or three per axis, since a level's cells are at least 2·R_max(level) + skin
+//! wide; mostly two on a coarser level, where R_i ≪ R_max: 8 cells in place of 27). A large
 //! sphere therefore lists only its few partners of its own class or above, however many small
 //! spheres touch it, and the search costs the same per pair at any size ratio. With one size
 //! class (R_max/R_min < 2 and no power of two between them) the rank is the index and the grid is
@@ -52,30 +53,36 @@ pub(crate) struct Grid<const N: usize> {
     pub dims: [[usize; 3]; MAX_LEVELS],
     /// first global cell of each level
     pub base: [usize; MAX_LEVELS],
+    /// the largest radius of each level
+    pub r_max: [f64; MAX_LEVELS],
+    /// 1/(perpendicular width) of the cell along each axis, at the build
+    pub inv_width: [f64; 3],
 }
 
-/// Offsets to visit along an axis with `g` grid cells (no cell twice).
-#[inline(always)]
-pub(crate) fn offsets(g: usize) -> ([isize; 3], usize) {
-    match g {
-        1 => ([0, 0, 0], 1),
-        2 => ([0, 1, 0], 2),
-        _ => ([-1, 0, 1], 3),
-    }
-}
+/// Padding of a search box, relative and in fractional units: far above the rounding of
+/// fractional coordinates and of the pair test in f32 (≈ 1e-7), far below a cell.
+const PAD_REL: f64 = 1e-5;
+const PAD_ABS: f64 = 1e-6;
 
-/// (c + d) mod g for a cell c < g and an offset d ∈ {−1, 0, 1}, without a division (an
-/// integer division per visited cell was 10 % of a rebuild).
+/// The cells along an axis of `g` cells that the interval [s − half, s + half] overlaps
+/// (fractional units, `s` ∈ [0, 1), 0 ≤ `half` ≤ 1/g plus padding, periodic): the first and
+/// how many, each cell at most once (all `g` when the interval covers the axis). Without a
+/// division or a floor (an integer division per visited cell was 10 % of a rebuild; `floor` is
+/// not in `core`): shifted by 2 so that truncation is the floor.
 #[inline(always)]
-pub(crate) fn periodic(c: usize, d: isize, g: usize) -> usize {
-    let x = c as isize + d;
-    if x < 0 {
-        g - 1
-    } else if x as usize >= g {
-        x as usize - g
-    } else {
-        x as usize
+pub(crate) fn span(s: f64, half: f64, g: usize) -> (usize, usize) {
+    let half = half * (1.0 + PAD_REL) + PAD_ABS;
+    let gf = g as f64;
+    // `as` saturates (NaN to 0): any non-finite or out-of-range input ends in `all`
+    let lo = ((s - half) * gf + 2.0 * gf) as usize;
+    let hi = ((s + half) * gf + 2.0 * gf) as usize;
+    let all = (0, g);
+    if hi < lo || hi - lo + 1 >= g || lo + 1 < 2 * g || lo >= 3 * g {
+        return all;
     }
+    // lo ∈ [2g − 1, 3g): the first cell is lo − 2g, or g − 1 for lo = 2g − 1
+    let first = if lo < 2 * g { g - 1 } else { lo - 2 * g };
+    (first, hi - lo + 1)
 }
 
 #[inline(always)]
@@ -121,6 +128,8 @@ impl<const N: usize> Grid<N> {
             uniform: true,
             dims: [[1, 1, 1]; MAX_LEVELS],
             base: [0; MAX_LEVELS],
+            r_max: [0.0; MAX_LEVELS],
+            inv_width: [0.0; 3],
         }
     }
 
@@ -144,6 +153,8 @@ impl<const N: usize> Grid<N> {
             addr_of_mut!((*slot).uniform).write(true);
             addr_of_mut!((*slot).dims).write([[1, 1, 1]; MAX_LEVELS]);
             addr_of_mut!((*slot).base).write([0; MAX_LEVELS]);
+            addr_of_mut!((*slot).r_max).write([0.0; MAX_LEVELS]);
+            addr_of_mut!((*slot).inv_width).write([0.0; 3]);
         }
     }
 
@@ -151,7 +162,8 @@ impl<const N: usize> Grid<N> {
     /// [`Self::init_in_place`].
     #[allow(dead_code)]
     fn every_field_is_written_by_init_in_place(&self) {
-        let Self { start: _, sorted: _, levels: _, class0: _, uniform: _, dims: _, base: _ } = self;
+        let Self { start: _, sorted: _, levels: _, class0: _, uniform: _, dims: _, base: _, r_max: _, inv_width: _ } =
+            self;
     }
 
     /// The level of a particle of size class `c` (≥ `class0`).
@@ -207,6 +219,8 @@ impl<const N: usize> Grid<N> {
             r_max[0] = r_max.iter().fold(0.0, |a: f64, &b| a.max(b));
         }
         let nonempty = count[..self.levels].iter().filter(|&&c| c > 0).count();
+        self.r_max = r_max;
+        self.inv_width = h.map(|w| if w > 0.0 { 1.0 / w } else { f64::INFINITY });
         // cells in proportion to particles: Σ max(1, ⌊(cap − nonempty + 1)·n_k/n⌋) ≤ cap
         let share = cap + 1 - nonempty.max(1);
         let mut next = 0usize;
@@ -247,28 +261,91 @@ impl<const N: usize> Grid<N> {
         self.start[0] = 0;
     }
 
-    /// Calls `f(j)` for every particle j in the cells of level `k` within one cell of the
-    /// fractional position `s` on each axis (each particle once).
+    /// Calls `f(j)` for every particle j of level `k` in the cells that the box of half-width
+    /// `reach` + R_max(level) around the fractional position `s` overlaps (each particle once):
+    /// every j of the level within `reach` + r_j of `s`, since a distance d moves the fractional
+    /// coordinate along an axis by at most d/(perpendicular width). A cell is at least
+    /// 2·R_max(level) + skin wide, so the box spans two or three cells on an axis; a small
+    /// sphere searching a coarse level (`reach` = r_i + skin ≪ R_max) mostly two, 8 cells in
+    /// place of the 27 of ±1 cell (Ogarko & Luding's cross-level search).
     #[inline(always)]
-    pub fn near<R: Real>(&self, k: usize, s: [R; 3], mut f: impl FnMut(usize)) {
+    pub fn near<R: Real>(&self, k: usize, s: [R; 3], reach: f64, mut f: impl FnMut(usize)) {
         let g = self.dims[k];
         let base = self.base[k];
-        let c = [cell_coord(s[0], g[0]), cell_coord(s[1], g[1]), cell_coord(s[2], g[2])];
-        let (ox, nx) = offsets(g[0]);
-        let (oy, ny) = offsets(g[1]);
-        let (oz, nz) = offsets(g[2]);
-        for &dz in &oz[..nz] {
-            let z = periodic(c[2], dz, g[2]);
-            for &dy in &oy[..ny] {
-                let y = periodic(c[1], dy, g[1]);
-                for &dx in &ox[..nx] {
-                    let x = periodic(c[0], dx, g[0]);
-                    let cell = base + (z * g[1] + y) * g[0] + x;
+        let half = reach + self.r_max[k];
+        let (x0, nx) = span(s[0].to_f64(), half * self.inv_width[0], g[0]);
+        let (y0, ny) = span(s[1].to_f64(), half * self.inv_width[1], g[1]);
+        let (z0, nz) = span(s[2].to_f64(), half * self.inv_width[2], g[2]);
+        let mut z = z0;
+        for _ in 0..nz {
+            let mut y = y0;
+            for _ in 0..ny {
+                let row = base + (z * g[1] + y) * g[0];
+                let mut x = x0;
+                for _ in 0..nx {
+                    let cell = row + x;
                     let (a, b) = (self.start[cell] as usize, self.start[cell + 1] as usize);
                     for q in a..b {
                         f(self.sorted[q] as usize);
                     }
+                    x = if x + 1 == g[0] { 0 } else { x + 1 };
                 }
+                y = if y + 1 == g[1] { 0 } else { y + 1 };
+            }
+            z = if z + 1 == g[2] { 0 } else { z + 1 };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn span_of_a_search_box() {
+        // (case, s, half, g, (first, count))
+        type Case = (&'static str, f64, f64, usize, (usize, usize));
+        let cases: [Case; 10] = [
+            ("one cell", 0.3, 0.9, 1, (0, 1)),
+            ("inside one cell", 0.55, 0.04, 10, (5, 1)),
+            ("over both neighbours", 0.55, 0.06, 10, (4, 3)),
+            ("wraps below 0", 0.01, 0.05, 10, (9, 2)),
+            ("wraps above 1", 0.98, 0.05, 10, (9, 2)),
+            ("covers the axis", 0.5, 0.4, 2, (0, 2)),
+            ("one of three", 0.5, 0.1, 3, (1, 1)),
+            ("on a boundary: padded to both sides", 0.5, 0.0, 10, (4, 2)),
+            ("last cell", 0.999_999_9, 0.0, 10, (9, 2)),
+            ("not a number", f64::NAN, 0.1, 10, (0, 10)),
+        ];
+        for (case, s, half, g, want) in cases {
+            assert_eq!(span(s, half, g), want, "{case}");
+        }
+    }
+
+    #[test]
+    fn span_holds_every_cell_of_the_interval() {
+        // every point of [s − half, s + half], wrapped, lies in a listed cell
+        let mut seed = 12345u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20_000 {
+            let g = 1 + (uniform() * 40.0) as usize;
+            let s = uniform();
+            let half = uniform() / g as f64;
+            let (first, count) = span(s, half, g);
+            assert!(count >= 1 && count <= g && first < g, "{s} {half} {g}");
+            for t in 0..=16 {
+                let mut x = s - half + 2.0 * half * t as f64 / 16.0;
+                if x < 0.0 {
+                    x += 1.0;
+                } else if x >= 1.0 {
+                    x -= 1.0;
+                }
+                let c = cell_coord(x, g);
+                let off = (c + g - first) % g;
+                assert!(off < count, "s {s} half {half} g {g}: point {x} in cell {c}, span {first}+{count}");
             }
         }
     }

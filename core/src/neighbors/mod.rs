@@ -180,13 +180,16 @@ impl<R: Real, const N: usize, const P: usize, const PR: usize> Neighbours<R, N, 
         let ri = v.r(i);
         let ci = size_class(ri.to_f64());
         let li = grid.level_of(ci);
+        // how far from i a partner's surface can be: r_i + skin (and its own radius, which the
+        // grid adds per level)
+        let reach = ri.to_f64() + skin.to_f64();
         let mut m = 0usize;
         let mut full = false;
         for k in li..grid.levels {
             if grid.dims[k][0] == 0 {
                 continue;
             }
-            grid.near(k, si, |j| {
+            grid.near(k, si, reach, |j| {
                 // coarser levels rank above i; its own level by (class, index)
                 let above = if grid.uniform { j > i } else { k > li || lists(ci, i, size_class(v.r(j).to_f64()), j) };
                 if !above {
