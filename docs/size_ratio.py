@@ -18,8 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 LINE = re.compile(
-    r"size_ratio=(?P<r>[\d.]+) fines=\S+ stage(?P<s>\d) ns_per_particle_step=(?P<np>[\d.]+) "
-    r"ns_per_contact_step=(?P<nc>[\d.]+).*\((?P<steps>\d+) steps, (?P<n>\d+) particles\)"
+    r"size_ratio=(?P<r>[\d.]+) fines=\S+ (?:order=\S+ )?stage(?P<s>\d) ns_per_particle_step=(?P<np>[\d.]+) "
+    r"ns_per_contact_step=(?P<nc>[\d.]+).*\((?P<steps>\d+) steps, (?:\d+ rebuilds, )?(?P<n>\d+) particles\)"
 )
 
 

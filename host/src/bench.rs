@@ -21,7 +21,7 @@ use dimdem_core::{
     AxisControl, Backend, CellControl, Damping, EventCounts, Isa, Libm, Params, Particle, Real, TimeStep, World,
 };
 
-use crate::packing::SplitMix64;
+use crate::packing::{sort_spatially, Order, SplitMix64};
 
 /// What one benchmark run measured.
 #[derive(Debug, Clone)]
@@ -34,6 +34,12 @@ pub struct BenchResult {
     pub ns: [f64; 2],
     /// ns per contact-step (per touching pair per step, counted every step), stage 1 and 2
     pub ns_per_contact: [f64; 2],
+    /// what a neighbour-list rebuild adds to a step, per particle (ns): the median wall time
+    /// of the stage's steps that rebuilt less the median of those that did not; `None` for a
+    /// stage without rebuilds
+    pub ns_per_particle_build: [Option<f64>; 2],
+    /// rebuilds in each stage
+    pub stage_rebuilds: [u64; 2],
     /// contacts per particle averaged over each stage
     pub contacts_per_particle: [f64; 2],
     /// static footprint of the world divided by its particle capacity
@@ -97,6 +103,8 @@ pub struct Mixture {
     pub size_ratio: f64,
     /// volume fraction of fines F in [0, 1] (default 0.3)
     pub fines: f64,
+    /// the spheres' order in memory (the same spheres and velocities either way)
+    pub order: Order,
 }
 
 /// The solid fraction of the reference scene's start (0.35 of the lattice's cubes times the
@@ -140,6 +148,9 @@ pub fn mixture(n: usize, mix: Mixture, seed: u64) -> Result<(f64, Vec<Particle>)
         q.velocity = [0.04 * rng.normal(), 0.04 * rng.normal(), 0.04 * rng.normal()];
     }
     zero_momentum(&mut parts);
+    if mix.order == Order::Spatial {
+        sort_spatially(&mut parts, [side; 3]);
+    }
     Ok((side, parts))
 }
 
@@ -186,12 +197,16 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     // stage 1: h(t) = h0 (1 − erate1·t), linear in time: the log rate of step n
     let mut events = EventCounts::default();
     let mut touching = [0u64; 2];
+    // each step's wall time, by whether it rebuilt the list: [stage][rebuilt]
+    let mut times: [[Vec<f64>; 2]; 2] = Default::default();
     let t1 = Instant::now();
     for k in 0..s1 {
         let (a, b) = (1.0 - erate1 * dt * k as f64, 1.0 - erate1 * dt * (k + 1) as f64);
         let rate = (a / b).ln() / dt;
         w.set_control(CellControl::axes([AxisControl::Rate(rate); 3])).map_err(|e| e.to_string())?;
+        let (before, t) = (events.rebuilds, Instant::now());
         w.step_with(&mut events).map_err(|e| format!("stage 1 step {k}: {e}"))?;
+        times[0][usize::from(events.rebuilds > before)].push(t.elapsed().as_secs_f64());
         touching[0] += w.contact_count() as u64;
     }
     let e1 = t1.elapsed().as_secs_f64();
@@ -201,16 +216,24 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         let (a, b) = (1.0 - erate2 * dt * k as f64, 1.0 - erate2 * dt * (k + 1) as f64);
         let rate = (a / b).ln() / dt;
         w.set_control(CellControl::constant_volume(rate)).map_err(|e| e.to_string())?;
+        let (before, t) = (events.rebuilds, Instant::now());
         w.step_with(&mut events).map_err(|e| format!("stage 2 step {k}: {e}"))?;
+        times[1][usize::from(events.rebuilds > before)].push(t.elapsed().as_secs_f64());
         touching[1] += w.contact_count() as u64;
     }
     let e2 = t2.elapsed().as_secs_f64();
+    let build = |st: &mut [Vec<f64>; 2]| -> Option<f64> {
+        let [plain, rebuilt] = st;
+        Some((median(rebuilt)? - median(plain)?) * 1e9 / n as f64)
+    };
     let m = w.measure();
     Ok(BenchResult {
         n,
         capacity: N,
         ns: [e1 * 1e9 / (s1 as f64 * n as f64), e2 * 1e9 / (s2 as f64 * n as f64)],
         ns_per_contact: [e1 * 1e9 / touching[0].max(1) as f64, e2 * 1e9 / touching[1].max(1) as f64],
+        stage_rebuilds: [times[0][1].len() as u64, times[1][1].len() as u64],
+        ns_per_particle_build: [build(&mut times[0]), build(&mut times[1])],
         contacts_per_particle: [
             touching[0] as f64 / (s1.max(1) as f64 * n as f64),
             touching[1] as f64 / (s2.max(1) as f64 * n as f64),
@@ -225,6 +248,16 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         isa,
         checksum: w.checksum(),
     })
+}
+
+/// The median of `x` (reordered); `None` when empty.
+fn median(x: &mut [f64]) -> Option<f64> {
+    if x.is_empty() {
+        return None;
+    }
+    x.sort_by(f64::total_cmp);
+    let m = x.len() / 2;
+    Some(if x.len() % 2 == 1 { x[m] } else { 0.5 * (x[m - 1] + x[m]) })
 }
 
 /// Pair slots per particle in the benchmark worlds.
@@ -263,6 +296,30 @@ pub fn bench(n: usize, shorten: u64, isa: Isa, mix: Option<Mixture>) -> Result<B
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn median_of_a_table() {
+        let cases: [(&[f64], Option<f64>); 4] =
+            [(&[], None), (&[3.0], Some(3.0)), (&[5.0, 1.0, 3.0], Some(3.0)), (&[4.0, 1.0, 3.0, 2.0], Some(2.5))];
+        for (x, m) in cases {
+            assert_eq!(median(&mut x.to_vec()), m, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn the_order_of_a_mixture_permutes_the_same_spheres() {
+        let mix = |order| Mixture { size_ratio: 4.0, fines: 0.3, order };
+        let (s1, drawn) = mixture(500, mix(Order::Drawn), 9).unwrap();
+        let (s2, spatial) = mixture(500, mix(Order::Spatial), 9).unwrap();
+        assert_eq!(s1, s2);
+        let key = |q: &Particle| (q.position.map(f64::to_bits), q.radius.to_bits(), q.velocity.map(f64::to_bits));
+        let mut a: Vec<_> = drawn.iter().map(key).collect();
+        let mut b: Vec<_> = spatial.iter().map(key).collect();
+        assert_ne!(a, b, "reordered");
+        a.sort_unstable();
+        b.sort_unstable();
+        assert_eq!(a, b, "the same spheres with the same velocities");
+    }
 
     #[test]
     fn a_world_of_the_largest_capacity_needs_no_large_stack() {

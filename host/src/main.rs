@@ -123,6 +123,15 @@ struct BenchArgs {
     /// volume fraction of fines in the mixture, in [0, 1]
     #[arg(long, default_value_t = 0.3, requires = "size_ratio", value_parser = parse_fraction)]
     fines: f64,
+    /// the mixture's spheres in memory: `spatial` (along a Z-order curve) or `drawn` (as
+    /// placed, random in space: what the order costs); the same spheres and velocities
+    #[arg(long, default_value = "spatial", requires = "size_ratio", value_parser = parse_order)]
+    order: dimdem::packing::Order,
+}
+
+/// `--order`: `spatial` or `drawn`.
+fn parse_order(s: &str) -> Result<dimdem::packing::Order, String> {
+    dimdem::packing::Order::parse(s).ok_or_else(|| "`spatial` or `drawn`".into())
 }
 
 /// `--size-ratio`: a number in [1, MAX_SIZE_RATIO].
@@ -659,19 +668,22 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Exit> {
     }
     let mut first: Option<[f64; 2]> = None;
     for &ratio in &a.size_ratio {
-        let mix = dimdem::bench::Mixture { size_ratio: ratio, fines: a.fines };
+        let mix = dimdem::bench::Mixture { size_ratio: ratio, fines: a.fines, order: a.order };
         let r = bench(Some(mix))?;
         let base = *first.get_or_insert(r.ns_per_contact);
         for k in 0..2 {
             out!(
-                "dimdem size_ratio={ratio} fines={} stage{} ns_per_particle_step={:.1} ns_per_contact_step={:.2} ({:.2}x the first) contacts_per_particle={:.2} ({} steps, {} particles)",
+                "dimdem size_ratio={ratio} fines={} order={} stage{} ns_per_particle_step={:.1} ns_per_contact_step={:.2} ({:.2}x the first) contacts_per_particle={:.2} ns_per_particle_build={} ({} steps, {} rebuilds, {} particles)",
                 a.fines,
+                a.order.name(),
                 k + 1,
                 r.ns[k],
                 r.ns_per_contact[k],
                 r.ns_per_contact[k] / base[k],
                 r.contacts_per_particle[k],
+                r.ns_per_particle_build[k].map_or("n/a".into(), |x| format!("{x:.1}")),
                 r.steps[k],
+                r.stage_rebuilds[k],
                 r.n
             );
         }

@@ -6,12 +6,14 @@ mod csv;
 mod distribution;
 mod generate;
 mod gradation;
+mod order;
 mod yade;
 
 pub use csv::{read_csv, write_csv};
 pub use distribution::{Distribution, DistributionError, DistributionKeys};
 pub use generate::{generate, place, SplitMix64, DENSEST_SOLID_FRACTION};
 pub use gradation::{Characteristic, Gradation, COARSE_END_SPHERES};
+pub use order::{morton_key, sort_spatially, Order};
 pub use yade::{read_yade, write_yade};
 
 use dimdem_core::Particle;
