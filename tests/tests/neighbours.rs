@@ -3,7 +3,7 @@
 
 use std::collections::BTreeSet;
 
-use dimdem_core::{Cell, Libm, Params, Particle, World, MAX_NEIGHBOURS};
+use dimdem_core::{Backend, Cell, Libm, Params, Particle, Real, World, MAX_NEIGHBOURS};
 use dimdem_tests::prop::runner;
 use dimdem_tests::SplitMix64;
 use proptest::prelude::*;
@@ -54,8 +54,11 @@ fn gradation_scene() -> impl Strategy<Value = Scene> {
     )
 }
 
-fn world<const N: usize, const P: usize>(scene: &Scene) -> Box<World<f64, N, P, Libm>> {
-    let mut slot = Box::<World<f64, N, P, Libm>>::new_uninit();
+fn world<R: Real, const N: usize, const P: usize>(scene: &Scene) -> Box<World<R, N, P, Libm>>
+where
+    Libm: Backend<R>,
+{
+    let mut slot = Box::<World<R, N, P, Libm>>::new_uninit();
     World::new_in_place_with_cell(&mut slot, Params::default(), Cell::from_matrix(scene.h).unwrap()).unwrap();
     // SAFETY: `new_in_place_with_cell` returned Ok, so the slot is fully initialised.
     #[allow(unsafe_code)]
@@ -116,7 +119,7 @@ fn listed<const N: usize, const P: usize>(
 fn the_list_equals_brute_force_at_size_ratios_up_to_20() {
     runner(96)
         .run(&gradation_scene(), |scene| {
-            let w = world::<N, P>(&scene);
+            let w = world::<f64, N, P>(&scene);
             let (got, want) = (listed(&w)?, brute_force(&w));
             prop_assert_eq!(got.len(), want.len());
             prop_assert!(got == want);
@@ -133,15 +136,7 @@ fn the_list_equals_brute_force_at_size_ratios_up_to_20() {
 fn an_f32_list_holds_every_pair_within_the_cut_off() {
     runner(48)
         .run(&gradation_scene(), |scene| {
-            let mut slot = Box::<World<f32, N, P, Libm>>::new_uninit();
-            World::new_in_place_with_cell(&mut slot, Params::default(), Cell::from_matrix(scene.h).unwrap()).unwrap();
-            // SAFETY: `new_in_place_with_cell` returned Ok, so the slot is fully initialised.
-            #[allow(unsafe_code)]
-            let mut w = unsafe { slot.assume_init() };
-            for q in &scene.spheres {
-                w.add_particle(*q).unwrap();
-            }
-            w.prepare().unwrap();
+            let w = world::<f32, N, P>(&scene);
             let h = w.cell().h;
             let skin = w.params().skin;
             let n = w.len();
@@ -195,7 +190,7 @@ fn a_large_sphere_has_thousands_of_partners() {
         spheres.push(Particle { position: x, radius: 0.5, ..Default::default() });
     }
     let scene = Scene { h: [[side, 0.0, 0.0], [0.0, side, 0.0], [0.0, 0.0, side]], spheres };
-    let w = world::<1500, 30_000>(&scene);
+    let w = world::<f64, 1500, 30_000>(&scene);
     let mut partners_of_big = 0usize;
     w.for_each_listed_pair(|i, j| partners_of_big += usize::from(i == 0 || j == 0));
     assert!(partners_of_big > 10 * MAX_NEIGHBOURS, "{partners_of_big}");
@@ -224,7 +219,7 @@ fn wide_gradation_runs_are_bit_identical_across_instruction_sets_and_twice() {
     let side = p.cell.unwrap()[0];
     let scene = Scene { h: [[side, 0.0, 0.0], [0.0, side, 0.0], [0.0, 0.0, side]], spheres: p.particles };
     let run = |isa: Isa| {
-        let mut w = world::<20_000, 80_000>(&scene);
+        let mut w = world::<f64, 20_000, 80_000>(&scene);
         w.set_isa(isa).unwrap();
         w.set_control(CellControl::isotropic(1e-3, 1e-3)).unwrap();
         w.run(400).unwrap();
