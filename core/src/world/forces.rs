@@ -152,7 +152,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         s.sliding = sliding;
         self.friction_loss += friction.to_f64();
         self.mindlin_loss += mindlin.to_f64();
-        if self.rolling {
+        if self.rolls() {
             self.rolling_loss += rolling.to_f64();
         }
         self.stats = s;
@@ -180,7 +180,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             self.nb.hy[q] = R::ZERO;
             self.nb.hz[q] = R::ZERO;
         }
-        let rolling = self.rolling;
+        let rolling = self.rolls();
         if rolling {
             self.nb.set_roll(q, [R::ZERO; 3]);
         }
@@ -255,7 +255,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
                 batch.hx[l] = hx;
                 batch.hy[l] = hy;
                 batch.hz[l] = hz;
-                if self.rolling {
+                if self.rolls() {
                     let [mx, my, mz] = aff.turn(self.nb.roll(q));
                     batch.rhx[l] = mx;
                     batch.rhy[l] = my;
@@ -289,13 +289,13 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         acc: &mut PassSums<R>,
     ) {
         self.gather(batch, aff);
-        match (self.frictional, self.rolling) {
+        match (self.frictional, self.rolls()) {
             (true, true) => batch.evaluate::<B, true, true>(consts),
             (true, false) => batch.evaluate::<B, true, false>(consts),
             _ => batch.evaluate::<B, false, false>(consts),
         }
         let frictional = self.frictional;
-        let rolling = self.rolling;
+        let rolling = self.rolls();
         // the sums live in registers over the batch (through `acc` they would be a chain of
         // stores and reloads, one per contact)
         let PassSums {

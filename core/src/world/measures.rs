@@ -76,7 +76,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             let [normal_part, tangential_part] = elastic_energy(&law, c, ft);
             elastic += normal_part;
             elastic += tangential_part;
-            if self.rolling {
+            if self.rolls() {
                 let (ri, rj) = (p.sr[i][LAST], p.sr[j][LAST]);
                 elastic += crate::rolling::rolling_energy(&law, c, ri * rj / (ri + rj), mr);
             }

@@ -363,6 +363,14 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         Ok(i)
     }
 
+    /// Whether rolling torques are computed: μ_r > 0, which needs `PR` = `P`. The capacity is
+    /// a constant, so in a world without rolling history (`PR` = 0, the default) this is
+    /// `false` at compile time and the step carries no rolling code at all.
+    #[inline(always)]
+    pub(super) fn rolls(&self) -> bool {
+        PR > 0 && self.rolling
+    }
+
     /// Touching pairs of the last force evaluation (counted by the force pass: free to read).
     pub fn contact_count(&self) -> usize {
         self.stats.contacts

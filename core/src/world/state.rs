@@ -297,7 +297,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             for v in [self.nb.hx[q], self.nb.hy[q], self.nb.hz[q]] {
                 hsh.word(v.to_bits_u64());
             }
-            if self.rolling {
+            if self.rolls() {
                 for v in self.nb.roll(q) {
                     hsh.word(v.to_bits_u64());
                 }
