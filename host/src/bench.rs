@@ -194,34 +194,27 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     let s2 = 20_000 / shorten;
     let erate1 = 2e-5 * shorten as f64;
     let erate2 = 1e-5 * shorten as f64;
-    // stage 1: h(t) = h0 (1 − erate1·t), linear in time: the log rate of step n
     let mut events = EventCounts::default();
     let mut touching = [0u64; 2];
     // each step's wall time, by whether it rebuilt the list: [stage][rebuilt]
     let mut times: [[Vec<f64>; 2]; 2] = Default::default();
-    let t1 = Instant::now();
-    for k in 0..s1 {
-        let (a, b) = (1.0 - erate1 * dt * k as f64, 1.0 - erate1 * dt * (k + 1) as f64);
-        let rate = (a / b).ln() / dt;
-        w.set_control(CellControl::axes([AxisControl::Rate(rate); 3])).map_err(|e| e.to_string())?;
-        let (before, t) = (events.rebuilds, Instant::now());
-        w.step_with(&mut events).map_err(|e| format!("stage 1 step {k}: {e}"))?;
-        times[0][usize::from(events.rebuilds > before)].push(t.elapsed().as_secs_f64());
-        touching[0] += w.contact_count() as u64;
-    }
-    let e1 = t1.elapsed().as_secs_f64();
-    // stage 2: h_z(t) = h_z0 (1 − erate2·t), laterals keep the volume
-    let t2 = Instant::now();
-    for k in 0..s2 {
-        let (a, b) = (1.0 - erate2 * dt * k as f64, 1.0 - erate2 * dt * (k + 1) as f64);
-        let rate = (a / b).ln() / dt;
-        w.set_control(CellControl::constant_volume(rate)).map_err(|e| e.to_string())?;
-        let (before, t) = (events.rebuilds, Instant::now());
-        w.step_with(&mut events).map_err(|e| format!("stage 2 step {k}: {e}"))?;
-        times[1][usize::from(events.rebuilds > before)].push(t.elapsed().as_secs_f64());
-        touching[1] += w.contact_count() as u64;
-    }
-    let e2 = t2.elapsed().as_secs_f64();
+    // one stage: `steps` steps of the side h(t) = h0 (1 − erate·t), linear in time, applied
+    // through `control` as the log rate of each step; returns the stage's wall time
+    let mut stage = |s: usize, steps: u64, erate: f64, control: fn(f64) -> CellControl| {
+        let t0 = Instant::now();
+        for k in 0..steps {
+            let (a, b) = (1.0 - erate * dt * k as f64, 1.0 - erate * dt * (k + 1) as f64);
+            w.set_control(control((a / b).ln() / dt)).map_err(|e| e.to_string())?;
+            let (before, t) = (events.rebuilds, Instant::now());
+            w.step_with(&mut events).map_err(|e| format!("stage {} step {k}: {e}", s + 1))?;
+            times[s][usize::from(events.rebuilds > before)].push(t.elapsed().as_secs_f64());
+            touching[s] += w.contact_count() as u64;
+        }
+        Ok::<f64, String>(t0.elapsed().as_secs_f64())
+    };
+    // stage 1: every side shrinks; stage 2: the axial side shrinks, the laterals keep the volume
+    let e1 = stage(0, s1, erate1, |rate| CellControl::axes([AxisControl::Rate(rate); 3]))?;
+    let e2 = stage(1, s2, erate2, CellControl::constant_volume)?;
     let build = |st: &mut [Vec<f64>; 2]| -> Option<f64> {
         let [plain, rebuilt] = st;
         Some((median(rebuilt)? - median(plain)?) * 1e9 / n as f64)
