@@ -5,11 +5,12 @@
 //! the stress amplitude of q or τ), reversing its controlled rate at ±A; a cycle is complete
 //! when it comes back through 0, and the stage ends after `cycles` of them.
 
-use dimdem_core::{Cell, Measures, SHEAR_AXES};
+use dimdem_core::{Cell, Measures, Number, SHEAR_AXES};
 use serde::{Deserialize, Serialize};
 
 use crate::resolve::Stage;
 use crate::scene::StageKind;
+use crate::view::View;
 
 /// What the stage does next.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -119,6 +120,88 @@ impl Drive {
                 }
             }
             _ => Action::Continue,
+        }
+    }
+}
+
+/// Steps between the end checks of the stages ended by their stress and UFR (isotropic,
+/// relax), at most: the run checks every `min(output_every, CHECK_EVERY)` steps.
+pub const CHECK_EVERY: u64 = 10;
+
+impl Drive {
+    /// What stage `st` does before its step `k` (from 0) in the world `w`, its stress and UFR
+    /// ends checked every `check_every` steps: the one place every stage kind's end condition
+    /// and cyclic reversal is decided.
+    pub fn next(&mut self, st: &Stage, k: u64, check_every: u64, w: &dyn View) -> Action {
+        if st.kind.is_shear() || matches!(st.kind, StageKind::SimpleShear | StageKind::Deformation) {
+            return self.update(st, w.stress_now(), w.cell(), w.time());
+        }
+        if k > 0 && k % check_every == 0 {
+            let m = w.measure();
+            let stress_ok = st.kind != StageKind::Isotropic
+                || (0..3).all(|a| (m.stress[a][a] - st.stress).abs() <= 0.01 * st.stress);
+            if stress_ok && st.ufr_below.is_some_and(|u| m.ufr < u) {
+                return Action::Done;
+            }
+        }
+        Action::Continue
+    }
+
+    /// The stage's step budget before its step `k`: `None` while steps remain; once
+    /// `max_steps` are taken, `Ok` for a relax stage that has no UFR to reach (it ends there),
+    /// else what was not reached, with the budget and the state.
+    pub fn budget(&self, st: &Stage, k: u64, w: &dyn View) -> Option<Result<(), String>> {
+        if k < st.max_steps {
+            return None;
+        }
+        if st.kind == StageKind::Relax && st.ufr_below.is_none() {
+            return Some(Ok(()));
+        }
+        let m = w.measure();
+        let n = st.max_steps;
+        Some(Err(match st.kind {
+            StageKind::Isotropic => format!(
+                "the servo did not reach stress {} with UFR < {} within max_steps = {n} (p = {:.5e}, UFR = {:.4})",
+                Number(st.stress),
+                Number(st.ufr_below.unwrap_or(0.01)),
+                m.p,
+                m.ufr
+            ),
+            StageKind::Relax => format!(
+                "UFR did not fall below {} within max_steps = {n} (UFR = {:.4})",
+                Number(st.ufr_below.unwrap_or(0.0)),
+                m.ufr
+            ),
+            StageKind::Deformation => {
+                format!("duration {} T0 not reached within max_steps = {n}", Number(st.duration))
+            }
+            _ if st.cyclic.is_some() => format!(
+                "{} cycles not completed within max_steps = {n} ({} done)",
+                st.cyclic.map_or(0, |c| c.cycles),
+                self.cycles_done
+            ),
+            StageKind::SimpleShear => format!(
+                "shear strain {} not reached within max_steps = {n} (gamma = {:.5})",
+                Number(st.until_axial_strain),
+                controlled(st, w.stress_now(), w.cell()).0
+            ),
+            _ => format!(
+                "axial strain {} not reached within max_steps = {n} (eps_a = {:.5})",
+                Number(st.until_axial_strain),
+                m.eps_a
+            ),
+        }))
+    }
+
+    /// The steps stage `st` will take at Δt̃ = `dt` when that is known beforehand: a
+    /// strain-controlled stage to its target strain, a deformation for its duration.
+    pub fn expected_steps(st: &Stage, dt: f64) -> Option<u64> {
+        if st.cyclic.is_none() && (st.kind.is_shear() || st.kind == StageKind::SimpleShear) {
+            Some((st.until_axial_strain / (st.strain_rate * dt)).abs().ceil() as u64)
+        } else if st.kind == StageKind::Deformation {
+            Some((st.duration / dt).ceil() as u64)
+        } else {
+            None
         }
     }
 }

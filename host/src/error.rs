@@ -121,13 +121,14 @@ pub enum Error {
     /// The benchmark could not run its scene (exit code 1).
     #[error("bench: {0}")]
     Bench(String),
-    /// Ctrl-C: the run stopped after a step and wrote a checkpoint there (exit code 130).
-    #[error("interrupted (Ctrl-C); resume with `{resume}`")]
+    /// Ctrl-C: the run stopped after a step and handed a checkpoint of it to its sinks (exit
+    /// code 130).
+    #[error("interrupted (Ctrl-C){}", resume.as_ref().map_or_else(String::new, |r| format!("; resume with `{r}`")))]
     Interrupted {
-        /// the checkpoint written at the interruption
-        checkpoint: PathBuf,
-        /// the command that continues the run
-        resume: String,
+        /// the checkpoint written at the interruption (none when no sink writes one)
+        checkpoint: Option<PathBuf>,
+        /// the command that continues the run (with a checkpoint)
+        resume: Option<String>,
     },
 }
 
@@ -210,7 +211,7 @@ mod tests {
             (Error::Step { stage: 1, kind: "isotropic", step: 3, error: too_fast }, "failed", 1),
             (Error::Budget { stage: 2, kind: "triaxial", step: 9, what: "w".into() }, "budget", 1),
             (Error::io("o", std::io::Error::other("full")), "io", 1),
-            (Error::Interrupted { checkpoint: "c".into(), resume: "r".into() }, "interrupted", 130),
+            (Error::Interrupted { checkpoint: Some("c".into()), resume: Some("r".into()) }, "interrupted", 130),
         ];
         for (e, status, code) in table {
             assert_eq!((e.status(), e.exit_code()), (status, code), "{e}");

@@ -9,6 +9,7 @@
 pub mod advise;
 pub mod bench;
 pub mod checkpoint;
+pub mod console;
 pub mod drive;
 pub mod error;
 pub mod output;
@@ -20,3 +21,4 @@ pub mod scene;
 pub mod shim;
 pub mod sweep;
 pub mod units;
+pub mod view;

@@ -17,7 +17,6 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 use dimdem::error::{Error, InputError};
-use dimdem::output::shear_curve;
 use dimdem::packing::{generate, write_csv, Distribution, DistributionKeys};
 use dimdem::run::{execute, prepare, resume, Failure, Job, RunOptions};
 use dimdem::scale::{curve_difference, report, scale_scene, Technique};
@@ -363,27 +362,28 @@ fn cmd_run(a: RunArgs) -> Result<(), Exit> {
         None => prepare(load_scene(&a.scene)?)?,
     };
     match execute(job, &opts) {
-        Ok(s) => {
+        Ok(o) => {
+            let s = &o.summary;
             let peak = match (s.peak_q_over_p, s.eps_a_at_peak) {
                 (Some(q), Some(e)) => format!("peak q/p = {q:.4} at eps_a = {e:.4}"),
                 _ => "peak q/p = n/a (no shear stage)".to_string(),
             };
             out!("ok: {} steps in {:.1} s ({}); {peak}; outputs in {}", s.steps, s.wall_s, s.kernel, a.out.display());
             let st = &s.step;
-            if st["time_step"]["kind"] == "adaptive" {
-                let f = |k: &str| st[k].as_f64().unwrap_or(f64::NAN);
+            if st.time_step.kind == "adaptive" {
+                let f = |x: Option<f64>| x.unwrap_or(f64::NAN);
                 out!(
                     "adaptive step: dt = {:.4} to {:.4} T0 (mean {:.4}); the paper's dt_c = {:.4} T0, and 0.3 dt_c would have taken {} steps",
-                    f("dt_min"),
-                    f("dt_max"),
-                    f("dt_mean"),
-                    f("dt_paper"),
-                    f("steps_at_0_3_dt_c")
+                    f(st.dt_min),
+                    f(st.dt_max),
+                    f(st.dt_mean),
+                    st.dt_paper,
+                    st.steps_at_0_3_dt_c
                 );
             }
             Ok(())
         }
-        Err(f) if f.summary.is_some() => {
+        Err(f) if f.outcome.is_some() => {
             let code = f.error.exit_code();
             let message = format!("{} (history.csv and summary.json kept in {})", f.error, a.out.display());
             Err(Exit { code, message })
@@ -482,16 +482,15 @@ struct CurveRun {
 fn run_for_curve(name: String, job: Job, out: &std::path::Path) -> Result<CurveRun, Exit> {
     let stage = job.scene.judged_stage();
     let opts = RunOptions { progress: true, warnings: true, ..RunOptions::quiet(out.to_path_buf()) };
-    let (steps, wall_s, status, error) = match execute(job, &opts) {
-        Ok(s) => (s.steps, s.wall_s, "ok", None),
-        Err(Failure { error, summary: Some(s) }) if !matches!(error, Error::Interrupted { .. }) => {
-            (s.steps, s.wall_s, error.status(), Some(error))
+    let (outcome, status, error) = match execute(job, &opts) {
+        Ok(o) => (o, "ok", None),
+        Err(Failure { error, outcome: Some(o) }) if !matches!(error, Error::Interrupted { .. }) => {
+            (*o, error.status(), Some(error))
         }
         Err(f) => return Err(f.into()),
     };
-    let path = out.join("history.csv");
-    let hist = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    Ok(CurveRun { name, curve: shear_curve(&hist, stage).points, steps, wall_s, status, error })
+    let (steps, wall_s) = (outcome.summary.steps, outcome.summary.wall_s);
+    Ok(CurveRun { name, curve: outcome.history.curve(stage).points, steps, wall_s, status, error })
 }
 
 /// Exit code 1 naming every run that failed, after the others were reported.

@@ -56,55 +56,56 @@ impl Door {
     }
 }
 
-/// Cyclic loading of a strain-controlled stage (dimensionless).
+/// Cyclic loading of a strain-controlled stage (dimensionless; fields in alphabetical order).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Cyclic {
-    /// full cycles
-    pub cycles: u32,
     /// amplitude of the controlled strain (ε_a, or γ) or, with `by_stress`, of q (or τ)
     pub amplitude: f64,
     /// the amplitude is a stress
     pub by_stress: bool,
+    /// full cycles
+    pub cycles: u32,
 }
 
-/// One stage as the run drives it, dimensionless.
+/// One stage as the run drives it, dimensionless (fields in alphabetical order, the key order
+/// of `summary.json`'s `inputs.dimensionless.stages`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Stage {
-    /// kind
-    pub kind: StageKind,
-    /// isotropic target σ̃
-    pub stress: f64,
-    /// triaxial lateral σ̃, the mean stress of constant_p and true_triaxial, the normal stress
-    /// of a drained simple shear
-    pub lateral_stress: f64,
-    /// ε̇̃ (axial for axial stages, γ̇̃ for simple shear, the servo's largest rate for
-    /// isotropic ones)
-    pub strain_rate: f64,
-    /// the servo's largest rate (axial stages with a servo, simple shear, deformation), the
-    /// default lowered to the kernel's limit
-    pub servo_max_rate: f64,
-    /// target ε_a (axial stages) or γ (simple shear); 0 for a cyclic stage
-    pub until_axial_strain: f64,
-    /// the plane (i, j) of a simple shear, v_i = γ̇·x_j
-    pub plane: Option<(usize, usize)>,
-    /// a simple shear holds its normal length (undrained)
-    pub constant_volume: bool,
     /// b of a true triaxial stage
     pub b: f64,
-    /// the velocity gradient of a deformation stage (1/T0)
-    pub velocity_gradient: [[f64; 3]; 3],
-    /// the stresses a deformation stage holds, (i, j, σ̃) with i ≤ j
-    pub held: [Option<f64>; 6],
-    /// the duration of a deformation stage (T0)
-    pub duration: f64,
+    /// a simple shear holds its normal length (undrained)
+    pub constant_volume: bool,
     /// cyclic loading
     pub cyclic: Option<Cyclic>,
     /// ξ of the stage: its own `damping_ratio`, or `[numerics]`'s
     pub damping_ratio: f64,
+    /// the duration of a deformation stage (T0)
+    pub duration: f64,
+    /// the stresses a deformation stage holds, (i, j, σ̃) with i ≤ j
+    pub held: [Option<f64>; 6],
+    /// kind
+    pub kind: StageKind,
+    /// triaxial lateral σ̃, the mean stress of constant_p and true_triaxial, the normal stress
+    /// of a drained simple shear
+    pub lateral_stress: f64,
     /// step budget
     pub max_steps: u64,
+    /// the plane (i, j) of a simple shear, v_i = γ̇·x_j
+    pub plane: Option<(usize, usize)>,
+    /// the servo's largest rate (axial stages with a servo, simple shear, deformation), the
+    /// default lowered to the kernel's limit
+    pub servo_max_rate: f64,
+    /// ε̇̃ (axial for axial stages, γ̇̃ for simple shear, the servo's largest rate for
+    /// isotropic ones)
+    pub strain_rate: f64,
+    /// isotropic target σ̃
+    pub stress: f64,
     /// UFR to reach (isotropic, relax)
     pub ufr_below: Option<f64>,
+    /// target ε_a (axial stages) or γ (simple shear); 0 for a cyclic stage
+    pub until_axial_strain: f64,
+    /// the velocity gradient of a deformation stage (1/T0)
+    pub velocity_gradient: [[f64; 3]; 3],
 }
 
 /// The components of [`Stage::held`]: xx, yy, zz, yz, xz, xy.

@@ -4,26 +4,27 @@
 use dimdem_core::{Event, Observer};
 use serde::{Deserialize, Serialize};
 
-/// What the run has seen so far (stored in checkpoints, so a resumed run reports the same).
+/// What the run has seen so far (stored in checkpoints, so a resumed run reports the same;
+/// fields in alphabetical order, the key order of `summary.json`'s `events`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Counts {
-    /// neighbour rebuilds
-    pub neighbour_rebuilds: u64,
-    /// servo convergences
-    pub servo_converged: u64,
-    /// times the rigorous bound fell below the paper's Δt̃_c
-    pub heuristic_unsafe: u64,
-    /// largest Δt̃/Δt̃_crit (rigorous bound) after any step
-    pub worst_dt_over_dt_crit: f64,
-    /// refused steps
-    pub refused_steps: u64,
-    /// the smallest Δt̃ taken
-    pub dt_min: Option<f64>,
     /// the largest Δt̃ taken
     pub dt_max: Option<f64>,
+    /// the smallest Δt̃ taken
+    pub dt_min: Option<f64>,
     /// flips of a sheared cell
     #[serde(default)]
     pub flips: u64,
+    /// times the rigorous bound fell below the paper's Δt̃_c
+    pub heuristic_unsafe: u64,
+    /// neighbour rebuilds
+    pub neighbour_rebuilds: u64,
+    /// refused steps
+    pub refused_steps: u64,
+    /// servo convergences
+    pub servo_converged: u64,
+    /// largest Δt̃/Δt̃_crit (rigorous bound) after any step
+    pub worst_dt_over_dt_crit: f64,
 }
 
 /// Counts and forwards kernel events.
@@ -70,9 +71,5 @@ impl Shim {
         let c = &mut self.counts;
         c.dt_min = Some(c.dt_min.map_or(dt, |m| m.min(dt)));
         c.dt_max = Some(c.dt_max.map_or(dt, |m| m.max(dt)));
-    }
-    /// Event counts as JSON.
-    pub fn to_json(&self) -> serde_json::Value {
-        serde_json::to_value(&self.counts).unwrap_or_default()
     }
 }

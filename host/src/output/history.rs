@@ -18,7 +18,6 @@
 //! rolling spring's U·Δk_r/k_r).
 
 use std::fmt::Write as _;
-use std::io::Write;
 
 use dimdem_core::Measures;
 
@@ -65,20 +64,16 @@ impl Row {
         Self { stage, kind: st.kind.name(), m, plane: crate::drive::plane(st), cycle: drive.cycle(st) }
     }
 
-    /// The CSV line (no newline). Numbers are written with Rust's shortest round-trip format.
-    pub fn line(&self) -> String {
+    /// The numeric values of the row, in [`COLUMNS`] order without `kind`: every formula of
+    /// a column is here.
+    pub fn values(&self) -> [f64; NUMERIC] {
         let m = &self.m;
-        let mut s = String::with_capacity(256);
-        let ratio = m.dt_over_dt_crit();
         let sym = |a: usize, b: usize| 0.5 * (m.stress[a][b] + m.stress[b][a]);
         let [gamma, tau, ratio_n, angle, phi] = plane_measures(m, self.plane);
-        let _ = write!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            m.step,
+        [
+            m.step as f64,
             m.time,
-            self.stage,
-            self.kind,
+            self.stage as f64,
             m.eps_a,
             m.eps_v,
             m.stress[0][0],
@@ -97,7 +92,7 @@ impl Row {
             m.damping_loss,
             m.friction_loss,
             m.mindlin_loss,
-            ratio,
+            m.dt_over_dt_crit(),
             m.dt,
             sym(0, 1),
             sym(1, 2),
@@ -110,101 +105,210 @@ impl Row {
             tau,
             ratio_n,
             phi,
-            self.cycle,
-            m.rolling_loss
-        );
-        s
+            f64::from(self.cycle),
+            m.rolling_loss,
+        ]
+    }
+
+    /// The CSV line (no newline). Numbers are written with Rust's shortest round-trip format.
+    pub fn line(&self) -> String {
+        line_of(self.kind, &self.values())
     }
 }
 
-/// What the chart and the stage bookkeeping need of a row.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Point {
-    /// stage index (0-based)
-    pub stage: usize,
-    /// the step of the row
-    pub step: u64,
-    /// ε_a
-    pub eps_a: f64,
-    /// q/p
-    pub q_over_p: f64,
-    /// ε_v
-    pub eps_v: f64,
-    /// p
-    pub p: f64,
-    /// q
-    pub q: f64,
-    /// γ of the stage's plane
-    pub gamma: f64,
-    /// τ/σ_n of the stage's plane
-    pub tau_over_sigma_n: f64,
+/// The columns of `history.csv`, in order ([`HEADER`] joined by commas).
+pub const COLUMNS: [&str; 37] = [
+    "step",
+    "t",
+    "stage",
+    "kind",
+    "eps_a",
+    "eps_v",
+    "s11",
+    "s22",
+    "s33",
+    "p",
+    "q",
+    "q_over_p",
+    "ufr",
+    "z",
+    "z_mech",
+    "ke",
+    "phi",
+    "elastic",
+    "work",
+    "damping",
+    "friction",
+    "mindlin",
+    "dt_over_dt_crit",
+    "dt",
+    "s12",
+    "s23",
+    "s13",
+    "sigma1",
+    "sigma2",
+    "sigma3",
+    "major_angle",
+    "gamma",
+    "tau",
+    "tau_over_sigma_n",
+    "phi_mob",
+    "cycle",
+    "rolling",
+];
+
+/// The position of the one text column, `kind`, in [`COLUMNS`].
+const KIND: usize = 3;
+
+/// The numeric columns of a row: [`COLUMNS`] without `kind`.
+pub const NUMERIC: usize = COLUMNS.len() - 1;
+
+/// The CSV line (no newline) of a row of kind `kind` and numeric values `v` (in [`COLUMNS`]
+/// order without `kind`): Rust's shortest round-trip form of every number, so that the text
+/// reads back to the same bits. `step`, `stage` and `cycle` are whole numbers below 2^53 and
+/// print as integers.
+fn line_of(kind: &str, v: &[f64; NUMERIC]) -> String {
+    let mut s = String::with_capacity(256);
+    for (c, x) in v.iter().enumerate() {
+        if c > 0 {
+            s.push(',');
+        }
+        if c == KIND {
+            let _ = write!(s, "{kind},");
+        }
+        let _ = write!(s, "{x}");
+    }
+    s
 }
 
-/// The history: written to disk as it comes, flushed row by row so that a failed run keeps
-/// every row it produced, with its text and its points kept in memory (for checkpoints and
-/// charts). A resumed run starts from the text of the rows before its checkpoint, and reads its
-/// points back from that text (the numbers are written in the shortest form that reads back
-/// exactly), so its chart is the chart of the run never interrupted.
-#[derive(Debug)]
+/// The history of a run in memory, one column per numeric column of `history.csv` (units and
+/// meaning as the module's docs), in the order the rows were taken.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct History {
-    file: std::io::BufWriter<std::fs::File>,
-    /// every row so far, as the chart needs it
-    pub points: Vec<Point>,
-    /// the text written so far
-    pub text: String,
+    kinds: Vec<String>,
+    columns: Vec<Vec<f64>>,
 }
 
 impl History {
-    /// Creates `path` and writes the header, then `previous` (the text of a resumed run).
-    pub fn create(path: &std::path::Path, previous: Option<&str>) -> std::io::Result<Self> {
-        let mut file = std::io::BufWriter::new(std::fs::File::create(path)?);
-        let text = match previous {
-            Some(t) => t.to_string(),
-            None => format!("{HEADER}\n"),
-        };
-        file.write_all(text.as_bytes())?;
-        file.flush()?;
-        let points = text.lines().skip(1).filter_map(point).collect();
-        Ok(Self { file, points, text })
+    /// An empty history.
+    pub fn new() -> Self {
+        Self { kinds: Vec::new(), columns: vec![Vec::new(); NUMERIC] }
     }
-    /// Appends a row.
-    pub fn push(&mut self, row: Row) -> std::io::Result<()> {
-        let mut l = row.line();
-        l.push('\n');
-        self.file.write_all(l.as_bytes())?;
-        self.file.flush()?;
-        self.text.push_str(&l);
-        let m = &row.m;
-        let [gamma, _, ratio, _, _] = plane_measures(m, row.plane);
-        self.points.push(Point {
-            stage: row.stage,
-            step: m.step,
-            eps_a: m.eps_a,
-            q_over_p: m.q_over_p,
-            eps_v: m.eps_v,
-            p: m.p,
-            q: m.q,
-            gamma,
-            tau_over_sigma_n: ratio,
-        });
-        Ok(())
-    }
-}
 
-/// The point of a line of [`HEADER`]'s columns.
-fn point(line: &str) -> Option<Point> {
-    let v: Vec<&str> = line.split(',').collect();
-    Some(Point {
-        step: v.first()?.parse().ok()?,
-        stage: v.get(2)?.parse().ok()?,
-        eps_a: v.get(4)?.parse().ok()?,
-        eps_v: v.get(5)?.parse().ok()?,
-        q_over_p: v.get(11)?.parse().ok()?,
-        p: v.get(9)?.parse().ok()?,
-        q: v.get(10)?.parse().ok()?,
-        gamma: v.get(31)?.parse().ok()?,
-        tau_over_sigma_n: v.get(33)?.parse().ok()?,
-    })
+    /// The history of a `history.csv` text (its header line first), or the 1-based line that
+    /// is not a row of [`COLUMNS`].
+    pub fn parse(text: &str) -> Result<Self, usize> {
+        let mut lines = text.lines();
+        if lines.next() != Some(HEADER) {
+            return Err(1);
+        }
+        let mut h = Self::new();
+        for (k, l) in lines.enumerate() {
+            let f: Vec<&str> = l.split(',').collect();
+            if f.len() != COLUMNS.len() {
+                return Err(k + 2);
+            }
+            let mut v = [0.0; NUMERIC];
+            for (slot, x) in v.iter_mut().zip(f.iter().enumerate().filter(|(c, _)| *c != KIND)) {
+                *slot = x.1.parse().map_err(|_| k + 2)?;
+            }
+            h.push_values(f[KIND], &v);
+        }
+        Ok(h)
+    }
+
+    /// Appends a row.
+    pub fn push(&mut self, row: &Row) {
+        self.push_values(row.kind, &row.values());
+    }
+
+    fn push_values(&mut self, kind: &str, v: &[f64; NUMERIC]) {
+        self.kinds.push(kind.to_string());
+        for (c, x) in self.columns.iter_mut().zip(v) {
+            c.push(*x);
+        }
+    }
+
+    /// Rows so far.
+    pub fn len(&self) -> usize {
+        self.kinds.len()
+    }
+
+    /// No row yet.
+    pub fn is_empty(&self) -> bool {
+        self.kinds.is_empty()
+    }
+
+    /// The column `name` of [`COLUMNS`] (every one but `kind`, which is [`History::kinds`]).
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        let c = COLUMNS.iter().position(|&n| n == name)?;
+        let c = match c {
+            KIND => return None,
+            c if c > KIND => c - 1,
+            c => c,
+        };
+        self.columns.get(c).map(Vec::as_slice)
+    }
+
+    /// The `kind` column: the stage kind of every row.
+    pub fn kinds(&self) -> &[String] {
+        &self.kinds
+    }
+
+    /// The column `name`, for names this module writes (empty if it were not one).
+    fn col(&self, name: &str) -> &[f64] {
+        self.column(name).unwrap_or(&[])
+    }
+
+    /// The CSV line of row `i` (no newline), as `history.csv` holds it.
+    pub fn line(&self, i: usize) -> Option<String> {
+        let kind = self.kinds.get(i)?;
+        let mut v = [0.0; NUMERIC];
+        for (x, c) in v.iter_mut().zip(&self.columns) {
+            *x = c[i];
+        }
+        Some(line_of(kind, &v))
+    }
+
+    /// The whole `history.csv` text: [`HEADER`] and every row, one a line.
+    pub fn to_csv(&self) -> String {
+        let mut s = format!("{HEADER}\n");
+        for i in 0..self.len() {
+            s.push_str(&self.line(i).unwrap_or_default());
+            s.push('\n');
+        }
+        s
+    }
+
+    /// The step of the last row.
+    pub fn last_step(&self) -> Option<u64> {
+        self.col("step").last().map(|&s| s as u64)
+    }
+
+    /// The rows of stage `stage` (0-based) as (x, y, z) of the columns named.
+    pub fn points(&self, stage: usize, [x, y, z]: [&str; 3]) -> Vec<(f64, f64, f64)> {
+        let (s, x, y, z) = (self.col("stage"), self.col(x), self.col(y), self.col(z));
+        (0..s.len()).filter(|&i| s[i] == stage as f64).map(|i| (x[i], y[i], z[i])).collect()
+    }
+
+    /// (ε_a, q/p, ε_v) of every row, whatever its stage.
+    pub fn all_points(&self) -> Vec<(f64, f64, f64)> {
+        let (x, y, z) = (self.col("eps_a"), self.col("q_over_p"), self.col("eps_v"));
+        (0..x.len()).map(|i| (x[i], y[i], z[i])).collect()
+    }
+
+    /// The curve of stage `stage` (0-based; [`crate::scene::Scene::judged_stage`]): its
+    /// (ε_a, q/p, ε_v) rows, their largest UFR past ε_a = 0.005, and the `dt_over_dt_crit` of
+    /// the history's last row.
+    pub fn curve(&self, stage: usize) -> ShearCurve {
+        let (s, a, u) = (self.col("stage"), self.col("eps_a"), self.col("ufr"));
+        let max_ufr = (0..s.len()).filter(|&i| s[i] == stage as f64 && a[i] > 0.005).map(|i| u[i]).fold(0.0, f64::max);
+        ShearCurve {
+            points: self.points(stage, ["eps_a", "q_over_p", "eps_v"]),
+            max_ufr,
+            last_dt_over_dt_crit: self.col("dt_over_dt_crit").last().copied().unwrap_or(0.0),
+        }
+    }
 }
 
 /// The curve of one run read back from its `history.csv` text.
@@ -234,35 +338,4 @@ pub fn value_at(points: &[(f64, f64, f64)], x: f64) -> Option<(f64, f64)> {
         }
     }
     None
-}
-
-/// Reads the curve of stage `stage` (0-based; [`crate::scene::Scene::judged_stage`])
-/// from a `history.csv` text.
-pub fn shear_curve(hist: &str, stage: usize) -> ShearCurve {
-    let mut lines = hist.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n);
-    let (Some(cs), Some(ca), Some(cq), Some(cv), Some(cu), Some(cr)) =
-        (col("stage"), col("eps_a"), col("q_over_p"), col("eps_v"), col("ufr"), col("dt_over_dt_crit"))
-    else {
-        return ShearCurve::default();
-    };
-    let last = stage;
-    let mut c = ShearCurve::default();
-    for l in lines {
-        let v: Vec<&str> = l.split(',').collect();
-        let num = |k: usize| v.get(k).and_then(|x| x.parse::<f64>().ok());
-        if let Some(x) = num(cr) {
-            c.last_dt_over_dt_crit = x;
-        }
-        if v.get(cs).and_then(|x| x.parse::<usize>().ok()) == Some(last) {
-            if let (Some(a), Some(q), Some(e)) = (num(ca), num(cq), num(cv)) {
-                c.points.push((a, q, e));
-            }
-            if num(ca).unwrap_or(0.0) > 0.005 {
-                c.max_ufr = c.max_ufr.max(num(cu).unwrap_or(0.0));
-            }
-        }
-    }
-    c
 }

@@ -1,12 +1,18 @@
-//! Outputs of a run: `history.csv`, `summary.json`, `stress_strain.svg`, `stress_path.svg`,
-//! VTK snapshots.
+//! Outputs of a run: the history and the summary in memory, and the files of `dimdem run`
+//! (`history.csv`, `summary.json`, `stress_strain.svg`, `stress_path.svg`, VTK snapshots,
+//! checkpoints, saved packings) as a sink ([`Files`]).
 
 mod chart;
+mod files;
 mod history;
 mod summary;
 mod vtk;
 
+pub use files::Files;
+
 pub use chart::{stress_path_chart, stress_strain_chart, stress_strain_chart_with, Axes, Series, AXIAL, SHEAR};
-pub use history::{shear_curve, value_at, History, Point, Row, ShearCurve, HEADER};
-pub use summary::{Inputs, StageReport, Summary};
+pub use history::{value_at, History, Row, ShearCurve, COLUMNS, HEADER, NUMERIC};
+pub use summary::{
+    Dimensionless, FinalState, Inputs, Physical, PhysicalStage, StageReport, StepStats, Summary, TimeStepRecord,
+};
 pub use vtk::{Vtk, VtkState};

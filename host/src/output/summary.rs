@@ -2,13 +2,201 @@
 
 use serde::{Deserialize, Serialize};
 
+// Every struct below whose docs say so declares its fields in alphabetical order: that is the
+// key order `summary.json` has had since its first version (its nested objects were maps).
+
 /// The inputs of a run.
 #[derive(Debug, Clone, Serialize)]
 pub struct Inputs {
     /// dimensionless inputs (always present)
-    pub dimensionless: serde_json::Value,
+    pub dimensionless: Dimensionless,
     /// physical inputs (SI scenes only)
-    pub physical: Option<serde_json::Value>,
+    pub physical: Option<Physical>,
+}
+
+/// The inputs as the run uses them, dimensionless (fields in alphabetical order).
+#[derive(Debug, Clone, Serialize)]
+pub struct Dimensionless {
+    /// α̃ of the first stage's mass damping, α = 2·ξ·ω_max (paper eq. 6), 1/T0
+    pub alpha: f64,
+    /// cell sides when the run started (L0)
+    pub cell: [f64; 3],
+    /// particles
+    pub count: usize,
+    /// the spins are damped too
+    pub damp_rotations: bool,
+    /// ξ of `[numerics]`
+    pub damping_ratio: f64,
+    /// Δt̃ (an adaptive step's first), T0
+    pub dt: f64,
+    /// the paper's Δt̃_c = 2·R̃_min (eqs. 7–10), T0
+    pub dt_c: f64,
+    /// Δt/Δt_c as given
+    pub dt_over_dt_c: f64,
+    /// μ
+    pub friction: f64,
+    /// the square-root backend
+    pub math: &'static str,
+    /// ν
+    pub poisson: f64,
+    /// the kernel's precision
+    pub precision: &'static str,
+    /// R̃_max (L0)
+    pub radius_max: f64,
+    /// R̃_min (L0)
+    pub radius_min: f64,
+    /// μ_r
+    pub rolling_friction: f64,
+    /// the Verlet skin (L0)
+    pub skin: f64,
+    /// the stability policy, `"paper"` or `"rigorous"`
+    pub stability: &'static str,
+    /// the stages as resolved
+    pub stages: Vec<crate::resolve::Stage>,
+}
+
+/// The inputs of an SI scene in SI units (fields in alphabetical order).
+#[derive(Debug, Clone, Serialize)]
+pub struct Physical {
+    /// α of the first stage, 1/s
+    pub alpha_per_s: f64,
+    /// cell sides when the run started, m
+    pub cell_m: [f64; 3],
+    /// ρ, kg/m³
+    pub density_kg_m3: f64,
+    /// the paper's Δt_c, s
+    pub dt_c_s: f64,
+    /// Δt, s
+    pub dt_s: f64,
+    /// L0, m
+    pub l0_m: f64,
+    /// R_max, m
+    pub radius_max_m: f64,
+    /// R_min, m
+    pub radius_min_m: f64,
+    /// the stages
+    pub stages: Vec<PhysicalStage>,
+    /// T0 = L0·√(ρ/E), s
+    pub t0_s: f64,
+    /// E, Pa
+    pub youngs_modulus_pa: f64,
+}
+
+/// A stage of an SI scene in SI units (fields in alphabetical order).
+#[derive(Debug, Clone, Serialize)]
+pub struct PhysicalStage {
+    /// the stage kind
+    pub kind: &'static str,
+    /// the lateral (mean, normal) stress, Pa
+    pub lateral_stress_pa: f64,
+    /// the rate, 1/s
+    pub strain_rate_per_s: f64,
+    /// the isotropic target, Pa
+    pub stress_pa: f64,
+    /// the target strain
+    pub until_axial_strain: f64,
+}
+
+/// How the step was chosen and what it was (fields in alphabetical order).
+#[derive(Debug, Clone, Serialize)]
+pub struct StepStats {
+    /// the largest Δt̃ taken (none before a step)
+    pub dt_max: Option<f64>,
+    /// t̃/steps (none before a step)
+    pub dt_mean: Option<f64>,
+    /// the smallest Δt̃ taken (none before a step)
+    pub dt_min: Option<f64>,
+    /// the paper's Δt̃_c
+    pub dt_paper: f64,
+    /// the steps 0.3·Δt̃_c would have taken to the same time
+    pub steps_at_0_3_dt_c: f64,
+    /// the step's rule
+    pub time_step: TimeStepRecord,
+}
+
+/// The step's rule: `{"dt_over_dt_c": x, "kind": "fixed"}` or `{"kind": "adaptive", "safety":
+/// s}` (fields in alphabetical order).
+#[derive(Debug, Clone, Serialize)]
+pub struct TimeStepRecord {
+    /// Δt/Δt_c of a fixed step
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt_over_dt_c: Option<f64>,
+    /// `"fixed"` or `"adaptive"`
+    pub kind: &'static str,
+    /// the safety factor of an adaptive step
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub safety: Option<f64>,
+}
+
+/// Every measure of the final state (fields in alphabetical order; units as
+/// [`dimdem_core::Measures`]).
+#[derive(Debug, Clone, Serialize)]
+#[allow(missing_docs)]
+pub struct FinalState {
+    pub boundary_work: f64,
+    pub cell: [f64; 3],
+    pub contacts: usize,
+    pub damping_loss: f64,
+    pub dt: f64,
+    pub dt_crit_paper: f64,
+    /// null when infinite (no contact)
+    pub dt_crit_rigorous: Option<f64>,
+    pub elastic: f64,
+    pub eps_a: f64,
+    pub eps_v: f64,
+    pub friction_loss: f64,
+    pub ke: f64,
+    pub mindlin_loss: f64,
+    pub p: f64,
+    pub pairs: usize,
+    pub q: f64,
+    pub q_over_p: f64,
+    pub rates: [f64; 3],
+    pub rolling_loss: f64,
+    pub sliding: usize,
+    pub solid_fraction: f64,
+    pub step: u64,
+    pub strain: [f64; 3],
+    pub stress: [[f64; 3]; 3],
+    pub t: f64,
+    pub ufr: f64,
+    pub z: f64,
+    pub z_mech: f64,
+}
+
+impl From<&dimdem_core::Measures> for FinalState {
+    fn from(m: &dimdem_core::Measures) -> Self {
+        Self {
+            boundary_work: m.boundary_work,
+            cell: m.cell,
+            contacts: m.contacts,
+            damping_loss: m.damping_loss,
+            dt: m.dt,
+            dt_crit_paper: m.dt_crit_paper,
+            dt_crit_rigorous: m.dt_crit_rigorous.is_finite().then_some(m.dt_crit_rigorous),
+            elastic: m.elastic,
+            eps_a: m.eps_a,
+            eps_v: m.eps_v,
+            friction_loss: m.friction_loss,
+            ke: m.kinetic,
+            mindlin_loss: m.mindlin_loss,
+            p: m.p,
+            pairs: m.pairs,
+            q: m.q,
+            q_over_p: m.q_over_p,
+            rates: m.rates,
+            rolling_loss: m.rolling_loss,
+            sliding: m.sliding,
+            solid_fraction: m.solid_fraction,
+            step: m.step,
+            strain: m.strain,
+            stress: m.stress,
+            t: m.time,
+            ufr: m.ufr,
+            z: m.z,
+            z_mech: m.z_mech,
+        }
+    }
 }
 
 /// How one stage went.
@@ -69,14 +257,14 @@ pub struct Summary {
     pub gradation: Option<crate::packing::Characteristic>,
     /// the steps taken: how Δt̃ was chosen, its smallest, mean and largest value, the paper's
     /// Δt̃_c and the steps 0.3·Δt̃_c would have taken to the same time
-    pub step: serde_json::Value,
+    pub step: StepStats,
     /// what the scene asks for that is probably not meant ([`crate::resolve::warnings`])
     pub warnings: Vec<String>,
     /// stage by stage
     pub stages: Vec<StageReport>,
     /// kernel events seen
-    pub events: serde_json::Value,
+    pub events: crate::shim::Counts,
     /// final state (every measure)
     #[serde(rename = "final")]
-    pub final_state: serde_json::Value,
+    pub final_state: FinalState,
 }

@@ -23,7 +23,8 @@ use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
 use dimdem_core::mat3;
-use dimdem_core::{Backend, Real, World};
+
+use crate::view::View;
 use serde::{Deserialize, Serialize};
 
 /// What a snapshot series carries from one snapshot to the next (stored in checkpoints, so a
@@ -141,14 +142,6 @@ fn collection(entries: &[(f64, String)]) -> String {
     s
 }
 
-/// The fractional position s ∈ [0, 1)³ of particle i as f64.
-fn fractional<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
-    w: &World<R, N, P, B, PR>,
-    i: usize,
-) -> [f64; 3] {
-    w.fractional(i).map_or([0.0; 3], |v| v.to_array().map(Real::to_f64))
-}
-
 impl Vtk {
     /// A series in `out` (its `vtk/` folder is made); `t0_s` is T0 in seconds for SI scenes;
     /// `state` continues a resumed run's series.
@@ -173,22 +166,16 @@ impl Vtk {
     }
 
     /// A stage starts: displacements are measured from here.
-    pub fn stage_started<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
-        &mut self,
-        w: &World<R, N, P, B, PR>,
-    ) {
+    pub fn stage_started(&mut self, w: &dyn View) {
         self.follow_flips(w);
-        self.state.stage_start = (0..w.len()).map(|i| fractional(w, i)).collect();
+        self.state.stage_start = (0..w.len()).map(|i| w.fractional(i)).collect();
         self.track(w.len());
     }
 
     /// Re-expresses the stored fractional positions in the cell's present lattice basis when
     /// the cell flipped since they were taken: s' = T·s with T = basis_now·basis_then⁻¹, the
     /// images crossed carried over, so displacements and unwrapped positions go on smoothly.
-    fn follow_flips<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
-        &mut self,
-        w: &World<R, N, P, B, PR>,
-    ) {
+    fn follow_flips(&mut self, w: &dyn View) {
         let now = w.cell().basis;
         let st = &mut self.state;
         let then = st.basis.unwrap_or(now);
@@ -224,10 +211,7 @@ impl Vtk {
     }
 
     /// Writes the three files of the world's present state and the collections.
-    pub fn snapshot<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
-        &mut self,
-        w: &World<R, N, P, B, PR>,
-    ) -> std::io::Result<()> {
+    pub fn snapshot(&mut self, w: &dyn View) -> std::io::Result<()> {
         let n = w.len();
         let h = w.cell().h;
         if self.state.stage_start.len() != n {
@@ -239,7 +223,7 @@ impl Vtk {
         let mut position = Vec::with_capacity(3 * n);
         let mut displacement = Vec::with_capacity(3 * n);
         for i in 0..n {
-            let s = fractional(w, i);
+            let s = w.fractional(i);
             let (mut d, mut x) = ([0.0; 3], [0.0; 3]);
             for k in 0..3 {
                 let jump = s[k] - st.last[i][k];
@@ -259,9 +243,9 @@ impl Vtk {
             radius.push(p.radius);
             velocity.extend(p.velocity);
             spin.extend(p.spin);
-            force.extend(w.force(i).map_or([0.0; 3], |f| f.to_array().map(Real::to_f64)));
-            torque.extend(w.torque(i).map_or([0.0; 3], |f| f.to_array().map(Real::to_f64)));
-            coordination.push(w.contacts_of(i).unwrap_or(0) as f64);
+            force.extend(w.force(i));
+            torque.extend(w.torque(i));
+            coordination.push(w.contacts_of(i) as f64);
         }
         let time = w.time();
         let time_s = self.t0_s.map(|t0| t0 * time);
@@ -281,7 +265,7 @@ impl Vtk {
         // contacts: a line from i to the nearest image of j
         let (mut pts, mut fnorm, mut ft, mut fc, mut sliding, mut ij) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        w.for_each_contact(|c| {
+        w.for_each_contact(&mut |c| {
             let a = [position[3 * c.i], position[3 * c.i + 1], position[3 * c.i + 2]];
             pts.extend(a);
             pts.extend([a[0] + c.branch[0], a[1] + c.branch[1], a[2] + c.branch[2]]);

@@ -8,7 +8,7 @@ use std::sync::Mutex;
 
 use super::{replicas, Config, CurveMeasures, Setting, Step, ROW_STRAIN};
 use crate::error::InputError;
-use crate::output::{shear_curve, ShearCurve};
+use crate::output::ShearCurve;
 use crate::run::{execute, prepare, RunOptions, STOP};
 use crate::scene::{Scene, StageKind};
 use serde::{Deserialize, Serialize};
@@ -86,15 +86,15 @@ pub fn run_scene(scene: Result<Scene, InputError>, dir: &Path, save_packing: boo
     });
     let dt_fixed = job.as_ref().map_or(f64::NAN, |j| j.resolved.dt_over_dt_c);
     let adaptive = job.as_ref().is_ok_and(|j| j.resolved.params.time_step.is_adaptive());
-    let (status, message, summary) = match job.map_err(Into::into).and_then(|j| execute(j, &opts)) {
-        Ok(s) => ("ok".to_string(), String::new(), Some(Box::new(s))),
-        Err(f) => (f.error.status().to_string(), f.error.to_string(), f.summary),
+    let (status, message, outcome) = match job.map_err(Into::into).and_then(|j| execute(j, &opts)) {
+        Ok(o) => ("ok".to_string(), String::new(), Some(Box::new(o))),
+        Err(f) => (f.error.status().to_string(), f.error.to_string(), f.outcome),
     };
-    let (wall_s, steps) = summary.as_ref().map_or((0.0, 0), |s| (s.wall_s, s.steps));
-    let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
-    let ShearCurve { points, max_ufr, last_dt_over_dt_crit: worst } = shear_curve(&hist, stage);
+    let (wall_s, steps) = outcome.as_ref().map_or((0.0, 0), |o| (o.summary.wall_s, o.summary.steps));
+    let ShearCurve { points, max_ufr, last_dt_over_dt_crit: worst } =
+        outcome.as_ref().map(|o| o.history.curve(stage)).unwrap_or_default();
     // an adaptive step is placed at the mean Δt/Δt_c it took
-    let mean = summary.as_ref().and_then(|s| Some(s.step["dt_mean"].as_f64()? / s.step["dt_paper"].as_f64()?));
+    let mean = outcome.as_ref().and_then(|o| Some(o.summary.step.dt_mean? / o.summary.step.dt_paper));
     let dt_over_dt_c = mean.filter(|_| adaptive).unwrap_or(dt_fixed);
     let r = RunResult {
         measures: if status == "ok" { CurveMeasures::of(&points) } else { CurveMeasures::NONE },

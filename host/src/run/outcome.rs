@@ -1,0 +1,152 @@
+//! What a run returns: its history, its summary and its final packing, in memory
+//! ([`Outcome`]), and how the summary is put together from the run's inputs and its end.
+
+use dimdem_core::{dt_crit_paper_tilde, Measures, TimeStep};
+
+use crate::error::Error;
+use crate::output::{
+    Dimensionless, FinalState, History, Inputs, Physical, PhysicalStage, StageReport, StepStats, Summary,
+    TimeStepRecord,
+};
+use crate::packing::Packing;
+use crate::shim::Counts;
+use crate::view::View;
+
+use super::Job;
+
+/// A finished run (or what a failed one computed up to its last good step).
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// every history row: the columns of `history.csv`
+    pub history: History,
+    /// what `summary.json` holds
+    pub summary: Summary,
+    /// the spheres at the end (dimensionless: lengths in L0, velocities in L0/T0) and the cell
+    pub final_packing: Packing,
+}
+
+/// The inputs of `job` as its world resolved them: `count` spheres up to R̃_max `r_max`, the
+/// kernel's α̃ `alpha`.
+pub(super) fn inputs(job: &Job, count: usize, r_max: f64, alpha: f64) -> Inputs {
+    let r = &job.resolved;
+    let p = &r.params;
+    let dimensionless = Dimensionless {
+        alpha,
+        cell: job.cell,
+        count,
+        damp_rotations: p.damp_rotations,
+        damping_ratio: job.scene.numerics.damping_ratio,
+        dt: r.dt,
+        dt_c: dt_crit_paper_tilde(r.r_min),
+        dt_over_dt_c: r.dt_over_dt_c,
+        friction: p.material.friction,
+        math: r.math.name(),
+        poisson: p.material.poisson,
+        precision: r.precision.name(),
+        radius_max: r_max,
+        radius_min: r.r_min,
+        rolling_friction: p.material.rolling_friction,
+        skin: p.skin,
+        stability: p.policy.name(),
+        stages: r.stages.clone(),
+    };
+    let physical = r.door.scales.map(|sc| Physical {
+        alpha_per_s: sc.rate_si(alpha).0,
+        cell_m: job.cell.map(|x| sc.length_si(x).0),
+        density_kg_m3: sc.density().0,
+        dt_c_s: sc.time_si(dt_crit_paper_tilde(r.r_min)).0,
+        dt_s: sc.time_si(r.dt).0,
+        l0_m: sc.l0().0,
+        radius_max_m: sc.length_si(r_max).0,
+        radius_min_m: sc.length_si(r.r_min).0,
+        stages: r
+            .stages
+            .iter()
+            .map(|st| PhysicalStage {
+                kind: st.kind.name(),
+                lateral_stress_pa: sc.stress_si(st.lateral_stress).0,
+                strain_rate_per_s: sc.rate_si(st.strain_rate).0,
+                stress_pa: sc.stress_si(st.stress).0,
+                until_axial_strain: st.until_axial_strain,
+            })
+            .collect(),
+        t0_s: sc.t0().0,
+        youngs_modulus_pa: sc.youngs_modulus().0,
+    });
+    Inputs { dimensionless, physical }
+}
+
+/// How stage `kind` ended after `steps` steps, at `m`.
+pub(super) fn report(kind: &str, steps: u64, status: &str, m: &Measures) -> StageReport {
+    StageReport {
+        kind: kind.into(),
+        steps,
+        status: status.into(),
+        p: m.p,
+        q_over_p: m.q_over_p,
+        ufr: m.ufr,
+        eps_a: m.eps_a,
+        eps_v: m.eps_v,
+        solid_fraction: m.solid_fraction,
+    }
+}
+
+/// The steps a run took to t̃ = `time` in `steps` steps under `time_step` (Δt/Δt_c `dt_over_dt_c`
+/// when fixed), with the paper's Δt̃_c `dt_paper` and the extremes counted in `c`.
+fn step_stats(time_step: TimeStep, dt_over_dt_c: f64, time: f64, steps: u64, dt_paper: f64, c: &Counts) -> StepStats {
+    let time_step = match time_step {
+        TimeStep::Adaptive { safety } => TimeStepRecord { dt_over_dt_c: None, kind: "adaptive", safety: Some(safety) },
+        _ => TimeStepRecord { dt_over_dt_c: Some(dt_over_dt_c), kind: "fixed", safety: None },
+    };
+    StepStats {
+        dt_max: c.dt_max,
+        dt_mean: (steps > 0).then(|| time / steps as f64),
+        dt_min: c.dt_min,
+        dt_paper,
+        steps_at_0_3_dt_c: (time / (0.3 * dt_paper)).ceil(),
+        time_step,
+    }
+}
+
+/// What a run's end gives the summary besides its inputs.
+pub(super) struct End<'a> {
+    pub inputs: Inputs,
+    pub status: &'a Result<(), Error>,
+    pub wall_s: f64,
+    pub peak: Option<[f64; 2]>,
+    pub kernel: String,
+    pub capacity: [usize; 2],
+    pub dt_paper: f64,
+    pub stages: Vec<StageReport>,
+    pub events: Counts,
+}
+
+/// The outcome of `job` ended at `w` with `history`.
+pub(super) fn outcome(job: &Job, w: &dyn View, history: History, end: End<'_>) -> Outcome {
+    let res = &job.resolved;
+    let m = w.measure();
+    let to_scene = 2.0 / res.door.length_factor();
+    let diameters: Vec<f64> = (0..w.len()).filter_map(|i| w.particle(i)).map(|q| q.radius * to_scene).collect();
+    let summary = Summary {
+        scene: res.source.clone(),
+        status: end.status.as_ref().map_or_else(|e| e.status(), |()| "ok").into(),
+        error: end.status.as_ref().err().map(ToString::to_string),
+        steps: w.steps(),
+        wall_s: end.wall_s,
+        dt_over_dt_c: res.dt_over_dt_c,
+        dt: res.dt,
+        dt_c: end.dt_paper,
+        peak_q_over_p: end.peak.map(|p| p[0]),
+        eps_a_at_peak: end.peak.map(|p| p[1]),
+        kernel: end.kernel,
+        capacity: end.capacity,
+        inputs: end.inputs,
+        gradation: crate::packing::Characteristic::of(&diameters),
+        step: step_stats(res.params.time_step, res.dt_over_dt_c, w.time(), w.steps(), end.dt_paper, &end.events),
+        warnings: res.warnings.clone(),
+        stages: end.stages,
+        events: end.events,
+        final_state: FinalState::from(&m),
+    };
+    Outcome { history, summary, final_packing: crate::view::packing_of(w, 1.0, 1.0) }
+}

@@ -1,0 +1,190 @@
+//! A job: a scene resolved with its particles, made dimensionless ([`prepare`]), or the state a
+//! checkpoint continues from ([`resume`]).
+
+use std::path::{Path, PathBuf};
+
+use dimdem_core::{Number, Particle};
+
+use crate::checkpoint::{self, Header};
+use crate::error::InputError;
+use crate::packing::{generate, Packing};
+use crate::resolve::{resolve, Door, Resolved};
+use crate::scene::{Key, ParticleSource, Scene};
+
+use super::kernel::CAPACITIES;
+
+/// The largest overlap δ/min(R_i, R_j) accepted in a starting packing (10 %: a packing
+/// stressed to σ̃ ≈ 1e-2 has overlaps of a few per cent; beyond that it is not a packing).
+pub const MAX_INITIAL_OVERLAP: f64 = 0.1;
+
+/// The largest cell side of a packing file, in sphere diameters (2·R_max).
+pub const MAX_CELL_DIAMETERS: f64 = 1e6;
+
+/// How far outside its cell a sphere of a packing file may lie (in cell sides; positions are
+/// wrapped into the cell, and beyond this the wrapped position has lost its precision).
+pub const MAX_CELLS_AWAY: f64 = 1e3;
+
+/// A scene resolved with its particles, ready to run (or to continue from a checkpoint).
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// the scene as written
+    pub scene: Scene,
+    /// what the run uses, dimensionless
+    pub resolved: Resolved,
+    /// particles (dimensionless; empty when resuming: they are in the checkpoint)
+    pub particles: Vec<Particle>,
+    /// cell (L0) when the run started
+    pub cell: [f64; 3],
+    /// the cell matrix (L0) when the run started from a packing of a sheared cell
+    pub matrix: Option<dimdem_core::Mat3>,
+    /// checkpoint to continue from
+    pub resume: Option<Resume>,
+}
+
+/// What a run continues from: a checkpoint's header and kernel state, and the history rows
+/// written before it (from the `history.csv` beside the checkpoint, checked against the
+/// checkpoint's digest of them).
+#[derive(Debug, Clone)]
+pub struct Resume {
+    /// the host's side of the checkpoint
+    pub header: Header,
+    /// the kernel's state
+    pub words: Vec<u64>,
+    /// the history text up to the checkpoint
+    pub history: String,
+    /// the directory of the checkpoint (its run's outputs)
+    pub dir: PathBuf,
+}
+
+/// The particles of a scene (generated, or read and scaled), made dimensionless, and the
+/// scene resolved for them: the fresh path of every run.
+pub fn prepare(scene: Scene) -> Result<Job, InputError> {
+    let key = |k| Key::of("particles", k);
+    let largest = CAPACITIES[CAPACITIES.len() - 1];
+    let (door, packing) = match &scene.particles {
+        ParticleSource::Generate { count, distribution, seed, solid_fraction } => {
+            if *count > largest {
+                return Err(scene.error(key("count"), format!("= {count}: exceeds the largest capacity {largest}")));
+            }
+            let door = Door::new(&scene, distribution.r_min())?;
+            let dist = distribution.scaled(door.length_factor());
+            let p = generate(*count, &dist, *solid_fraction, *seed, scene.numerics.skin)
+                .map_err(|e| scene.error(key("count"), e))?;
+            (door, p)
+        }
+        ParticleSource::File { path, cell, scale } => {
+            let full = if path.is_absolute() { path.clone() } else { scene.dir.join(path) };
+            let name = full.display().to_string();
+            let mut p = Packing::read(&full)?;
+            if p.particles.len() > largest {
+                return Err(InputError::at(
+                    &name,
+                    None,
+                    None,
+                    format!("{} spheres exceed the largest capacity {largest}", p.particles.len()),
+                ));
+            }
+            match (p.cell, cell) {
+                (Some(_), Some(_)) => {
+                    return Err(scene.error(
+                        key("cell"),
+                        format!("cannot be combined with a packing that states its own `# cell` line ({name})"),
+                    ))
+                }
+                (None, Some(c)) => p.cell = Some(*c),
+                _ => {}
+            }
+            let Some(h) = p.cell else {
+                return Err(InputError::at(
+                    &name,
+                    None,
+                    None,
+                    format!(
+                        "the packing states no `# cell LX LY LZ` line: give `cell = [lx, ly, lz]` in [particles] of {}",
+                        scene.source
+                    ),
+                ));
+            };
+            // sizes a granular sample cannot mean, refused before anything is built from them
+            let r_max = p.r_max();
+            if let Some(k) = (0..3).find(|&k| h[k] > MAX_CELL_DIAMETERS * 2.0 * r_max) {
+                let msg = format!(
+                    "the cell's side {} = {} is more than {} sphere diameters (2·R_max = {}): no granular sample needs it",
+                    ["x", "y", "z"][k],
+                    Number(h[k]),
+                    Number(MAX_CELL_DIAMETERS),
+                    Number(2.0 * r_max)
+                );
+                return Err(InputError::at(&name, None, None, msg));
+            }
+            for (i, q) in p.particles.iter().enumerate() {
+                if let Some(k) = (0..3).find(|&k| q.position[k].abs() > MAX_CELLS_AWAY * h[k]) {
+                    let msg = format!(
+                        "sphere {} (from 1): {} = {} lies more than {} cells outside the cell (side {})",
+                        i + 1,
+                        ["x", "y", "z"][k],
+                        Number(q.position[k]),
+                        Number(MAX_CELLS_AWAY),
+                        Number(h[k])
+                    );
+                    return Err(InputError::at(&name, None, None, msg));
+                }
+            }
+            if let Some((r, i, j)) = p.max_overlap_ratio() {
+                if r > MAX_INITIAL_OVERLAP {
+                    return Err(InputError::at(&name, None, None, format!(
+                        "spheres {} and {} (rows of the file, from 1) overlap by {:.3} of the smaller radius: at most {MAX_INITIAL_OVERLAP} is accepted",
+                        i + 1,
+                        j + 1,
+                        r
+                    )));
+                }
+            }
+            let ratio = p.r_max() / p.r_min();
+            if ratio > dimdem_core::MAX_SIZE_RATIO {
+                return Err(InputError::at(
+                    &name,
+                    None,
+                    None,
+                    format!(
+                        "size ratio R_max/R_min = {} exceeds the supported {}",
+                        Number(ratio),
+                        dimdem_core::MAX_SIZE_RATIO
+                    ),
+                ));
+            }
+            if *scale != 1.0 {
+                p = p.scaled(*scale);
+                for q in &mut p.particles {
+                    q.velocity = q.velocity.map(|v| v * scale);
+                }
+            }
+            let door = Door::new(&scene, p.r_min())?;
+            let mut d = p.scaled(door.length_factor());
+            for q in &mut d.particles {
+                q.velocity = q.velocity.map(|v| door.velocity(v));
+            }
+            (door, d)
+        }
+    };
+    let r_min = packing.r_min();
+    let resolved = resolve(&scene, door, r_min)?;
+    let cell = packing.cell.unwrap_or([1.0; 3]);
+    Ok(Job { scene, resolved, particles: packing.particles, cell, matrix: packing.matrix, resume: None })
+}
+
+/// The job that continues the run a checkpoint was written by: its scene, resolved with the
+/// same inputs as when the run started (the file's R_min, stored in the checkpoint, and the
+/// particles' R̃_min, in its state), so the continuation is the same, bit for bit.
+pub fn resume(path: &Path) -> Result<Job, InputError> {
+    let (header, words) = checkpoint::read(path)?;
+    let history = checkpoint::history_before(path, &header)?;
+    let dir = PathBuf::from(&header.scene_dir);
+    let scene = Scene::parse_text(&header.scene_text, &header.scene_source, dir, header.scene_derived)?;
+    let door = Door::new(&scene, header.source_r_min)?;
+    let resolved = resolve(&scene, door, header.r_min)?;
+    let cell = header.cell;
+    let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let resume = Some(Resume { header, words, history, dir });
+    Ok(Job { scene, resolved, particles: Vec::new(), cell, matrix: None, resume })
+}

@@ -1,0 +1,330 @@
+//! The run loop: the world built (or loaded from a checkpoint) and checked, then the stages in
+//! order, each driven by [`Drive`] step by step, with the rows, checkpoints and stage ends handed
+//! to the sinks as they come; the outcome is put together at the end, well or not.
+
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+use dimdem_core::{stability, AddError, Backend, Cell, Damping, Number, Real, World};
+
+use crate::checkpoint::Header;
+use crate::drive::{Action, Drive, CHECK_EVERY};
+use crate::error::{Error, InputError};
+use crate::output::{History, Row, StageReport};
+use crate::resolve::Stage;
+use crate::shim::Shim;
+use crate::view::View;
+
+use super::kernel::Attached;
+use super::outcome::{self, End};
+use super::sink::Sinks;
+use super::{Failure, Job, Outcome, Reporter, StageInfo, STOP};
+
+/// A run in progress: its world, the bookkeeping a checkpoint keeps, and what it is attached to.
+struct Runner<'j, 'a, 'b, W> {
+    job: &'j Job,
+    w: &'j mut W,
+    sinks: Sinks<'a, 'b>,
+    reporter: &'a mut dyn Reporter,
+    shim: Shim,
+    drive: Drive,
+    history: History,
+    peak: Option<[f64; 2]>,
+    stage_start: u64,
+    reports: Vec<StageReport>,
+    wall0: f64,
+    started: Instant,
+}
+
+/// Runs `job` on a world of the given type to its end.
+pub(super) fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
+    job: &Job,
+    (sinks, reporter): Attached<'_, '_>,
+) -> Result<Outcome, Failure> {
+    // built in place on the heap: no world-sized value on the stack, whatever the capacity
+    let mut slot = Box::<World<R, N, P, B, PR>>::new_uninit();
+    let w = build::<R, N, P, B, PR>(job, &mut slot)?;
+    let mut run = Runner::new(job, w, Sinks(sinks), reporter)?;
+    let inputs = outcome::inputs(job, run.w.len(), run.w.r_max(), run.w.alpha());
+    run.sinks.each(|s| s.start(job))?;
+    let status = run.stages();
+    let end = End {
+        inputs,
+        status: &status,
+        wall_s: run.wall_s(),
+        peak: run.peak,
+        kernel: format!("{}/{}", R::NAME, B::NAME),
+        capacity: [N, P],
+        dt_paper: run.w.dt_crit_paper(),
+        stages: std::mem::take(&mut run.reports),
+        events: run.shim.counts.clone(),
+    };
+    let out = outcome::outcome(job, &*run.w, std::mem::take(&mut run.history), end);
+    run.sinks.each(|s| s.finish(&out, &mut *run.reporter))?;
+    match status {
+        Ok(()) => Ok(out),
+        Err(error) => Err(Failure { error, outcome: Some(Box::new(out)) }),
+    }
+}
+
+/// The world of `job` in `slot`: its cell and particles, or its checkpoint's state; a fresh one
+/// is prepared and refused before any step when its step is above the policy's bound.
+fn build<'s, R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
+    job: &Job,
+    slot: &'s mut Box<core::mem::MaybeUninit<World<R, N, P, B, PR>>>,
+) -> Result<&'s mut World<R, N, P, B, PR>, InputError> {
+    let res = &job.resolved;
+    let src = &res.source;
+    let bad = |e: &dyn std::fmt::Display| InputError::at(src, None, None, e);
+    let cell = match job.matrix {
+        Some(m) => Cell::from_matrix(m),
+        None => Cell::new(job.cell),
+    }
+    .map_err(|e| bad(&e))?;
+    let w = World::new_in_place_with_cell(slot, res.params, cell).map_err(|e| bad(&e))?;
+    for (i, q) in job.particles.iter().enumerate() {
+        match w.add_particle(*q) {
+            Ok(_) => {}
+            Err(AddError::Full(e)) => return Err(bad(&format!("particle {}: capacity {} reached", i + 1, e.capacity))),
+            Err(e) => return Err(bad(&format!("particle {}: {e}", i + 1))),
+        }
+    }
+    if let Some(r) = &job.resume {
+        w.load(&r.words).map_err(|e| InputError::new(format!("checkpoint does not fit this scene's kernel: {e}")))?;
+    } else {
+        w.prepare().map_err(|e| bad(&e))?;
+        // refused before any step: the policy's bound at the starting contacts
+        if let Err(e) = stability::check(res.params.policy, w.dt(), w.dt_crit_paper(), w.omega_bound()) {
+            return Err(bad(&format!("refused before any step: {e}")));
+        }
+    }
+    // the kernel resolved the step from the same particles as the scene was: the same number
+    let adaptive = res.params.time_step.is_adaptive();
+    if (!adaptive && w.dt().to_bits() != res.dt.to_bits()) || w.r_min().to_bits() != res.r_min.to_bits() {
+        return Err(bad(&format!(
+            "the kernel's step {} (R_min {}) is not the scene's {} (R_min {})",
+            Number(w.dt()),
+            Number(w.r_min()),
+            Number(res.dt),
+            Number(res.r_min)
+        )));
+    }
+    Ok(w)
+}
+
+impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>
+    Runner<'j, 'a, 'b, World<R, N, P, B, PR>>
+{
+    /// The run of `job` on `w`, continuing the bookkeeping of its checkpoint when it resumes.
+    fn new(
+        job: &'j Job,
+        w: &'j mut World<R, N, P, B, PR>,
+        sinks: Sinks<'a, 'b>,
+        reporter: &'a mut dyn Reporter,
+    ) -> Result<Self, InputError> {
+        let mut run = Self {
+            job,
+            w,
+            sinks,
+            reporter,
+            shim: Shim::default(),
+            drive: Drive::default(),
+            history: History::new(),
+            peak: None,
+            stage_start: 0,
+            reports: Vec::new(),
+            wall0: 0.0,
+            started: Instant::now(),
+        };
+        if let Some(r) = &job.resume {
+            let h = &r.header;
+            run.history = History::parse(&r.history).map_err(|line| {
+                InputError::at(&r.dir.join("history.csv").display().to_string(), Some(line), None, "not a history row")
+            })?;
+            (run.stage_start, run.peak, run.wall0, run.drive) = (h.stage_start, h.peak, h.wall_s, h.drive);
+            run.reports.clone_from(&h.stages_done);
+            run.shim.counts = h.events.clone();
+        }
+        for msg in &job.resolved.warnings {
+            run.reporter.warning(&format!("warning: {}: {msg}", job.resolved.source));
+        }
+        run.started = Instant::now();
+        Ok(run)
+    }
+
+    fn wall_s(&self) -> f64 {
+        self.wall0 + self.started.elapsed().as_secs_f64()
+    }
+
+    /// Every stage from the first (or the one a resume continues) to the last, or to the first
+    /// that fails.
+    fn stages(&mut self) -> Result<(), Error> {
+        let first = self.job.resume.as_ref().map_or(0, |r| r.header.stage);
+        for (si, st) in self.job.resolved.stages.iter().enumerate().skip(first) {
+            if self.job.resume.is_none() || si != first {
+                self.start_stage(si, st)?;
+            }
+            self.reporter.stage_started(&StageInfo {
+                number: si + 1,
+                kind: st.kind.name(),
+                expected_steps: Drive::expected_steps(st, self.job.resolved.dt),
+                start_step: self.stage_start,
+                step: self.w.steps(),
+            });
+            let outcome = self.steps(si, st);
+            self.reporter.stage_ended();
+            self.end_stage(si, st, outcome.is_ok())?;
+            let m = self.w.measure();
+            let steps = self.w.steps() - self.stage_start;
+            let status = outcome.as_ref().map_or_else(Error::status, |()| "ok");
+            self.reports.push(outcome::report(st.kind.name(), steps, status, &m));
+            outcome?;
+        }
+        Ok(())
+    }
+
+    /// Stage `si` starts: its control and damping set, strains measured from here, its first row.
+    fn start_stage(&mut self, si: usize, st: &Stage) -> Result<(), Error> {
+        self.drive = Drive::starting_at(self.w.time());
+        let damping = Damping::Ratio(st.damping_ratio);
+        let damp_rotations = self.job.resolved.params.damp_rotations;
+        if let Err(e) = self.w.set_control(st.control()).and_then(|()| self.w.set_damping(damping, damp_rotations)) {
+            let msg = format!("stage {} ({}): {e}", si + 1, st.kind.name());
+            return Err(InputError::at(&self.job.resolved.source, None, None, msg).into());
+        }
+        self.w.reset_strain_reference();
+        self.stage_start = self.w.steps();
+        self.row(si, st)?;
+        let w: &dyn View = &*self.w;
+        self.sinks.each(|s| s.stage_started(si, w))
+    }
+
+    /// A history row of stage `si` at the present state, in memory and to the sinks.
+    fn row(&mut self, si: usize, st: &Stage) -> Result<(), Error> {
+        let row = Row::of(si, st, &self.drive, self.w.measure());
+        self.history.push(&row);
+        self.reporter.row(&row.m);
+        self.sinks.each(|s| s.row(&row))
+    }
+
+    /// The peak of the shear stages so far takes the present state into account.
+    fn track_peak(&mut self, st: &Stage, q_over_p: f64, eps_a: f64) {
+        if st.kind.is_shear() {
+            self.peak = Some(larger_peak(self.peak, q_over_p, eps_a));
+        }
+    }
+
+    /// Stage `si` stepped to its end condition, its budget or its first error.
+    fn steps(&mut self, si: usize, st: &Stage) -> Result<(), Error> {
+        let res = &self.job.resolved;
+        let check_every = res.output_every.min(CHECK_EVERY);
+        let (stage, kind) = (si + 1, st.kind.name());
+        loop {
+            let k = self.w.steps() - self.stage_start;
+            match self.drive.next(st, k, check_every, &*self.w) {
+                Action::Done => return Ok(()),
+                Action::Reverse => self
+                    .w
+                    .adjust_control(st.control_in(self.drive.direction))
+                    .map_err(|e| InputError::at(&res.source, None, None, format!("stage {stage} ({kind}): {e}")))?,
+                Action::Continue => {}
+            }
+            match self.drive.budget(st, k, &*self.w) {
+                Some(Ok(())) => return Ok(()),
+                Some(Err(what)) => return Err(Error::Budget { stage, kind, step: self.w.steps(), what }),
+                None => {}
+            }
+            self.step(si, st)?;
+        }
+    }
+
+    /// One step of stage `si`, and what follows it: the warnings, the row, the sinks, a
+    /// checkpoint when one is due or Ctrl-C was pressed.
+    fn step(&mut self, si: usize, st: &Stage) -> Result<(), Error> {
+        let (stage, kind) = (si + 1, st.kind.name());
+        if let Err(error) = self.w.step_with(&mut self.shim) {
+            return Err(Error::Step { stage, kind, step: self.w.steps(), error });
+        }
+        self.shim.margin(self.w.dt_over_dt_crit());
+        self.shim.step_taken(self.w.dt_prev());
+        self.reporter.stepped(&*self.w);
+        for msg in self.shim.messages.drain(..) {
+            self.reporter.warning(&msg);
+        }
+        let step = self.w.steps();
+        if step % self.job.resolved.output_every == 0 {
+            let m = self.w.measure();
+            self.track_peak(st, m.q_over_p, m.eps_a);
+            self.row(si, st)?;
+        }
+        let w: &dyn View = &*self.w;
+        self.sinks.each(|s| s.stepped(w))?;
+        let stop = STOP.load(Ordering::Relaxed);
+        if stop || self.sinks.want_checkpoint(step) {
+            let path = self.checkpoint(si)?;
+            if stop {
+                let resume = path.as_ref().map(|p| {
+                    let out = p.parent().unwrap_or_else(|| std::path::Path::new("."));
+                    format!("dimdem run --resume {} --out {}", p.display(), out.display())
+                });
+                return Err(Error::Interrupted { checkpoint: path, resume });
+            }
+        }
+        Ok(())
+    }
+
+    /// A checkpoint of the present state, in stage `si`, to the sinks; the path one wrote it to.
+    fn checkpoint(&mut self, si: usize) -> Result<Option<std::path::PathBuf>, Error> {
+        let scene = &self.job.scene;
+        let res = &self.job.resolved;
+        let header = Header {
+            scene_text: scene.text.clone(),
+            scene_source: scene.source.clone(),
+            scene_dir: scene.dir.display().to_string(),
+            scene_derived: scene.derived,
+            source_r_min: res.door.source_r_min,
+            r_min: res.r_min,
+            count: self.w.len(),
+            cell: self.job.cell,
+            stage: si,
+            stage_start: self.stage_start,
+            peak: self.peak,
+            wall_s: self.wall_s(),
+            // the sink that writes the history fills these in
+            history_len: 0,
+            history_digest: 0,
+            stages_done: self.reports.clone(),
+            events: self.shim.counts.clone(),
+            vtk: None,
+            drive: self.drive,
+        };
+        let mut words = vec![0u64; self.w.state_words()];
+        if self.w.save(&mut words).is_none() {
+            let e = std::io::Error::other("the state did not fit its own size");
+            return Err(Error::io(format!("checkpoint-{:09}.bin", self.w.steps()), e));
+        }
+        self.sinks.checkpoint(self.w.steps(), &header, &words)
+    }
+
+    /// Stage `si` ended (`ok` when at its end condition): the peak and a last row at its end
+    /// state, then the sinks'.
+    fn end_stage(&mut self, si: usize, st: &Stage, ok: bool) -> Result<(), Error> {
+        let m = self.w.measure();
+        self.track_peak(st, m.q_over_p, m.eps_a);
+        if self.history.last_step() != Some(m.step) && self.w.steps() != self.stage_start {
+            // a stage that failed keeps its rows: its last one is taken however the sinks fare
+            let _ = self.row(si, st);
+        }
+        let w: &dyn View = &*self.w;
+        self.sinks.each(|s| s.stage_ended(si, ok, w))
+    }
+}
+
+/// The peak of the shear stages so far: the q/p of largest magnitude, with its sign (an
+/// extension stage peaks at a negative q/p), and the ε_a where it was.
+fn larger_peak(peak: Option<[f64; 2]>, q_over_p: f64, eps_a: f64) -> [f64; 2] {
+    match peak {
+        Some(p) if p[0].abs() >= q_over_p.abs() => p,
+        _ => [q_over_p, eps_a],
+    }
+}
