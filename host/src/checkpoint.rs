@@ -11,6 +11,8 @@
 //! its length at the checkpoint and a digest of it, and a resume takes those rows from the
 //! `history.csv` beside the checkpoint, after checking them.
 
+use std::io::Read as _;
+
 use dimdem_core::checkpoint::Digest;
 use serde::{Deserialize, Serialize};
 
@@ -83,9 +85,16 @@ pub fn history_before(path: &std::path::Path, header: &Header) -> Result<String,
             format!("{why}: checkpoint {} continues the rows of this file as its run wrote them", path.display()),
         )
     };
-    let text = std::fs::read(&hist).map_err(|e| refuse(&format!("cannot read ({e})")))?;
-    let n = usize::try_from(header.history_len).unwrap_or(usize::MAX);
-    let Some(before) = text.get(..n) else { return Err(refuse("shorter than at the checkpoint")) };
+    // only the length the checkpoint records is read: the file may be longer (the run went on
+    // after it) or be no file at all (a link to a device that never ends)
+    let mut before = Vec::new();
+    std::fs::File::open(&hist)
+        .and_then(|f| f.take(header.history_len).read_to_end(&mut before))
+        .map_err(|e| refuse(&format!("cannot read ({e})")))?;
+    if (before.len() as u64) < header.history_len {
+        return Err(refuse("shorter than at the checkpoint"));
+    }
+    let before = before.as_slice();
     if digest(before) != header.history_digest {
         return Err(refuse("changed since the checkpoint"));
     }

@@ -485,6 +485,12 @@ fn resume_from_a_checkpoint_is_bit_identical() {
     std::fs::remove_file(d.join("full/history.csv")).unwrap();
     let o = dimdem(&["run", "--resume", cks[0].to_str().unwrap(), "--out", "bad", "--quiet"], &d);
     assert!(stderr(&o).contains("history.csv: cannot read"), "{}", stderr(&o));
+    // a history that never ends is read only as far as the checkpoint's length (all of it
+    // would not fit in memory)
+    std::os::unix::fs::symlink("/dev/zero", d.join("full/history.csv")).unwrap();
+    let o = dimdem(&["run", "--resume", cks[0].to_str().unwrap(), "--out", "bad", "--quiet"], &d);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("changed since the checkpoint"), "{}", stderr(&o));
 }
 
 #[test]
