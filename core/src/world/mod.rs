@@ -71,6 +71,12 @@ struct Stats {
     sliding: usize,
 }
 
+/// A [`World`] with room for the rolling-resistance history of all its `P` pairs, for a
+/// material with `rolling_friction` > 0, without spelling out the backend:
+/// `RollingWorld<f64, 1000, 8000>` is `World<f64, 1000, 8000, Libm, 8000>` (the same type, the
+/// same bits); its memory is `P·3·size_of::<R>()` bytes more than the world without it.
+pub type RollingWorld<R, const N: usize, const P: usize, B = Libm> = World<R, N, P, B, P>;
+
 /// A DEM world of at most `N` spheres and `P` neighbour pairs, in precision `R` with square
 /// roots from backend `B`, with room for the rolling-resistance history of `PR` pairs: 0 (the
 /// default: no rolling resistance, nothing stored for it) or `P` (a material with

@@ -402,6 +402,10 @@ fn rolling_resistance_needs_room_for_its_history() {
         Some(ConfigError::RollingHistory { capacity: 0, needed: 64 })
     );
     assert!(World::<f64, 8, 64, Libm, 64>::new(params, [4.0; 3]).is_ok());
+    // the alias is that type, backend defaulted
+    let w: World<f64, 8, 64, Libm, 64> = crate::RollingWorld::<f64, 8, 64>::new(params, [4.0; 3]).unwrap();
+    assert_eq!(w.params().material.rolling_friction, 0.1);
+    assert_eq!(crate::RollingWorld::<f64, 8, 64>::BYTES, World::<f64, 8, 64, Libm, 64>::BYTES);
     // room for it and no rolling friction: nothing computed, the same bits as without the room
     let mut a = lattice_world_rolling::<0>(Params::default());
     let mut b = lattice_world_rolling::<2048>(Params::default());
