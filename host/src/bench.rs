@@ -18,10 +18,45 @@
 use std::time::Instant;
 
 use dimdem_core::{
-    AxisControl, Backend, CellControl, Damping, EventCounts, Isa, Libm, Params, Particle, Real, TimeStep, World,
+    AddError, AxisControl, Backend, CellControl, ConfigError, Damping, EventCounts, Isa, Libm, Params, Particle, Real,
+    StepError, TimeStep, World,
 };
 
-use crate::packing::{sort_spatially, Order, SplitMix64};
+use crate::packing::{sort_spatially, GenerateError, Order, SplitMix64};
+
+/// Why the benchmark could not run its scene.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// the mixture's spheres could not be placed
+    #[error("{0}")]
+    Packing(#[from] GenerateError),
+    /// the kernel refused the world or a control
+    #[error("{0}")]
+    Config(ConfigError),
+    /// the kernel cannot run the step compiled for the `--isa` asked for
+    #[error("--isa: {0}")]
+    Isa(ConfigError),
+    /// the kernel refused a sphere
+    #[error("{0}")]
+    Add(AddError<Particle>),
+    /// the kernel refused the starting state or a step
+    #[error("{}{error}", stage.map_or_else(String::new, |(s, k)| format!("stage {s} step {k}: ")))]
+    Step {
+        /// stage (from 1) and step within it, none for the starting state
+        stage: Option<(usize, u64)>,
+        /// the kernel's reason
+        error: StepError,
+    },
+    /// more particles than the largest benchmark world
+    #[error("{count} particles: at most 110592 (48³) in the benchmark")]
+    TooMany {
+        /// particles asked for
+        count: usize,
+    },
+    /// the benchmark thread could not start, or panicked
+    #[error("the benchmark thread {0}")]
+    Thread(String),
+}
 
 /// What one benchmark run measured.
 #[derive(Debug, Clone)]
@@ -119,7 +154,7 @@ const NARROWEST: f64 = 0.8 * 0.96;
 /// spheres needs through both stages, and one of each size), placed at random without overlap
 /// at [`START_SOLID_FRACTION`] in a cube, with the reference's velocities. Returns the side and
 /// the spheres.
-pub fn mixture(n: usize, mix: Mixture, seed: u64) -> Result<(f64, Vec<Particle>), String> {
+pub fn mixture(n: usize, mix: Mixture, seed: u64) -> Result<(f64, Vec<Particle>), BenchError> {
     let (r_f, r_c) = (0.5, 0.5 * mix.size_ratio);
     let (v_f, v_c) = (dimdem_core::sphere_mass(r_f), dimdem_core::sphere_mass(r_c));
     // number fraction of coarse spheres: (1 − F)/v_c over (1 − F)/v_c + F/v_f
@@ -171,7 +206,7 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     parts: Vec<Particle>,
     shorten: u64,
     isa: Isa,
-) -> Result<BenchResult, String> {
+) -> Result<BenchResult, BenchError> {
     let n = parts.len();
     // the spins damped too, as the reference scene was first run (its checksum ties benchmark
     // runs across versions; the cost is the same either way)
@@ -183,12 +218,12 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
     };
     // built in place on the heap: no world-sized value on the stack
     let mut slot = Box::<World<R, N, P, B>>::new_uninit();
-    let w = World::new_in_place(&mut slot, params, [side; 3]).map_err(|e| e.to_string())?;
-    w.set_isa(isa).map_err(|e| format!("--isa: {e}"))?;
+    let w = World::new_in_place(&mut slot, params, [side; 3]).map_err(BenchError::Config)?;
+    w.set_isa(isa).map_err(BenchError::Isa)?;
     for q in parts {
-        w.add_particle(q).map_err(|e| e.to_string())?;
+        w.add_particle(q).map_err(BenchError::Add)?;
     }
-    w.prepare().map_err(|e| e.to_string())?;
+    w.prepare().map_err(|error| BenchError::Step { stage: None, error })?;
     let dt = 0.2;
     let s1 = 50_000 / shorten;
     let s2 = 20_000 / shorten;
@@ -204,13 +239,13 @@ pub fn run<R: Real, const N: usize, const P: usize, B: Backend<R>>(
         let t0 = Instant::now();
         for k in 0..steps {
             let (a, b) = (1.0 - erate * dt * k as f64, 1.0 - erate * dt * (k + 1) as f64);
-            w.set_control(control((a / b).ln() / dt)).map_err(|e| e.to_string())?;
+            w.set_control(control((a / b).ln() / dt)).map_err(BenchError::Config)?;
             let (before, t) = (events.rebuilds, Instant::now());
-            w.step_with(&mut events).map_err(|e| format!("stage {} step {k}: {e}", s + 1))?;
+            w.step_with(&mut events).map_err(|error| BenchError::Step { stage: Some((s + 1, k)), error })?;
             times[s][usize::from(events.rebuilds > before)].push(t.elapsed().as_secs_f64());
             touching[s] += w.contact_count() as u64;
         }
-        Ok::<f64, String>(t0.elapsed().as_secs_f64())
+        Ok::<f64, BenchError>(t0.elapsed().as_secs_f64())
     };
     // stage 1: every side shrinks; stage 2: the axial side shrinks, the laterals keep the volume
     let e1 = stage(0, s1, erate1, |rate| CellControl::axes([AxisControl::Rate(rate); 3]))?;
@@ -259,7 +294,7 @@ pub const BENCH_PAIRS: usize = 4;
 /// Runs the benchmark for about `n` particles (rounded to a cube for the lattice; raised to
 /// what the cell of a mixture's coarse spheres needs), f64/libm, with the step compiled for
 /// `isa`, on a thread with a stack large enough for the world.
-pub fn bench(n: usize, shorten: u64, isa: Isa, mix: Option<Mixture>) -> Result<BenchResult, String> {
+pub fn bench(n: usize, shorten: u64, isa: Isa, mix: Option<Mixture>) -> Result<BenchResult, BenchError> {
     let (side, parts) = match mix {
         None => {
             let m = ((n as f64).cbrt().round() as usize).max(4);
@@ -268,27 +303,37 @@ pub fn bench(n: usize, shorten: u64, isa: Isa, mix: Option<Mixture>) -> Result<B
         Some(mix) => mixture(n, mix, 4321)?,
     };
     let count = parts.len();
-    let go = move || -> Result<BenchResult, String> {
+    let go = move || -> Result<BenchResult, BenchError> {
         macro_rules! cap {
             ($($c:literal),*) => {
                 $(if count <= $c { return run::<f64, $c, { $c * BENCH_PAIRS }, Libm>(side, parts, shorten, isa); })*
             };
         }
         cap!(1000, 4096, 8000, 16384, 32768, 65536, 110592);
-        Err(format!("{count} particles: at most 110592 (48³) in the benchmark"))
+        Err(BenchError::TooMany { count })
     };
     std::thread::Builder::new()
         .name("dimdem-bench".into())
         .stack_size(crate::run::RUN_STACK)
         .spawn(go)
-        .map_err(|e| e.to_string())?
+        .map_err(|e| BenchError::Thread(format!("could not start: {e}")))?
         .join()
-        .unwrap_or_else(|_| Err("the benchmark thread panicked".into()))
+        .unwrap_or_else(|_| Err(BenchError::Thread("panicked".into())))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_benchmark_beyond_its_largest_world_is_refused_by_variant() {
+        // 58³ = 195,112 spheres on the lattice, more than 110,592
+        let e = bench(200_000, 10, Isa::Baseline, None).unwrap_err();
+        assert!(matches!(e, BenchError::TooMany { count: 195_112 }), "{e:?}");
+        let e = crate::error::Error::from(e);
+        assert_eq!((e.status(), e.exit_code()), ("failed", 1));
+        assert!(e.to_string().starts_with("bench: 195112 particles: at most 110592"), "{e}");
+    }
 
     #[test]
     fn median_of_a_table() {

@@ -124,6 +124,18 @@ impl Drive {
     }
 }
 
+/// A stage's step budget.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Budget {
+    /// steps remain
+    Left,
+    /// `max_steps` taken by a relax stage that has no UFR to reach: it ends there
+    Done,
+    /// `max_steps` taken short of the end condition: what was not reached, with the budget
+    /// and the state
+    Exhausted(String),
+}
+
 /// Steps between the end checks of the stages ended by their stress and UFR (isotropic,
 /// relax), at most: the run checks every `min(output_every, CHECK_EVERY)` steps.
 pub const CHECK_EVERY: u64 = 10;
@@ -147,19 +159,17 @@ impl Drive {
         Action::Continue
     }
 
-    /// The stage's step budget before its step `k`: `None` while steps remain; once
-    /// `max_steps` are taken, `Ok` for a relax stage that has no UFR to reach (it ends there),
-    /// else what was not reached, with the budget and the state.
-    pub fn budget(&self, st: &Stage, k: u64, w: &dyn View) -> Option<Result<(), String>> {
+    /// The stage's step budget before its step `k`.
+    pub fn budget(&self, st: &Stage, k: u64, w: &dyn View) -> Budget {
         if k < st.max_steps {
-            return None;
+            return Budget::Left;
         }
         if st.kind == StageKind::Relax && st.ufr_below.is_none() {
-            return Some(Ok(()));
+            return Budget::Done;
         }
         let m = w.measure();
         let n = st.max_steps;
-        Some(Err(match st.kind {
+        Budget::Exhausted(match st.kind {
             StageKind::Isotropic => format!(
                 "the servo did not reach stress {} with UFR < {} within max_steps = {n} (p = {:.5e}, UFR = {:.4})",
                 Number(st.stress),
@@ -190,7 +200,7 @@ impl Drive {
                 Number(st.until_axial_strain),
                 m.eps_a
             ),
-        }))
+        })
     }
 
     /// The steps stage `st` will take at Δt̃ = `dt` when that is known beforehand: a

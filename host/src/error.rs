@@ -118,9 +118,22 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A chart could not be drawn (exit code 1).
+    #[error("{}: chart not written: {source}", path.display())]
+    Chart {
+        /// the chart's file
+        path: PathBuf,
+        /// the drawing's reason
+        #[source]
+        source: crate::output::ChartError,
+    },
+    /// A sweep's quasi-static reference did not run on any replica: there is nothing to
+    /// measure errors against, so nothing to advise (exit code 1).
+    #[error("the quasi-static reference did not run: nothing to advise against")]
+    NoReference,
     /// The benchmark could not run its scene (exit code 1).
     #[error("bench: {0}")]
-    Bench(String),
+    Bench(#[from] crate::bench::BenchError),
     /// Ctrl-C: the run stopped after a step and handed a checkpoint of it to its sinks (exit
     /// code 130).
     #[error("interrupted (Ctrl-C){}", resume.as_ref().map_or_else(String::new, |r| format!("; resume with `{r}`")))]
@@ -160,9 +173,9 @@ impl Error {
         match self {
             Self::Input(_) => "refused",
             Self::Step { error: StepError::Unstable { .. }, .. } => "unstable",
-            Self::Step { .. } | Self::Bench(_) => "failed",
+            Self::Step { .. } | Self::Bench(_) | Self::NoReference => "failed",
             Self::Budget { .. } => "budget",
-            Self::Io { .. } => "io",
+            Self::Io { .. } | Self::Chart { .. } => "io",
             Self::Interrupted { .. } => "interrupted",
         }
     }
@@ -205,7 +218,11 @@ mod tests {
     fn status_and_exit_code_follow_the_variant() {
         let unstable = StepError::Unstable { dt: 1.0, dt_crit: 0.5, bound: Bound::Paper };
         let too_fast = StepError::TooFast { particle: 0, displacement: 1.0, limit: 0.5 };
-        let table: [(Error, &str, u8); 6] = [
+        let chart = crate::output::ChartError::LayoutError;
+        let table: [(Error, &str, u8); 9] = [
+            (Error::NoReference, "failed", 1),
+            (Error::Bench(crate::bench::BenchError::TooMany { count: 200_000 }), "failed", 1),
+            (Error::Chart { path: "c.svg".into(), source: chart }, "io", 1),
             (InputError::new("x").into(), "refused", 2),
             (Error::Step { stage: 1, kind: "isotropic", step: 3, error: unstable }, "unstable", 1),
             (Error::Step { stage: 1, kind: "isotropic", step: 3, error: too_fast }, "failed", 1),

@@ -129,44 +129,44 @@ struct BenchArgs {
 }
 
 /// `--order`: `spatial` or `drawn`.
-fn parse_order(s: &str) -> Result<dimdem::packing::Order, String> {
-    dimdem::packing::Order::parse(s).ok_or_else(|| "`spatial` or `drawn`".into())
+fn parse_order(s: &str) -> Result<dimdem::packing::Order, InputError> {
+    dimdem::packing::Order::parse(s).ok_or_else(|| InputError::new("`spatial` or `drawn`"))
 }
 
 /// `--size-ratio`: a number in [1, MAX_SIZE_RATIO].
-fn parse_size_ratio(s: &str) -> Result<f64, String> {
+fn parse_size_ratio(s: &str) -> Result<f64, InputError> {
     let max = dimdem_core::MAX_SIZE_RATIO;
     match s.trim().parse::<f64>() {
         Ok(x) if (1.0..=max).contains(&x) => Ok(x),
-        _ => Err(format!("a size ratio in [1, {max}]")),
+        _ => Err(InputError::new(format!("a size ratio in [1, {max}]"))),
     }
 }
 
 /// `--fines`: a fraction in [0, 1].
-fn parse_fraction(s: &str) -> Result<f64, String> {
+fn parse_fraction(s: &str) -> Result<f64, InputError> {
     match s.parse::<f64>() {
         Ok(x) if (0.0..=1.0).contains(&x) => Ok(x),
-        _ => Err("a fraction in [0, 1]".into()),
+        _ => Err(InputError::new("a fraction in [0, 1]")),
     }
 }
 
 /// `--progress-every`: a finite number of seconds > 0.
-fn parse_seconds(s: &str) -> Result<f64, String> {
+fn parse_seconds(s: &str) -> Result<f64, InputError> {
     match s.parse::<f64>() {
         Ok(x) if x.is_finite() && x > 0.0 && x < 1e9 => Ok(x),
-        _ => Err("a number of seconds > 0".into()),
+        _ => Err(InputError::new("a number of seconds > 0")),
     }
 }
 
 /// `--isa`: `auto`, or the name of one of the kernel's instruction sets (`Isa::ALL`).
-fn parse_isa(s: &str) -> Result<dimdem_core::Isa, String> {
+fn parse_isa(s: &str) -> Result<dimdem_core::Isa, InputError> {
     use dimdem_core::Isa;
     if s == "auto" {
         return Ok(Isa::best());
     }
     Isa::ALL.into_iter().find(|i| i.name() == s).ok_or_else(|| {
         let names: Vec<&str> = Isa::ALL.iter().map(|i| i.name()).collect();
-        format!("allowed: auto, {}", names.join(", "))
+        InputError::new(format!("allowed: auto, {}", names.join(", ")))
     })
 }
 
@@ -446,7 +446,7 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
         .collect();
     let chart = a.out.join("scaling.svg");
     dimdem::output::stress_strain_chart(&chart, &t.describe(), &series)
-        .map_err(|e| Error::io(&chart, std::io::Error::other(e)))?;
+        .map_err(|source| Error::Chart { path: chart.clone(), source })?;
     let (o, s) = (&runs[0], &runs[1]);
     out!(
         "measured: steps {} -> {} (speed-up {:.3}), wall {:.2} s -> {:.2} s; over eps_a {} ({} overlap): max |d(q/p)| = {:.4}, |d peak q/p| = {:.4}, |d eps_v(end)| = {:.5}; chart {}",
@@ -551,7 +551,7 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
         .into());
     }
     let p = generate(a.count as usize, &dist, a.solid_fraction, a.seed, 0.2 * dist.r_min())
-        .map_err(|e| InputError { file: None, line: None, key: Some("--count".into()), message: e })?;
+        .map_err(|e| InputError { file: None, line: None, key: Some("--count".into()), message: e.to_string() })?;
     // what was drawn, on stderr (stdout may be the packing itself)
     let diameters: Vec<f64> = p.particles.iter().map(|q| 2.0 * q.radius).collect();
     if let Some(c) = dimdem::packing::Characteristic::of(&diameters) {
@@ -606,7 +606,7 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
         .collect();
     let chart = a.out.join("compare.svg");
     dimdem::output::stress_strain_chart(&chart, "q/p and eps_v against eps_a", &series)
-        .map_err(|e| Error::io(&chart, std::io::Error::other(e)))?;
+        .map_err(|source| Error::Chart { path: chart.clone(), source })?;
     out!("chart {}", chart.display());
     failed_runs(&runs)
 }
@@ -617,7 +617,7 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     let opts = dimdem::sweep::Options::for_scene(&scene, a.jobs, a.replicas);
     // an output directory that cannot be made is bad input (exit 2), as for `run`
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
-    let rep = dimdem::sweep::sweep(&scene, &a.out, opts).map_err(|e| Error::io(&a.out, std::io::Error::other(e)))?;
+    let rep = dimdem::sweep::sweep(&scene, &a.out, opts)?;
     out!("knob,value,replicas,failed,wall_s,err_qp_small,se_qp_small,significant,status");
     for o in rep.outcomes.iter().filter(|o| !o.map) {
         let sig = o.significant.map_or("unknown", |s| if s { "yes" } else { "no" });

@@ -100,7 +100,6 @@ pub fn swept_scene(dir: &Path) -> Result<Scene, InputError> {
 /// Runs (or, `from`, reads) the sweep of `base`, picks and verifies the advice, and writes
 /// `advice.toml` and `advice.json` into `out`.
 pub fn advise(base: &Scene, from: Option<&Path>, out: &Path, tolerance: f64, opts: Options) -> Result<Advice, Error> {
-    let io = |e: String| Error::io(out, std::io::Error::other(e));
     let (swept, outcomes, dir) = match from {
         Some(dir) => {
             let swept = swept_scene(dir)?;
@@ -111,7 +110,7 @@ pub fn advise(base: &Scene, from: Option<&Path>, out: &Path, tolerance: f64, opt
             (swept, outcomes, dir.to_path_buf())
         }
         None => {
-            let rep = sweep::sweep(base, out, opts).map_err(io)?;
+            let rep = sweep::sweep(base, out, opts)?;
             for w in &rep.warnings {
                 eprintln!("warning: {w}");
             }
@@ -120,7 +119,7 @@ pub fn advise(base: &Scene, from: Option<&Path>, out: &Path, tolerance: f64, opt
     };
     let reference: Vec<RunResult> = outcomes.first().map(|o| o.runs.clone()).unwrap_or_default();
     if reference.is_empty() || reference.iter().all(|r| r.status != "ok") {
-        return Err(io("the quasi-static reference did not run: nothing to advise against".into()));
+        return Err(Error::NoReference);
     }
     let k = reference.len();
     let shear = sweep::shear_scenes(&swept, &dir, k);
@@ -189,7 +188,7 @@ pub fn advise(base: &Scene, from: Option<&Path>, out: &Path, tolerance: f64, opt
     let met = chosen.worst() <= tolerance;
     let advice = Advice { tolerance, chosen, scene, met, replicas: k };
     write::advice_toml(&out.join("advice.toml"), base, &swept, &advice)?;
-    write::advice_json(&out.join("advice.json"), &advice).map_err(io)?;
+    write::advice_json(&out.join("advice.json"), &advice)?;
     Ok(advice)
 }
 

@@ -37,9 +37,10 @@ fn stability_name(s: Stability) -> &'static str {
 }
 
 /// Writes `advice.json`.
-pub fn advice_json(path: &Path, a: &Advice) -> Result<(), String> {
-    let text = serde_json::to_string_pretty(&to_json(a)).map_err(|e| e.to_string())?;
-    std::fs::write(path, text + "\n").map_err(|e| format!("{}: {e}", path.display()))
+pub fn advice_json(path: &Path, a: &Advice) -> Result<(), crate::error::Error> {
+    // (a JSON value always serialises)
+    let text = serde_json::to_string_pretty(&to_json(a)).unwrap_or_default();
+    std::fs::write(path, text + "\n").map_err(|e| crate::error::Error::io(path, e))
 }
 
 /// A TOML value of a scene key (floats, integers, booleans, strings, arrays of them).

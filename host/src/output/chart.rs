@@ -3,6 +3,10 @@
 
 use plotters::prelude::*;
 
+/// Why a chart was not drawn: the SVG backend's error (the file could not be written) or the
+/// drawing's.
+pub type ChartError = plotters::drawing::DrawingAreaErrorKind<std::io::Error>;
+
 /// One curve set: label and (ε_a, q/p, ε_v) points.
 #[derive(Debug, Clone)]
 pub struct Series {
@@ -43,7 +47,7 @@ pub const AXIAL: Axes = Axes { x: "axial strain eps_a (log, compression +)", y: 
 pub const SHEAR: Axes = Axes { x: "shear strain gamma", y: "tau/sigma_n" };
 
 /// Writes the two-panel chart of `series` (AXIAL axes) to `path`.
-pub fn stress_strain_chart(path: &std::path::Path, title: &str, series: &[Series]) -> Result<(), String> {
+pub fn stress_strain_chart(path: &std::path::Path, title: &str, series: &[Series]) -> Result<(), ChartError> {
     stress_strain_chart_with(path, title, series, AXIAL)
 }
 
@@ -53,9 +57,9 @@ pub fn stress_strain_chart_with(
     title: &str,
     series: &[Series],
     axes: Axes,
-) -> Result<(), String> {
+) -> Result<(), ChartError> {
     let root = SVGBackend::new(path, (800, 900)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let (top, bottom) = root.split_vertically(450);
     let all = || series.iter().flat_map(|s| s.points.iter());
     let xr = range(all().map(|p| p.0));
@@ -68,15 +72,13 @@ pub fn stress_strain_chart_with(
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-            .map_err(|e| e.to_string())?;
-        chart.configure_mesh().x_desc(axes.x).y_desc(ylabel).draw().map_err(|e| e.to_string())?;
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
+        chart.configure_mesh().x_desc(axes.x).y_desc(ylabel).draw()?;
         for (k, s) in series.iter().enumerate() {
             let c = colors[k % colors.len()];
             let pts = s.points.iter().map(|p| (p.0, if which == 1 { p.1 } else { p.2 }));
             chart
-                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-                .map_err(|e| e.to_string())?
+                .draw_series(LineSeries::new(pts, c.stroke_width(2)))?
                 .label(s.label.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         }
@@ -85,10 +87,9 @@ pub fn stress_strain_chart_with(
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .position(SeriesLabelPosition::LowerRight)
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
     }
-    root.present().map_err(|e| e.to_string())
+    root.present()
 }
 
 /// Writes the stress path, q against p (units of E), one curve per series (points (p, q)).
@@ -96,9 +97,9 @@ pub fn stress_path_chart(
     path: &std::path::Path,
     title: &str,
     series: &[(String, Vec<(f64, f64)>)],
-) -> Result<(), String> {
+) -> Result<(), ChartError> {
     let root = SVGBackend::new(path, (800, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let all = || series.iter().flat_map(|s| s.1.iter());
     let xr = range(all().map(|p| p.0).chain(std::iter::once(0.0)));
     let yr = range(all().map(|p| p.1));
@@ -107,20 +108,17 @@ pub fn stress_path_chart(
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(80)
-        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
     chart
         .configure_mesh()
         .x_desc("mean stress p (E, compression +)")
         .y_desc("deviator q = s33 - (s11 + s22)/2 (E)")
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
     for (k, (label, pts)) in series.iter().enumerate() {
         let c = colors[k % colors.len()];
         chart
-            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-            .map_err(|e| e.to_string())?
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?
             .label(label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
@@ -129,7 +127,6 @@ pub fn stress_path_chart(
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        .draw()?;
+    root.present()
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use crate::checkpoint::{self, Header};
 use crate::error::{Error, InputError};
-use crate::output::{stress_path_chart, stress_strain_chart_with, Row, Series, Vtk, AXIAL, HEADER, SHEAR};
+use crate::output::{stress_path_chart, stress_strain_chart_with, ChartError, Row, Series, Vtk, AXIAL, HEADER, SHEAR};
 use crate::run::{Job, Outcome, Reporter, RunOptions, Sink};
 use crate::scene::StageKind;
 use crate::view::{packing_of, View};
@@ -188,7 +188,7 @@ impl Sink for Files {
 /// Draws `stress_strain.svg` (every axial shear stage's q/p against ε_a or, with none, every
 /// simple shear stage's τ/σ_n against γ, or the whole history) and `stress_path.svg` (q against
 /// p of every stage) into `out`.
-fn charts(outcome: &Outcome, out: &Path) -> [(PathBuf, Result<(), String>); 2] {
+fn charts(outcome: &Outcome, out: &Path) -> [(PathBuf, Result<(), ChartError>); 2] {
     let h = &outcome.history;
     let stages = &outcome.summary.inputs.dimensionless.stages;
     let simple = !stages.iter().any(|st| st.kind.is_shear());

@@ -10,7 +10,9 @@ mod vtk;
 
 pub use files::Files;
 
-pub use chart::{stress_path_chart, stress_strain_chart, stress_strain_chart_with, Axes, Series, AXIAL, SHEAR};
+pub use chart::{
+    stress_path_chart, stress_strain_chart, stress_strain_chart_with, Axes, ChartError, Series, AXIAL, SHEAR,
+};
 pub use history::{value_at, History, Row, ShearCurve, COLUMNS, HEADER, NUMERIC};
 pub use summary::{
     Dimensionless, FinalState, Inputs, Physical, PhysicalStage, StageReport, StepStats, Summary, TimeStepRecord,

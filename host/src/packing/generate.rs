@@ -64,13 +64,41 @@ fn draw(d: &Distribution, rng: &mut SplitMix64) -> f64 {
 /// spheres is ≈ 0.64): its cell must still hold the minimum image there.
 pub const DENSEST_SOLID_FRACTION: f64 = 0.65;
 
+/// Why spheres could not be placed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GenerateError {
+    /// Too few spheres for a periodic cell: compressed to [`DENSEST_SOLID_FRACTION`] their cell
+    /// would be narrower than the kernel's minimum-image limit.
+    #[error("= {count}: too few spheres for a periodic cell: compressed to a solid fraction of {DENSEST_SOLID_FRACTION} their cell is {dense_side:.3} wide, below the minimum-image limit 2·(2·R_max + skin) = {limit:.3}; at least {need} spheres of these radii are needed")]
+    TooFew {
+        /// spheres asked for
+        count: usize,
+        /// the side of their cell at the densest solid fraction (L0)
+        dense_side: f64,
+        /// the minimum-image limit 2·(2·R_max + skin) (L0)
+        limit: f64,
+        /// spheres of these radii that would do
+        need: f64,
+    },
+    /// A sphere found no free place in a million draws.
+    #[error("could not place sphere {sphere} of {count} without overlap at solid fraction {phi}")]
+    NoRoom {
+        /// the sphere (from 1, largest first)
+        sphere: usize,
+        /// spheres asked for
+        count: usize,
+        /// the solid fraction asked for
+        phi: f64,
+    },
+}
+
 /// `count` spheres drawn from `dist`, placed without overlap in a cubic periodic cell of solid
 /// fraction `phi` (≤ 0.35, well below the RSA jamming limit ≈ 0.38), with seed `seed`.
 ///
 /// Refused, before any placement, when the spheres are too few for a periodic cell: compressed
 /// to [`DENSEST_SOLID_FRACTION`] their cell must stay at least 2·(2·R_max + `skin`) wide (the
 /// kernel's minimum-image limit); the message says how many spheres of these radii would do.
-pub fn generate(count: usize, dist: &Distribution, phi: f64, seed: u64, skin: f64) -> Result<Packing, String> {
+pub fn generate(count: usize, dist: &Distribution, phi: f64, seed: u64, skin: f64) -> Result<Packing, GenerateError> {
     let mut rng = SplitMix64(seed);
     let radii: Vec<f64> = (0..count).map(|_| draw(dist, &mut rng)).collect();
     place(radii, phi, &mut rng, skin)
@@ -78,7 +106,7 @@ pub fn generate(count: usize, dist: &Distribution, phi: f64, seed: u64, skin: f6
 
 /// [`generate`] for given radii (any order: they are placed largest first), drawing the
 /// positions from `rng`.
-pub fn place(mut radii: Vec<f64>, phi: f64, rng: &mut SplitMix64, skin: f64) -> Result<Packing, String> {
+pub fn place(mut radii: Vec<f64>, phi: f64, rng: &mut SplitMix64, skin: f64) -> Result<Packing, GenerateError> {
     let count = radii.len();
     radii.sort_by(|a, b| b.total_cmp(a));
     let vol: f64 = radii.iter().map(|&r| dimdem_core::sphere_mass(r)).sum();
@@ -89,9 +117,7 @@ pub fn place(mut radii: Vec<f64>, phi: f64, rng: &mut SplitMix64, skin: f64) -> 
     if dense_side < limit || dense_side.is_nan() {
         let mean = vol / count.max(1) as f64;
         let need = (limit.powi(3) * DENSEST_SOLID_FRACTION / mean).ceil();
-        return Err(format!(
-            "= {count}: too few spheres for a periodic cell: compressed to a solid fraction of {DENSEST_SOLID_FRACTION} their cell is {dense_side:.3} wide, below the minimum-image limit 2·(2·R_max + skin) = {limit:.3}; at least {need} spheres of these radii are needed"
-        ));
+        return Err(GenerateError::TooFew { count, dense_side, limit, need });
     }
     // largest first, so every placed sphere is of the new one's size class or above
     let mut bins = super::bins::SizeBins::new([side; 3], count);
@@ -122,10 +148,7 @@ pub fn place(mut radii: Vec<f64>, phi: f64, rng: &mut SplitMix64, skin: f64) -> 
             }
         }
         if !ok {
-            return Err(format!(
-                "could not place sphere {} of {count} without overlap at solid fraction {phi}",
-                placed.len() + 1
-            ));
+            return Err(GenerateError::NoRoom { sphere: placed.len() + 1, count, phi });
         }
     }
     Ok(Packing { cell: Some([side; 3]), matrix: None, particles: placed })
@@ -152,5 +175,19 @@ mod tests {
         // same seed, same packing
         let d = Distribution::Uniform { min: 0.5, max: 0.75 };
         assert_eq!(generate(50, &d, 0.3, 9, 0.1).unwrap(), generate(50, &d, 0.3, 9, 0.1).unwrap());
+    }
+
+    #[test]
+    fn too_few_spheres_are_refused_with_how_many_would_do() {
+        let d = Distribution::Uniform { min: 0.5, max: 0.75 };
+        let e = generate(10, &d, 0.3, 1, 0.1).unwrap_err();
+        let GenerateError::TooFew { count, limit, need, .. } = e else { panic!("{e:?}") };
+        assert_eq!(count, 10);
+        assert!(limit > 0.0 && need > 10.0, "{limit} {need}");
+        assert!(e.to_string().starts_with("= 10: too few spheres for a periodic cell"), "{e}");
+        // a sample whose spheres cannot all be placed at the fraction asked for
+        // (12 spheres: just enough for the cell at the densest fraction without a skin)
+        let e = place(vec![0.5; 12], 0.9, &mut SplitMix64(1), 0.0).unwrap_err();
+        assert!(matches!(e, GenerateError::NoRoom { count: 12, .. }), "{e:?}");
     }
 }

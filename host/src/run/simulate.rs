@@ -8,7 +8,7 @@ use std::time::Instant;
 use dimdem_core::{stability, AddError, Backend, Cell, Damping, Number, Real, World};
 
 use crate::checkpoint::Header;
-use crate::drive::{Action, Drive, CHECK_EVERY};
+use crate::drive::{Action, Budget, Drive, CHECK_EVERY};
 use crate::error::{Error, InputError};
 use crate::output::{History, Row, StageReport};
 use crate::resolve::Stage;
@@ -230,9 +230,9 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
                 Action::Continue => {}
             }
             match self.drive.budget(st, k, &*self.w) {
-                Some(Ok(())) => return Ok(()),
-                Some(Err(what)) => return Err(Error::Budget { stage, kind, step: self.w.steps(), what }),
-                None => {}
+                Budget::Done => return Ok(()),
+                Budget::Exhausted(what) => return Err(Error::Budget { stage, kind, step: self.w.steps(), what }),
+                Budget::Left => {}
             }
             self.step(si, st)?;
         }

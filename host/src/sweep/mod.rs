@@ -27,13 +27,15 @@ pub mod replicas;
 pub mod runs;
 pub mod setting;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub use ensemble::{CurveMeasures, Stat};
-pub use runs::{parallel, prepare_replicas, run_configs, run_dir, run_replica, run_scene, scene_dt, RunResult};
+pub use runs::{
+    parallel, prepare_replicas, run_configs, run_dir, run_replica, run_scene, scene_dt, RunResult, Unprepared,
+};
 pub use setting::{Setting, Step};
 
-use crate::error::InputError;
+use crate::error::{Error, InputError};
 use crate::scale::{scale_scene, Technique};
 use crate::scene::{Math, Precision, Scene, Stability, StageKind};
 use ensemble::{largest, paired, significant, stat, unpaired};
@@ -255,7 +257,7 @@ pub fn any_significant(errors: &[Stat; 3]) -> Option<bool> {
 
 /// Runs the whole sweep of `base` and writes the CSV and the charts into `out`, which the
 /// caller has made (the command line refuses one it cannot make as bad input).
-pub fn sweep(base: &Scene, out: &Path, opts: Options) -> Result<Report, String> {
+pub fn sweep(base: &Scene, out: &Path, opts: Options) -> Result<Report, Error> {
     let generated = replicas::seeded(base);
     let k = if generated { opts.replicas.max(1) } else { 1 };
     let mut warnings = Vec::new();
@@ -267,7 +269,8 @@ pub fn sweep(base: &Scene, out: &Path, opts: Options) -> Result<Report, String> 
     }
     let samples: Vec<f64> = if generated { vec![1.0, 0.5, 2.0] } else { vec![1.0] };
     let path = out.join(SCENE_RECORD);
-    std::fs::write(&path, record(base)?).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = record(base).map_err(|e| Error::io(&path, std::io::Error::other(e)))?;
+    std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
     let sets = prepare_replicas(base, &samples, k, out, opts.threads);
     let all = configs(base, generated);
     let runs = run_configs(base, &all, &samples, &sets, out, opts.threads);
@@ -303,9 +306,11 @@ pub fn sweep(base: &Scene, out: &Path, opts: Options) -> Result<Report, String> 
             o.message()
         ));
     }
-    write_csv(&out.join("sweep.csv"), &outcomes)?;
-    chart::speed_accuracy(&out.join("speed_accuracy.svg"), &outcomes, noise_floor)?;
-    chart::stability_map(&out.join("stability_map.svg"), &outcomes)?;
+    let csv = out.join("sweep.csv");
+    write_csv(&csv, &outcomes).map_err(|e| Error::io(&csv, e))?;
+    let (speed, map) = (out.join("speed_accuracy.svg"), out.join("stability_map.svg"));
+    chart::speed_accuracy(&speed, &outcomes, noise_floor).map_err(|source| Error::Chart { path: speed, source })?;
+    chart::stability_map(&map, &outcomes).map_err(|source| Error::Chart { path: map, source })?;
     Ok(Report { outcomes, noise_floor, warnings })
 }
 
@@ -313,12 +318,12 @@ pub fn sweep(base: &Scene, out: &Path, opts: Options) -> Result<Report, String> 
 pub const SCENE_RECORD: &str = "scene.toml";
 
 /// `scene` as TOML that stands on its own: a relative packing path made absolute.
-fn record(scene: &Scene) -> Result<String, String> {
+fn record(scene: &Scene) -> Result<String, toml::ser::Error> {
     let mut keys = scene.keys.clone();
     if let Some(p) = &keys.particles.packing {
         keys.particles.packing = Some(scene.dir.join(p).display().to_string());
     }
-    toml::to_string(&keys).map_err(|e| e.to_string())
+    toml::to_string(&keys)
 }
 
 /// ξ of the judged shear stage of `scene`: its own, or `[numerics]`'s.
@@ -349,7 +354,7 @@ pub fn rate_factor(swept: &Scene, scene: &Scene) -> f64 {
 
 /// The scene's keys with every choice a sweep varies taken out: `[numerics]`, each stage's ξ,
 /// rates and budget.
-fn sample_keys(scene: &Scene) -> Result<String, String> {
+fn sample_keys(scene: &Scene) -> Result<String, toml::ser::Error> {
     let mut keys = scene.keys.clone();
     keys.numerics = Default::default();
     for st in &mut keys.stages {
@@ -360,42 +365,53 @@ fn sample_keys(scene: &Scene) -> Result<String, String> {
     if let Some(p) = &keys.particles.packing {
         keys.particles.packing = Some(scene.dir.join(p).display().to_string());
     }
-    toml::to_string(&keys).map_err(|e| e.to_string())
+    toml::to_string(&keys)
+}
+
+/// Why a finished sweep cannot stand for a scene, or cannot be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// the scene's sample or loading path is not the swept one's
+    #[error("was swept from a scene with other particles, material or stages (only [numerics], a stage's damping_ratio, rates and max_steps may differ)")]
+    OtherSample,
+    /// a scene's keys could not be written as TOML to be compared
+    #[error("{0}")]
+    Toml(#[from] toml::ser::Error),
+    /// the directory holds no finished sweep: the record of its first run is missing
+    #[error("no finished sweep here ({} is missing)", .0.display())]
+    NotFinished(PathBuf),
 }
 
 /// `Ok` when `scene` has the sample and the loading path of `swept` (the same particles,
 /// material and stages; its numerics, damping and rates may differ), so that the sweep's
 /// packings and reference stand for it.
-pub fn same_sample(swept: &Scene, scene: &Scene) -> Result<(), String> {
+pub fn same_sample(swept: &Scene, scene: &Scene) -> Result<(), SweepError> {
     if sample_keys(swept)? == sample_keys(scene)? {
         Ok(())
     } else {
-        Err("was swept from a scene with other particles, material or stages (only [numerics], a stage's damping_ratio, rates and max_steps may differ)".into())
+        Err(SweepError::OtherSample)
     }
 }
 
 /// The shear scenes of the `k` replicas a sweep of `swept` prepared in `dir`.
-pub fn shear_scenes(swept: &Scene, dir: &Path, k: usize) -> Vec<Result<Scene, String>> {
+pub fn shear_scenes(swept: &Scene, dir: &Path, k: usize) -> Vec<Result<Scene, Unprepared>> {
     (0..k)
         .map(|r| {
             let packing = replicas::preparation(swept, r, 1.0)
                 .map(|_| replicas::prepared_packing(swept, &dir.join("prepared").join(format!("n{}-r{r}", 1.0))));
-            replicas::shear_scene(swept, packing.as_deref(), r, 1.0).map_err(|e| e.to_string())
+            replicas::shear_scene(swept, packing.as_deref(), r, 1.0).map_err(Unprepared::Scene)
         })
         .collect()
 }
 
 /// The outcomes of a finished sweep of `swept` in `dir`, read back from the records of its runs
 /// (the stability map is not read).
-pub fn load(swept: &Scene, dir: &Path) -> Result<Vec<Outcome>, String> {
+pub fn load(swept: &Scene, dir: &Path) -> Result<Vec<Outcome>, SweepError> {
     let generated = replicas::seeded(swept);
     let all = configs(swept, generated);
     let k = (0..).take_while(|&r| run_dir(dir, &all[0], r).join(runs::RECORD).exists()).count();
     if k == 0 {
-        return Err(format!(
-            "no finished sweep here ({} is missing)",
-            run_dir(dir, &all[0], 0).join(runs::RECORD).display()
-        ));
+        return Err(SweepError::NotFinished(run_dir(dir, &all[0], 0).join(runs::RECORD)));
     }
     let runs: Vec<Vec<RunResult>> = all
         .iter()
@@ -451,7 +467,7 @@ fn convergence_warnings(outcomes: &[Outcome]) -> Vec<String> {
     w
 }
 
-fn write_csv(path: &Path, res: &[Outcome]) -> Result<(), String> {
+fn write_csv(path: &Path, res: &[Outcome]) -> std::io::Result<()> {
     let mut s = String::from(
         "knob,value,replicas,failed,wall_s,steps,err_qp_small,se_qp_small,err_qp_window,se_qp_window,err_ev_end,se_ev_end,significant,status,max_ufr,dt_over_dt_c,sigma,rigorous_dt_crit_over_dt_c_end,error\n",
     );
@@ -485,12 +501,26 @@ fn write_csv(path: &Path, res: &[Outcome]) -> Result<(), String> {
             o.message().replace('"', "'")
         ));
     }
-    std::fs::write(path, s).map_err(|e| format!("{}: {e}", path.display()))
+    std::fs::write(path, s)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_sweep_that_cannot_stand_for_a_scene_says_why_by_variant() {
+        let base = Scene::default_scene();
+        assert!(same_sample(&base, &base).is_ok());
+        let other = base.keys.clone();
+        let text = toml::to_string(&other).unwrap().replace("friction = 0.5", "friction = 0.3");
+        let other = Scene::parse(&text, "other.toml", PathBuf::from(".")).unwrap();
+        assert!(matches!(same_sample(&base, &other), Err(SweepError::OtherSample)));
+        let dir = std::env::temp_dir().join(format!("dimdem-sweep-load-{}", std::process::id()));
+        let e = load(&base, &dir).unwrap_err();
+        assert!(matches!(e, SweepError::NotFinished(_)), "{e:?}");
+        assert!(e.to_string().starts_with("no finished sweep here"), "{e}");
+    }
     use std::path::PathBuf;
 
     #[test]

@@ -140,6 +140,25 @@ pub fn parallel<T: Sync, R: Send>(tasks: &[T], threads: usize, f: impl Fn(&T) ->
     results.into_inner().unwrap_or_default()
 }
 
+/// Why a replica's shear scene is not there.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum Unprepared {
+    /// the sweep was interrupted (Ctrl-C) before the replica was prepared
+    #[error("not prepared (interrupted)")]
+    Interrupted,
+    /// the replica's preparation run failed
+    #[error("preparation {status}: {message}")]
+    Preparation {
+        /// its status ([`crate::error::Error::status`])
+        status: String,
+        /// its error
+        message: String,
+    },
+    /// the replica's shear scene could not be made
+    #[error("{0}")]
+    Scene(InputError),
+}
+
 /// The shear scenes of every replica, prepared: for each sample size of `samples`, K scenes
 /// (or why a replica could not be prepared). The preparations run in parallel.
 pub fn prepare_replicas(
@@ -148,7 +167,7 @@ pub fn prepare_replicas(
     k: usize,
     out: &Path,
     threads: usize,
-) -> Vec<Vec<Result<Scene, String>>> {
+) -> Vec<Vec<Result<Scene, Unprepared>>> {
     let tasks: Vec<(usize, usize)> = (0..samples.len()).flat_map(|s| (0..k).map(move |r| (s, r))).collect();
     // the larger samples first
     let mut order: Vec<usize> = (0..tasks.len()).collect();
@@ -157,21 +176,21 @@ pub fn prepare_replicas(
     let done = parallel(&ordered, threads, |&(s, r)| {
         let sample = samples[s];
         match replicas::preparation(base, r, sample) {
-            None => replicas::shear_scene(base, None, r, sample).map_err(|e| e.to_string()),
+            None => replicas::shear_scene(base, None, r, sample).map_err(Unprepared::Scene),
             Some(prep) => {
                 let dir = out.join("prepared").join(format!("n{sample}-r{r}"));
                 let run = run_scene(prep, &dir, true);
                 eprintln!("sweep: prepared replica {r} (sample x {sample}) -> {} ({:.1} s)", run.status, run.wall_s);
                 if run.status != "ok" {
-                    return Err(format!("preparation {}: {}", run.status, run.message));
+                    return Err(Unprepared::Preparation { status: run.status, message: run.message });
                 }
                 let packing = replicas::prepared_packing(base, &dir);
-                replicas::shear_scene(base, Some(&packing), r, sample).map_err(|e| e.to_string())
+                replicas::shear_scene(base, Some(&packing), r, sample).map_err(Unprepared::Scene)
             }
         }
     });
-    let mut sets: Vec<Vec<Result<Scene, String>>> =
-        samples.iter().map(|_| (0..k).map(|_| Err("not prepared (interrupted)".to_string())).collect()).collect();
+    let mut sets: Vec<Vec<Result<Scene, Unprepared>>> =
+        samples.iter().map(|_| (0..k).map(|_| Err(Unprepared::Interrupted)).collect()).collect();
     for ((s, r), res) in ordered.into_iter().zip(done) {
         if let Some(res) = res {
             sets[s][r] = res;
@@ -182,10 +201,10 @@ pub fn prepare_replicas(
 
 /// The shear of one replica (`shear`, or why it could not be prepared) with `setting`, into
 /// `dir`; `dt0` the scene's Δt/Δt_c ([`Setting::apply`]).
-pub fn run_replica(setting: &Setting, shear: &Result<Scene, String>, dt0: f64, dir: &Path) -> RunResult {
+pub fn run_replica(setting: &Setting, shear: &Result<Scene, Unprepared>, dt0: f64, dir: &Path) -> RunResult {
     match shear {
         Ok(sc) => run_scene(setting.apply(sc, dt0), dir, false),
-        Err(e) => RunResult { status: "failed".into(), ..RunResult::not_run(e) },
+        Err(e) => RunResult { status: "failed".into(), ..RunResult::not_run(&e.to_string()) },
     }
 }
 
@@ -201,7 +220,7 @@ pub fn run_configs(
     base: &Scene,
     configs: &[Config],
     samples: &[f64],
-    sets: &[Vec<Result<Scene, String>>],
+    sets: &[Vec<Result<Scene, Unprepared>>],
     out: &Path,
     threads: usize,
 ) -> Vec<Vec<RunResult>> {
