@@ -5,7 +5,7 @@
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
-use dimdem_core::{stability, AddError, Backend, Cell, Damping, Number, Real, World};
+use dimdem_core::{stability, AddError, Backend, Cell, Damping, Measures, Number, Real, World};
 
 use crate::checkpoint::Header;
 use crate::drive::{Action, Budget, Drive, CHECK_EVERY};
@@ -173,8 +173,7 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
             });
             let outcome = self.steps(si, st);
             self.reporter.stage_ended();
-            self.end_stage(si, st, outcome.is_ok())?;
-            let m = self.w.measure();
+            let m = self.end_stage(si, st, outcome.is_ok())?;
             let steps = self.w.steps() - self.stage_start;
             let status = outcome.as_ref().map_or_else(Error::status, |()| "ok");
             self.reports.push(outcome::report(st.kind.name(), steps, status, &m));
@@ -194,14 +193,15 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
         }
         self.w.reset_strain_reference();
         self.stage_start = self.w.steps();
-        self.row(si, st)?;
+        self.row(si, st, self.w.measure())?;
         let w: &dyn View = &*self.w;
         self.sinks.each(|s| s.stage_started(si, w))
     }
 
-    /// A history row of stage `si` at the present state, in memory and to the sinks.
-    fn row(&mut self, si: usize, st: &Stage) -> Result<(), Error> {
-        let row = Row::of(si, st, &self.drive, self.w.measure());
+    /// A history row of stage `si` at the present state, measured as `m`, in memory and to the
+    /// sinks.
+    fn row(&mut self, si: usize, st: &Stage, m: Measures) -> Result<(), Error> {
+        let row = Row::of(si, st, &self.drive, m);
         self.history.push(&row);
         self.reporter.row(&row.m);
         self.sinks.each(|s| s.row(&row))
@@ -255,7 +255,7 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
         if step % self.job.resolved.output_every == 0 {
             let m = self.w.measure();
             self.track_peak(st, m.q_over_p, m.eps_a);
-            self.row(si, st)?;
+            self.row(si, st, m)?;
         }
         let w: &dyn View = &*self.w;
         self.sinks.each(|s| s.stepped(w))?;
@@ -307,16 +307,17 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
     }
 
     /// Stage `si` ended (`ok` when at its end condition): the peak and a last row at its end
-    /// state, then the sinks'.
-    fn end_stage(&mut self, si: usize, st: &Stage, ok: bool) -> Result<(), Error> {
+    /// state, then the sinks'; the measures of that state, for the stage's report.
+    fn end_stage(&mut self, si: usize, st: &Stage, ok: bool) -> Result<Measures, Error> {
         let m = self.w.measure();
         self.track_peak(st, m.q_over_p, m.eps_a);
         if self.history.last_step() != Some(m.step) && self.w.steps() != self.stage_start {
             // a stage that failed keeps its rows: its last one is taken however the sinks fare
-            let _ = self.row(si, st);
+            let _ = self.row(si, st, m);
         }
         let w: &dyn View = &*self.w;
-        self.sinks.each(|s| s.stage_ended(si, ok, w))
+        self.sinks.each(|s| s.stage_ended(si, ok, w))?;
+        Ok(m)
     }
 }
 
