@@ -214,7 +214,7 @@ struct UnitsArgs {
     #[arg(long, allow_negative_numbers = true)]
     youngs: f64,
     /// Poisson ratio
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.3)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = dimdem::units::DEFAULT_POISSON)]
     poisson: f64,
     /// smallest radius R_min (m)
     #[arg(long = "r-min", allow_negative_numbers = true)]

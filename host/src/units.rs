@@ -5,6 +5,9 @@ use serde::Serialize;
 
 use crate::error::{bad, InputError};
 
+/// ν when none is given (`--poisson`, `dimdem.units(poisson=…)`): 0.3, the paper's glass beads.
+pub const DEFAULT_POISSON: f64 = 0.3;
+
 /// Inputs of the calculator (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UnitsInput {
@@ -12,7 +15,7 @@ pub struct UnitsInput {
     pub density: f64,
     /// E (Pa)
     pub youngs: f64,
-    /// ν
+    /// ν (default [`DEFAULT_POISSON`])
     pub poisson: f64,
     /// R_min (m)
     pub r_min: f64,

@@ -250,6 +250,13 @@ impl History {
         self.columns.get(c).map(Vec::as_slice)
     }
 
+    /// Every column by its name in [`COLUMNS`] order (`kind` as [`History::kinds`]), taken out
+    /// of the history without a copy.
+    pub fn into_columns(self) -> (Vec<String>, Vec<(&'static str, Vec<f64>)>) {
+        let names = COLUMNS.iter().enumerate().filter(|&(c, _)| c != KIND).map(|(_, &n)| n);
+        (self.kinds, names.zip(self.columns).collect())
+    }
+
     /// The `kind` column: the stage kind of every row.
     pub fn kinds(&self) -> &[String] {
         &self.kinds

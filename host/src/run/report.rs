@@ -35,6 +35,12 @@ pub trait Reporter: Send {
     fn row(&mut self, _m: &Measures) {}
     /// The stage ended.
     fn stage_ended(&mut self) {}
+    /// Asked after every step: `true` stops the run there, as Ctrl-C does ([`super::STOP`]):
+    /// a checkpoint of the step is handed to the sinks and the run ends with status
+    /// "interrupted". A library caller stops one run this way without stopping the others.
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
 
 /// A reporter that shows nothing.

@@ -259,7 +259,7 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
         }
         let w: &dyn View = &*self.w;
         self.sinks.each(|s| s.stepped(w))?;
-        let stop = STOP.load(Ordering::Relaxed);
+        let stop = STOP.load(Ordering::Relaxed) || self.reporter.stop_requested();
         if stop || self.sinks.want_checkpoint(step) {
             let path = self.checkpoint(si)?;
             if stop {

@@ -1,0 +1,38 @@
+"""Ctrl-C stops a run after its current step: dimdem.Interrupted (a KeyboardInterrupt) with
+the history up to that step, and the checkpoint to resume from."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+
+def test_ctrl_c_stops_the_run_and_keeps_its_history(tmp_path):
+    script = textwrap.dedent(f"""
+        import sys, dimdem
+        print("started", flush=True)
+        try:
+            dimdem.run(dimdem.Scene.default(), out={str(tmp_path / 'out')!r})
+        except dimdem.Interrupted as e:
+            assert isinstance(e, KeyboardInterrupt) and e.exit_code == 130
+            h = e.result.history
+            print(e.status, len(h["step"]), int(h["step"][-1]), e.result.summary["status"], e.checkpoint is not None)
+            sys.exit(0)
+        print("not interrupted")
+        sys.exit(1)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "started"
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out + err
+    status, rows, last_step, summary_status, checkpoint = out.split()
+    assert status == "interrupted" and summary_status == "interrupted" and checkpoint == "True"
+    assert int(rows) > 0 and 0 < int(last_step) < 16929
+    # the files of the interrupted run are on disk, as the command line leaves them
+    assert (tmp_path / "out" / "history.csv").read_text().count("\n") == int(rows) + 1
+    assert list((tmp_path / "out").glob("checkpoint-*.bin"))
