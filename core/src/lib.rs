@@ -40,6 +40,9 @@
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
 
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
 mod batch;
 mod cell;
 pub mod checkpoint;
@@ -63,6 +66,7 @@ mod real;
 pub mod rolling;
 mod scales;
 pub mod stability;
+pub mod stiffness;
 mod vec3;
 mod world;
 

@@ -14,7 +14,10 @@
 use crate::Real;
 
 /// A square-root provider for precision `R`.
-pub trait Backend<R: Real>: 'static {
+///
+/// A backend is a marker type chosen at compile time: it holds nothing, so a world of any
+/// backend may be sent to and shared between threads.
+pub trait Backend<R: Real>: Send + Sync + 'static {
     /// Name as written in scene files: `"libm"` or `"micromath"`.
     const NAME: &'static str;
     /// √x for x ≥ 0 (x is never negative in the kernel).

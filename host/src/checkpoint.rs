@@ -101,9 +101,11 @@ pub fn history_before(path: &std::path::Path, header: &Header) -> Result<String,
     String::from_utf8(before.to_vec()).map_err(|_| refuse("not text"))
 }
 
-/// Writes a checkpoint atomically (temporary file, then rename).
-pub fn write(path: &std::path::Path, header: &Header, words: &[u64]) -> std::io::Result<()> {
-    let json = serde_json::to_vec(header).map_err(std::io::Error::other)?;
+/// The bytes of a checkpoint (the layout of the module's docs): what [`write`] writes and a
+/// step-by-step cell's snapshot is.
+pub fn to_bytes(header: &Header, words: &[u64]) -> Vec<u8> {
+    // a header of strings, numbers and options always serialises
+    let json = serde_json::to_vec(header).unwrap_or_default();
     let mut buf = Vec::with_capacity(24 + json.len() + 8 * words.len());
     buf.extend_from_slice(MAGIC);
     buf.extend_from_slice(&(json.len() as u64).to_le_bytes());
@@ -115,8 +117,13 @@ pub fn write(path: &std::path::Path, header: &Header, words: &[u64]) -> std::io:
     let mut d = Digest::new();
     d.bytes(&buf);
     buf.extend_from_slice(&d.finish().to_le_bytes());
+    buf
+}
+
+/// Writes a checkpoint atomically (temporary file, then rename).
+pub fn write(path: &std::path::Path, header: &Header, words: &[u64]) -> std::io::Result<()> {
     let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, &buf)?;
+    std::fs::write(&tmp, to_bytes(header, words))?;
     std::fs::rename(&tmp, path)
 }
 
@@ -124,7 +131,13 @@ pub fn write(path: &std::path::Path, header: &Header, words: &[u64]) -> std::io:
 pub fn read(path: &std::path::Path) -> Result<(Header, Vec<u64>), InputError> {
     let name = path.display().to_string();
     let b = std::fs::read(path).map_err(|e| InputError::at(&name, None, None, format!("cannot read: {e}")))?;
-    let corrupt = |what: &str| InputError::at(&name, None, None, format!("not a dimdem checkpoint ({what})"));
+    from_bytes(&b, &name)
+}
+
+/// The header and kernel words of checkpoint bytes `b`, named `name` in messages; damaged or
+/// foreign bytes are refused.
+pub fn from_bytes(b: &[u8], name: &str) -> Result<(Header, Vec<u64>), InputError> {
+    let corrupt = |what: &str| InputError::at(name, None, None, format!("not a dimdem checkpoint ({what})"));
     if b.len() < 24 || &b[..8] != MAGIC {
         return Err(corrupt("bad magic"));
     }
@@ -134,7 +147,7 @@ pub fn read(path: &std::path::Path) -> Result<(Header, Vec<u64>), InputError> {
     d.bytes(b);
     let computed = d.finish();
     if computed != stored {
-        return Err(InputError::at(&name, None, None, format!(
+        return Err(InputError::at(name, None, None, format!(
             "damaged checkpoint: its checksum is {stored:016x}, its contents give {computed:016x} (truncated, altered, or written by an older dimdem without one)"
         )));
     }

@@ -97,6 +97,15 @@ pub enum Error {
         /// the kernel's reason
         error: StepError,
     },
+    /// The kernel refused a step of a step-by-step cell (exit code 1); the cell is kept at its
+    /// last good state.
+    #[error("cell at step {step}: {error}; the last good state is kept{}", hint(error))]
+    Cell {
+        /// the step at which the refused step would have started
+        step: u64,
+        /// the kernel's reason
+        error: StepError,
+    },
     /// A stage did not reach its end condition within its step budget (exit code 1).
     #[error("stage {stage} ({kind}) at step {step}: {what}")]
     Budget {
@@ -172,8 +181,9 @@ impl Error {
     pub fn status(&self) -> &'static str {
         match self {
             Self::Input(_) => "refused",
-            Self::Step { error: StepError::Unstable { .. }, .. } => "unstable",
-            Self::Step { .. } | Self::Bench(_) | Self::NoReference => "failed",
+            Self::Step { error: StepError::Unstable { .. }, .. }
+            | Self::Cell { error: StepError::Unstable { .. }, .. } => "unstable",
+            Self::Step { .. } | Self::Cell { .. } | Self::Bench(_) | Self::NoReference => "failed",
             Self::Budget { .. } => "budget",
             Self::Io { .. } | Self::Chart { .. } => "io",
             Self::Interrupted { .. } => "interrupted",

@@ -8,6 +8,7 @@
 
 pub mod advise;
 pub mod bench;
+pub mod cell;
 pub mod checkpoint;
 pub mod console;
 pub mod drive;

@@ -617,7 +617,7 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     let opts = dimdem::sweep::Options::for_scene(&scene, a.jobs, a.replicas);
     // an output directory that cannot be made is bad input (exit 2), as for `run`
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
-    let rep = dimdem::sweep::sweep(&scene, &a.out, opts)?;
+    let rep = dimdem::sweep::sweep(&scene, &a.out, opts, &dimdem::sweep::Threads(opts.threads))?;
     out!("knob,value,replicas,failed,wall_s,err_qp_small,se_qp_small,significant,status");
     for o in rep.outcomes.iter().filter(|o| !o.map) {
         let sig = o.significant.map_or("unknown", |s| if s { "yes" } else { "no" });
@@ -645,12 +645,11 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
 fn cmd_advise(a: AdviseArgs) -> Result<(), Exit> {
     let scene = load_scene(&a.scene)?;
     dimdem::sweep::check(&scene)?;
-    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
-        return Err(InputError::new(format!("--tolerance = {}: must be a finite number > 0", a.tolerance)).into());
-    }
+    dimdem::advise::check_tolerance(a.tolerance)?;
     let opts = dimdem::sweep::Options::for_scene(&scene, a.jobs, a.replicas);
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
-    let advice = dimdem::advise::advise(&scene, a.from.as_deref(), &a.out, a.tolerance, opts)?;
+    let batch = dimdem::sweep::Threads(opts.threads);
+    let advice = dimdem::advise::advise(&scene, a.from.as_deref(), &a.out, a.tolerance, opts, &batch)?;
     out!("{}", dimdem::advise::table(&advice).trim_end());
     out!("advice.toml and advice.json in {}", a.out.display());
     Ok(())

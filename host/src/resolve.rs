@@ -165,6 +165,13 @@ impl Stage {
     }
 }
 
+/// The servo's largest rate when none is written, for a loading whose largest rate is `rate`
+/// (1/T0) at Δt̃ `dt`: ten times `rate`, at least 1e-3 per T0, at most the kernel's limit of
+/// [`MAX_STRAIN_PER_STEP`] per step.
+pub fn default_servo_max_rate(rate: f64, dt: f64) -> f64 {
+    (10.0 * rate.abs()).max(1e-3).min(MAX_STRAIN_PER_STEP / dt)
+}
+
 /// Everything a run of a scene needs, dimensionless.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Resolved {
@@ -230,7 +237,7 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
         let servo = |written: Option<f64>, rate: f64| match written {
             Some(r) if r * rate_f > limit => Err(refuse(i, "servo_max_rate", r * rate_f)),
             Some(r) => Ok(r * rate_f),
-            None => Ok((10.0 * rate.abs()).max(1e-3).min(MAX_STRAIN_PER_STEP / dt)),
+            None => Ok(default_servo_max_rate(rate, dt)),
         };
         let rate = |key: &'static str, r: f64| {
             let r = r * rate_f;

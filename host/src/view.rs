@@ -39,6 +39,8 @@ pub trait View {
     /// the stress of the last force evaluation: its diagonal and shear parts (E), as
     /// [`World::stress_now`]
     fn stress_now(&self) -> ([f64; 3], [f64; 3]);
+    /// the homogenised contact stiffness (Voigt, E), as [`World::contact_stiffness`]
+    fn contact_stiffness(&self) -> [[f64; 6]; 6];
 }
 
 impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> View for World<R, N, P, B, PR> {
@@ -77,6 +79,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Vi
     }
     fn stress_now(&self) -> ([f64; 3], [f64; 3]) {
         World::stress_now(self)
+    }
+    fn contact_stiffness(&self) -> [[f64; 6]; 6] {
+        World::contact_stiffness(self)
     }
 }
 

@@ -18,15 +18,16 @@ import os
 import warnings as _warnings
 from typing import Optional, Union
 
-from ._dimdem import COLUMNS, Scene, __version__
+from ._dimdem import COLUMNS, Cell, Scene, __version__
 from ._dimdem import run as _run
 from ._dimdem import units
 from .batch import default_workers, map
 from .errors import BatchError, DimdemError, InputError, Interrupted, RunError, WorkerDied
 from .result import Result
+from .studies import advise, sweep
 
 __all__ = [
-    "COLUMNS", "Scene", "Result", "run", "units", "map", "default_workers",
+    "COLUMNS", "Scene", "Cell", "Result", "run", "units", "map", "default_workers", "sweep", "advise",
     "DimdemError", "InputError", "RunError", "Interrupted", "BatchError", "WorkerDied",
     "__version__",
 ]

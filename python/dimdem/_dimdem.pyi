@@ -63,3 +63,72 @@ def units(*, density: float, youngs: float, r_min: float, poisson: Optional[floa
     ``stress_dimensionless`` = σ/E, ``inertial_number`` = ε̇̃·d̃/√σ̃ (d = 2·R_min),
     ``steps_to_strain`` and ``size_ratio``. ``poisson`` defaults to 0.3, ``l0`` to 2·R_min,
     ``dt_fraction`` (Δt/Δt_c) to 1."""
+
+class Cell:
+    """A periodic cell of spheres driven step by step: a scene's packing, or a run's final
+    state, deformed call by call under a velocity gradient with chosen stress components held
+    by the servo (FEM×DEM: one cell per Gauss point). Dimensionless: lengths L0, time T0,
+    stresses E, compression positive as in the history. Pickles as its snapshot."""
+
+    @staticmethod
+    def from_scene(scene: Scene) -> Cell:
+        """The cell of ``scene``'s packing (generated or read), prepared as a run's first step
+        is; no stage is run."""
+    @staticmethod
+    def from_result(result: Result) -> Cell:
+        """The cell of a finished run's final state (``result.snapshot``), contacts and their
+        histories included: it continues the run bit for bit."""
+    @staticmethod
+    def from_packing(path: _Path, scene: Scene, cell: Optional[list[float]] = None) -> Cell:
+        """The cell of the packing file at ``path`` (CSV or Yade text) with ``scene``'s
+        material and numerics; ``cell`` = [lx, ly, lz] when the file states no ``# cell``."""
+    @staticmethod
+    def restore(data: bytes, name: str = "<snapshot>") -> Cell:
+        """The cell of ``snapshot()``'s bytes (or a checkpoint file's), continuing bit for bit."""
+    def deform(self, velocity_gradient: Optional[Any] = None, steps: Optional[int] = None, *,
+               duration: Optional[float] = None, stress: Optional[dict[str, float]] = None,
+               servo_max_rate: Optional[float] = None) -> int:
+        """Deforms the cell under ``velocity_gradient`` (3×3, 1/T0, extension positive,
+        v = L·x; default zero) for ``steps`` steps or a ``duration`` (T0), holding the
+        components of ``stress`` ({"xx": σ̃, ..., "xy": σ̃}, units of E, compression positive)
+        by the servo, at most ``servo_max_rate`` (default ten times L's largest rate, at
+        least 1e-3). Returns the steps taken. The GIL is released while it steps. A loading
+        given again continues where it was: calls of few steps give the bits of one long call.
+        Raises ``InputError`` (nothing done) or ``RunError`` (a refused step; the cell stays at
+        its last good state)."""
+    @property
+    def stress(self) -> Any:
+        """σ̃ (3×3 ndarray, units of E, compression positive)."""
+    def measures(self) -> dict[str, Any]:
+        """Every measure of the present state, named as the history's columns where they are
+        one, with the stress, principal stresses, strains, cell matrix and deformation
+        gradient as arrays."""
+    def tangent(self) -> Any:
+        """The homogenised contact stiffness (6×6 ndarray, Voigt xx, yy, zz, yz, xz, xy,
+        engineering shear strains; units of E): docs/PHYSICS.md, "The cell's tangent"."""
+    def particles(self) -> dict[str, Any]:
+        """position, velocity, spin (N×3), radius (N), cell (3) and matrix (3×3)."""
+    def set_damping_ratio(self, xi: float) -> None:
+        """ξ of the steps to come (global mass damping α̃ = 2·ω̃_max·ξ)."""
+    def reset_strain(self) -> None:
+        """Strains counted from here on."""
+    def snapshot(self) -> bytes:
+        """The whole state as bytes (the checkpoint format)."""
+    @property
+    def steps(self) -> int: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    def __len__(self) -> int: ...
+
+def run_task(task: str) -> str:
+    """One run of a sweep (its task as JSON), with the GIL released; its record as TOML.
+    What ``dimdem.sweep`` and ``dimdem.advise`` send to the executor's workers."""
+
+def sweep(scene: Scene, out: _Path, run_batch: Any, replicas: Optional[int] = None) -> dict[str, Any]:
+    """The host's sweep, its runs on ``run_batch(tasks) -> records``; use ``dimdem.sweep``."""
+
+def advise(scene: Scene, tolerance: float, out: _Path, run_batch: Any, replicas: Optional[int] = None,
+           from_dir: Optional[_Path] = None) -> dict[str, Any]:
+    """The host's advice, its runs on ``run_batch``; use ``dimdem.advise``."""

@@ -12,18 +12,24 @@
 
 use pyo3::prelude::*;
 
+mod cell;
 mod errors;
 mod outcome;
 mod run;
 mod scene;
+mod sweep;
 mod units;
 
 /// The compiled core of the `dimdem` package (import `dimdem`, not this module).
 #[pymodule]
 fn _dimdem(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::PyScene>()?;
+    m.add_class::<cell::PyCell>()?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(units::units, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::advise, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::run_task, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("COLUMNS", dimdem::output::COLUMNS.to_vec())?;
     Ok(())

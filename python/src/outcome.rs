@@ -14,7 +14,7 @@ use pyo3::types::PyDict;
 /// The spheres and cell of `p` as arrays: `position`, `velocity`, `spin` (N×3), `radius` (N),
 /// `cell` (3), `matrix` (3×3, rows; `None` for a box). Dimensionless (L0, L0/T0, 1/T0), as
 /// `final_packing.csv`.
-fn packing<'py>(py: Python<'py>, p: &Packing) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn packing<'py>(py: Python<'py>, p: &Packing) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let n = p.particles.len();
     let rows = |f: &dyn Fn(&Particle) -> [f64; 3]| -> PyResult<Bound<'py, PyAny>> {
@@ -44,11 +44,12 @@ pub fn result<'py>(
     let summary = serde_json::to_string_pretty(&outcome.summary)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     let final_packing = packing(py, &outcome.final_packing)?;
+    let snapshot = pyo3::types::PyBytes::new(py, &outcome.snapshot);
     let (kinds, columns) = outcome.history.into_columns();
     let history = PyDict::new(py);
     for (name, values) in columns {
         history.set_item(name, PyArray1::from_vec(py, values))?;
     }
     let class = py.import("dimdem.result")?.getattr("Result")?;
-    class.call1((history, kinds, summary, final_packing, warnings, out))
+    class.call1((history, kinds, summary, final_packing, warnings, out, snapshot))
 }

@@ -81,7 +81,7 @@ impl PyScene {
     /// "particles": {...}, "stage": [{...}, ...]}`); `dir` as for `from_toml`.
     #[staticmethod]
     #[pyo3(signature = (d, dir = None))]
-    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>, dir: Option<PathBuf>) -> PyResult<Self> {
+    pub(crate) fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>, dir: Option<PathBuf>) -> PyResult<Self> {
         let text = toml_of_json(py, &dumps(py, d)?, "<dict>")?;
         parse(py, &text, "<dict>", dir.unwrap_or_else(|| PathBuf::from(".")), true)
     }
@@ -98,7 +98,7 @@ impl PyScene {
     }
 
     /// The scene's keys as a dict of tables (what `from_dict` takes).
-    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    pub(crate) fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         py.import("json")?.call_method1("loads", (self.json(py)?,))
     }
 

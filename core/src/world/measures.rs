@@ -152,6 +152,21 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             });
         });
     }
+    /// The homogenised contact stiffness of the contacts of the last force evaluation (6×6,
+    /// Voigt order xx, yy, zz, yz, xz, xy, engineering shear strains; units of E):
+    /// [`crate::stiffness`], each contact with k_n = 2·E*·√(R*·δ) and k_t = 8·G*·√(R*·δ) (0 in a
+    /// frictionless packing), divided by the cell's volume. Nothing is allocated.
+    pub fn contact_stiffness(&self) -> [[f64; 6]; 6] {
+        let mut c = [[0.0; 6]; 6];
+        let (law, frictional) = (self.law, self.frictional);
+        self.visit_contacts(|_, _, d, n, _, _| {
+            let k_t = if frictional { law.k_t(n.sr).to_f64() } else { 0.0 };
+            crate::stiffness::add_contact(&mut c, d.to_array().map(Real::to_f64), n.k_n.to_f64(), k_t);
+        });
+        let v = self.cell.volume();
+        c.map(|row| row.map(|x| x / v))
+    }
+
     /// Every measure of the current state.
     pub fn measure(&self) -> Measures {
         let p = &self.p;

@@ -97,9 +97,25 @@ pub fn swept_scene(dir: &Path) -> Result<Scene, InputError> {
     Scene::parse_text(&text, &path.display().to_string(), dir.to_path_buf(), true)
 }
 
+/// The tolerance of `dimdem advise --tolerance` (and `dimdem.advise`): a finite number > 0.
+pub fn check_tolerance(tolerance: f64) -> Result<(), InputError> {
+    if tolerance.is_finite() && tolerance > 0.0 {
+        Ok(())
+    } else {
+        Err(InputError::new(format!("--tolerance = {tolerance}: must be a finite number > 0")))
+    }
+}
+
 /// Runs (or, `from`, reads) the sweep of `base`, picks and verifies the advice, and writes
 /// `advice.toml` and `advice.json` into `out`.
-pub fn advise(base: &Scene, from: Option<&Path>, out: &Path, tolerance: f64, opts: Options) -> Result<Advice, Error> {
+pub fn advise(
+    base: &Scene,
+    from: Option<&Path>,
+    out: &Path,
+    tolerance: f64,
+    opts: Options,
+    batch: &dyn sweep::Batch,
+) -> Result<Advice, Error> {
     let (swept, outcomes, dir) = match from {
         Some(dir) => {
             let swept = swept_scene(dir)?;
@@ -110,7 +126,7 @@ pub fn advise(base: &Scene, from: Option<&Path>, out: &Path, tolerance: f64, opt
             (swept, outcomes, dir.to_path_buf())
         }
         None => {
-            let rep = sweep::sweep(base, out, opts)?;
+            let rep = sweep::sweep(base, out, opts, batch)?;
             for w in &rep.warnings {
                 eprintln!("warning: {w}");
             }
@@ -125,10 +141,9 @@ pub fn advise(base: &Scene, from: Option<&Path>, out: &Path, tolerance: f64, opt
     let shear = sweep::shear_scenes(&swept, &dir, k);
     let dt0 = sweep::scene_dt(&swept);
     let measure = |setting: &Setting, name: &str| -> Measured {
-        let tasks: Vec<usize> = (0..k).collect();
-        let runs = sweep::parallel(&tasks, opts.threads, |&r| {
-            sweep::run_replica(setting, &shear[r], dt0, &out.join(name).join(format!("r{r}")))
-        });
+        let jobs =
+            (0..k).map(|r| sweep::replica_job(setting, &shear[r], dt0, out.join(name).join(format!("r{r}")), None));
+        let runs = sweep::run_replicas(batch, jobs.collect());
         let runs: Vec<RunResult> = runs.into_iter().map(|r| r.unwrap_or_else(RunResult::interrupted)).collect();
         let failed = runs.iter().filter(|r| r.status != "ok").count();
         let wall = crate::sweep::ensemble::stat(&runs.iter().map(|r| r.wall_s).collect::<Vec<_>>()).mean;

@@ -179,12 +179,17 @@ pub fn prepare(scene: Scene) -> Result<Job, InputError> {
 pub fn resume(path: &Path) -> Result<Job, InputError> {
     let (header, words) = checkpoint::read(path)?;
     let history = checkpoint::history_before(path, &header)?;
-    let dir = PathBuf::from(&header.scene_dir);
-    let scene = Scene::parse_text(&header.scene_text, &header.scene_source, dir, header.scene_derived)?;
-    let door = Door::new(&scene, header.source_r_min)?;
-    let resolved = resolve(&scene, door, header.r_min)?;
-    let cell = header.cell;
     let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    let resume = Some(Resume { header, words, history, dir });
-    Ok(Job { scene, resolved, particles: Vec::new(), cell, matrix: None, resume })
+    job_of(Resume { header, words, history, dir })
+}
+
+/// The job that continues from `resume` (a checkpoint read, or a cell's snapshot): its scene
+/// read back from the header and resolved as when it started.
+pub fn job_of(resume: Resume) -> Result<Job, InputError> {
+    let h = &resume.header;
+    let scene = Scene::parse_text(&h.scene_text, &h.scene_source, PathBuf::from(&h.scene_dir), h.scene_derived)?;
+    let door = Door::new(&scene, h.source_r_min)?;
+    let resolved = resolve(&scene, door, h.r_min)?;
+    let cell = h.cell;
+    Ok(Job { scene, resolved, particles: Vec::new(), cell, matrix: None, resume: Some(resume) })
 }

@@ -58,6 +58,7 @@ pub(super) fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>, c
         dt_paper: run.w.dt_crit_paper(),
         stages: std::mem::take(&mut run.reports),
         events: run.shim.counts.clone(),
+        snapshot: run.snapshot(),
     };
     let out = outcome::outcome(job, &*run.w, std::mem::take(&mut run.history), end);
     run.sinks.each(|s| s.finish(&out, &mut *run.reporter))?;
@@ -67,21 +68,46 @@ pub(super) fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>, c
     }
 }
 
-/// The world of `job` in `slot`: its cell and particles, or its checkpoint's state; a fresh one
-/// is prepared and refused before any step when its step is above the policy's bound.
+/// The world of `job` in `slot` ([`setup`]).
 fn build<'s, R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
     job: &Job,
     slot: &'s mut Box<core::mem::MaybeUninit<World<R, N, P, B, PR>>>,
 ) -> Result<&'s mut World<R, N, P, B, PR>, InputError> {
-    let res = &job.resolved;
-    let src = &res.source;
-    let bad = |e: &dyn std::fmt::Display| InputError::at(src, None, None, e);
-    let cell = match job.matrix {
+    let src = &job.resolved.source;
+    let w = World::new_in_place_with_cell(slot, job.resolved.params, cell_of(job)?)
+        .map_err(|e| InputError::at(src, None, None, e))?;
+    setup(w, job)?;
+    Ok(w)
+}
+
+/// The world of `job` in a box of its own ([`setup`]): a step-by-step cell's.
+pub(super) fn boxed<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
+    job: &Job,
+) -> Result<Box<World<R, N, P, B, PR>>, InputError> {
+    let src = &job.resolved.source;
+    let mut w = World::new_boxed(job.resolved.params, cell_of(job)?).map_err(|e| InputError::at(src, None, None, e))?;
+    setup(&mut w, job)?;
+    Ok(w)
+}
+
+/// The cell a job starts in.
+fn cell_of(job: &Job) -> Result<Cell, InputError> {
+    match job.matrix {
         Some(m) => Cell::from_matrix(m),
         None => Cell::new(job.cell),
     }
-    .map_err(|e| bad(&e))?;
-    let w = World::new_in_place_with_cell(slot, res.params, cell).map_err(|e| bad(&e))?;
+    .map_err(|e| InputError::at(&job.resolved.source, None, None, e))
+}
+
+/// The empty world `w` given `job`'s particles, or its checkpoint's state; a fresh one is
+/// prepared and refused before any step when its step is above the policy's bound.
+fn setup<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
+    w: &mut World<R, N, P, B, PR>,
+    job: &Job,
+) -> Result<(), InputError> {
+    let res = &job.resolved;
+    let src = &res.source;
+    let bad = |e: &dyn std::fmt::Display| InputError::at(src, None, None, e);
     for (i, q) in job.particles.iter().enumerate() {
         match w.add_particle(*q) {
             Ok(_) => {}
@@ -109,7 +135,7 @@ fn build<'s, R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: u
             Number(res.r_min)
         )));
     }
-    Ok(w)
+    Ok(())
 }
 
 impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>
@@ -275,9 +301,32 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
 
     /// A checkpoint of the present state, in stage `si`, to the sinks; the path one wrote it to.
     fn checkpoint(&mut self, si: usize) -> Result<Option<std::path::PathBuf>, Error> {
+        let header = self.header(si);
+        let Some(words) = self.words() else {
+            let e = std::io::Error::other("the state did not fit its own size");
+            return Err(Error::io(format!("checkpoint-{:09}.bin", self.w.steps()), e));
+        };
+        self.sinks.checkpoint(self.w.steps(), &header, &words)
+    }
+
+    /// The present state as checkpoint bytes, in the last stage (empty in the impossible case
+    /// of a state that does not fit its own size).
+    fn snapshot(&mut self) -> Vec<u8> {
+        let header = self.header(self.job.resolved.stages.len().saturating_sub(1));
+        self.words().map_or_else(Vec::new, |w| crate::checkpoint::to_bytes(&header, &w))
+    }
+
+    /// The kernel's whole state.
+    fn words(&mut self) -> Option<Vec<u64>> {
+        let mut words = vec![0u64; self.w.state_words()];
+        self.w.save(&mut words).map(|_| words)
+    }
+
+    /// The host's side of a checkpoint in stage `si`.
+    fn header(&self, si: usize) -> Header {
         let scene = &self.job.scene;
         let res = &self.job.resolved;
-        let header = Header {
+        Header {
             scene_text: scene.text.clone(),
             scene_source: scene.source.clone(),
             scene_dir: scene.dir.display().to_string(),
@@ -297,13 +346,7 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
             events: self.shim.counts.clone(),
             vtk: None,
             drive: self.drive,
-        };
-        let mut words = vec![0u64; self.w.state_words()];
-        if self.w.save(&mut words).is_none() {
-            let e = std::io::Error::other("the state did not fit its own size");
-            return Err(Error::io(format!("checkpoint-{:09}.bin", self.w.steps()), e));
         }
-        self.sinks.checkpoint(self.w.steps(), &header, &words)
     }
 
     /// Stage `si` ended (`ok` when at its end condition): the peak and a last row at its end

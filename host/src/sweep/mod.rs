@@ -21,6 +21,7 @@
 //!   (the isotropic stage under stiffness scaling at steps up to twice the paper's bound, one
 //!   packing).
 
+pub mod batch;
 mod chart;
 pub mod ensemble;
 pub mod replicas;
@@ -29,9 +30,11 @@ pub mod setting;
 
 use std::path::{Path, PathBuf};
 
+pub use batch::{run_all, Batch, Task, Threads};
 pub use ensemble::{CurveMeasures, Stat};
 pub use runs::{
-    parallel, prepare_replicas, run_configs, run_dir, run_replica, run_scene, scene_dt, RunResult, Unprepared,
+    parallel, prepare_replicas, replica_job, run_configs, run_dir, run_replicas, run_scene, scene_dt, RunResult,
+    Unprepared,
 };
 pub use setting::{Setting, Step};
 
@@ -256,8 +259,9 @@ pub fn any_significant(errors: &[Stat; 3]) -> Option<bool> {
 }
 
 /// Runs the whole sweep of `base` and writes the CSV and the charts into `out`, which the
-/// caller has made (the command line refuses one it cannot make as bad input).
-pub fn sweep(base: &Scene, out: &Path, opts: Options) -> Result<Report, Error> {
+/// caller has made (the command line refuses one it cannot make as bad input); its runs on
+/// `batch` (`opts.threads` of [`Threads`] on the command line).
+pub fn sweep(base: &Scene, out: &Path, opts: Options, batch: &dyn Batch) -> Result<Report, Error> {
     let generated = replicas::seeded(base);
     let k = if generated { opts.replicas.max(1) } else { 1 };
     let mut warnings = Vec::new();
@@ -271,16 +275,19 @@ pub fn sweep(base: &Scene, out: &Path, opts: Options) -> Result<Report, Error> {
     let path = out.join(SCENE_RECORD);
     let text = record(base).map_err(|e| Error::io(&path, std::io::Error::other(e)))?;
     std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
-    let sets = prepare_replicas(base, &samples, k, out, opts.threads);
+    let sets = prepare_replicas(base, &samples, k, out, batch);
     let all = configs(base, generated);
-    let runs = run_configs(base, &all, &samples, &sets, out, opts.threads);
+    let runs = run_configs(base, &all, &samples, &sets, out, batch);
     // the stability map, one packing each
     let maps = map_cases(base);
-    let map_runs = parallel(&maps, opts.threads, |(knob, value, scene)| {
-        let dt = scene.as_ref().map_or(f64::NAN, |s| s.numerics.dt_over_dt_c);
-        let dir = out.join("map").join(format!("{knob}-{value}-dt{dt}"));
-        run_scene(scene.clone(), &dir, false)
-    });
+    let map_jobs = maps
+        .iter()
+        .map(|(knob, value, scene)| {
+            let dt = scene.as_ref().map_or(f64::NAN, |s| s.numerics.dt_over_dt_c);
+            (scene.clone(), out.join("map").join(format!("{knob}-{value}-dt{dt}")), false, None)
+        })
+        .collect();
+    let map_runs = run_all(batch, map_jobs);
     let mut outcomes = outcomes_of(&all, runs);
     for ((knob, value, _), run) in maps.iter().zip(map_runs) {
         let run = run.unwrap_or_else(RunResult::interrupted);

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::sync::Mutex;
 
+use super::batch::{run_all, Batch, Job};
 use super::{replicas, Config, CurveMeasures, Setting, Step, ROW_STRAIN};
 use crate::error::InputError;
 use crate::output::ShearCurve;
@@ -160,52 +161,91 @@ pub enum Unprepared {
 }
 
 /// The shear scenes of every replica, prepared: for each sample size of `samples`, K scenes
-/// (or why a replica could not be prepared). The preparations run in parallel.
+/// (or why a replica could not be prepared). The preparations run on `batch`, the larger
+/// samples first.
 pub fn prepare_replicas(
     base: &Scene,
     samples: &[f64],
     k: usize,
     out: &Path,
-    threads: usize,
+    batch: &dyn Batch,
 ) -> Vec<Vec<Result<Scene, Unprepared>>> {
     let tasks: Vec<(usize, usize)> = (0..samples.len()).flat_map(|s| (0..k).map(move |r| (s, r))).collect();
     // the larger samples first
     let mut order: Vec<usize> = (0..tasks.len()).collect();
     order.sort_by(|&a, &b| samples[tasks[b].0].total_cmp(&samples[tasks[a].0]));
     let ordered: Vec<(usize, usize)> = order.iter().map(|&i| tasks[i]).collect();
-    let done = parallel(&ordered, threads, |&(s, r)| {
-        let sample = samples[s];
-        match replicas::preparation(base, r, sample) {
-            None => replicas::shear_scene(base, None, r, sample).map_err(Unprepared::Scene),
-            Some(prep) => {
-                let dir = out.join("prepared").join(format!("n{sample}-r{r}"));
-                let run = run_scene(prep, &dir, true);
-                eprintln!("sweep: prepared replica {r} (sample x {sample}) -> {} ({:.1} s)", run.status, run.wall_s);
-                if run.status != "ok" {
-                    return Err(Unprepared::Preparation { status: run.status, message: run.message });
-                }
-                let packing = replicas::prepared_packing(base, &dir);
-                replicas::shear_scene(base, Some(&packing), r, sample).map_err(Unprepared::Scene)
-            }
-        }
-    });
+    let prep_dir = |s: usize, r: usize| out.join("prepared").join(format!("n{}-r{r}", samples[s]));
+    let preps: Vec<(usize, usize, Result<Scene, InputError>)> = ordered
+        .iter()
+        .filter_map(|&(s, r)| replicas::preparation(base, r, samples[s]).map(|prep| (s, r, prep)))
+        .collect();
+    let jobs = preps
+        .iter()
+        .map(|(s, r, prep)| {
+            let label = format!("prepared replica {r} (sample x {})", samples[*s]);
+            (prep.clone(), prep_dir(*s, *r), true, Some(label))
+        })
+        .collect();
+    let runs = run_all(batch, jobs);
     let mut sets: Vec<Vec<Result<Scene, Unprepared>>> =
         samples.iter().map(|_| (0..k).map(|_| Err(Unprepared::Interrupted)).collect()).collect();
-    for ((s, r), res) in ordered.into_iter().zip(done) {
-        if let Some(res) = res {
-            sets[s][r] = res;
+    for &(s, r) in &ordered {
+        if replicas::preparation(base, r, samples[s]).is_none() {
+            sets[s][r] = replicas::shear_scene(base, None, r, samples[s]).map_err(Unprepared::Scene);
         }
+    }
+    for ((s, r, _), run) in preps.into_iter().zip(runs) {
+        sets[s][r] = match run {
+            None => Err(Unprepared::Interrupted),
+            Some(run) if run.status != "ok" => {
+                Err(Unprepared::Preparation { status: run.status, message: run.message })
+            }
+            Some(_) => {
+                let packing = replicas::prepared_packing(base, &prep_dir(s, r));
+                replicas::shear_scene(base, Some(&packing), r, samples[s]).map_err(Unprepared::Scene)
+            }
+        };
     }
     sets
 }
 
 /// The shear of one replica (`shear`, or why it could not be prepared) with `setting`, into
-/// `dir`; `dt0` the scene's Δt/Δt_c ([`Setting::apply`]).
-pub fn run_replica(setting: &Setting, shear: &Result<Scene, Unprepared>, dt0: f64, dir: &Path) -> RunResult {
+/// `dir`, labelled `label`; `dt0` the scene's Δt/Δt_c ([`Setting::apply`]): the run to make,
+/// or the failure to record without one.
+pub fn replica_job(
+    setting: &Setting,
+    shear: &Result<Scene, Unprepared>,
+    dt0: f64,
+    dir: PathBuf,
+    label: Option<String>,
+) -> Result<Job, Box<RunResult>> {
     match shear {
-        Ok(sc) => run_scene(setting.apply(sc, dt0), dir, false),
-        Err(e) => RunResult { status: "failed".into(), ..RunResult::not_run(&e.to_string()) },
+        Ok(sc) => Ok((setting.apply(sc, dt0), dir, false, label)),
+        Err(e) => Err(Box::new(RunResult { status: "failed".into(), ..RunResult::not_run(&e.to_string()) })),
     }
+}
+
+/// The shears of `jobs` (each [`replica_job`]) run on `batch`, in order; `None` for the ones
+/// not run.
+pub fn run_replicas(batch: &dyn Batch, jobs: Vec<Result<Job, Box<RunResult>>>) -> Vec<Option<RunResult>> {
+    let mut out: Vec<Option<RunResult>> = Vec::with_capacity(jobs.len());
+    let mut to_run = Vec::new();
+    let mut slots = Vec::new();
+    for (k, j) in jobs.into_iter().enumerate() {
+        match j {
+            Ok(job) => {
+                to_run.push(job);
+                slots.push(k);
+                out.push(None);
+            }
+            Err(failed) => out.push(Some(*failed)),
+        }
+    }
+    for (k, r) in slots.into_iter().zip(run_all(batch, to_run)) {
+        out[k] = r;
+    }
+    out
 }
 
 /// The scene's Δt/Δt_c that budgets are scaled from.
@@ -214,7 +254,7 @@ pub fn scene_dt(base: &Scene) -> f64 {
 }
 
 /// Runs `configs` on the prepared replicas `sets` (indexed by sample size in `samples`),
-/// every configuration on every replica, in parallel, the longest first; the directory of
+/// every configuration on every replica, on `batch`, the longest first; the directory of
 /// configuration c, replica k is `out/runs/KNOB-VALUE/rK`.
 pub fn run_configs(
     base: &Scene,
@@ -222,7 +262,7 @@ pub fn run_configs(
     samples: &[f64],
     sets: &[Vec<Result<Scene, Unprepared>>],
     out: &Path,
-    threads: usize,
+    batch: &dyn Batch,
 ) -> Vec<Vec<RunResult>> {
     let dt0 = scene_dt(base);
     let k = sets.first().map_or(0, Vec::len);
@@ -236,14 +276,16 @@ pub fn run_configs(
         tasks.extend((0..k).map(|r| (c, r, cost)));
     }
     tasks.sort_by(|a, b| b.2.total_cmp(&a.2));
-    let done = parallel(&tasks, threads, |&(c, r, _)| {
-        let cfg = &configs[c];
-        let s = samples.iter().position(|&x| x == cfg.setting.sample).unwrap_or(0);
-        let dir = run_dir(out, cfg, r);
-        let run = run_replica(&cfg.setting, &sets[s][r], dt0, &dir);
-        eprintln!("sweep: {} = {} replica {r} -> {} ({:.1} s)", cfg.knob, cfg.value, run.status, run.wall_s);
-        run
-    });
+    let jobs = tasks
+        .iter()
+        .map(|&(c, r, _)| {
+            let cfg = &configs[c];
+            let s = samples.iter().position(|&x| x == cfg.setting.sample).unwrap_or(0);
+            let label = format!("{} = {} replica {r}", cfg.knob, cfg.value);
+            replica_job(&cfg.setting, &sets[s][r], dt0, run_dir(out, cfg, r), Some(label))
+        })
+        .collect();
+    let done = run_replicas(batch, jobs);
     let mut res: Vec<Vec<RunResult>> =
         configs.iter().map(|_| (0..k).map(|_| RunResult::interrupted()).collect()).collect();
     for ((c, r, _), run) in tasks.into_iter().zip(done) {

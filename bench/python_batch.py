@@ -1,0 +1,75 @@
+"""Batch scaling of dimdem.map: RUNS runs of the default scene (1,000 spheres; a different seed
+each) on 1 and on 2 workers of each executor — the process pool, Dask's LocalCluster, and
+mpi4py's MPIPoolExecutor when it is installed — and the speed-up of 2 workers over 1. The
+machine is shared and noisy: compare within one run of this script.
+
+    python bench/python_batch.py [RUNS]
+
+(MPI needs `mpiexec -n 3 python -m mpi4py.futures bench/python_batch.py`: one manager, two
+workers; run alone, the script measures the process pool and Dask.)
+"""
+
+import sys
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+
+import dimdem
+
+
+def one(seed):
+    warnings.simplefilter("ignore", RuntimeWarning)
+    res = dimdem.run(dimdem.Scene.default().replace({"particles": {"seed": seed}}))
+    return res.summary["peak_q_over_p"]
+
+
+def timed(executor_of, workers, runs):
+    with executor_of(workers) as ex:
+        dimdem.map(one, [1], executor=ex)   # start the workers and import dimdem in them
+        t = time.perf_counter()
+        peaks = dimdem.map(one, range(1, runs + 1), executor=ex)
+        return time.perf_counter() - t, peaks
+
+
+def dask(workers):
+    from distributed import Client, LocalCluster
+
+    class Ex:
+        def __enter__(self):
+            self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None)
+            self.client = Client(self.cluster)
+            return self.client.get_executor()
+
+        def __exit__(self, *exc):
+            self.client.close()
+            self.cluster.close()
+
+    return Ex()
+
+
+def main() -> None:
+    runs = int(sys.argv[1]) if len(sys.argv) > 1 else 8
+    executors = {"process pool": lambda n: ProcessPoolExecutor(max_workers=n)}
+    try:
+        import distributed  # noqa: F401
+        executors["dask LocalCluster"] = dask
+    except ImportError:
+        pass
+    try:
+        from mpi4py.futures import MPIPoolExecutor
+        from mpi4py import MPI
+        if MPI.COMM_WORLD.Get_size() > 1:
+            executors["mpi4py MPIPoolExecutor"] = lambda n: MPIPoolExecutor(max_workers=n)
+    except ImportError:
+        pass
+    reference = None
+    for name, ex in executors.items():
+        t1, p1 = timed(ex, 1, runs)
+        t2, p2 = timed(ex, 2, runs)
+        reference = reference or p1
+        same = "same bits" if p1 == p2 == reference else "DIFFERENT RESULTS"
+        print(f"{name:24s} {runs} runs: 1 worker {t1:6.1f} s, 2 workers {t2:6.1f} s, speed-up {t1 / t2:4.2f} ({same})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,72 @@
+"""dimdem.sweep and dimdem.advise over executors give the command line's files, wall times
+aside, whichever executor ran their runs."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+
+import pytest
+
+import dimdem
+from conftest import SMALL
+
+
+def rows_without_wall(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    keep = [i for i, name in enumerate(rows[0]) if "wall" not in name]
+    assert len(keep) == len(rows[0]) - 1  # exactly the wall_s column is left out
+    return [[r[i] for i in keep] for r in rows]
+
+
+@pytest.fixture(scope="module")
+def cli_sweep(tmp_path_factory, cli):
+    out = tmp_path_factory.mktemp("cli-sweep")
+    cli("sweep", SMALL, "--out", out, "--replicas", 2, "--jobs", 2)
+    return out
+
+
+def test_the_process_pool_sweep_is_the_command_lines(tmp_path, cli_sweep):
+    got = dimdem.sweep(SMALL, tmp_path, replicas=2, max_workers=2)
+    assert str(got["out"]) == str(tmp_path)
+    want = rows_without_wall(cli_sweep / "sweep.csv")
+    assert len(want) > 20
+    assert rows_without_wall(tmp_path / "sweep.csv") == want
+    assert (tmp_path / "speed_accuracy.svg").exists() and (tmp_path / "stability_map.svg").exists()
+
+
+def test_a_dask_sweep_is_the_command_lines(tmp_path, cli_sweep):
+    if os.environ.get("DIMDEM_TEST_NO_DASK") == "1":
+        pytest.skip("DIMDEM_TEST_NO_DASK=1: Dask not tested")
+    import distributed
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        dimdem.sweep(SMALL, tmp_path, replicas=2, executor=client.get_executor())
+    assert rows_without_wall(tmp_path / "sweep.csv") == rows_without_wall(cli_sweep / "sweep.csv")
+
+
+def without_wall(x):
+    """Everything but the wall times and what is computed from them (the speed-ups)."""
+    if isinstance(x, dict):
+        return {k: without_wall(v) for k, v in x.items() if "wall" not in k and "speedup" not in k}
+    if isinstance(x, list):
+        return [without_wall(v) for v in x]
+    return x
+
+
+def test_advice_from_a_finished_sweep_is_the_command_lines(tmp_path, cli, cli_sweep):
+    cli("advise", SMALL, "--from", cli_sweep, "--tolerance", 0.05, "--out", tmp_path / "cli", "--jobs", 2)
+    got = dimdem.advise(SMALL, 0.05, tmp_path / "py", from_dir=cli_sweep, max_workers=2)
+    want = json.loads((tmp_path / "cli" / "advice.json").read_text())
+    assert without_wall({k: v for k, v in got.items() if k != "table"}) == without_wall(want)
+    assert "table" in got and got["table"].strip()
+
+
+def test_bad_sweep_input_is_refused(tmp_path):
+    with pytest.raises(dimdem.InputError, match="tolerance"):
+        dimdem.advise(SMALL, -1.0, tmp_path)
+    with pytest.raises(dimdem.InputError, match="replicas"):
+        dimdem.sweep(SMALL, tmp_path, replicas=0)
