@@ -5,8 +5,9 @@ machine is shared and noisy: compare within one run of this script.
 
     python bench/python_batch.py [RUNS]
 
-(MPI needs `mpiexec -n 3 python -m mpi4py.futures bench/python_batch.py`: one manager, two
-workers; run alone, the script measures the process pool and Dask.)
+(MPI: `mpiexec -n 2 python -m mpi4py.futures bench/python_batch.py` and then `-n 3`, one
+manager and one or two workers, measure the MPI pool alone, one figure each; run without
+mpiexec, the script measures the process pool and Dask, on 1 and 2 workers each.)
 """
 
 import sys
@@ -58,8 +59,13 @@ def main() -> None:
     try:
         from mpi4py.futures import MPIPoolExecutor
         from mpi4py import MPI
-        if MPI.COMM_WORLD.Get_size() > 1:
-            executors["mpi4py MPIPoolExecutor"] = lambda n: MPIPoolExecutor(max_workers=n)
+        size = MPI.COMM_WORLD.Get_size()
+        if size > 1:
+            # under mpiexec the pool is the world's other ranks, whatever max_workers says:
+            # one measurement, of size - 1 workers (compare `-n 2` with `-n 3`)
+            t, _ = timed(lambda n: MPIPoolExecutor(), size - 1, runs)
+            print(f"mpi4py MPIPoolExecutor   {runs} runs: {size - 1} worker(s) {t:6.1f} s (mpiexec -n {size})")
+            return
     except ImportError:
         pass
     reference = None

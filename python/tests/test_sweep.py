@@ -6,6 +6,10 @@ from __future__ import annotations
 import csv
 import json
 import os
+import shutil
+import subprocess
+import sys
+import textwrap
 
 import pytest
 
@@ -46,6 +50,31 @@ def test_a_dask_sweep_is_the_command_lines(tmp_path, cli_sweep):
             distributed.Client(cluster) as client:
         dimdem.sweep(SMALL, tmp_path, replicas=2, executor=client.get_executor())
     assert rows_without_wall(tmp_path / "sweep.csv") == rows_without_wall(cli_sweep / "sweep.csv")
+
+
+def test_an_mpi_sweep_is_the_command_lines(tmp_path, cli_sweep):
+    """mpi4py's MPIPoolExecutor under `mpiexec -n 3 python -m mpi4py.futures`: one manager, two
+    workers (Open MPI from the Debian packages, mpi4py from PyPI)."""
+    if os.environ.get("DIMDEM_TEST_NO_MPI") == "1":
+        pytest.skip("DIMDEM_TEST_NO_MPI=1: MPI not tested")
+    mpiexec = shutil.which("mpiexec")
+    assert mpiexec, "mpiexec not found: install openmpi-bin (or set DIMDEM_TEST_NO_MPI=1)"
+    script = tmp_path / "mpi_sweep.py"
+    script.write_text(textwrap.dedent("""
+        import sys
+        from mpi4py.futures import MPIPoolExecutor
+        import dimdem
+
+        if __name__ == "__main__":
+            with MPIPoolExecutor() as ex:
+                dimdem.sweep(sys.argv[1], sys.argv[2], replicas=2, executor=ex)
+    """))
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    done = subprocess.run([mpiexec, "-n", "3", "--oversubscribe", sys.executable, "-m", "mpi4py.futures",
+                           str(script), str(SMALL), str(tmp_path / "mpi")], env=env, capture_output=True,
+                          text=True, timeout=900)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert rows_without_wall(tmp_path / "mpi" / "sweep.csv") == rows_without_wall(cli_sweep / "sweep.csv")
 
 
 def without_wall(x):
