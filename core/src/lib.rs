@@ -40,9 +40,6 @@
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
 
-#[cfg(feature = "alloc")]
-extern crate alloc;
-
 mod batch;
 mod cell;
 pub mod checkpoint;

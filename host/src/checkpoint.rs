@@ -62,6 +62,35 @@ pub struct Header {
     pub drive: crate::drive::Drive,
 }
 
+impl Header {
+    /// The header of `job`'s world of `count` particles before its first stage, with `events`
+    /// counted: a run's stage fields are set over it, a step-by-step cell's snapshot is it.
+    pub fn of_job(job: &crate::run::Job, count: usize, events: crate::shim::Counts) -> Self {
+        let (scene, res) = (&job.scene, &job.resolved);
+        Header {
+            scene_text: scene.text.clone(),
+            scene_source: scene.source.clone(),
+            scene_dir: scene.dir.display().to_string(),
+            scene_derived: scene.derived,
+            source_r_min: res.door.source_r_min,
+            r_min: res.r_min,
+            count,
+            cell: job.cell,
+            stage: 0,
+            stage_start: 0,
+            peak: None,
+            wall_s: 0.0,
+            // the sink that writes the history fills these in
+            history_len: 0,
+            history_digest: 0,
+            stages_done: Vec::new(),
+            events,
+            vtk: None,
+            drive: crate::drive::Drive::default(),
+        }
+    }
+}
+
 const MAGIC: &[u8; 8] = b"DIMDEMCK";
 
 /// The FNV-1a digest of `bytes`.

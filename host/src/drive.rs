@@ -137,18 +137,19 @@ pub enum Budget {
 }
 
 /// Steps between the end checks of the stages ended by their stress and UFR (isotropic,
-/// relax), at most: the run checks every `min(output_every, CHECK_EVERY)` steps.
+/// relax): a schedule of their own, so that how often a run is written (`output_every`,
+/// `--vtk-every`, checkpoints) changes nothing it computes.
 pub const CHECK_EVERY: u64 = 10;
 
 impl Drive {
     /// What stage `st` does before its step `k` (from 0) in the world `w`, its stress and UFR
-    /// ends checked every `check_every` steps: the one place every stage kind's end condition
-    /// and cyclic reversal is decided.
-    pub fn next(&mut self, st: &Stage, k: u64, check_every: u64, w: &dyn View) -> Action {
+    /// ends checked every [`CHECK_EVERY`] steps: the one place every stage kind's end
+    /// condition and cyclic reversal is decided.
+    pub fn next(&mut self, st: &Stage, k: u64, w: &dyn View) -> Action {
         if st.kind.is_shear() || matches!(st.kind, StageKind::SimpleShear | StageKind::Deformation) {
             return self.update(st, w.stress_now(), w.cell(), w.time());
         }
-        if k > 0 && k % check_every == 0 {
+        if k > 0 && k % CHECK_EVERY == 0 {
             let m = w.measure();
             let stress_ok = st.kind != StageKind::Isotropic
                 || (0..3).all(|a| (m.stress[a][a] - st.stress).abs() <= 0.01 * st.stress);

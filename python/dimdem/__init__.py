@@ -37,7 +37,7 @@ SceneLike = Union[Scene, str, "os.PathLike[str]"]
 
 def run(scene: SceneLike, out: Optional[Union[str, "os.PathLike[str]"]] = None, *, progress: bool = False,
         checkpoint_every: Optional[int] = None, keep_checkpoints: int = 1, vtk_every: Optional[int] = None,
-        vtk_unwrapped: bool = False, save_packing: bool = False) -> Result:
+        vtk_unwrapped: bool = False, save_packing: bool = False, keep_state: bool = False) -> Result:
     """Runs a scene to its end, as ``dimdem run`` does, and returns its :class:`Result`.
 
     The run holds no lock on Python (the GIL is released), so threads and other runs go on
@@ -55,6 +55,8 @@ def run(scene: SceneLike, out: Optional[Union[str, "os.PathLike[str]"]] = None, 
         vtk_unwrapped: VTK positions continuous across the periodic boundary.
         save_packing: with ``out``, the packing at the end of every stage
             (``packing-stageK.csv`` and Yade's ``.txt``).
+        keep_state: keep the whole end state in ``Result.snapshot`` (checkpoint bytes, a copy
+            of the kernel's state), from which ``Cell.from_result`` continues.
 
     Raises:
         InputError: bad input (a ``ValueError``; exit code 2 on the command line).
@@ -67,9 +69,8 @@ def run(scene: SceneLike, out: Optional[Union[str, "os.PathLike[str]"]] = None, 
         scene = Scene.load(os.fspath(scene))
     if out is not None:
         out = os.fspath(out)
-    res = _run(scene, out, progress=progress, checkpoint_every=checkpoint_every,
-               keep_checkpoints=keep_checkpoints, vtk_every=vtk_every, vtk_unwrapped=vtk_unwrapped,
-               save_packing=save_packing)
+    res = _run(scene, out, progress, checkpoint_every, keep_checkpoints, vtk_every, vtk_unwrapped,
+               save_packing, keep_state)
     for w in res.warnings:
         _warnings.warn(w, RuntimeWarning, stacklevel=2)
     return res

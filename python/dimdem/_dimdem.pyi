@@ -48,10 +48,10 @@ class Scene:
         """The directory relative packing paths are found in."""
     def __eq__(self, other: object) -> bool: ...
 
-def run(scene: Scene, out: Optional[_Path] = None, *, progress: bool = False,
-        checkpoint_every: Optional[int] = None, keep_checkpoints: int = 1, vtk_every: Optional[int] = None,
-        vtk_unwrapped: bool = False, save_packing: bool = False) -> Result:
-    """Runs ``scene`` with the GIL released; see ``dimdem.run``."""
+def run(scene: Scene, out: Optional[_Path], progress: bool, checkpoint_every: Optional[int],
+        keep_checkpoints: int, vtk_every: Optional[int], vtk_unwrapped: bool, save_packing: bool,
+        keep_state: bool) -> Result:
+    """Runs ``scene`` with the GIL released; ``dimdem.run`` states the arguments' defaults."""
 
 def units(*, density: float, youngs: float, r_min: float, poisson: Optional[float] = None,
           r_max: Optional[float] = None, l0: Optional[float] = None, strain_rate: Optional[float] = None,
@@ -76,8 +76,9 @@ class Cell:
         is; no stage is run."""
     @staticmethod
     def from_result(result: Result) -> Cell:
-        """The cell of a finished run's final state (``result.snapshot``), contacts and their
-        histories included: it continues the run bit for bit."""
+        """The cell of a finished run's final state (``result.snapshot``, kept by
+        ``dimdem.run(..., keep_state=True)``), contacts and their histories included: it
+        continues the run bit for bit. ``InputError`` when the run kept no state."""
     @staticmethod
     def from_packing(path: _Path, scene: Scene, cell: Optional[list[float]] = None) -> Cell:
         """The cell of the packing file at ``path`` (CSV or Yade text) with ``scene``'s
@@ -94,8 +95,8 @@ class Cell:
         by the servo, at most ``servo_max_rate`` (default ten times L's largest rate, at
         least 1e-3). Returns the steps taken. The GIL is released while it steps. A loading
         given again continues where it was: calls of few steps give the bits of one long call.
-        Raises ``InputError`` (nothing done) or ``RunError`` (a refused step; the cell stays at
-        its last good state)."""
+        Raises ``InputError`` (nothing done), ``RunError`` (a refused step; the cell stays at
+        its last good state) or, on Ctrl-C, ``Interrupted`` (after the current step)."""
     @property
     def stress(self) -> Any:
         """σ̃ (3×3 ndarray, units of E, compression positive)."""

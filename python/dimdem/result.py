@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -24,13 +24,13 @@ class Result:
             end, dimensionless (L0, L0/T0, 1/T0), as ``final_packing.csv``.
         warnings: the warnings of the run, one line each (also issued as ``RuntimeWarning``).
         out: the directory the run's files were written to, or ``None``.
-        snapshot: the whole state at the end (or at the last good step), contacts and their
-            histories included, as checkpoint bytes: ``dimdem.Cell.from_result(res)`` continues
-            from it bit for bit.
+        snapshot: with ``dimdem.run(..., keep_state=True)``, the whole state at the end (or at
+            the last good step), contacts and their histories included, as checkpoint bytes:
+            ``dimdem.Cell.from_result(res)`` continues from it bit for bit; else ``None``.
     """
 
     def __init__(self, history: dict, kinds: list, summary: str, final_packing: dict,
-                 warnings: list, out: Any = None, snapshot: bytes = b""):
+                 warnings: list, out: Any = None, snapshot: Optional[bytes] = None):
         from ._dimdem import COLUMNS
 
         columns = dict(history, kind=np.array(kinds, dtype=str))
@@ -39,7 +39,7 @@ class Result:
         self.final_packing: dict = final_packing
         self.warnings: list[str] = list(warnings)
         self.out = out
-        self.snapshot: bytes = snapshot
+        self.snapshot: Optional[bytes] = snapshot
 
     @property
     def status(self) -> str:

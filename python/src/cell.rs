@@ -13,6 +13,7 @@ use pyo3::types::{PyBytes, PyDict, PyTuple};
 
 use crate::errors;
 use crate::scene::PyScene;
+use crate::watch::watched;
 
 /// A periodic cell of spheres driven step by step: a scene's packing, or a run's final state,
 /// deformed call by call under a velocity gradient with chosen stress components held by the
@@ -102,7 +103,16 @@ impl PyCell {
     /// histories as the run left them, so the cell continues the run bit for bit.
     #[staticmethod]
     fn from_result(py: Python<'_>, result: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let data: Vec<u8> = result.getattr("snapshot")?.extract()?;
+        let data: Option<Vec<u8>> = result.getattr("snapshot")?.extract()?;
+        let Some(data) = data else {
+            let e = InputError::at(
+                "result",
+                None,
+                Some("`snapshot`".into()),
+                "the run kept no end state: run it with keep_state=True",
+            );
+            return Err(errors::input(py, &e));
+        };
         Self::restore(py, &data, "<result>")
     }
 
@@ -145,7 +155,8 @@ impl PyCell {
     /// positive) by the servo meanwhile (their entries of L are then ignored), at most
     /// `servo_max_rate` (default ten times L's largest rate, at least 1e-3). Returns the steps
     /// taken. A loading given again goes on where it was (the servo keeps its state), so calls
-    /// of few steps give the bits of one long call.
+    /// of few steps give the bits of one long call. Ctrl-C stops it after its current step and
+    /// raises `Interrupted`, the cell as that step left it.
     #[pyo3(signature = (velocity_gradient = None, steps = None, *, duration = None, stress = None, servo_max_rate = None))]
     fn deform(
         &mut self,
@@ -167,8 +178,9 @@ impl PyCell {
         let held = held(stress).map_err(|e| errors::input(py, &e))?;
         let l: Mat3 = velocity_gradient.unwrap_or([[0.0; 3]; 3]);
         let loading = Loading { velocity_gradient: l, held, until, servo_max_rate };
+        let stop = self.inner.stop_flag();
         let inner = &mut self.inner;
-        let done = py.detach(|| inner.deform(&loading));
+        let done = py.detach(|| watched(&stop, || inner.deform(&loading)));
         let warnings = self.inner.take_warnings();
         if !warnings.is_empty() {
             let w = py.import("warnings")?;
@@ -207,9 +219,9 @@ impl PyCell {
     /// flow), spin (N×3), radius (N), and the cell matrix h (3×3 rows, columns the cell
     /// vectors). L0, L0/T0, 1/T0.
     fn particles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let p = dimdem::view::packing_of(self.inner.view(), 1.0, 1.0);
+        let (p, h) = self.inner.with_view(|v| (dimdem::view::packing_of(v, 1.0, 1.0), v.cell().h));
         let d = crate::outcome::packing(py, &p)?;
-        d.set_item("matrix", rows(py, &self.inner.view().cell().h)?)?;
+        d.set_item("matrix", rows(py, &h)?)?;
         Ok(d)
     }
 
@@ -234,13 +246,13 @@ impl PyCell {
     /// Steps taken since the cell's world was made.
     #[getter]
     fn steps(&self) -> u64 {
-        self.inner.view().steps()
+        self.inner.with_view(|v| v.steps())
     }
 
     /// t̃ (T0).
     #[getter]
     fn time(&self) -> f64 {
-        self.inner.view().time()
+        self.inner.with_view(|v| v.time())
     }
 
     /// Δt̃ of the next step.
@@ -250,7 +262,7 @@ impl PyCell {
     }
 
     fn __len__(&self) -> usize {
-        self.inner.view().len()
+        self.inner.with_view(|v| v.len())
     }
 
     /// Pickles as its snapshot.
@@ -260,11 +272,6 @@ impl PyCell {
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "dimdem.Cell({} spheres, step {}, scene {:?})",
-            self.inner.view().len(),
-            self.steps(),
-            self.inner.scene().source
-        )
+        format!("dimdem.Cell({} spheres, step {}, scene {:?})", self.__len__(), self.steps(), self.inner.scene().source)
     }
 }

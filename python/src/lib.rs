@@ -19,6 +19,7 @@ mod run;
 mod scene;
 mod sweep;
 mod units;
+mod watch;
 
 /// The compiled core of the `dimdem` package (import `dimdem`, not this module).
 #[pymodule]

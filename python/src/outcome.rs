@@ -34,17 +34,19 @@ pub(crate) fn packing<'py>(py: Python<'py>, p: &Packing) -> PyResult<Bound<'py, 
     Ok(d)
 }
 
-/// `outcome` as a `dimdem.Result`, with the run's `warnings` and its output directory `out`.
+/// `outcome` as a `dimdem.Result`, with the run's end state when kept, its `warnings` and its
+/// output directory `out`.
 pub fn result<'py>(
     py: Python<'py>,
     outcome: Outcome,
+    state: Option<Vec<u8>>,
     warnings: Vec<String>,
     out: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let summary = serde_json::to_string_pretty(&outcome.summary)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     let final_packing = packing(py, &outcome.final_packing)?;
-    let snapshot = pyo3::types::PyBytes::new(py, &outcome.snapshot);
+    let snapshot = state.map(|b| pyo3::types::PyBytes::new(py, &b));
     let (kinds, columns) = outcome.history.into_columns();
     let history = PyDict::new(py);
     for (name, values) in columns {

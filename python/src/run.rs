@@ -1,16 +1,14 @@
 //! `dimdem.run`: a scene prepared and run by the host library with the GIL released, on a
-//! thread of its own; the calling thread waits, and when Python has a signal pending (Ctrl-C)
-//! it asks the run to stop after its current step, through the run's reporter (so other runs
-//! in the process go on). With `out`, the files of `dimdem run` are written as the run goes,
+//! thread of its own ([`crate::watch`]); on Ctrl-C the run is asked to stop after its current
+//! step through its reporter (so other runs in the process go on). With `out`, the files of `dimdem run` are written as the run goes,
 //! by the same sink, so they are the same bytes.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
 
 use dimdem::console::{Console, PROGRESS_EVERY};
-use dimdem::output::Files;
+use dimdem::output::{EndState, Files};
 use dimdem::run::{prepare, run as run_job, Failure, Outcome, Reporter, RunOptions, StageInfo};
 use dimdem::scene::Scene;
 use dimdem::view::View;
@@ -20,9 +18,7 @@ use pyo3::prelude::*;
 use crate::errors;
 use crate::outcome::result;
 use crate::scene::PyScene;
-
-/// How often the waiting thread looks for a pending signal.
-const SIGNAL_POLL: Duration = Duration::from_millis(50);
+use crate::watch::watched;
 
 /// The reporter of a run from Python: the warnings kept for the `Result`, the progress bar on
 /// stderr when asked for, and the stop flag the waiting thread sets on Ctrl-C.
@@ -53,45 +49,51 @@ impl Reporter for Collect {
     }
 }
 
-/// Prepares `scene` and runs it into the sinks `opts` asks for (none without it).
-fn prepare_and_run(scene: Scene, opts: Option<&RunOptions>, reporter: &mut Collect) -> Result<Outcome, Failure> {
-    let job = prepare(scene)?;
-    match opts {
-        Some(o) => {
-            let mut files = Files::create(o)?;
-            run_job(job, &mut [&mut files], reporter)
-        }
-        None => run_job(job, &mut [], reporter),
+/// Prepares `scene` and runs it into the sinks `opts` asks for (none without it), its end
+/// state kept when `keep_state`.
+fn prepare_and_run(
+    scene: Scene,
+    opts: Option<&RunOptions>,
+    keep_state: bool,
+    reporter: &mut Collect,
+) -> (Result<Outcome, Failure>, Option<Vec<u8>>) {
+    let job = match prepare(scene) {
+        Ok(job) => job,
+        Err(e) => return (Err(e.into()), None),
+    };
+    let mut files = match opts.map(Files::create).transpose() {
+        Ok(f) => f,
+        Err(e) => return (Err(e.into()), None),
+    };
+    let mut end = EndState::default();
+    let mut sinks: Vec<&mut dyn dimdem::run::Sink> = Vec::new();
+    if let Some(f) = files.as_mut() {
+        sinks.push(f);
     }
+    if keep_state {
+        sinks.push(&mut end);
+    }
+    let r = run_job(job, &mut sinks, reporter);
+    (r, end.bytes)
 }
 
-/// Runs on a thread of its own while this one, detached from Python, watches for signals.
-fn supervise(scene: Scene, opts: Option<&RunOptions>, progress: bool) -> (Result<Outcome, Failure>, Vec<String>) {
+/// What a run from Python gives back: its outcome, its end state when kept, its warnings.
+type Ran = (Result<Outcome, Failure>, Option<Vec<u8>>, Vec<String>);
+
+/// Runs `scene` on a thread of its own, stopped by Ctrl-C.
+fn supervise(scene: Scene, opts: Option<&RunOptions>, keep_state: bool, progress: bool) -> Ran {
     let stop = Arc::new(AtomicBool::new(false));
     let console = Console::new(progress, false, PROGRESS_EVERY);
     let mut reporter = Collect { warnings: Vec::new(), console, stop: stop.clone() };
-    let waiter = std::thread::current();
-    std::thread::scope(|s| {
-        let worker = s.spawn(move || {
-            let r = prepare_and_run(scene, opts, &mut reporter);
-            waiter.unpark();
-            (r, reporter.warnings)
-        });
-        while !worker.is_finished() {
-            std::thread::park_timeout(SIGNAL_POLL);
-            if !stop.load(Ordering::Relaxed) && Python::attach(|py| py.check_signals().is_err()) {
-                stop.store(true, Ordering::Relaxed);
-            }
-        }
-        worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    watched(&stop, move || {
+        let (r, state) = prepare_and_run(scene, opts, keep_state, &mut reporter);
+        (r, state, reporter.warnings)
     })
 }
 
-/// Runs `scene` (a `dimdem.Scene`) to its end and returns a `dimdem.Result`. See the
-/// package's `dimdem.run` for the arguments.
+/// Runs `scene` (a `dimdem.Scene`) to its end and returns a `dimdem.Result`. The package's
+/// `dimdem.run` states the arguments and their defaults (here every one is given).
 #[pyfunction]
-#[pyo3(signature = (scene, out = None, *, progress = false, checkpoint_every = None, keep_checkpoints = 1,
-    vtk_every = None, vtk_unwrapped = false, save_packing = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn run<'py>(
     py: Python<'py>,
@@ -103,6 +105,7 @@ pub fn run<'py>(
     vtk_every: Option<u64>,
     vtk_unwrapped: bool,
     save_packing: bool,
+    keep_state: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let opts = out.clone().map(|dir| RunOptions {
         checkpoint_every,
@@ -113,12 +116,12 @@ pub fn run<'py>(
         ..RunOptions::quiet(dir)
     });
     let scene = scene.inner.clone();
-    let (done, warnings) = py.detach(|| supervise(scene, opts.as_ref(), progress));
+    let (done, state, warnings) = py.detach(|| supervise(scene, opts.as_ref(), keep_state, progress));
     match done {
-        Ok(outcome) => result(py, outcome, warnings, out),
+        Ok(outcome) => result(py, outcome, state, warnings, out),
         Err(Failure { error, outcome }) => {
             let partial = match outcome {
-                Some(o) => Some(result(py, *o, warnings, out)?),
+                Some(o) => Some(result(py, *o, state, warnings, out)?),
                 None => None,
             };
             Err(errors::run_failed(py, &error, partial))

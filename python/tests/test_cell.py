@@ -25,7 +25,7 @@ LATERAL = {"xx": SIGMA, "yy": SIGMA}
 def consolidated():
     """The run of the isotropic stage alone: its final state is where the triaxial stage of
     the whole scene starts."""
-    return dimdem.run(SCENE.replace({"stage": [ISOTROPIC]}))
+    return dimdem.run(SCENE.replace({"stage": [ISOTROPIC]}), keep_state=True)
 
 
 @pytest.fixture(scope="module")
@@ -136,3 +136,10 @@ def test_the_contact_stiffness_of_an_fcc_lattice_is_analytic(tmp_path):
     smooth = dimdem.Cell.from_packing(path, scene.replace({"material": {"friction": 0.0}}))
     s = smooth.tangent()
     assert np.isclose(s[0, 1], s[3, 3], rtol=1e-10) and np.isclose(s[0, 0], 2 * k_n / a, rtol=1e-10)
+
+
+def test_a_result_keeps_its_end_state_only_when_asked():
+    res = dimdem.run(SCENE.replace({"stage": [ISOTROPIC]}))
+    assert res.snapshot is None
+    with pytest.raises(dimdem.InputError, match="keep_state=True"):
+        dimdem.Cell.from_result(res)

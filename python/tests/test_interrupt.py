@@ -9,6 +9,8 @@ import sys
 import textwrap
 import time
 
+from conftest import SMALL
+
 
 def test_ctrl_c_stops_the_run_and_keeps_its_history(tmp_path):
     script = textwrap.dedent(f"""
@@ -36,3 +38,35 @@ def test_ctrl_c_stops_the_run_and_keeps_its_history(tmp_path):
     # the files of the interrupted run are on disk, as the command line leaves them
     assert (tmp_path / "out" / "history.csv").read_text().count("\n") == int(rows) + 1
     assert list((tmp_path / "out").glob("checkpoint-*.bin"))
+
+
+def test_ctrl_c_stops_a_cells_deform_after_its_step(tmp_path):
+    # the interrupted cell is where the steps it took leave it: the same bits as a cell
+    # deformed by that many steps in one call, and it goes on deforming
+    script = textwrap.dedent(f"""
+        import sys, dimdem
+        scene = dimdem.Scene.load({str(SMALL)!r})
+        L = [[0, 0, 0], [0, 0, 0], [0, 0, 0]]   # held as it is: a relaxation of any length
+        cell = dimdem.Cell.from_scene(scene)
+        print("started", flush=True)
+        try:
+            cell.deform(L, steps=10**9)
+        except dimdem.Interrupted as e:
+            assert isinstance(e, KeyboardInterrupt) and e.status == "interrupted"
+            n = cell.steps
+            other = dimdem.Cell.from_scene(scene)
+            other.deform(L, steps=n)
+            same = other.snapshot() == cell.snapshot()
+            print(n, same, cell.deform(L, steps=5))
+            sys.exit(0)
+        print("not interrupted")
+        sys.exit(1)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "started"
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, out + err
+    steps, same, more = out.split()
+    assert 0 < int(steps) < 10**9 and same == "True" and more == "5"

@@ -151,18 +151,6 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         Ok(unsafe { slot.assume_init() })
     }
 
-    /// [`Self::new_in_place_with_cell`] into a heap allocation of its own (feature `alloc`):
-    /// the world is written where it lives, never on the stack, and owned by the box.
-    #[cfg(feature = "alloc")]
-    pub fn new_boxed(params: Params, cell: Cell) -> Result<alloc::boxed::Box<Self>, ConfigError> {
-        let mut slot = alloc::boxed::Box::<Self>::new_uninit();
-        Self::new_in_place_with_cell(&mut slot, params, cell)?;
-        // SAFETY: `new_in_place_with_cell` returned `Ok`, which it does only after initialising
-        // every field of `slot` (see its proof), so the box holds a valid `Self`.
-        #[allow(unsafe_code)]
-        Ok(unsafe { slot.assume_init() })
-    }
-
     /// Builds an empty world directly in `slot` (for instance the memory of a
     /// `Box::<World<..>>::new_uninit()`), writing the arrays element by element so that no
     /// world-sized value is ever on the stack. On `Ok`, `slot` is fully initialised and the

@@ -153,21 +153,22 @@ fn built_in_place_equals_the_const_empty_stores() {
     assert!(World::new_in_place(&mut slot, bad, [10.0; 3]).is_err());
 }
 
-#[cfg(feature = "alloc")]
 #[test]
-fn built_in_place_boxed_steps_as_one_built_by_value() {
-    // `new_boxed` builds in place in its own allocation (the host's step-by-step cell): the
-    // same world as one built by value, step for step (also under Miri: nothing
-    // uninitialised is read, the box owns a valid world and frees it)
+fn built_in_place_steps_as_one_built_by_value() {
+    // a world built in its caller's memory (the host's runs and step-by-step cells keep it
+    // there, through the reference returned): the same world as one built by value, step for
+    // step (also under Miri: nothing uninitialised is read through the reference)
     let mut a = pair(Params::default(), -0.01);
-    let mut b = World::<f64, 2, 4>::new_boxed(Params::default(), Cell::new([10.0; 3]).unwrap()).unwrap();
+    let mut slot = MaybeUninit::<World<f64, 2, 4>>::uninit();
+    let b = World::new_in_place_with_cell(&mut slot, Params::default(), Cell::new([10.0; 3]).unwrap()).unwrap();
     b.add_particle(Particle { position: [4.0, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
     b.add_particle(Particle { position: [4.99, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
     a.run(20).unwrap();
     b.run(20).unwrap();
     assert_eq!(a.checksum(), b.checksum());
     let bad = Params { time_step: TimeStep::Absolute(-1.0), ..Params::default() };
-    assert!(World::<f64, 2, 4>::new_boxed(bad, Cell::new([10.0; 3]).unwrap()).is_err());
+    let mut slot = MaybeUninit::<World<f64, 2, 4>>::uninit();
+    assert!(World::new_in_place_with_cell(&mut slot, bad, Cell::new([10.0; 3]).unwrap()).is_err());
 }
 
 #[test]

@@ -11,11 +11,17 @@
 //!   what it was resolved with, the kernel's words); [`Cell::restore`] continues from them bit
 //!   for bit, in this process or another.
 //! - A refused step leaves the cell at its last good state and returns the kernel's reason.
+//! - The world lives on a thread of its own ([`thread`]): the kernel builds worlds only in
+//!   memory its caller provides, and allocates nothing.
 //!
 //! Units are the kernel's: lengths L0, time T0, stresses E (compression positive).
 
 mod driven;
 mod loading;
+mod thread;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use dimdem_core::{Damping, Measures};
 
@@ -28,22 +34,22 @@ use crate::scene::Scene;
 use crate::shim::{Counts, Shim};
 use crate::view::View;
 
-use driven::Driven;
-pub(crate) use driven::Driven as CellWorld;
+pub(crate) use thread::{spawn as spawn_world, WorldThread};
 
-/// A cell, its world on the heap and the scene it was built with.
+/// A cell, its world (on its thread) and the scene it was built with.
 pub struct Cell {
     job: Job,
-    world: Box<dyn Driven>,
-    shim: Shim,
+    world: WorldThread,
+    stop: Arc<AtomicBool>,
 }
 
 impl std::fmt::Debug for Cell {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (len, steps) = self.with_view(|v| (v.len(), v.steps()));
         f.debug_struct("Cell")
             .field("scene", &self.job.scene.source)
-            .field("particles", &self.world.len())
-            .field("steps", &self.world.steps())
+            .field("particles", &len)
+            .field("steps", &steps)
             .finish_non_exhaustive()
     }
 }
@@ -55,18 +61,12 @@ impl Cell {
         Self::of_job(prepare(scene)?)
     }
 
-    /// The cell of a prepared job or of a checkpoint's ([`crate::run::resume`]).
-    pub fn of_job(mut job: Job) -> Result<Self, InputError> {
-        let mut world = build_cell_world(&job)?;
+    /// The cell of a prepared job or of a checkpoint's ([`crate::run::resume`]); the damping
+    /// is the scene's (`[numerics] damping_ratio`, in the job's parameters).
+    pub fn of_job(job: Job) -> Result<Self, InputError> {
         let events = job.resume.as_ref().map(|r| r.header.events.clone()).unwrap_or_default();
-        job.particles = Vec::new();
-        if job.resume.is_none() {
-            let damping = Damping::Ratio(job.scene.numerics.damping_ratio);
-            world
-                .set_damping(damping, job.resolved.params.damp_rotations)
-                .map_err(|e| InputError::at(&job.resolved.source, None, None, e))?;
-        }
-        Ok(Self { job, world, shim: Shim { counts: events, messages: Vec::new() } })
+        let (world, job) = build_cell_world(job, Shim { counts: events, messages: Vec::new() })?;
+        Ok(Self { job, world, stop: Arc::default() })
     }
 
     /// The cell a snapshot holds (the bytes of [`Self::snapshot`], or of a checkpoint file),
@@ -79,58 +79,47 @@ impl Cell {
 
     /// The cell's whole state as bytes, in the checkpoint format.
     pub fn snapshot(&mut self) -> Vec<u8> {
-        let words = self.world.save();
-        checkpoint::to_bytes(&self.header(), &words)
-    }
-
-    fn header(&self) -> Header {
-        let (scene, res) = (&self.job.scene, &self.job.resolved);
-        Header {
-            scene_text: scene.text.clone(),
-            scene_source: scene.source.clone(),
-            scene_dir: scene.dir.display().to_string(),
-            scene_derived: scene.derived,
-            source_r_min: res.door.source_r_min,
-            r_min: res.r_min,
-            count: self.world.len(),
-            cell: self.job.cell,
-            stage: 0,
-            stage_start: 0,
-            peak: None,
-            wall_s: 0.0,
-            history_len: 0,
-            history_digest: 0,
-            stages_done: Vec::new(),
-            events: self.shim.counts.clone(),
-            vtk: None,
-            drive: crate::drive::Drive::default(),
-        }
+        let (words, len, counts) = self.world.with(|w, s| (w.save(), w.len(), s.counts.clone()));
+        checkpoint::to_bytes(&Header::of_job(&self.job, len, counts), &words)
     }
 
     /// Deforms the cell as `loading` asks; returns the steps taken. A bad loading is refused
     /// before any step; a refused step stops the call at the last good state
-    /// ([`Error::Cell`]).
+    /// ([`Error::Cell`]); the [`Self::stop_flag`] set stops it after its current step
+    /// ([`Error::Interrupted`], the flag cleared), the cell as that step left it.
     pub fn deform(&mut self, loading: &Loading) -> Result<u64, Error> {
-        let control = loading.control(self.world.dt())?;
         let until = loading.checked_until()?;
-        if self.world.control() != control {
-            self.world.set_control(control).map_err(|e| InputError::at("cell", None, None, e))?;
-        }
-        let (start, t0) = (self.world.steps(), self.world.time());
-        loop {
-            let done = match until {
-                Until::Steps(n) => self.world.steps() - start >= n,
-                Until::Duration(d) => self.world.time() - t0 >= d,
-            };
-            if done {
-                return Ok(self.world.steps() - start);
+        let control = loading.control(self.dt())?;
+        let stop = self.stop.clone();
+        self.world.with(move |w, shim| {
+            if w.control() != control {
+                w.set_control(control).map_err(|e| InputError::at("cell", None, None, e))?;
             }
-            if let Err(error) = self.world.step(&mut self.shim) {
-                return Err(Error::Cell { step: self.world.steps(), error });
+            let (start, t0) = (w.steps(), w.time());
+            loop {
+                let done = match until {
+                    Until::Steps(n) => w.steps() - start >= n,
+                    Until::Duration(d) => w.time() - t0 >= d,
+                };
+                if done {
+                    return Ok(w.steps() - start);
+                }
+                if stop.swap(false, Ordering::Relaxed) {
+                    return Err(Error::Interrupted { checkpoint: None, resume: None });
+                }
+                if let Err(error) = w.step(shim) {
+                    return Err(Error::Cell { step: w.steps(), error });
+                }
+                shim.margin(w.dt_over_dt_crit());
+                shim.step_taken(w.dt_prev());
             }
-            self.shim.margin(self.world.dt_over_dt_crit());
-            self.shim.step_taken(self.world.dt_prev());
-        }
+        })
+    }
+
+    /// The flag that stops a [`Self::deform`] in progress after its current step, set from any
+    /// thread (Ctrl-C in Python).
+    pub fn stop_flag(&self) -> Arc<AtomicBool> {
+        self.stop.clone()
     }
 
     /// The damping ratio ξ of the steps to come (global mass damping α̃ = 2·ω̃_max·ξ, the
@@ -138,45 +127,45 @@ impl Cell {
     pub fn set_damping_ratio(&mut self, xi: f64) -> Result<(), InputError> {
         let rotations = self.job.resolved.params.damp_rotations;
         self.world
-            .set_damping(Damping::Ratio(xi), rotations)
+            .with(move |w, _| w.set_damping(Damping::Ratio(xi), rotations))
             .map_err(|e| InputError::at("cell", None, Some("`damping_ratio`".into()), e))
     }
 
     /// Strains (ε_a, ε_v, γ and the deformation gradient of the measures) counted from here.
     pub fn reset_strain(&mut self) {
-        self.world.reset_strain_reference();
+        self.world.with(|w, _| w.reset_strain_reference());
     }
 
-    /// The world, read.
-    pub fn view(&self) -> &dyn View {
-        self.world.view()
+    /// What `f` reads of the world.
+    pub fn with_view<T: Send + 'static>(&self, f: impl FnOnce(&dyn View) -> T + Send + 'static) -> T {
+        self.world.with(move |w, _| f(w.view()))
     }
 
     /// Every measure of the present state.
     pub fn measure(&self) -> Measures {
-        self.world.measure()
+        self.with_view(|v| v.measure())
     }
 
     /// The homogenised contact stiffness (6×6, Voigt order xx, yy, zz, yz, xz, xy, engineering
     /// shear strains; units of E) of the present contacts: [`dimdem_core::stiffness`].
     pub fn tangent(&self) -> [[f64; 6]; 6] {
-        self.world.contact_stiffness()
+        self.with_view(|v| v.contact_stiffness())
     }
 
     /// Δt̃ of the next step.
     pub fn dt(&self) -> f64 {
-        self.world.dt()
+        self.world.with(|w, _| w.dt())
     }
 
     /// The kernel's events counted so far.
-    pub fn counts(&self) -> &Counts {
-        &self.shim.counts
+    pub fn counts(&self) -> Counts {
+        self.world.with(|_, s| s.counts.clone())
     }
 
     /// The warnings of the steps so far (stability margin, the paper's bound no longer safe),
     /// taken out.
     pub fn take_warnings(&mut self) -> Vec<String> {
-        std::mem::take(&mut self.shim.messages)
+        self.world.with(|_, s| std::mem::take(&mut s.messages))
     }
 
     /// The scene the cell was built with.

@@ -3,11 +3,13 @@
 //! checkpoints, saved packings) as a sink ([`Files`]).
 
 mod chart;
+mod end_state;
 mod files;
 mod history;
 mod summary;
 mod vtk;
 
+pub use end_state::EndState;
 pub use files::Files;
 
 pub use chart::{

@@ -2,11 +2,15 @@
 //! rolling resistance, picked once ([`OnKernel`]: run it, or build a step-by-step cell's
 //! world), and the thread the run steps in.
 
-use dimdem_core::{Backend, Libm, Micromath, Real};
+#[cfg(not(fuzzing))]
+use dimdem_core::Micromath;
+use dimdem_core::{Backend, Libm, Real};
 
-use crate::cell::CellWorld;
+use crate::cell::{spawn_world, WorldThread};
 use crate::error::InputError;
+use crate::resolve::Resolved;
 use crate::scene::{Math, Precision};
+use crate::shim::Shim;
 
 use super::{simulate, Failure, Job, Outcome, Reporter, Sink};
 
@@ -43,15 +47,16 @@ impl OnKernel for Simulate<'_, '_, '_> {
     }
 }
 
-/// The world of a step-by-step cell.
-struct BuildCell<'j> {
-    job: &'j Job,
+/// The world of a step-by-step cell, on its thread.
+struct BuildCell {
+    job: Job,
+    shim: Shim,
 }
 
-impl OnKernel for BuildCell<'_> {
-    type Out = Result<Box<dyn CellWorld>, InputError>;
+impl OnKernel for BuildCell {
+    type Out = Result<(WorldThread, Job), InputError>;
     fn on<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(self) -> Self::Out {
-        Ok(simulate::boxed::<R, N, P, B, PR>(self.job)?)
+        spawn_world::<R, N, P, B, PR>(self.job, self.shim)
     }
 }
 
@@ -62,45 +67,82 @@ pub(super) fn run_on_kernel(job: Job, attached: Attached<'_, '_>) -> Result<Outc
         std::thread::Builder::new()
             .name("dimdem-run".into())
             .stack_size(RUN_STACK)
-            .spawn_scoped(s, move || on_kernel(&job, Simulate { job: &job, attached })?)
+            .spawn_scoped(s, move || on_kernel(&job.resolved, count(&job), Simulate { job: &job, attached })?)
             .map_err(|e| Failure::from(InputError::new(format!("cannot start the run thread: {e}"))))?
             .join()
             .unwrap_or_else(|_| Err(InputError::new("the run thread panicked").into()))
     })
 }
 
-/// The world of a step-by-step cell for `job` (its particles, or its checkpoint's state), on
-/// the heap.
-pub(crate) fn build_cell_world(job: &Job) -> Result<Box<dyn CellWorld>, InputError> {
-    on_kernel(job, BuildCell { job })?
+/// The world of a step-by-step cell for `job` (its particles, or its checkpoint's state), on a
+/// thread of its own ([`crate::cell`]), its events counted from `shim`; `job` is given back
+/// without its particles.
+pub(crate) fn build_cell_world(job: Job, shim: Shim) -> Result<(WorldThread, Job), InputError> {
+    let (resolved, n) = (job.resolved.clone(), count(&job));
+    on_kernel(&resolved, n, BuildCell { job, shim })?
 }
 
-fn on_kernel<K: OnKernel>(job: &Job, k: K) -> Result<K::Out, InputError> {
-    match (job.resolved.precision, job.resolved.math) {
-        (Precision::F64, Math::Libm) => by_size::<f64, Libm, K>(job, k),
-        (Precision::F32, Math::Libm) => by_size::<f32, Libm, K>(job, k),
-        (Precision::F32, Math::Micromath) => by_size::<f32, Micromath, K>(job, k),
+/// The particles of `job`'s world: its own, or its checkpoint's.
+fn count(job: &Job) -> usize {
+    job.resume.as_ref().map_or(job.particles.len(), |r| r.header.count)
+}
+
+/// `k` done on the kernel of the resolved scene's precision, square-root backend and rolling resistance,
+/// sized for `n` particles.
+fn on_kernel<K: OnKernel>(res: &Resolved, n: usize, k: K) -> Result<K::Out, InputError> {
+    match (res.precision, res.math) {
+        (Precision::F64, Math::Libm) => by_size::<f64, Libm, K>(res, n, k),
+        #[cfg(not(fuzzing))]
+        (Precision::F32, Math::Libm) => by_size::<f32, Libm, K>(res, n, k),
+        #[cfg(not(fuzzing))]
+        (Precision::F32, Math::Micromath) => by_size::<f32, Micromath, K>(res, n, k),
+        // the fuzz targets (sanitizers, coverage) run no world through the host: their build
+        // keeps one kernel, the f64 one of the first capacity
+        #[cfg(fuzzing)]
+        (Precision::F32, _) => Err(InputError::new("the f32 kernels are left out of fuzz builds")),
         // the scene's checks refuse it; a typed error all the same
         (Precision::F64, Math::Micromath) => Err(InputError::new("math = \"micromath\" needs precision = \"f32\"")),
     }
 }
 
-fn by_size<R: Real, B: Backend<R>, K: OnKernel>(job: &Job, k: K) -> Result<K::Out, InputError> {
-    let n = job.resume.as_ref().map_or(job.particles.len(), |r| r.header.count);
+fn by_size<R: Real, B: Backend<R>, K: OnKernel>(res: &Resolved, n: usize, k: K) -> Result<K::Out, InputError> {
     const C: [usize; 4] = CAPACITIES;
-    let rolling = job.resolved.params.material.has_rolling_resistance();
+    let rolling = res.params.material.has_rolling_resistance();
     Ok(if n <= C[0] {
         with_rolling::<R, { C[0] }, { C[0] * PAIRS_PER_PARTICLE }, B, K>(rolling, k)
-    } else if n <= C[1] {
+    } else if let Some(out) = larger::<R, B, K>(n, rolling, k) {
+        out
+    } else {
+        let msg = format!("{n} particles exceed the largest capacity {}", LARGEST);
+        return Err(InputError::at(&res.source, None, None, msg));
+    })
+}
+
+/// The largest capacity this build holds.
+const LARGEST: usize = if cfg!(any(test, fuzzing)) { CAPACITIES[0] } else { CAPACITIES[3] };
+
+/// The capacities above the first. The host's own unit tests and the fuzz targets (built with
+/// sanitizers and coverage) run no world above the first capacity: their builds leave out
+/// the larger ones, a quarter of the kernel code to compile. Every other build, the binary's,
+/// the library's and the integration tests', has them all.
+#[cfg(not(any(test, fuzzing)))]
+fn larger<R: Real, B: Backend<R>, K: OnKernel>(n: usize, rolling: bool, k: K) -> Option<K::Out> {
+    const C: [usize; 4] = CAPACITIES;
+    Some(if n <= C[1] {
         with_rolling::<R, { C[1] }, { C[1] * PAIRS_PER_PARTICLE }, B, K>(rolling, k)
     } else if n <= C[2] {
         with_rolling::<R, { C[2] }, { C[2] * PAIRS_PER_PARTICLE }, B, K>(rolling, k)
     } else if n <= C[3] {
         with_rolling::<R, { C[3] }, { C[3] * PAIRS_PER_PARTICLE }, B, K>(rolling, k)
     } else {
-        let msg = format!("{n} particles exceed the largest capacity {}", C[3]);
-        return Err(InputError::at(&job.resolved.source, None, None, msg));
+        return None;
     })
+}
+
+#[cfg(any(test, fuzzing))]
+#[allow(clippy::extra_unused_type_parameters)] // the signature of the full build's `larger`
+fn larger<R: Real, B: Backend<R>, K: OnKernel>(_n: usize, _rolling: bool, _k: K) -> Option<K::Out> {
+    None
 }
 
 /// A world with room for the pairs' rolling histories only when the material has rolling

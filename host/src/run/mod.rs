@@ -27,6 +27,7 @@ pub use options::{execute, RunOptions};
 pub use outcome::Outcome;
 pub use prepare::{job_of, prepare, resume, Job, Resume, MAX_CELLS_AWAY, MAX_CELL_DIAMETERS, MAX_INITIAL_OVERLAP};
 pub use report::{Reporter, Silent, StageInfo};
+pub(crate) use simulate::build_world;
 pub use sink::Sink;
 
 use crate::error::Error;

@@ -23,10 +23,6 @@ pub struct Outcome {
     pub summary: Summary,
     /// the spheres at the end (dimensionless: lengths in L0, velocities in L0/T0) and the cell
     pub final_packing: Packing,
-    /// the whole state at the end (or at the last good step), as checkpoint bytes: a
-    /// step-by-step cell continues from it ([`crate::cell::Cell::restore`]), contacts and
-    /// their histories included
-    pub snapshot: Vec<u8>,
 }
 
 /// The inputs of `job` as its world resolved them: `count` spheres up to R̃_max `r_max`, the
@@ -123,7 +119,6 @@ pub(super) struct End<'a> {
     pub dt_paper: f64,
     pub stages: Vec<StageReport>,
     pub events: Counts,
-    pub snapshot: Vec<u8>,
 }
 
 /// The outcome of `job` ended at `w` with `history`.
@@ -153,5 +148,5 @@ pub(super) fn outcome(job: &Job, w: &dyn View, history: History, end: End<'_>) -
         events: end.events,
         final_state: FinalState::from(&m),
     };
-    Outcome { history, summary, final_packing: crate::view::packing_of(w, 1.0, 1.0), snapshot: end.snapshot }
+    Outcome { history, summary, final_packing: crate::view::packing_of(w, 1.0, 1.0) }
 }

@@ -8,7 +8,7 @@ use std::time::Instant;
 use dimdem_core::{stability, AddError, Backend, Cell, Damping, Measures, Number, Real, World};
 
 use crate::checkpoint::Header;
-use crate::drive::{Action, Budget, Drive, CHECK_EVERY};
+use crate::drive::{Action, Budget, Drive};
 use crate::error::{Error, InputError};
 use crate::output::{History, Row, StageReport};
 use crate::resolve::Stage;
@@ -43,7 +43,7 @@ pub(super) fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>, c
 ) -> Result<Outcome, Failure> {
     // built in place on the heap: no world-sized value on the stack, whatever the capacity
     let mut slot = Box::<World<R, N, P, B, PR>>::new_uninit();
-    let w = build::<R, N, P, B, PR>(job, &mut slot)?;
+    let w = build_world::<R, N, P, B, PR>(job, &mut slot)?;
     let mut run = Runner::new(job, w, Sinks(sinks), reporter)?;
     let inputs = outcome::inputs(job, run.w.len(), run.w.r_max(), run.w.alpha());
     run.sinks.each(|s| s.start(job))?;
@@ -58,18 +58,21 @@ pub(super) fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>, c
         dt_paper: run.w.dt_crit_paper(),
         stages: std::mem::take(&mut run.reports),
         events: run.shim.counts.clone(),
-        snapshot: run.snapshot(),
     };
     let out = outcome::outcome(job, &*run.w, std::mem::take(&mut run.history), end);
-    run.sinks.each(|s| s.finish(&out, &mut *run.reporter))?;
+    let ended = run.end_state();
+    let finished = ended.and_then(|()| run.sinks.each(|s| s.finish(&out, &mut *run.reporter)));
+    if let Err(error) = finished {
+        return Err(Failure { error, outcome: Some(Box::new(out)) });
+    }
     match status {
         Ok(()) => Ok(out),
         Err(error) => Err(Failure { error, outcome: Some(Box::new(out)) }),
     }
 }
 
-/// The world of `job` in `slot` ([`setup`]).
-fn build<'s, R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
+/// The world of `job` in `slot` ([`setup`]): a run's, or a step-by-step cell's.
+pub(crate) fn build_world<'s, R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
     job: &Job,
     slot: &'s mut Box<core::mem::MaybeUninit<World<R, N, P, B, PR>>>,
 ) -> Result<&'s mut World<R, N, P, B, PR>, InputError> {
@@ -77,16 +80,6 @@ fn build<'s, R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: u
     let w = World::new_in_place_with_cell(slot, job.resolved.params, cell_of(job)?)
         .map_err(|e| InputError::at(src, None, None, e))?;
     setup(w, job)?;
-    Ok(w)
-}
-
-/// The world of `job` in a box of its own ([`setup`]): a step-by-step cell's.
-pub(super) fn boxed<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize>(
-    job: &Job,
-) -> Result<Box<World<R, N, P, B, PR>>, InputError> {
-    let src = &job.resolved.source;
-    let mut w = World::new_boxed(job.resolved.params, cell_of(job)?).map_err(|e| InputError::at(src, None, None, e))?;
-    setup(&mut w, job)?;
     Ok(w)
 }
 
@@ -233,21 +226,26 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
         self.sinks.each(|s| s.row(&row))
     }
 
-    /// The peak of the shear stages so far takes the present state into account.
-    fn track_peak(&mut self, st: &Stage, q_over_p: f64, eps_a: f64) {
+    /// The peak of the shear stages so far takes the state after the step just taken into
+    /// account, at every step (so it does not depend on how often rows are taken): q/p of the
+    /// stress of the force pass ([`World::stress_now`], the history's q/p to round-off; only
+    /// its diagonal enters q = σ_zz − (σ_xx + σ_yy)/2) at the cell's ε_a.
+    fn track_peak(&mut self, st: &Stage) {
         if st.kind.is_shear() {
-            self.peak = Some(larger_peak(self.peak, q_over_p, eps_a));
+            let (diag, _) = self.w.stress_now();
+            let s = [[diag[0], 0.0, 0.0], [0.0, diag[1], 0.0], [0.0, 0.0, diag[2]]];
+            let (_, _, q_over_p) = dimdem_core::invariants(&s);
+            self.peak = Some(larger_peak(self.peak, q_over_p, self.w.cell().strain()[2]));
         }
     }
 
     /// Stage `si` stepped to its end condition, its budget or its first error.
     fn steps(&mut self, si: usize, st: &Stage) -> Result<(), Error> {
         let res = &self.job.resolved;
-        let check_every = res.output_every.min(CHECK_EVERY);
         let (stage, kind) = (si + 1, st.kind.name());
         loop {
             let k = self.w.steps() - self.stage_start;
-            match self.drive.next(st, k, check_every, &*self.w) {
+            match self.drive.next(st, k, &*self.w) {
                 Action::Done => return Ok(()),
                 Action::Reverse => self
                     .w
@@ -277,11 +275,10 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
         for msg in self.shim.messages.drain(..) {
             self.reporter.warning(&msg);
         }
+        self.track_peak(st);
         let step = self.w.steps();
         if step % self.job.resolved.output_every == 0 {
-            let m = self.w.measure();
-            self.track_peak(st, m.q_over_p, m.eps_a);
-            self.row(si, st, m)?;
+            self.row(si, st, self.w.measure())?;
         }
         let w: &dyn View = &*self.w;
         self.sinks.each(|s| s.stepped(w))?;
@@ -309,11 +306,14 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
         self.sinks.checkpoint(self.w.steps(), &header, &words)
     }
 
-    /// The present state as checkpoint bytes, in the last stage (empty in the impossible case
-    /// of a state that does not fit its own size).
-    fn snapshot(&mut self) -> Vec<u8> {
+    /// The present state as checkpoint bytes, in the last stage, to the sinks that want it.
+    fn end_state(&mut self) -> Result<(), Error> {
+        if !self.sinks.want_end_state() {
+            return Ok(());
+        }
         let header = self.header(self.job.resolved.stages.len().saturating_sub(1));
-        self.words().map_or_else(Vec::new, |w| crate::checkpoint::to_bytes(&header, &w))
+        let bytes = self.words().map_or_else(Vec::new, |w| crate::checkpoint::to_bytes(&header, &w));
+        self.sinks.each(|s| s.end_state(&bytes))
     }
 
     /// The kernel's whole state.
@@ -324,36 +324,21 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
 
     /// The host's side of a checkpoint in stage `si`.
     fn header(&self, si: usize) -> Header {
-        let scene = &self.job.scene;
-        let res = &self.job.resolved;
         Header {
-            scene_text: scene.text.clone(),
-            scene_source: scene.source.clone(),
-            scene_dir: scene.dir.display().to_string(),
-            scene_derived: scene.derived,
-            source_r_min: res.door.source_r_min,
-            r_min: res.r_min,
-            count: self.w.len(),
-            cell: self.job.cell,
             stage: si,
             stage_start: self.stage_start,
             peak: self.peak,
             wall_s: self.wall_s(),
-            // the sink that writes the history fills these in
-            history_len: 0,
-            history_digest: 0,
             stages_done: self.reports.clone(),
-            events: self.shim.counts.clone(),
-            vtk: None,
             drive: self.drive,
+            ..Header::of_job(self.job, self.w.len(), self.shim.counts.clone())
         }
     }
 
-    /// Stage `si` ended (`ok` when at its end condition): the peak and a last row at its end
-    /// state, then the sinks'; the measures of that state, for the stage's report.
+    /// Stage `si` ended (`ok` when at its end condition): a last row at its end state, then
+    /// the sinks'; the measures of that state, for the stage's report.
     fn end_stage(&mut self, si: usize, st: &Stage, ok: bool) -> Result<Measures, Error> {
         let m = self.w.measure();
-        self.track_peak(st, m.q_over_p, m.eps_a);
         if self.history.last_step() != Some(m.step) && self.w.steps() != self.stage_start {
             // a stage that failed keeps its rows: its last one is taken however the sinks fare
             let _ = self.row(si, st, m);

@@ -46,6 +46,16 @@ pub trait Sink: Send {
     fn checkpoint(&mut self, _step: u64, _header: &Header, _words: &[u64]) -> Result<Option<PathBuf>, Error> {
         Ok(None)
     }
+    /// Whether the sink takes the run's whole end state ([`Self::end_state`]); building it
+    /// costs a copy of the kernel's state, made only when a sink wants it.
+    fn wants_end_state(&self) -> bool {
+        false
+    }
+    /// The whole state at the end (or at the last good step), as checkpoint bytes
+    /// ([`crate::output::EndState`]), before [`Self::finish`].
+    fn end_state(&mut self, _bytes: &[u8]) -> Result<(), Error> {
+        Ok(())
+    }
     /// The run ended, well or not, with `outcome`; what the sink cannot do but need not fail
     /// for (a chart) goes to `reporter` as a warning.
     fn finish(&mut self, _outcome: &Outcome, _reporter: &mut dyn Reporter) -> Result<(), Error> {
@@ -64,6 +74,10 @@ impl Sinks<'_, '_> {
     /// Whether any sink wants a checkpoint after `step`.
     pub fn want_checkpoint(&self, step: u64) -> bool {
         self.0.iter().any(|s| s.wants_checkpoint(step))
+    }
+    /// Whether any sink wants the run's end state.
+    pub fn want_end_state(&self) -> bool {
+        self.0.iter().any(|s| s.wants_end_state())
     }
     /// Gives the checkpoint to every sink; the first path one wrote it to.
     pub fn checkpoint(&mut self, step: u64, header: &Header, words: &[u64]) -> Result<Option<PathBuf>, Error> {

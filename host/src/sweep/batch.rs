@@ -86,20 +86,33 @@ pub type Job = (Result<Scene, InputError>, PathBuf, bool, Option<String>);
 /// Runs `jobs` on `batch`, in their order: the ones with a scene as tasks, the others'
 /// failures recorded at once, without a run.
 pub fn run_all(batch: &dyn Batch, jobs: Vec<Job>) -> Vec<Option<RunResult>> {
-    let mut results: Vec<Option<RunResult>> = Vec::with_capacity(jobs.len());
-    let (mut tasks, mut slots) = (Vec::new(), Vec::new());
-    for (k, (scene, dir, save, label)) in jobs.into_iter().enumerate() {
-        match scene {
-            Ok(s) => {
-                tasks.push(Task::new(&s, dir, save, label));
+    let tasks = jobs
+        .into_iter()
+        .map(|(scene, dir, save, label)| match scene {
+            Ok(s) => Ok(Task::new(&s, dir, save, label)),
+            Err(e) => Err(Box::new(run_scene(Err(e), &dir, save))),
+        })
+        .collect();
+    in_place(tasks, |tasks| batch.run(&tasks))
+}
+
+/// The `Ok` items run by `run` at once, the `Err` ones their own result: every result in its
+/// item's place (`None` where `run` gives none).
+pub fn in_place<T, R>(items: Vec<Result<T, Box<R>>>, run: impl FnOnce(Vec<T>) -> Vec<Option<R>>) -> Vec<Option<R>> {
+    let mut out = Vec::with_capacity(items.len());
+    let (mut todo, mut slots) = (Vec::new(), Vec::new());
+    for (k, item) in items.into_iter().enumerate() {
+        match item {
+            Ok(t) => {
+                todo.push(t);
                 slots.push(k);
-                results.push(None);
+                out.push(None);
             }
-            Err(e) => results.push(Some(run_scene(Err(e), &dir, save))),
+            Err(r) => out.push(Some(*r)),
         }
     }
-    for (k, r) in slots.into_iter().zip(batch.run(&tasks)) {
-        results[k] = r;
+    for (k, r) in slots.into_iter().zip(run(todo)) {
+        out[k] = r;
     }
-    results
+    out
 }

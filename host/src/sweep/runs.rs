@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::sync::Mutex;
 
-use super::batch::{run_all, Batch, Job};
+use super::batch::{in_place, run_all, Batch, Job};
 use super::{replicas, Config, CurveMeasures, Setting, Step, ROW_STRAIN};
 use crate::error::InputError;
 use crate::output::ShearCurve;
@@ -176,26 +176,25 @@ pub fn prepare_replicas(
     order.sort_by(|&a, &b| samples[tasks[b].0].total_cmp(&samples[tasks[a].0]));
     let ordered: Vec<(usize, usize)> = order.iter().map(|&i| tasks[i]).collect();
     let prep_dir = |s: usize, r: usize| out.join("prepared").join(format!("n{}-r{r}", samples[s]));
-    let preps: Vec<(usize, usize, Result<Scene, InputError>)> = ordered
-        .iter()
-        .filter_map(|&(s, r)| replicas::preparation(base, r, samples[s]).map(|prep| (s, r, prep)))
-        .collect();
-    let jobs = preps
-        .iter()
-        .map(|(s, r, prep)| {
-            let label = format!("prepared replica {r} (sample x {})", samples[*s]);
-            (prep.clone(), prep_dir(*s, *r), true, Some(label))
-        })
-        .collect();
-    let runs = run_all(batch, jobs);
     let mut sets: Vec<Vec<Result<Scene, Unprepared>>> =
         samples.iter().map(|_| (0..k).map(|_| Err(Unprepared::Interrupted)).collect()).collect();
+    // a replica with no preparation stage is sheared from its scene's own packing
+    let mut preps: Vec<(usize, usize, Result<Scene, InputError>)> = Vec::new();
     for &(s, r) in &ordered {
-        if replicas::preparation(base, r, samples[s]).is_none() {
-            sets[s][r] = replicas::shear_scene(base, None, r, samples[s]).map_err(Unprepared::Scene);
+        match replicas::preparation(base, r, samples[s]) {
+            Some(prep) => preps.push((s, r, prep)),
+            None => sets[s][r] = replicas::shear_scene(base, None, r, samples[s]).map_err(Unprepared::Scene),
         }
     }
-    for ((s, r, _), run) in preps.into_iter().zip(runs) {
+    let (places, jobs): (Vec<(usize, usize)>, Vec<Job>) = preps
+        .into_iter()
+        .map(|(s, r, prep)| {
+            let label = format!("prepared replica {r} (sample x {})", samples[s]);
+            ((s, r), (prep, prep_dir(s, r), true, Some(label)))
+        })
+        .unzip();
+    let runs = run_all(batch, jobs);
+    for ((s, r), run) in places.into_iter().zip(runs) {
         sets[s][r] = match run {
             None => Err(Unprepared::Interrupted),
             Some(run) if run.status != "ok" => {
@@ -229,23 +228,7 @@ pub fn replica_job(
 /// The shears of `jobs` (each [`replica_job`]) run on `batch`, in order; `None` for the ones
 /// not run.
 pub fn run_replicas(batch: &dyn Batch, jobs: Vec<Result<Job, Box<RunResult>>>) -> Vec<Option<RunResult>> {
-    let mut out: Vec<Option<RunResult>> = Vec::with_capacity(jobs.len());
-    let mut to_run = Vec::new();
-    let mut slots = Vec::new();
-    for (k, j) in jobs.into_iter().enumerate() {
-        match j {
-            Ok(job) => {
-                to_run.push(job);
-                slots.push(k);
-                out.push(None);
-            }
-            Err(failed) => out.push(Some(*failed)),
-        }
-    }
-    for (k, r) in slots.into_iter().zip(run_all(batch, to_run)) {
-        out[k] = r;
-    }
-    out
+    in_place(jobs, |jobs| run_all(batch, jobs))
 }
 
 /// The scene's Δt/Δt_c that budgets are scaled from.
