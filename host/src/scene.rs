@@ -915,7 +915,8 @@ impl Scene {
     }
 
     fn parse_as(text: &str, file: &str, dir: PathBuf, derived: bool) -> Result<Self, InputError> {
-        let keys: SceneKeys = toml::from_str(text).map_err(|e| serde_error(text, file, &e))?;
+        let keys: SceneKeys =
+            toml::from_str(text).map_err(|e| stage_error(text, file).unwrap_or_else(|| serde_error(text, file, &e)))?;
         let mut sc = Self {
             source: file.to_string(),
             dir,
@@ -1432,9 +1433,50 @@ fn serde_error(text: &str, file: &str, e: &toml::de::Error) -> InputError {
     InputError::at(file, Some(line), key.map(|k| format!("`{k}`:")), msg)
 }
 
+/// A serde error inside a `[[stage]]` table, at its own line: toml reports such errors at the
+/// start of the stage array (a stage is an internally tagged enum, read from a buffered
+/// table), so each stage is read again alone to find the one at fault and the key: the key
+/// the message names (an unknown field), else the key without which the error goes away (a
+/// wrong type). `None` when every stage reads alone (the error is elsewhere).
+fn stage_error(text: &str, file: &str) -> Option<InputError> {
+    let doc: toml::Table = toml::from_str(text).ok()?;
+    for (i, st) in doc.get("stage")?.as_array()?.iter().enumerate() {
+        let Err(e) = st.clone().try_into::<StageSpec>() else { continue };
+        let msg = e.message().replace('\n', " ");
+        let table = st.as_table()?;
+        let named = table.keys().find(|k| msg.contains(&format!("`{k}`")));
+        let culprit = named.or_else(|| {
+            table.keys().filter(|k| *k != "kind").find(|k| {
+                let mut t = table.clone();
+                t.remove(*k);
+                match toml::Value::Table(t).try_into::<StageSpec>() {
+                    Ok(_) => true,
+                    Err(e) => e.message().contains(&format!("missing field `{k}`")),
+                }
+            })
+        })?;
+        let key = Key::stage(i, culprit);
+        return Some(InputError::at(file, locate(text, "stage", i, culprit), Some(format!("{}:", key.shown())), msg));
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_error_in_a_later_stage_names_its_line_stage_and_key() {
+        let text = "[particles]\ncount = 10\nradius_min = 0.5\nradius_max = 0.75\n\n[[stage]]\nkind = \"isotropic\"\n\
+                    stress = 1e-4\n\n[[stage]]\nkind = \"triaxial\"\nstrain_rate = 1e-5\nuntil_axial_strain = 0.1\n\
+                    lateral_stres = 1e-4\n";
+        let e = parse(text).unwrap_err().to_string();
+        assert!(e.starts_with("s.toml:14: [[stage]] #2 `lateral_stres`: unknown field `lateral_stres`"), "{e}");
+        let e = parse(&text.replace("lateral_stres = 1e-4", "lateral_stress = \"1e-4\"")).unwrap_err().to_string();
+        assert!(e.starts_with("s.toml:14: [[stage]] #2 `lateral_stress`: invalid type: string"), "{e}");
+        let e = parse(&text.replace("lateral_stres = 1e-4", "cycles = 1.5")).unwrap_err().to_string();
+        assert!(e.starts_with("s.toml:14: [[stage]] #2 `cycles`: invalid type"), "{e}");
+    }
 
     fn parse(t: &str) -> Result<Scene, InputError> {
         Scene::parse(t, "s.toml", PathBuf::new())
