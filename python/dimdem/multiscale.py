@@ -226,13 +226,10 @@ class Model:
         self.grad = np.zeros((count, 3, 3))
         self.load_steps = 0
         self.reports: list[StepReport] = []
-        first = self._respond([Increment(s, _ZERO, self.rate) for s in self._distinct(snapshots)], -1, 0)
-        by_snapshot = dict(zip(self._distinct(snapshots), first))
+        distinct = list(dict.fromkeys(snapshots))
+        first = self._respond([Increment(s, _ZERO, self.rate) for s in distinct], -1, 0)
+        by_snapshot = dict(zip(distinct, first))
         self._take([by_snapshot[s] for s in snapshots])
-
-    @staticmethod
-    def _distinct(snapshots: list) -> list:
-        return list(dict.fromkeys(snapshots))
 
     # --- the state -----------------------------------------------------------------------
     def _take(self, responses: list) -> None:
@@ -336,6 +333,8 @@ class Model:
         new state and the step's :class:`StepReport` is returned (and kept in
         ``reports``). On :class:`CellFailed` or :class:`NotConverged` the model stays where
         it was."""
+        from skfem import condense, solve
+
         dofs = np.asarray(dofs, dtype=np.int64)
         values = np.broadcast_to(np.asarray(values, dtype=np.float64), dofs.shape)
         f_ext = np.zeros(self.basis.N) if external is None else np.asarray(external, dtype=np.float64)
@@ -373,8 +372,6 @@ class Model:
                 self.load_steps += 1
                 self.reports.append(report)
                 return report
-            from skfem import solve, condense
-
             k = self._stiffness(np.array([x.tangent for x in responses]))
             du = solve(*condense(k, -r, I=free, expand=False))
             omega = _aitken(omega, previous, du)

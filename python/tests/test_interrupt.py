@@ -12,6 +12,18 @@ import time
 from conftest import SMALL
 
 
+def interrupted(script: str, timeout: float) -> str:
+    """Runs ``script`` in a Python of its own, sends it SIGINT 1.5 s after it prints
+    "started", and returns what it printed after; it must exit 0."""
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "started"
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=timeout)
+    assert proc.returncode == 0, out + err
+    return out
+
+
 def test_ctrl_c_stops_the_run_and_keeps_its_history(tmp_path):
     script = textwrap.dedent(f"""
         import sys, dimdem
@@ -26,12 +38,7 @@ def test_ctrl_c_stops_the_run_and_keeps_its_history(tmp_path):
         print("not interrupted")
         sys.exit(1)
     """)
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert proc.stdout.readline().strip() == "started"
-    time.sleep(1.5)
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 0, out + err
+    out = interrupted(script, timeout=60)
     status, rows, last_step, summary_status, checkpoint = out.split()
     assert status == "interrupted" and summary_status == "interrupted" and checkpoint == "True"
     assert int(rows) > 0 and 0 < int(last_step) < 16929
@@ -62,11 +69,6 @@ def test_ctrl_c_stops_a_cells_deform_after_its_step(tmp_path):
         print("not interrupted")
         sys.exit(1)
     """)
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert proc.stdout.readline().strip() == "started"
-    time.sleep(1.5)
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 0, out + err
+    out = interrupted(script, timeout=120)
     steps, same, more = out.split()
     assert 0 < int(steps) < 10**9 and same == "True" and more == "5"

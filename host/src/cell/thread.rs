@@ -71,7 +71,6 @@ fn serve(world: &mut dyn Driven, mut shim: Shim, inbox: Receiver<Command>) {
 }
 
 impl WorldThread {
-    /// `f` run on the world and its shim, its value returned.
     /// `f` run on the world and its shim, its value returned. The thread stops only by a
     /// panic on it (a bug, printed where it happened), which is raised here as a panic too.
     pub(super) fn with<T: Send + 'static>(
