@@ -21,6 +21,15 @@ if [ "$(sum dimdem)" != "$(sum baseline)" ]; then
   echo "error: the two instruction sets ended in different states ($(sum dimdem) vs $(sum baseline))" >&2
   exit 1
 fi
+# the full benchmark (no options) ends at the checksum the README quotes; the README test
+# checks the shortened one (`--shorten 10`), this script the full one
+if [ $# -eq 0 ]; then
+  quoted=$(sed -n 's/.*checksums: `\([0-9a-f]*\)` for both.*/\1/p' README.md)
+  if [ "$(sum dimdem)" != "$quoted" ]; then
+    echo "error: the benchmark ended at $(sum dimdem), the README quotes $quoted" >&2
+    exit 1
+  fi
+fi
 for s in stage1 stage2; do
   l=$(val lammps lammps $s)
   for b in dimdem:dimdem baseline:dimdem-baseline; do

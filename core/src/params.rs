@@ -13,6 +13,18 @@ pub enum Damping {
     Coefficient(f64),
 }
 
+impl Damping {
+    /// The coefficient α̃ it gives for spheres down to R̃_min `r_min` ([`crate::alpha_tilde`]
+    /// for a ratio; 0 while `r_min` is unknown, an empty world's infinity).
+    pub fn alpha(self, r_min: f64) -> f64 {
+        match self {
+            Self::Coefficient(a) => a,
+            Self::Ratio(xi) if r_min.is_finite() => crate::alpha_tilde(xi, r_min),
+            Self::Ratio(_) => 0.0,
+        }
+    }
+}
+
 /// How the step Δt̃ = Δt/T0 is given (paper eqs. 7–10).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TimeStep {

@@ -45,6 +45,9 @@ pub struct Header {
     /// the q/p of largest magnitude so far in shear stages and ε_a there (none before a
     /// shear stage)
     pub peak: Option<[f64; 2]>,
+    /// the τ/σ_n of largest magnitude so far in simple shear stages and γ there
+    #[serde(default)]
+    pub shear_peak: Option<[f64; 2]>,
     /// wall seconds spent before the checkpoint
     pub wall_s: f64,
     /// bytes of `history.csv` written up to the checkpoint (header included)
@@ -60,6 +63,9 @@ pub struct Header {
     /// the drive of the stage being run (direction and cycles of a cyclic stage)
     #[serde(default)]
     pub drive: crate::drive::Drive,
+    /// the output options of the run that wrote it (none for a cell's snapshot)
+    #[serde(default)]
+    pub outputs: Option<crate::run::Outputs>,
 }
 
 impl Header {
@@ -79,6 +85,7 @@ impl Header {
             stage: 0,
             stage_start: 0,
             peak: None,
+            shear_peak: None,
             wall_s: 0.0,
             // the sink that writes the history fills these in
             history_len: 0,
@@ -87,6 +94,8 @@ impl Header {
             events,
             vtk: None,
             drive: crate::drive::Drive::default(),
+            // the sink that writes the checkpoint fills this in
+            outputs: None,
         }
     }
 }
@@ -209,6 +218,7 @@ mod tests {
             stage: 0,
             stage_start: 0,
             peak: Some([0.5, 0.1 + 0.2]),
+            shear_peak: Some([-0.25, 0.1 + 0.2]),
             wall_s: 0.5,
             history_len: 7,
             history_digest: digest(b"step\n0\n"),
@@ -216,6 +226,13 @@ mod tests {
             events: crate::shim::Counts { worst_dt_over_dt_crit: 0.1 + 0.7, ..Default::default() },
             vtk: None,
             drive: crate::drive::Drive { direction: -1.0, phase: 1, cycles_done: 3, start_time: 0.1 + 0.2 },
+            outputs: Some(crate::run::Outputs {
+                checkpoint_every: Some(7),
+                keep_checkpoints: 2,
+                vtk_every: None,
+                vtk_unwrapped: true,
+                save_packing: false,
+            }),
         }
     }
 

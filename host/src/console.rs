@@ -46,6 +46,19 @@ impl Console {
     }
 }
 
+/// What a progress report shows of state `m`: ε_a, p, q/p and UFR, or for a stage driven in
+/// `plane` γ, p, τ/σ_n and UFR.
+fn measures(m: &Measures, plane: Option<(usize, usize)>) -> String {
+    let strain = match plane {
+        Some(pl) => {
+            let [gamma, _, ratio] = crate::output::shear_of(m, pl);
+            [format!("gamma = {gamma:.5}"), format!("tau/sigma_n = {ratio:.4}")]
+        }
+        None => [format!("eps_a = {:.5}", m.eps_a), format!("q/p = {:.4}", m.q_over_p)],
+    };
+    [strain[0].clone(), format!("p = {:.4e}", m.p), strain[1].clone(), format!("ufr = {:.4}", m.ufr)].join(", ")
+}
+
 impl Reporter for Console {
     fn warning(&mut self, message: &str) {
         if self.warnings {
@@ -75,15 +88,12 @@ impl Reporter for Console {
         let per_s = (w.steps() - from) as f64 / clock.elapsed().as_secs_f64().max(1e-9);
         let m = w.measure();
         eprintln!(
-            "progress: stage {} ({}) step {} ({} in the stage, {per_s:.0} steps/s): eps_a = {:.5}, p = {:.4e}, q/p = {:.4}, ufr = {:.4}",
+            "progress: stage {} ({}) step {} ({} in the stage, {per_s:.0} steps/s): {}",
             st.number,
             st.kind,
             w.steps(),
             w.steps() - st.start_step,
-            m.eps_a,
-            m.p,
-            m.q_over_p,
-            m.ufr
+            measures(&m, st.plane)
         );
         self.last_line = Instant::now();
     }
@@ -91,7 +101,7 @@ impl Reporter for Console {
     fn row(&mut self, m: &Measures) {
         if let Some(st) = self.stage {
             self.bar.set_position(m.step - st.start_step);
-            self.bar.set_message(format!("p={:.4e} q/p={:.4} eps_a={:.4} ufr={:.4}", m.p, m.q_over_p, m.eps_a, m.ufr));
+            self.bar.set_message(measures(m, st.plane));
         }
     }
 

@@ -42,14 +42,40 @@ impl Default for Drive {
     }
 }
 
-/// The shear plane of a stage, (i, j) with v_i = γ̇·x_j: a simple shear's, else xz.
+/// The shear plane of a stage, (i, j) with v_i = γ̇·x_j: a simple shear's; a deformation's
+/// largest off-diagonal component L_ij of its velocity gradient (the first of equals); else xz.
 pub fn plane(st: &Stage) -> (usize, usize) {
-    st.plane.unwrap_or((0, 2))
+    if let Some(p) = st.plane {
+        return p;
+    }
+    let l = &st.velocity_gradient;
+    let mut best = ((0, 2), 0.0f64);
+    if st.kind == StageKind::Deformation {
+        for i in 0..3 {
+            for j in (0..3).filter(|&j| j != i) {
+                if l[i][j].abs() > best.1 {
+                    best = ((i, j), l[i][j].abs());
+                }
+            }
+        }
+    }
+    best.0
+}
+
+/// Whether a stage is driven in a shear plane ([`plane`]): a simple shear, or a deformation
+/// with an off-diagonal velocity gradient.
+pub fn shears_a_plane(st: &Stage) -> bool {
+    match st.kind {
+        StageKind::SimpleShear => true,
+        StageKind::Deformation => (0..3).any(|i| (0..3).any(|j| i != j && st.velocity_gradient[i][j] != 0.0)),
+        _ => false,
+    }
 }
 
 /// τ = −σ_ij (symmetric part) on the plane (i, j): positive when it resists v_i = γ̇·x_j.
 pub fn shear_stress(m: &Measures, (i, j): (usize, usize)) -> f64 {
-    -0.5 * (m.stress[i][j] + m.stress[j][i])
+    // 0 − x, not −x: a state without shear stress has τ = 0, not −0
+    0.0 - 0.5 * (m.stress[i][j] + m.stress[j][i])
 }
 
 /// The strain and the stress a stage is driven by: ε_a and q for axial stages, γ = F_ij and

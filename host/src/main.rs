@@ -18,7 +18,7 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 use dimdem::error::{Error, InputError};
 use dimdem::packing::{generate, write_csv, Distribution, DistributionKeys};
-use dimdem::run::{execute, prepare, resume, Failure, Job, RunOptions};
+use dimdem::run::{execute, prepare, resume, Failure, Job, RunOptions, KEEP_CHECKPOINTS};
 use dimdem::scale::{curve_difference, report, scale_scene, Technique};
 use dimdem::scene::Scene;
 use dimdem::units::{compute, text, UnitsInput};
@@ -180,11 +180,12 @@ struct RunArgs {
     /// write a checkpoint every K steps (DIR/checkpoint-STEP.bin)
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
     checkpoint_every: Option<u64>,
-    /// keep the newest N checkpoints of the run, at least 1 (older ones are removed)
-    #[arg(long, value_name = "N", default_value_t = 3,
+    /// keep the newest N checkpoints of the run, at least 1 (older ones are removed) [default: 3]
+    #[arg(long, value_name = "N",
           value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
-    keep_checkpoints: usize,
-    /// continue a run from a checkpoint (the scene is stored in it)
+    keep_checkpoints: Option<usize>,
+    /// continue a run from a checkpoint (the scene is stored in it, and so are the run's output
+    /// options: checkpoints, VTK, stage packings, unless given here)
     #[arg(long, value_name = "CHECKPOINT", conflicts_with = "scene")]
     resume: Option<PathBuf>,
     /// no progress bar (and no progress lines)
@@ -225,7 +226,7 @@ struct UnitsArgs {
     /// characteristic length L0 (m), default 2 R_min
     #[arg(long, allow_negative_numbers = true)]
     l0: Option<f64>,
-    /// strain rate (1/s)
+    /// strain rate (1/s; > 0 compresses, < 0 extends; not 0)
     #[arg(long = "strain-rate", allow_negative_numbers = true)]
     strain_rate: Option<f64>,
     /// confining stress (Pa)
@@ -351,7 +352,7 @@ fn cmd_run(a: RunArgs) -> Result<(), Exit> {
         progress: !a.quiet,
         checkpoint_every: a.checkpoint_every,
         warnings: true,
-        keep_checkpoints: a.keep_checkpoints,
+        keep_checkpoints: a.keep_checkpoints.unwrap_or(KEEP_CHECKPOINTS),
         progress_every: std::time::Duration::from_secs_f64(a.progress_every),
         vtk_every: a.vtk_every,
         vtk_unwrapped: a.vtk_unwrapped,
@@ -361,11 +362,24 @@ fn cmd_run(a: RunArgs) -> Result<(), Exit> {
         Some(ck) => resume(ck)?,
         None => prepare(load_scene(&a.scene)?)?,
     };
+    // a resume goes on writing what the run it continues wrote, unless told otherwise
+    let saved = job.resume.as_ref().and_then(|r| r.header.outputs);
+    let opts = match saved {
+        Some(saved) => {
+            let (opts, taken) = opts.continuing(a.keep_checkpoints, saved);
+            if !taken.is_empty() && !a.quiet {
+                eprintln!("resuming with the run's own output options: {}", taken.join(" "));
+            }
+            opts
+        }
+        None => opts,
+    };
     match execute(job, &opts) {
         Ok(o) => {
             let s = &o.summary;
-            let peak = match (s.peak_q_over_p, s.eps_a_at_peak) {
-                (Some(q), Some(e)) => format!("peak q/p = {q:.4} at eps_a = {e:.4}"),
+            let peak = match (s.peak_q_over_p, s.eps_a_at_peak, s.peak_tau_over_sigma_n, s.gamma_at_peak) {
+                (Some(q), Some(e), _, _) => format!("peak q/p = {q:.4} at eps_a = {e:.4}"),
+                (_, _, Some(t), Some(g)) => format!("peak tau/sigma_n = {t:.4} at gamma = {g:.4}"),
                 _ => "peak q/p = n/a (no shear stage)".to_string(),
             };
             out!("ok: {} steps in {:.1} s ({}); {peak}; outputs in {}", s.steps, s.wall_s, s.kernel, a.out.display());
@@ -703,6 +717,19 @@ fn bench_footer(r: &dimdem::bench::BenchResult) {
     out!("dimdem isa={} checksum={:016x}", r.isa.name(), r.checksum);
 }
 
+/// A clap error on one line: its first line and the indented lines that follow it (the missing
+/// arguments of "the following required arguments were not provided:"), comma-separated.
+fn one_line(msg: &str) -> String {
+    let mut lines = msg.lines();
+    let first = lines.next().unwrap_or("error: bad arguments").trim_end();
+    let detail: Vec<&str> = lines.take_while(|l| l.starts_with(' ') && !l.trim().is_empty()).map(str::trim).collect();
+    if detail.is_empty() {
+        first.to_string()
+    } else {
+        format!("{first} {}", detail.join(", "))
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -721,8 +748,7 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 };
             }
-            let msg = e.to_string();
-            eprintln!("{}", msg.lines().next().unwrap_or("error: bad arguments"));
+            eprintln!("{}", one_line(&e.to_string()));
             return ExitCode::from(2);
         }
     };

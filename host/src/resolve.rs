@@ -404,8 +404,9 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
             if let Some(p) = confining.filter(|p| *p > 0.0) {
                 let i_n = dimdem_core::inertial_number(st.strain_rate, 2.0 * r.r_min, p);
                 if i_n > QUASI_STATIC_INERTIAL_NUMBER {
+                    let key = if st.kind == StageKind::SimpleShear { "shear_rate" } else { "strain_rate" };
                     w.push(format!(
-                        "{name}: inertial number I = {} is above {QUASI_STATIC_INERTIAL_NUMBER}: the shear is not quasi-static (lower strain_rate)",
+                        "{name}: inertial number I = {} is above {QUASI_STATIC_INERTIAL_NUMBER}: the shear is not quasi-static (lower {key})",
                         Number(i_n)
                     ));
                 }

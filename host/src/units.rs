@@ -72,6 +72,15 @@ fn pos(name: &str, v: f64) -> Result<f64, InputError> {
     }
 }
 
+/// A rate whose sign means something (compression > 0, extension < 0): finite and not 0.
+fn nonzero(name: &str, v: f64) -> Result<f64, InputError> {
+    if v.is_finite() && v != 0.0 {
+        Ok(v)
+    } else {
+        bad(format!("--{name} = {}: must be a finite number other than 0 (> 0 compresses, < 0 extends)", Number(v)))
+    }
+}
+
 /// Computes the calculator's outputs.
 pub fn compute(i: &UnitsInput) -> Result<UnitsOutput, InputError> {
     let rho = pos("density", i.density)?;
@@ -105,7 +114,7 @@ pub fn compute(i: &UnitsInput) -> Result<UnitsOutput, InputError> {
     let r_min = Meters(r);
     let dt_c = s.dt_crit_paper(r_min);
     let dt_c_t = s.time(dt_c);
-    let rate = i.strain_rate.map(|v| pos("strain-rate", v.abs()).map(|_| s.rate(PerSecond(v)))).transpose()?;
+    let rate = i.strain_rate.map(|v| nonzero("strain-rate", v).map(|v| s.rate(PerSecond(v)))).transpose()?;
     let stress = i.stress.map(|v| pos("stress", v).map(|v| s.stress(Pascals(v)))).transpose()?;
     let (alpha, xi) = match (i.xi, i.alpha) {
         (Some(x), None) => {

@@ -410,6 +410,13 @@ fn bad_input_is_one_line_and_exit_code_2() {
         (vec!["run", "nope.toml"], "nope.toml"),
         (vec!["bench", "--isa", "sse9"], "sse9"),
         (vec!["frobnicate"], "frobnicate"),
+        // a missing required argument is named on the error's line
+        (vec!["pack"], "the following required arguments were not provided: --count <COUNT>"),
+        (vec!["units"], "--density <DENSITY>"),
+        (
+            vec!["units", "--density", "1", "--youngs", "1", "--r-min", "1", "--strain-rate", "0"],
+            "--strain-rate = 0: must be a finite number other than 0",
+        ),
     ] {
         let o = dimdem(&args, &d);
         let e = stderr(&o);
@@ -421,6 +428,9 @@ fn bad_input_is_one_line_and_exit_code_2() {
     assert!(!d.join("out/compare").exists(), "compare ran a scene before finding the missing one");
     // a negative Poisson ratio is allowed (auxetic materials): `--poisson -0.2` is a value
     let o = dimdem(&["units", "--density", "1", "--youngs", "1", "--r-min", "1", "--poisson", "-0.2"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // and so is a negative strain rate (extension)
+    let o = dimdem(&["units", "--density", "1", "--youngs", "1", "--r-min", "1", "--strain-rate", "-5"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -643,10 +653,80 @@ fn resume_with_radius_min_other_than_one_half_is_bit_identical() {
 }
 
 #[test]
+fn a_reused_output_directory_holds_only_the_new_runs_outputs() {
+    // an earlier run wrote VTK, stage packings and checkpoints into `o`; a run without them
+    // into `o` removes them (and says which), and leaves what dimdem did not write
+    let d = tmp("reuse-out");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let args =
+        ["run", "s.toml", "--out", "o", "--quiet", "--vtk-every", "200", "--save-packing", "--checkpoint-every", "300"];
+    let o = dimdem(&args, &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(d.join("o/notes.txt"), "mine").unwrap();
+    for stale in ["vtk", "particles.pvd", "packing-stage1.csv"] {
+        assert!(d.join("o").join(stale).exists(), "{stale} written by the first run");
+    }
+    assert!(!checkpoints(&d.join("o")).is_empty());
+    let o = dimdem(&["run", "s.toml", "--out", "o"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("removed what an earlier run had written there: "), "{e}");
+    assert!(e.contains("particles.pvd") && e.contains("vtk/") && e.contains("packing-stage1.csv"), "{e}");
+    for stale in ["vtk", "particles.pvd", "contacts.pvd", "cell.pvd", "packing-stage1.csv", "packing-stage1.txt"] {
+        assert!(!d.join("o").join(stale).exists(), "{stale} left from the earlier run");
+    }
+    assert!(checkpoints(&d.join("o")).is_empty(), "checkpoints left from the earlier run");
+    assert_eq!(std::fs::read_to_string(d.join("o/notes.txt")).unwrap(), "mine");
+    assert!(d.join("o/summary.json").exists() && d.join("o/history.csv").exists());
+}
+
+#[test]
+fn a_resume_goes_on_writing_the_outputs_of_the_run_it_continues() {
+    // resumed with no output option, a run keeps checkpointing and writing VTK snapshots as it
+    // did: the same collections and the same later checkpoints as the run never interrupted,
+    // and the notice says which options were taken from the checkpoint
+    let d = tmp("resume-outputs");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let args = ["--checkpoint-every", "300", "--keep-checkpoints", "1000", "--vtk-every", "200", "--quiet"];
+    let o = dimdem(&[&["run", "s.toml", "--out", "full"][..], &args].concat(), &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cks = checkpoints(&d.join("full"));
+    assert!(cks.len() >= 3, "{cks:?}");
+    let from = &cks[cks.len() / 2];
+    let o = dimdem(&["run", "--resume", from.to_str().unwrap(), "--out", "res"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("resuming with the run's own output options: --checkpoint-every 300 --keep-checkpoints 1000 --vtk-every 200"),
+        "{e}"
+    );
+    let names = |dir: &str| -> Vec<String> {
+        checkpoints(&d.join(dir)).iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect()
+    };
+    let later: Vec<String> =
+        names("full").into_iter().filter(|n| n.as_str() > from.file_name().unwrap().to_str().unwrap()).collect();
+    assert!(!later.is_empty());
+    assert_eq!(names("res"), later, "the checkpoints after the resume's");
+    for pvd in ["particles.pvd", "contacts.pvd", "cell.pvd"] {
+        let (a, b) =
+            (std::fs::read_to_string(d.join("res").join(pvd)), std::fs::read_to_string(d.join("full").join(pvd)));
+        assert_eq!(a.unwrap(), b.unwrap(), "{pvd}");
+    }
+    // an option given on the resume's command line wins
+    let o = dimdem(
+        &["run", "--resume", from.to_str().unwrap(), "--out", "res2", "--quiet", "--checkpoint-every", "100000"],
+        &d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(names("res2").is_empty(), "{:?}", names("res2"));
+}
+
+#[test]
 fn resume_in_the_second_of_three_stages_is_bit_identical() {
     let d = tmp("resume-three");
+    // the second stage damps on its own: a resume in it must still report the scene's α̃
     let scene = SMALL.to_string() + "[[stage]]\nkind = \"relax\"\nmax_steps = 400\n";
-    let scene = scene.replace("until_axial_strain = 0.02", "until_axial_strain = 0.01");
+    let scene = scene.replace("until_axial_strain = 0.02", "until_axial_strain = 0.01\ndamping_ratio = 0.05");
     std::fs::write(d.join("probe.toml"), &scene).unwrap();
     let o = dimdem(&["run", "probe.toml", "--out", "probe", "--quiet"], &d);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -876,9 +956,9 @@ fn a_closed_stdout_is_not_a_panic() {
 #[test]
 fn ctrl_c_stops_after_a_step_keeps_everything_and_the_run_resumes_bit_identically() {
     let d = tmp("interrupt");
-    // long enough to be interrupted mid-way (several seconds)
-    let scene =
-        SMALL.replace("count = 64", "count = 1000").replace("until_axial_strain = 0.02", "until_axial_strain = 0.1");
+    // long enough to be interrupted mid-way (several seconds: the interrupt comes in the
+    // isotropic stage, at its fourth history row)
+    let scene = SMALL.replace("count = 64", "count = 1000");
     let scene = scene.replace("strain_rate = 1e-4", "strain_rate = 1e-5");
     std::fs::write(d.join("s.toml"), &scene).unwrap();
     let child = Command::new(env!("CARGO_BIN_EXE_dimdem"))
@@ -1187,12 +1267,38 @@ fn the_general_cell_stages_run_and_write_their_columns() {
             "deformation" => {
                 let t0 = rows[0][col("t")];
                 assert!(t - t0 >= 20.0 * (1.0 - 1e-9) && t - t0 < 21.0, "{t} {t0}");
-                // γ_xz of the default plane is 0: the shear went into xy, F_xy = 1e-3·20
-                assert_eq!(gamma, 0.0);
+                // the plane is the one the velocity gradient shears, xy: F_xy = L_xy·∫F_yy dt,
+                // 1e-3·(t − t0) to the servo's change of F_yy (σ_yy held: under 0.1 % here)
+                assert!((gamma - 1e-3 * (t - t0)).abs() < 1e-3 * gamma, "{gamma} at t − t0 = {}", t - t0);
             }
             _ => unreachable!(),
         }
         assert!(d.join(&out).join("stress_path.svg").exists());
+        // the summary reports the shear of a stage driven in a plane: the stage's and the
+        // final state's γ, τ, τ/σ_n, and for simple shear the peak τ/σ_n and its γ
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join(&out).join("summary.json")).unwrap()).unwrap();
+        let shear = &s["stages"][1]["shear"];
+        match what {
+            "simple_shear" | "cyclic" | "deformation" => {
+                let plane = if what == "cyclic" { "zx" } else { "xy" };
+                assert_eq!(shear["plane"], plane, "{what}: {shear}");
+                assert_eq!(shear["gamma"].as_f64(), Some(gamma), "{what}: {shear}");
+                assert_eq!(s["final"]["shear"], *shear, "{what}: the final state is the stage's end");
+            }
+            _ => assert!(shear.is_null() && s["final"]["shear"].is_null(), "{what}: {shear}"),
+        }
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        if what == "simple_shear" {
+            // tracked at every step, at least the largest of the rows (to the round-off of the
+            // force pass's stress against the measured one)
+            let peak = s["peak_tau_over_sigma_n"].as_f64().unwrap();
+            let rows_max = rows.iter().map(|r| r[col("tau_over_sigma_n")]).fold(0.0f64, f64::max);
+            assert!(peak >= rows_max * (1.0 - 1e-9), "peak {peak} below the rows' {rows_max}");
+            assert!(s["gamma_at_peak"].as_f64().unwrap() > 0.0);
+            assert!(s["peak_q_over_p"].is_null());
+            assert!(stdout.contains(&format!("peak tau/sigma_n = {peak:.4} at gamma = ")), "{stdout}");
+        }
     }
     // the sheared cell's final packing states its matrix and starts another run as it is
     let text = std::fs::read_to_string(d.join("res-simple_shear/final_packing.csv")).unwrap();

@@ -9,7 +9,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const README: &str = include_str!("../../README.md");
+mod common;
+
+use common::{agrees, row, table, README};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -26,32 +28,6 @@ fn tmp(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// `shown` (a number as the README writes it, thousands separated by commas) is `actual`
-/// rounded to the digits shown.
-fn agrees(shown: &str, actual: f64) -> bool {
-    let s = shown.replace(',', "");
-    let Ok(v) = s.parse::<f64>() else { return false };
-    if v == 0.0 {
-        return actual == 0.0;
-    }
-    let (mantissa, exponent) = match s.split_once(['e', 'E']) {
-        Some((m, e)) => (m, e.parse::<i32>().unwrap_or(0)),
-        None => (s.as_str(), 0),
-    };
-    let decimals = mantissa.split_once('.').map_or(0, |(_, d)| d.len() as i32);
-    let half_unit = 0.5 * 10f64.powi(exponent - decimals);
-    (actual - v).abs() <= half_unit * (1.0 + 1e-9)
-}
-
-/// The cells of the README's table row that starts with `| first |`.
-fn row(first: &str) -> Vec<String> {
-    let line = README
-        .lines()
-        .find(|l| l.starts_with(&format!("| {first} |")))
-        .unwrap_or_else(|| panic!("the README has no row `{first}`"));
-    line.trim_matches('|').split('|').map(|c| c.trim().to_string()).collect()
 }
 
 #[test]
@@ -115,11 +91,55 @@ fn the_invariance_table_and_the_default_run_are_what_compare_prints() {
 }
 
 #[test]
+fn the_adaptive_step_figures_are_what_the_default_scene_takes() {
+    // "On the default scene (safety 0.8) it takes 17,562 steps in 1.8 s against 16,929 at
+    // Δt = Δt_c (Δt̃ from 0.82 to 1.78 T0, mean 0.94; …)": the steps and the range of Δt̃
+    let d = tmp("adaptive");
+    let scene = std::fs::read_to_string(root().join("scenes/default.toml")).unwrap();
+    let fixed = "dt_over_dt_c = 1.0 ";
+    assert!(scene.contains(fixed), "the default scene's step");
+    // (an adaptive step is checked against the rigorous bound: the paper's policy goes)
+    assert!(scene.contains("stability = \"paper\"\n"));
+    let adaptive = scene.replacen(fixed, "time_step = \"adaptive\"\nsafety = 0.8\n# ", 1).replacen(
+        "stability = \"paper\"\n",
+        "",
+        1,
+    );
+    std::fs::write(d.join("adaptive.toml"), adaptive).unwrap();
+    let out = dimdem(&["run", "adaptive.toml", "--out", "a", "--quiet"], &d);
+    let number_after = |text: &str, key: &str| -> String {
+        let rest = text.split(key).nth(1).unwrap_or_else(|| panic!("`{key}` in {text}"));
+        rest.trim_start().split([' ', ';', ')', '\n']).next().unwrap().trim_end_matches(',').to_string()
+    };
+    let steps: f64 = number_after(&out, "ok: ").parse().unwrap();
+    let line = out.lines().find(|l| l.starts_with("adaptive step: dt = ")).unwrap_or_else(|| panic!("{out}"));
+    let printed = |key: &str| -> f64 { number_after(line, key).parse().unwrap() };
+    let (lo, hi, mean) = (printed("dt = "), printed(" to "), printed("(mean "));
+    let quoted = README.split("On the default scene (safety 0.8) it takes").nth(1).expect("the README's figures");
+    let quoted = quoted.replace('\n', " ");
+    let q_steps = quoted.trim_start().split(' ').next().unwrap().to_string();
+    let range = quoted.split("Δt̃ from ").nth(1).expect("the README's range of Δt̃");
+    let (q_lo, q_hi, q_mean) =
+        (range.split(' ').next().unwrap().to_string(), number_after(range, " to "), number_after(range, "mean "));
+    assert!(agrees(&q_steps, steps), "the adaptive run takes {steps} steps, the README says {q_steps}");
+    for (q, v, what) in [(q_lo, lo, "smallest"), (q_hi, hi, "largest"), (q_mean, mean, "mean")] {
+        assert!(agrees(&q, v), "the {what} Δt̃ is {v}, the README says {q}");
+    }
+}
+
+#[test]
 fn the_scaling_table_is_what_scale_prints() {
     let d = tmp("scale");
-    for (flag, readme_row) in [("--density", "density ×100"), ("--stiffness", "stiffness ÷100")] {
+    // every row of the table, its flag and factor read from its first cell ("density ×100")
+    let rows = table("| technique | in the dimensionless scale |");
+    assert!(rows.len() >= 2, "the scaling table has rows: {rows:?}");
+    for shown in &rows {
+        let readme_row = shown[0].as_str();
+        let (technique, factor) = readme_row.split_once(' ').unwrap();
+        let factor = factor.trim_start_matches(['×', '÷']);
+        let flag = format!("--{technique}");
         let paper = root().join("scenes/paper_style.toml").display().to_string();
-        let out = dimdem(&["scale", flag, "100", "--run", &paper, "--out", "s"], &d);
+        let out = dimdem(&["scale", &flag, factor, "--run", &paper, "--out", "s"], &d);
         let line = out.lines().find(|l| l.starts_with("measured: ")).expect("a measured line");
         // measured: steps A -> B (speed-up S), ...; max |d(q/p)| = X, |d peak q/p| = Y, |d eps_v(end)| = Z
         let after = |key: &str| -> f64 {
@@ -127,7 +147,6 @@ fn the_scaling_table_is_what_scale_prints() {
             s.trim_start().split([' ', ',', ';', ')']).next().unwrap().parse().unwrap()
         };
         let (a, b) = (after("steps "), after("-> "));
-        let shown = row(readme_row);
         // "1.61 (62,661 → 38,973 steps)"
         let (speedup, steps) = shown[3].split_once(" (").unwrap();
         let (sa, sb) = steps.trim_end_matches(" steps)").split_once(" → ").unwrap();
@@ -144,9 +163,11 @@ fn the_scaling_table_is_what_scale_prints() {
 }
 
 #[test]
-fn the_benchmark_ends_at_the_checksum_the_readme_quotes() {
-    let out = dimdem(&["bench"], &root());
+fn the_shortened_benchmark_ends_at_the_checksum_the_readme_quotes() {
+    // the same path ten times faster (`--shorten 10`: 7,000 steps); the full benchmark's
+    // checksum is checked by `bench/compare.sh`, which runs it
+    let out = dimdem(&["bench", "--shorten", "10"], &root());
     let sum = out.split("checksum=").nth(1).unwrap().trim();
-    let quoted = README.split("checksums: `").nth(1).unwrap().split('`').next().unwrap();
-    assert_eq!(sum, quoted, "the full benchmark's final state");
+    let quoted = README.split("`dimdem bench --shorten 10` ends at `").nth(1).unwrap().split('`').next().unwrap();
+    assert_eq!(sum, quoted, "the shortened benchmark's final state");
 }

@@ -1,9 +1,16 @@
-//! Rolling resistance on the default scene: the peak q/p of drained triaxial compression rises
+//! Rolling resistance on the default scene: the strength in drained triaxial compression rises
 //! with the rolling friction μ_r, as published for spheres with rolling resistance (Iwashita &
-//! Oda 1998; Ai et al. 2011; Estrada et al. 2011), compared on ensemble means.
+//! Oda 1998; Ai et al. 2011; Estrada et al. 2011), compared on the same packings; the README's
+//! table of it is what this test measures.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+use dimdem::sweep::ensemble::{paired, stat};
+
+mod common;
+
+use common::{agrees, table};
 
 /// Packings per μ_r: a single 1,000-sphere peak scatters by 0.02–0.06 in q/p between packings
 /// (standard deviation), and a step of 0.05 in μ_r raises the mean by ≈ 0.05, so sixteen are
@@ -17,12 +24,17 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-/// The peak q/p of the default scene with rolling friction `mu_r` and packing seed `seed`.
+/// The peak q/p of the default scene with rolling friction `mu_r` and packing seed `seed`,
+/// sheared to ε_a = 0.05 instead of 0.10: half the cost, and the rise with μ_r is decided there
+/// (the largest q/p to ε_a = 0.05 is still some 17 % below the peak at 0.10, by as much at
+/// every μ_r: 0.58, 0.63, 0.69 against 0.70, 0.77, 0.83 over packings 1–16).
 fn peak(dir: &Path, mu_r: f64, seed: u64) -> f64 {
     let scene = include_str!("../../scenes/default.toml")
         .replace("friction = 0.5\n", &format!("friction = 0.5\nrolling_friction = {mu_r}\n"))
-        .replace("seed = 42", &format!("seed = {seed}"));
+        .replace("seed = 42", &format!("seed = {seed}"))
+        .replace("until_axial_strain = 0.10", "until_axial_strain = 0.05");
     assert!(scene.contains("rolling_friction") && scene.contains(&format!("seed = {seed}\n")));
+    assert!(scene.contains("until_axial_strain = 0.05"));
     let name = format!("s-{mu_r}-{seed}");
     std::fs::write(dir.join(format!("{name}.toml")), scene).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_dimdem"))
@@ -36,22 +48,15 @@ fn peak(dir: &Path, mu_r: f64, seed: u64) -> f64 {
     s["peak_q_over_p"].as_f64().unwrap()
 }
 
-/// Mean and standard error of the mean.
-fn mean_se(x: &[f64]) -> (f64, f64) {
-    let n = x.len() as f64;
-    let m = x.iter().sum::<f64>() / n;
-    let var = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
-}
-
-/// Each step of μ_r over 0, 0.05 and 0.1 raises the ensemble mean of the peak q/p by more than
-/// twice the standard error of the difference (the packings are prepared with the rolling
-/// resistance on, so the ensembles are independent).
+/// Each step of μ_r over 0, 0.05 and 0.1 raises the largest q/p by more than twice the standard
+/// error of the difference, measured pairwise: every μ_r runs on the packings of the same seeds
+/// (each compressed with its own μ_r), so the packing-to-packing scatter, common to the levels,
+/// cancels from the differences ([`paired`], as `dimdem sweep` measures its knobs).
 #[test]
 fn peak_strength_of_the_default_scene_rises_with_rolling_friction() {
     let d = tmp("peak");
     let levels = [0.0, 0.05, 0.1];
-    let mut stats = Vec::new();
+    let mut peaks_at = Vec::new();
     for mu_r in levels {
         // two runs at a time: the machine's two cores
         let seeds: Vec<u64> = (1..=REPLICAS).collect();
@@ -65,13 +70,41 @@ fn peak_strength_of_the_default_scene_rises_with_rolling_friction() {
                 .collect();
             halves.into_iter().flat_map(|h| h.join().unwrap()).collect()
         });
-        let (m, se) = mean_se(&peaks);
-        eprintln!("mu_r = {mu_r}: peak q/p {m:.4} +- {se:.4} (SE), {peaks:.3?}");
-        stats.push((m, se));
+        eprintln!("mu_r = {mu_r}: peak q/p {peaks:.4?}");
+        peaks_at.push(peaks);
     }
-    for k in 1..levels.len() {
-        let ((a, sa), (b, sb)) = (stats[k - 1], stats[k]);
-        let se = (sa * sa + sb * sb).sqrt();
-        assert!(b - a > 2.0 * se, "mu_r {} -> {}: peak q/p {a:.4} -> {b:.4}, SE {se:.4}", levels[k - 1], levels[k]);
+    // the README's table: the ensemble means and the paired rises, to the digits shown
+    let rows = table("| μ_r | largest q/p to ε_a = 0.05");
+    assert_eq!(rows.len(), levels.len(), "a row per μ_r in the README's table");
+    let pm = |cell: &str| -> (String, String) {
+        let (m, se) = cell.split_once(" ± ").unwrap_or_else(|| panic!("`mean ± SE` in {cell}"));
+        (m.to_string(), se.to_string())
+    };
+    for k in 0..levels.len() {
+        let mean = stat(&peaks_at[k]);
+        eprintln!("mu_r = {}: largest q/p {:.5} ± {:.5} (SE of {})", levels[k], mean.mean, mean.se, mean.n);
+        let (m, se) = pm(&rows[k][1]);
+        assert!(
+            agrees(&m, mean.mean) && agrees(&se, mean.se),
+            "mu_r = {}: {mean:?}, the README says {}",
+            levels[k],
+            rows[k][1]
+        );
+        if k == 0 {
+            continue;
+        }
+        let rise = paired(&peaks_at[k], &peaks_at[k - 1]);
+        let (r, rse) = (rise.mean, rise.se);
+        eprintln!("mu_r {} -> {}: rises by {r:.5} ± {rse:.5} (paired SE of {})", levels[k - 1], levels[k], rise.n);
+        assert_eq!(rise.n, REPLICAS as usize);
+        assert!(r > 2.0 * rse, "mu_r {} -> {}: rises by {r:.4} ± {rse:.4}", levels[k - 1], levels[k]);
+        let (m, se) = pm(&rows[k][2]);
+        assert!(
+            agrees(&m, r) && agrees(&se, rse),
+            "mu_r {} -> {}: {rise:?}, the README says {}",
+            levels[k - 1],
+            levels[k],
+            rows[k][2]
+        );
     }
 }

@@ -25,7 +25,7 @@ kind = "isotropic"
 stress = STRESS
 strain_rate = ISO_RATE
 ufr_below = 0.05
-max_steps = 3000
+max_steps = 40000
 [[stage]]
 kind = "triaxial"
 lateral_stress = STRESS
@@ -50,14 +50,18 @@ fn parse(t: &str) -> Scene {
     Scene::parse(t, "scaling.toml", std::path::PathBuf::new()).unwrap()
 }
 
-fn history(t: &str, name: &str) -> Vec<Vec<f64>> {
+/// The run's status ("ok" or its error) and its history rows.
+fn history(t: &str, name: &str) -> (String, Vec<Vec<f64>>) {
     let out = std::env::temp_dir().join(format!("dimdem-scaling-{}-{name}", std::process::id()));
     let job = prepare(parse(t)).unwrap();
     let _ = std::fs::remove_dir_all(&out);
-    // a failed isotropic stage (max_steps) still writes the rows compared here
-    let _ = execute(job, &RunOptions::quiet(out.clone()));
+    let status = match execute(job, &RunOptions::quiet(out.clone())) {
+        Ok(_) => "ok".to_string(),
+        Err(f) => f.error.to_string(),
+    };
     let text = std::fs::read_to_string(out.join("history.csv")).unwrap();
-    text.lines().skip(1).map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect()).collect()
+    let _ = std::fs::remove_dir_all(&out);
+    (status, text.lines().skip(1).map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect()).collect())
 }
 
 #[test]
@@ -80,10 +84,16 @@ fn scaled_scenes_are_the_unscaled_scene_at_the_equivalent_rate_and_stress() {
                 }
             }
             // and so do the runs, row by row, to the round-off those conversions leave
-            let (ha, hb) = (history(&scaled, &format!("{name}{s}a")), history(&equivalent, &format!("{name}{s}b")));
+            let ((sa, ha), (sb, hb)) =
+                (history(&scaled, &format!("{name}{s}a")), history(&equivalent, &format!("{name}{s}b")));
+            // both runs complete both stages: the triaxial stage, the thing compared, ran
+            assert_eq!((sa.as_str(), sb.as_str()), ("ok", "ok"), "{name} s={s}");
             assert_eq!(ha.len(), hb.len(), "{name} s={s}");
-            // (a run refused at its first step would leave nothing to compare)
-            assert!(ha.len() > 10, "{name} s={s}: {} rows", ha.len());
+            // (the fastest equivalents reach ε_a = 0.002 within one output interval: their
+            // triaxial stage writes its end row only)
+            let shear_rows = ha.iter().filter(|r| r[2] == 1.0).count();
+            assert!(shear_rows >= 1, "{name} s={s}: no row of the triaxial stage");
+            eprintln!("{name} s={s}: {} rows, {shear_rows} of the triaxial stage", ha.len());
             let mut worst = 0.0f64;
             for (ra, rb) in ha.iter().zip(&hb) {
                 // columns: step, t, stage, eps_a, eps_v, s11, s22, s33, p, q, q_over_p, ...

@@ -28,7 +28,7 @@ fn outcome(text: &str, dir: &Path, every: u64, vtk: Option<u64>) -> Outcome {
     let job = prepare(scene).expect("the scene prepares");
     let mut files = vtk.map(|k| {
         let out = dir.join(format!("out-{every}-{k}"));
-        Files::create(&RunOptions { vtk_every: Some(k), ..RunOptions::quiet(out) }).unwrap()
+        Files::create(&RunOptions { vtk_every: Some(k), ..RunOptions::quiet(out) }, &job).unwrap()
     });
     let mut sinks: Vec<&mut dyn Sink> = files.iter_mut().map(|f| f as &mut dyn Sink).collect();
     match run(job, &mut sinks, &mut Silent) {
@@ -37,10 +37,13 @@ fn outcome(text: &str, dir: &Path, every: u64, vtk: Option<u64>) -> Outcome {
     }
 }
 
-/// What must not depend on the schedule: the steps, every particle's state, the peak.
-fn computed(o: &Outcome) -> (u64, String, Option<[u64; 2]>) {
-    let peak = o.summary.peak_q_over_p.map(|p| [p.to_bits(), o.summary.eps_a_at_peak.unwrap_or(f64::NAN).to_bits()]);
-    (o.summary.steps, dimdem::packing::write_csv(&o.final_packing), peak)
+/// What must not depend on the schedule: the steps, every particle's state, the peaks (q/p of
+/// axial shear, τ/σ_n of simple shear).
+fn computed(o: &Outcome) -> (u64, String, [Option<[u64; 2]>; 2]) {
+    let s = &o.summary;
+    let bits = |v: Option<f64>, at: Option<f64>| v.map(|p| [p.to_bits(), at.unwrap_or(f64::NAN).to_bits()]);
+    let peaks = [bits(s.peak_q_over_p, s.eps_a_at_peak), bits(s.peak_tau_over_sigma_n, s.gamma_at_peak)];
+    (s.steps, dimdem::packing::write_csv(&o.final_packing), peaks)
 }
 
 #[test]

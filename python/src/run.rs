@@ -61,10 +61,15 @@ fn prepare_and_run(
         Ok(job) => job,
         Err(e) => return (Err(e.into()), None),
     };
-    let mut files = match opts.map(Files::create).transpose() {
+    let mut files = match opts.map(|o| Files::create(o, &job)).transpose() {
         Ok(f) => f,
         Err(e) => return (Err(e.into()), None),
     };
+    if let Some(cleared) = files.as_ref().map(Files::cleared).filter(|c| !c.is_empty()) {
+        let dir = opts.map_or_else(String::new, |o| o.out.display().to_string());
+        reporter
+            .warning(&format!("notice: {dir}: removed what an earlier run had written there: {}", cleared.join(", ")));
+    }
     let mut end = EndState::default();
     let mut sinks: Vec<&mut dyn dimdem::run::Sink> = Vec::new();
     if let Some(f) = files.as_mut() {

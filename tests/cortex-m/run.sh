@@ -39,6 +39,8 @@ if grep -qw avx2 /proc/cpuinfo 2>/dev/null; then
   aout=$(./target/x86-64-v3/release/dimdem-cm-host)
   a=$(sed -n 's/.*dimdem-host checksum=\([0-9a-f]*\).*/\1/p' <<<"$aout")
   echo "checksum host-avx2=${a:-missing}"
+else
+  echo "SKIPPED: this machine has no AVX2, the build for x86-64-v3 was not compared"
 fi
 # the scene shears the cell through one flip on both sides
 fq=$(sed -n 's/.*dimdem-cortex-m .*flips=\([0-9]*\).*/\1/p' <<<"$out")

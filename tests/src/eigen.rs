@@ -1,5 +1,7 @@
 //! A dense symmetric eigenvalue solver (cyclic Jacobi rotations) for the tests: small,
-//! independent of the kernel, accurate to a few ulp of the largest eigenvalue.
+//! independent of the kernel, accurate to a few ulp of the largest eigenvalue; and a test of
+//! positive definiteness by one LDLᵀ factorisation, for the checks that need only to know on
+//! which side of a value the largest eigenvalue lies.
 
 /// Eigenvalues of the symmetric `n×n` matrix `a` (row-major), in no particular order.
 pub fn symmetric_eigenvalues(mut a: Vec<f64>, n: usize) -> Vec<f64> {
@@ -43,6 +45,30 @@ pub fn symmetric_eigenvalues(mut a: Vec<f64>, n: usize) -> Vec<f64> {
     (0..n).map(|i| a[i * n + i]).collect()
 }
 
+/// Whether the symmetric `n×n` matrix `a` (row-major) is positive definite: every pivot of its
+/// LDLᵀ factorisation without pivoting is positive (Sylvester's criterion, the leading minors
+/// being the products of the pivots). Stable without pivoting for a positive definite matrix;
+/// an indefinite one meets a non-positive pivot at the first leading minor that is.
+pub fn positive_definite(mut a: Vec<f64>, n: usize) -> bool {
+    assert_eq!(a.len(), n * n);
+    for k in 0..n {
+        let d = a[k * n + k];
+        if d <= 0.0 || d.is_nan() {
+            return false;
+        }
+        for i in k + 1..n {
+            let l = a[i * n + k] / d;
+            if l == 0.0 {
+                continue;
+            }
+            for j in k + 1..=i {
+                a[i * n + j] -= l * a[j * n + k];
+            }
+        }
+    }
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -56,5 +82,17 @@ mod tests {
         for (x, y) in e.iter().zip([0.0, 1.0, 3.0]) {
             assert!((x - y).abs() < 1e-12, "{e:?}");
         }
+    }
+
+    #[test]
+    fn definiteness_on_either_side_of_the_largest_eigenvalue() {
+        // ω²·I − A for the same Laplacian: positive definite iff ω² > 3
+        let shifted = |w2: f64| {
+            let a = [1.0, -1.0, 0.0, -1.0, 2.0, -1.0, 0.0, -1.0, 1.0];
+            (0..9).map(|k| if k % 4 == 0 { w2 - a[k] } else { -a[k] }).collect::<Vec<f64>>()
+        };
+        assert!(positive_definite(shifted(3.0 * (1.0 + 1e-12)), 3));
+        assert!(!positive_definite(shifted(3.0 * (1.0 - 1e-12)), 3));
+        assert!(!positive_definite(shifted(0.5), 3));
     }
 }

@@ -6,6 +6,7 @@ use dimdem_core::{Material, Particle};
 pub mod eigen;
 pub mod prop;
 pub mod si_reference;
+pub mod stats;
 
 pub use dimdem::packing::SplitMix64;
 
@@ -25,6 +26,26 @@ pub fn loose_packing(n: usize, r_min: f64, r_max: f64, phi: f64, seed: u64) -> (
 /// tangential springs and the rotations. Positions are real, in a periodic cubic cell of side
 /// `cell`.
 pub fn true_omega_max(parts: &[Particle], cell: [f64; 3], m: &Material, frictional: bool) -> f64 {
+    let (a, size) = scaled_stiffness(parts, cell, m, frictional);
+    let e = eigen::symmetric_eigenvalues(a, size);
+    e.into_iter().fold(0.0f64, f64::max).sqrt()
+}
+
+/// Whether the highest eigenfrequency of the same assembly as [`true_omega_max`] is below
+/// `omega`: whether ω²·I − M^{-1/2} K M^{-1/2} is positive definite, decided by one LDLᵀ
+/// factorisation ([`eigen::positive_definite`]), an O(n³/6) test where the eigen-solve takes
+/// many sweeps of O(n³).
+pub fn omega_max_below(parts: &[Particle], cell: [f64; 3], m: &Material, frictional: bool, omega: f64) -> bool {
+    let (mut a, size) = scaled_stiffness(parts, cell, m, frictional);
+    for (k, x) in a.iter_mut().enumerate() {
+        *x = if k % (size + 1) == 0 { omega * omega - *x } else { -*x };
+    }
+    eigen::positive_definite(a, size)
+}
+
+/// The mass-scaled stiffness M^{-1/2} K M^{-1/2} of [`true_omega_max`] (row-major) and its
+/// size.
+fn scaled_stiffness(parts: &[Particle], cell: [f64; 3], m: &Material, frictional: bool) -> (Vec<f64>, usize) {
     let n = parts.len();
     let dof = if frictional { 6 } else { 3 };
     let size = dof * n;
@@ -111,6 +132,5 @@ pub fn true_omega_max(parts: &[Particle], cell: [f64; 3], m: &Material, friction
             k[r * size + c] *= inv_sqrt_mass(r) * inv_sqrt_mass(c);
         }
     }
-    let e = eigen::symmetric_eigenvalues(k, size);
-    e.into_iter().fold(0.0f64, f64::max).sqrt()
+    (k, size)
 }

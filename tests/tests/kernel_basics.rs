@@ -37,10 +37,13 @@ fn identical_inputs_give_identical_bits() {
 }
 
 /// Boundary work = Δkinetic + Δelastic + damping + friction + Mindlin term, over 600 T0 of
-/// isotropic compression from a loose state followed by 300 T0 of drained triaxial shear. The closure error is the integration error:
-/// it must shrink as Δt̃ is halved (second order without friction; first order with it,
-/// because the tangential spring is evaluated at the end of the step), so each halving must
-/// cut it by at least 1.6 (first order, 2, less 20 % for the chaotic trajectory).
+/// isotropic compression from a loose state followed by 300 T0 of drained triaxial shear. The
+/// closure error is the integration error: it must shrink as Δt̃ is halved. With friction the
+/// scheme is first order (the tangential spring is evaluated at the end of the step), so each
+/// halving must cut it by at least 1.6 (first order's 2, less 20 % for the chaotic
+/// trajectory). Without friction it is second order: over the two halvings the error must
+/// fall by at least 8 (an order of 1.5, which first order cannot reach; second order gives
+/// 16), each halving by more than 2. At every step the balance closes to 0.1 % of the work.
 #[test]
 fn energy_balance_closes_as_dt_shrinks() {
     // (μ, ξ, the spins damped too): the damping loss books Ĩ|ω̄|² only when they are
@@ -52,7 +55,21 @@ fn energy_balance_closes_as_dt_shrinks() {
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} damp_rotations={rot} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
-        assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu={mu}: {errs:?}");
+        converges(errs, mu == 0.0, 1e-3, &format!("mu={mu}"));
+    }
+}
+
+/// The closure errors of three halvings of the step, `errs`, fall as the scheme's order says
+/// (see [`energy_balance_closes_as_dt_shrinks`]): by at least 8 over the two halvings and more
+/// than 2 each when `second_order`, by at least 1.6 each otherwise; and every one is below
+/// `ceiling` (relative to the work).
+fn converges(errs: [f64; 3], second_order: bool, ceiling: f64, what: &str) {
+    assert!(errs.iter().all(|&e| e < ceiling), "{what}: closure errors {errs:?} above {ceiling} of the work");
+    let (r1, r2) = (errs[0] / errs[1], errs[1] / errs[2]);
+    if second_order {
+        assert!(r1 * r2 > 8.0 && r1 > 2.0 && r2 > 2.0, "{what}: not second order, {errs:?}");
+    } else {
+        assert!(r1 > 1.6 && r2 > 1.6, "{what}: not first order, {errs:?}");
     }
 }
 
@@ -74,7 +91,8 @@ fn energy_balance_closes_with_an_adaptive_step() {
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} safety={safety}: closure error {err:.3e}");
         }
-        assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu={mu}: {errs:?}");
+        // the adaptive step at safety 0.4 steps at up to 0.8 of the bound: 1 % of the work
+        converges(errs, mu == 0.0, 1e-2, &format!("adaptive mu={mu}"));
     }
 }
 
@@ -92,7 +110,7 @@ fn energy_balance_closes_in_simple_shear() {
             errs[k] = err;
             eprintln!("simple shear mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
-        assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu={mu}: {errs:?}");
+        converges(errs, mu == 0.0, 1e-3, &format!("simple shear mu={mu}"));
     }
 }
 
@@ -120,7 +138,7 @@ fn energy_balance_closes_with_rolling_resistance() {
         }
         // rolling at the cap happened, so the balance tested its loss
         assert!(rolled > 0.0, "mu_r={mu_r}: no rolling at the cap");
-        assert!(errs[0] / errs[1] > 1.6 && errs[1] / errs[2] > 1.6, "mu_r={mu_r}: {errs:?}");
+        converges(errs, false, 1e-3, &format!("mu_r={mu_r}"));
     }
 }
 
@@ -154,21 +172,41 @@ fn closure_error<const PR: usize>(
 
 #[test]
 fn f32_follows_f64_over_a_short_run() {
+    // 4,000 steps of the isotropic compression, before the trajectory is chaotic, compared on
+    // what the servo does not hold (it holds p): the solid fraction φ, the elastic energy and
+    // the coordination Z. f32 rounds once per operation: accumulated linearly over the steps,
+    // 4,000·2⁻²⁴ = 2.4e-4 relative bounds its drift from f64. Micromath's square root is off
+    // by up to 6.1 % (`math.rs`), so are its Hertz forces: the elastic energy inherits that
+    // to first order, and at the held stress the overlaps (under 1 % of a diameter at
+    // σ̃ = 1e-4) shift by 2/3 of it, φ by 3·(2/3)·6.1 %·1e-2 = 1.2e-3 relative. Z may differ
+    // by a contact or two at the threshold of touching (2/N each).
+    let steps = 4000;
     let mut a = world::<f64, Libm>(Params::default());
     let mut b = world::<f32, Libm>(Params::default());
     let mut c = world::<f32, Micromath>(Params::default());
-    a.run(4000).unwrap();
-    b.run(4000).unwrap();
-    c.run(4000).unwrap();
+    a.run(steps).unwrap();
+    b.run(steps).unwrap();
+    c.run(steps).unwrap();
     let (ma, mb, mc) = (a.measure(), b.measure(), c.measure());
-    eprintln!("p: f64 {:.6e} f32 {:.6e} micromath {:.6e}", ma.p, mb.p, mc.p);
-    eprintln!("phi: f64 {:.6} f32 {:.6} micromath {:.6}", ma.solid_fraction, mb.solid_fraction, mc.solid_fraction);
-    // Particle trajectories are chaotic and separate from the first rounding difference;
-    // what must agree are the servo-held stress and the solid fraction, sample means over
-    // ~400 contacts whose spread between realisations is a few per cent at most.
-    for (m, name) in [(mb, "f32"), (mc, "micromath")] {
-        assert!((m.p - ma.p).abs() < 0.02 * ma.p, "{name}: p {} vs {}", m.p, ma.p);
-        assert!((m.solid_fraction - ma.solid_fraction).abs() < 1e-3, "{name}: phi");
+    let f32_drift = steps as f64 * 2f64.powi(-24);
+    for (m, name, phi_tol, energy_tol) in [(mb, "f32", f32_drift, f32_drift), (mc, "micromath", 1.2e-3, 0.061)] {
+        let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
+        eprintln!(
+            "{name}: phi {:.3e}, elastic energy {:.3e} relative to f64; Z {} against {}",
+            rel(m.solid_fraction, ma.solid_fraction),
+            rel(m.elastic, ma.elastic),
+            m.z,
+            ma.z
+        );
+        assert!(
+            rel(m.solid_fraction, ma.solid_fraction) < phi_tol,
+            "{name}: phi {} vs {}",
+            m.solid_fraction,
+            ma.solid_fraction
+        );
+        assert!(rel(m.elastic, ma.elastic) < energy_tol, "{name}: elastic {} vs {}", m.elastic, ma.elastic);
+        assert!((m.z - ma.z).abs() <= 2.0 * 2.0 / N as f64 + 1e-12, "{name}: Z {} vs {}", m.z, ma.z);
+        assert!(ma.z > 3.0, "the compression must have made contacts");
     }
 }
 

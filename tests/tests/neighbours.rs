@@ -228,7 +228,11 @@ fn wide_gradation_runs_are_bit_identical_across_instruction_sets_and_twice() {
     let (base, contacts) = run(Isa::Baseline);
     assert!(contacts > 100, "the run must exercise contacts: {contacts}");
     assert_eq!(run(Isa::Baseline).0, base, "twice in a row");
-    for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
-        assert_eq!(run(isa).0, base, "{isa:?}");
+    for isa in Isa::ALL {
+        if isa.available() {
+            assert_eq!(run(isa).0, base, "{isa:?}");
+        } else {
+            eprintln!("SKIPPED {isa:?}: this machine lacks it, its step was not compared");
+        }
     }
 }

@@ -1,11 +1,12 @@
 //! Stability on both sides of the bound (docs/PHYSICS.md §3).
 
+use core::cell::Cell;
 use dimdem_core::{
     Bound, CellControl, Damping, Leapfrog, Libm, Material, Params, Particle, StabilityPolicy, StepError, TimeStep,
     World,
 };
 use dimdem_tests::prop::runner;
-use dimdem_tests::true_omega_max;
+use dimdem_tests::{omega_max_below, true_omega_max};
 use proptest::prelude::*;
 
 /// Largest |x| over `steps` steps of x'' = −ω²x − 2ξω x' from x = 1, v = 0, centred damping
@@ -33,42 +34,70 @@ fn lagged_peak(omega: f64, xi: f64, dt: f64, steps: usize) -> f64 {
     peak
 }
 
-/// ω in [0.01, 100] (log-uniform) and ξ in [0, 2].
-fn oscillator() -> impl Strategy<Value = (f64, f64)> {
-    (-2.0f64..2.0, 0.0f64..2.0).prop_map(|(lw, xi)| (10f64.powf(lw), xi))
+/// ω in [0.01, 100] (log-uniform), ξ in [0, 2] and ωΔt drawn on its own: below the bound in
+/// [0.05, 1.98] or above it in [2.02, 4].
+fn oscillator(below: bool) -> impl Strategy<Value = (f64, f64, f64)> {
+    let r = if below { 0.05f64..1.98 } else { 2.02f64..4.0 };
+    (-2.0f64..2.0, 0.0f64..2.0, r).prop_map(|(lw, xi, r)| (10f64.powf(lw), xi, r))
 }
 
 #[test]
 fn centred_damping_stable_below_two_and_unstable_above_for_any_xi() {
-    // At ωΔt = 0.99·2 the undamped leapfrog keeps |x| ≤ 1/√(1 − (ωΔt/2)²) = 7.09 (its
-    // invariant), damping only lowers it; at 1.01·2 the amplification |λ| ≥ 1.0099 (ξ = 2,
-    // the slowest) gives more than 1e8 in 2,000 steps.
+    // Below ωΔt = 2 the undamped leapfrog keeps |x| ≤ 1/√(1 − (ωΔt/2)²) (its invariant; from
+    // x = 1, v = 0), and centred damping only lowers it. Above, the amplification of the slowest
+    // case (ωΔt = 2.02, ξ = 2) is |λ| ≥ 1.0099: more than 1e8 in 2,000 steps. Δt = r/ω with ω
+    // and r drawn independently, so ω does not cancel out of the scheme's coefficients.
     runner(256)
-        .run(&oscillator(), |(w, xi)| {
-            let below = centred_peak(w, xi, 0.99 * 2.0 / w, 4000);
-            prop_assert!(below <= 7.1, "ω={w} ξ={xi}: {below}");
-            let above = centred_peak(w, xi, 1.01 * 2.0 / w, 2000);
-            prop_assert!(above > 1e6, "ω={w} ξ={xi}: {above}");
+        .run(&oscillator(true), |(w, xi, r)| {
+            let below = centred_peak(w, xi, r / w, 4000);
+            let invariant = 1.0 / (1.0 - 0.25 * r * r).sqrt();
+            prop_assert!(below <= invariant * (1.0 + 1e-9), "ω={w} ξ={xi} ωΔt={r}: {below} > {invariant}");
+            Ok(())
+        })
+        .unwrap();
+    runner(256)
+        .run(&oscillator(false), |(w, xi, r)| {
+            let above = centred_peak(w, xi, r / w, 2000);
+            prop_assert!(above > 1e6, "ω={w} ξ={xi} ωΔt={r}: {above}");
             Ok(())
         })
         .unwrap();
 }
 
 #[test]
-fn lagged_damping_fails_below_two_exactly_where_predicted() {
-    // The lagged scheme's amplification reaches −1 at ωΔt = 2(√(1+ξ²) − ξ). 2 % below it
-    // |λ| < 1 (bounded, start value 1, peak ≤ 1/√(1 − (ωΔt/2)²) < 7.1); 2 % above, |λ| − 1
-    // ≥ 0.4 % (smallest at ξ = 2), more than 1e3 in 20,000 steps.
-    runner(256)
-        .run(&(-2.0f64..2.0, 0.05f64..2.0), |(lw, xi)| {
-            let w = 10f64.powf(lw);
-            let crit = 2.0 * ((1.0 + xi * xi).sqrt() - xi);
-            let below = lagged_peak(w, xi, 0.98 * crit / w, 20_000);
-            prop_assert!(below <= 7.1, "ξ={xi}: {below} at 0.98 of {crit}");
-            let above = lagged_peak(w, xi, 1.02 * crit / w, 20_000);
-            prop_assert!(above > 1e3, "ξ={xi}: {above} at 1.02 of {crit}");
-            // and it fails where the centred scheme does not
-            prop_assert!(centred_peak(w, xi, 1.02 * crit / w, 20_000) <= 7.1 || 1.02 * crit >= 2.0);
+fn the_kernel_damps_stably_where_lagged_damping_fails() {
+    // The lagged scheme v' = v + Δt·(a − α·v) is unstable from ωΔt = 2(√(1+ξ²) − ξ), well below
+    // 2 when ξ is large (0.83 at ξ = 1, 0.47 at ξ = 2). The kernel's centred damping is stable to
+    // ωΔt = 2 for any ξ. The jammed lattice (random velocities, frictionless), mass-damped at
+    // ξ ∈ [1, 2] of its true highest frequency ω (α̃ = 2ξω), stepped at 0.97 of the kernel's
+    // rigorous bound: ωΔt ≈ 0.96 (the frictionless bound is about twice the truth here), above
+    // the lagged limit by a margin checked here, where the lagged oscillator (written below)
+    // grows by more than 1e3. The kernel must take every step and lose energy: a kernel that
+    // damped in the lagged way would blow up.
+    let (side, parts) = sc_lattice(0.02);
+    let truth = true_omega_max(&parts, [side; 3], &Material { friction: 0.0, ..Material::default() }, false);
+    runner(16)
+        .run(&(1.0f64..2.0), |xi| {
+            let params = Params {
+                damping: Damping::Coefficient(2.0 * xi * truth),
+                policy: StabilityPolicy::Rigorous,
+                ..Params::default()
+            };
+            let mut w = jiggled_lattice(params);
+            let dt = 0.97 * w.dt_crit_rigorous();
+            w.set_time_step(TimeStep::Absolute(dt)).unwrap();
+            let lagged_limit = 2.0 * ((1.0 + xi * xi).sqrt() - xi);
+            prop_assert!(truth * dt > 1.05 * lagged_limit, "ξ={xi}: ωΔt {} not above {lagged_limit}", truth * dt);
+            prop_assert!(lagged_peak(truth, xi, dt, 2000) > 1e3, "ξ={xi}: the lagged scheme stays bounded");
+            let m0 = w.measure();
+            let e0 = m0.kinetic + m0.elastic;
+            for step in 0..2000 {
+                let r = w.step();
+                prop_assert!(r.is_ok(), "ξ={xi}, step {step}: {r:?}");
+            }
+            let m = w.measure();
+            let e = m.kinetic + m.elastic;
+            prop_assert!(e < e0, "ξ={xi}: energy rose from {e0} to {e}");
             Ok(())
         })
         .unwrap();
@@ -115,9 +144,18 @@ fn damping() -> impl Strategy<Value = (f64, bool)> {
     (prop_oneof![Just(0.0), 0.0f64..0.3], any::<bool>())
 }
 
-fn world_at_rest(side: f64, spheres: &[([f64; 3], f64)], m: Material) -> Option<Box<World<f64, 32, 512, Libm, 512>>> {
-    let params = Params { material: m, ..Params::default() };
-    let mut w = Box::new(World::<f64, 32, 512, Libm, 512>::new(params, [side; 3]).ok()?);
+fn world_at_rest(side: f64, spheres: &[([f64; 3], f64)], m: Material) -> Option<Box<Assembly>> {
+    world_with(Params { material: m, ..Params::default() }, side, spheres)
+}
+
+/// The world of the random assemblies: up to 32 spheres, room for rolling histories (one type
+/// for every test here, one copy of the step to compile).
+type Assembly = World<f64, 32, 512, Libm, 512>;
+
+/// A world of `spheres` in a cubic cell of side `side`, prepared, or `None` if the kernel
+/// refuses it (a sphere outside the cell, too many pairs).
+fn world_with(params: Params, side: f64, spheres: &[([f64; 3], f64)]) -> Option<Box<Assembly>> {
+    let mut w = Box::new(Assembly::new(params, [side; 3]).ok()?);
     for (x, r) in spheres {
         w.add_particle(Particle { position: *x, radius: *r, ..Default::default() }).ok()?;
     }
@@ -125,18 +163,47 @@ fn world_at_rest(side: f64, spheres: &[([f64; 3], f64)], m: Material) -> Option<
     Some(w)
 }
 
+/// Whether two centres of `parts` (almost) coincide in the periodic cubic cell of side `side`
+/// (closer than 0.05): no normal direction, so such cases are set aside, and counted.
+fn centres_coincide(parts: &[Particle], side: f64) -> bool {
+    (0..parts.len()).any(|a| {
+        (a + 1..parts.len()).any(|b| {
+            let mut d2 = 0.0;
+            for k in 0..3 {
+                let mut x = parts[a].position[k] - parts[b].position[k];
+                x -= side * (x / side).round();
+                d2 += x * x;
+            }
+            d2 < 0.05 * 0.05
+        })
+    })
+}
+
+/// The ceiling of the bound over the truth that the bound's construction guarantees, squared:
+/// for the sphere i whose row sets ω̃_b² = Σ_c w_i^c, ω_true² is at least the largest eigenvalue
+/// of i's own translational block, at least its trace over 3, Σ_c (k_n + 2k_t)/(3m_i); and each
+/// w_i^c is at most max(1, 3.5κ)·k_n·(1 + m_i/m_j)/m_i (κ = k_t/k_n = 4G*/E*, a_i²/I_i ≤ 2.5/m_i
+/// since a ≤ R, either split of the contact). So bound/true ≤ √(3·max(1, 3.5κ)·(1 + ρ)/(1 + 2κ))
+/// with ρ the largest mass ratio (κ = 0 when frictionless). Without rolling resistance.
+fn tightness_ceiling2(spheres: &[([f64; 3], f64)], m: &Material, frictional: bool) -> f64 {
+    let (lo, hi) = spheres.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), s| (lo.min(s.1), hi.max(s.1)));
+    let rho = (hi / lo).powi(3);
+    let kappa = if frictional { 4.0 * m.g_star() / m.e_star() } else { 0.0 };
+    3.0 * (3.5 * kappa).max(1.0) * (1.0 + rho) / (1.0 + 2.0 * kappa)
+}
+
 /// The kernel's bound against the true ω_max over `cases` of `assemblies`, with rolling
-/// friction `mu_r` (which makes every case frictional); returns the smallest bound/true ratio
-/// seen.
+/// friction `mu_r` (which makes every case frictional): the bound may not be below the truth
+/// by more than round-off (1e-10 relative), and without rolling resistance it may not be above
+/// it by more than [`tightness_ceiling2`] allows. Both are decided by one LDLᵀ factorisation
+/// each (is ω²·I − A positive definite?), not by an eigen-solve. Cases the kernel refuses to
+/// build or whose centres coincide are counted, and at least `cases/2` must be checked.
 fn bound_is_never_below_truth(
     assemblies: impl Strategy<Value = (f64, Vec<([f64; 3], f64)>, bool)>,
     cases: u32,
     mu_r: f64,
-) -> f64 {
-    // The true ω_max comes from a dense eigen-solve of M^{-1/2} K M^{-1/2} (Jacobi, relative
-    // accuracy ~1e-14); the kernel's bound is an upper bound by construction, so it may not
-    // be below the truth by more than round-off (1e-10 relative).
-    let worst = core::cell::Cell::new(f64::INFINITY);
+) {
+    let (checked, refused, coincident) = (Cell::new(0u32), Cell::new(0u32), Cell::new(0u32));
     runner(cases)
         .run(&assemblies, |(side, spheres, frictional)| {
             let frictional = frictional || mu_r > 0.0;
@@ -145,37 +212,41 @@ fn bound_is_never_below_truth(
                 rolling_friction: mu_r,
                 ..Material::default()
             };
-            let Some(w) = world_at_rest(side, &spheres, m) else { return Ok(()) };
+            let Some(w) = world_at_rest(side, &spheres, m) else {
+                refused.set(refused.get() + 1);
+                return Ok(());
+            };
             let parts: Vec<Particle> = (0..w.len()).map(|i| w.particle(i).unwrap()).collect();
-            for a in 0..parts.len() {
-                for b in a + 1..parts.len() {
-                    let mut d2 = 0.0;
-                    for k in 0..3 {
-                        let mut x = parts[a].position[k] - parts[b].position[k];
-                        x -= side * (x / side).round();
-                        d2 += x * x;
-                    }
-                    if d2 < 0.05 * 0.05 {
-                        return Ok(()); // centres (almost) coincide: no normal direction
-                    }
-                }
+            if centres_coincide(&parts, side) {
+                coincident.set(coincident.get() + 1);
+                return Ok(());
             }
-            let truth = true_omega_max(&parts, [side; 3], &m, frictional);
             let bound = w.omega_bound();
-            prop_assert!(bound >= truth * (1.0 - 1e-10), "bound {bound} < true {truth}");
-            if truth > 0.0 {
-                worst.set(worst.get().min(bound / truth));
+            let cell = [side; 3];
+            // (no contacts: bound and truth are 0, and the floor 1e-100 checks that A is zero)
+            prop_assert!(
+                omega_max_below(&parts, cell, &m, frictional, (bound * (1.0 + 1e-10)).max(1e-100)),
+                "bound {bound} below the true highest frequency"
+            );
+            if mu_r == 0.0 && bound > 0.0 {
+                let c = tightness_ceiling2(&spheres, &m, frictional).sqrt();
+                prop_assert!(
+                    !omega_max_below(&parts, cell, &m, frictional, bound / c),
+                    "bound {bound} more than {c} times the true highest frequency"
+                );
             }
+            checked.set(checked.get() + 1);
             Ok(())
         })
         .unwrap();
-    worst.get()
+    let (c, r, k) = (checked.get(), refused.get(), coincident.get());
+    eprintln!("{c} of {cases} cases checked ({r} refused by the kernel, {k} with coincident centres)");
+    assert!(2 * c >= cases, "too few cases checked: {c} of {cases}");
 }
 
 #[test]
 fn rigorous_bound_is_never_below_the_true_highest_frequency() {
-    let worst = bound_is_never_below_truth(assembly(), 64, 0.0);
-    eprintln!("smallest bound/true ratio over the cases: {worst:.4}");
+    bound_is_never_below_truth(assembly(), 64, 0.0);
 }
 
 /// The same with rolling resistance, whose spring k_r = 2.25·k_n·μ_r²·R*² acts on the spins'
@@ -184,9 +255,8 @@ fn rigorous_bound_is_never_below_the_true_highest_frequency() {
 #[test]
 fn rigorous_bound_holds_with_rolling_resistance() {
     for mu_r in [0.1, 1.0] {
-        let worst = bound_is_never_below_truth(assembly(), 32, mu_r);
-        let graded = bound_is_never_below_truth(graded_assembly(), 32, mu_r);
-        eprintln!("mu_r = {mu_r}: smallest bound/true ratio {worst:.4}, graded {graded:.4}");
+        bound_is_never_below_truth(assembly(), 32, mu_r);
+        bound_is_never_below_truth(graded_assembly(), 32, mu_r);
     }
 }
 
@@ -194,8 +264,7 @@ fn rigorous_bound_holds_with_rolling_resistance() {
 /// row weighs each small partner by √(m_small/m_large).
 #[test]
 fn rigorous_bound_holds_at_size_ratios_up_to_20() {
-    let worst = bound_is_never_below_truth(graded_assembly(), 64, 0.0);
-    eprintln!("smallest bound/true ratio over the graded cases: {worst:.4}");
+    bound_is_never_below_truth(graded_assembly(), 64, 0.0);
 }
 
 /// A periodic 3×3×3 simple cubic lattice of equal spheres (radius 0.5, so ω̃_paper = 2) with
@@ -210,14 +279,36 @@ fn sc_lattice(rel: f64) -> (f64, Vec<Particle>) {
     (3.0 * spacing, v)
 }
 
+/// The README's table of the heuristic and the bound on the lattice: rows of δ/R, true/paper
+/// at μ = 0 and 0.5, bound/true at μ = 0.5.
+fn readme_lattice_table() -> Vec<[f64; 4]> {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    let header = "| δ/R | true/paper, μ = 0 | true/paper, μ = 0.5 | bound/true, μ = 0.5 |";
+    let start = readme.find(header).expect("the README's lattice table");
+    readme[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            let v: Vec<f64> = l.split('|').filter_map(|c| c.trim().parse().ok()).collect();
+            [v[0], v[1], v[2], v[3]]
+        })
+        .collect()
+}
+
 #[test]
 fn paper_heuristic_against_the_truth_and_the_kernel_catches_where_it_is_unsafe() {
-    // Report how the paper's ω_max = 1/R_min compares with the true highest eigenfrequency as
-    // overlap grows, and check the kernel refuses the paper's step exactly where it is unsafe.
+    // How the paper's ω_max = 1/R_min compares with the true highest eigenfrequency as overlap
+    // grows, and how tight the kernel's bound is, row by row against the README's table to the
+    // digits it prints (half a unit of the third decimal; the eigen-solve is good to 1e-14);
+    // and the kernel refuses the paper's step exactly where it is unsafe.
     eprintln!("delta/R   true/paper (frictionless)   true/paper (mu=0.5)   bound/true (mu=0.5)");
-    for rel in [0.001, 0.01, 0.05, 0.1, 0.2, 0.3, 0.5] {
+    let table = readme_lattice_table();
+    assert_eq!(table.len(), 7, "the README's lattice table has a row per δ/R");
+    for row in table {
+        let rel = row[0];
         let (side, parts) = sc_lattice(rel);
-        let mut ratios = [0.0; 2];
+        let mut ratios = [0.0; 3];
         for (k, mu) in [0.0, 0.5].into_iter().enumerate() {
             let mut params =
                 Params { time_step: TimeStep::Absolute(1.0), policy: StabilityPolicy::Paper, ..Params::default() };
@@ -245,8 +336,18 @@ fn paper_heuristic_against_the_truth_and_the_kernel_catches_where_it_is_unsafe()
                 assert_eq!(w.checksum(), before);
             }
             if k == 1 {
-                eprintln!("{rel:<9} {:<27.4} {:<21.4} {:.4}", ratios[0], ratios[1], w.omega_bound() / truth);
+                ratios[2] = w.omega_bound() / truth;
+                eprintln!("{rel:<9} {:<27.4} {:<21.4} {:.4}", ratios[0], ratios[1], ratios[2]);
             }
+        }
+        for c in 0..3 {
+            assert!(
+                (ratios[c] - row[c + 1]).abs() <= 5e-4 + 1e-9,
+                "δ/R = {rel}: column {} is {} in the README, {} here",
+                c + 2,
+                row[c + 1],
+                ratios[c]
+            );
         }
         if rel <= 0.01 {
             assert!(ratios[1] < 1.0, "at small overlap the heuristic is safe (true/paper = {})", ratios[1]);
@@ -352,12 +453,15 @@ fn a_step_above_the_rigorous_bound_is_refused_and_nothing_changes() {
 #[test]
 fn an_adaptive_step_never_reaches_the_true_stability_limit() {
     // Random assemblies (overlaps from none to large, so the spheres fly apart), frictional or
-    // not, damped or not (spins too, or not: centred damping never lowers the limit), with an adaptive step at a random safety: before every step the true
-    // highest eigenfrequency of the state (dense eigen-solve) times the step the kernel is about
-    // to take stays below 2. A step may be refused for moving a sphere too far (the dynamics of
-    // a large overlap), never for instability.
-    let worst = core::cell::Cell::new(0.0f64);
-    runner(12)
+    // not, damped or not (spins too, or not: centred damping never lowers the limit), with an
+    // adaptive step at a random safety: before every fourth step the step the kernel is about
+    // to take times the true highest eigenfrequency of the state stays below 2 (decided by one
+    // LDLᵀ factorisation of (2/Δt)²·I − A). A step may be refused for moving a sphere too far
+    // (the dynamics of a large overlap), never for instability. Cases set aside (the kernel
+    // refuses to build them, coincident centres) are counted; at least half must be checked.
+    let (checked, states, aside) = (Cell::new(0u32), Cell::new(0u32), Cell::new(0u32));
+    let cases = 12;
+    runner(cases)
         .run(&(assembly(), 0.3f64..0.95, damping()), |((side, spheres, frictional), safety, (xi, damp_rotations))| {
             let mut params = Params {
                 time_step: TimeStep::Adaptive { safety },
@@ -366,48 +470,38 @@ fn an_adaptive_step_never_reaches_the_true_stability_limit() {
                 ..Params::default()
             };
             params.material.friction = if frictional { 0.5 } else { 0.0 };
-            let Ok(w) = World::<f64, 32, 512>::new(params, [side; 3]) else { return Ok(()) };
-            let mut w = Box::new(w);
-            for (x, r) in &spheres {
-                if w.add_particle(Particle { position: *x, radius: *r, ..Default::default() }).is_err() {
-                    return Ok(());
-                }
-            }
-            if w.prepare().is_err() {
+            let Some(mut w) = world_with(params, side, &spheres) else {
+                aside.set(aside.get() + 1);
                 return Ok(());
-            }
+            };
             for step in 0..24 {
                 if step % 4 == 0 {
                     let parts: Vec<Particle> = (0..w.len()).map(|i| w.particle(i).unwrap()).collect();
-                    let close = (0..parts.len()).any(|a| {
-                        (a + 1..parts.len()).any(|b| {
-                            let mut d2 = 0.0;
-                            for k in 0..3 {
-                                let mut x = parts[a].position[k] - parts[b].position[k];
-                                x -= side * (x / side).round();
-                                d2 += x * x;
-                            }
-                            d2 < 0.05 * 0.05
-                        })
-                    });
-                    if close {
-                        return Ok(()); // centres (almost) coincide: no normal direction
+                    if centres_coincide(&parts, side) {
+                        break;
                     }
-                    let truth = true_omega_max(&parts, [side; 3], &params.material, frictional);
-                    prop_assert!(w.dt() * truth < 2.0, "step {step}: dt {} · ω_true {truth} >= 2", w.dt());
+                    let limit = 2.0 / w.dt();
+                    prop_assert!(
+                        omega_max_below(&parts, [side; 3], &params.material, frictional, limit),
+                        "step {step}: dt {} · ω_true >= 2",
+                        w.dt()
+                    );
                     prop_assert!(w.dt() * w.omega_bound() <= 2.0 * safety * (1.0 + 1e-12));
-                    worst.set(worst.get().max(w.dt() * truth / 2.0));
+                    states.set(states.get() + 1);
                 }
                 match w.step() {
                     Ok(()) => {}
                     Err(e @ StepError::Unstable { .. }) => prop_assert!(false, "refused as unstable: {e}"),
-                    Err(_) => return Ok(()),
+                    Err(_) => break,
                 }
             }
+            checked.set(checked.get() + 1);
             Ok(())
         })
         .unwrap();
-    eprintln!("largest dt/dt_true over the cases: {:.4}", worst.get());
+    let (c, n, a) = (checked.get(), states.get(), aside.get());
+    eprintln!("{c} of {cases} cases checked, {n} states ({a} set aside)");
+    assert!(2 * c >= cases && n >= 2 * c, "too few cases checked: {c} of {cases}, {n} states");
 }
 
 #[test]

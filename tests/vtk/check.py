@@ -5,7 +5,7 @@ against the run's other outputs:
 - the particles of the last snapshot are the spheres of final_packing.csv (count and radii);
 - the contacts' forces and branch vectors, summed by the Love-Weber formula
   sigma = -(1/V) sum f (x) d with V from the cell file, give the stress history.csv reports at
-  that step (to round-off: 1e-9 of p);
+  that step, all six components (to round-off: 1e-9 of p);
 - a contact line joins a sphere to the nearest image of its partner (|d| <= r_i + r_j).
 
 and, given the same run's snapshots written with --vtk-unwrapped as UNWRAPPED_DIR, that its
@@ -62,10 +62,12 @@ volume = float(np.ravel(last["cell"].cell_data["volume"][0])[0])
 sigma = -np.einsum("ck,cl->kl", f, d) / volume
 hist = list(csv.DictReader(open(out / "history.csv")))
 row = next(r for r in reversed(hist) if int(r["step"]) == step)
-want = np.array([float(row["s11"]), float(row["s22"]), float(row["s33"])])
+# the full tensor: history.csv's shear components are the symmetrised ones
+s = {k: float(row[k]) for k in ("s11", "s22", "s33", "s12", "s23", "s13")}
+want = np.array([[s["s11"], s["s12"], s["s13"]], [s["s12"], s["s22"], s["s23"]], [s["s13"], s["s23"], s["s33"]]])
 p_mean = float(row["p"])
-err = np.abs(np.diag(sigma) - want).max() / p_mean
-check(len(lines) > 100 and err < 1e-9, f"{len(lines)} contacts sum to the stress of history.csv at step {step} (error {err:.1e} of p)")
+err = np.abs(0.5 * (sigma + sigma.T) - want).max() / p_mean
+check(len(lines) > 100 and err < 1e-9, f"{len(lines)} contacts sum to the full stress tensor of history.csv at step {step} (error {err:.1e} of p)")
 i, j = c.cell_data["i"][0].ravel(), c.cell_data["j"][0].ravel()
 reach = radii[i] + radii[j]
 check(bool(np.all(np.linalg.norm(d, axis=1) <= reach * (1 + 1e-12))), "every contact line is shorter than r_i + r_j")

@@ -40,9 +40,9 @@ use crate::mat3::{self, Mat3};
 use crate::neighbors::Neighbours;
 use crate::particles::{Particles, LAST, NC, T};
 use crate::{
-    alpha_tilde, dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError, Cell, CellControl,
-    ConfigError, Damping, Flow, Libm, Params, Particle, Real, StabilityPolicy, StepError, TimeStep, Vec3,
-    ADAPTIVE_GROWTH, ADAPTIVE_MAX_OVER_PAPER, MAX_STRAIN_PER_STEP,
+    dt_crit_paper_tilde, stability, AddError, AxisControl, Backend, CapacityError, Cell, CellControl, ConfigError,
+    Damping, Flow, Libm, Params, Particle, Real, StabilityPolicy, StepError, TimeStep, Vec3, ADAPTIVE_GROWTH,
+    ADAPTIVE_MAX_OVER_PAPER, MAX_STRAIN_PER_STEP,
 };
 
 /// The largest speed a particle may be given (L0/T0, per component, and spin × radius):
@@ -570,16 +570,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
     }
 
     fn damping_alpha(&self) -> f64 {
-        match self.params.damping {
-            Damping::Coefficient(a) => a,
-            Damping::Ratio(xi) => {
-                if self.r_min.is_finite() {
-                    alpha_tilde(xi, self.r_min)
-                } else {
-                    0.0
-                }
-            }
-        }
+        self.params.damping.alpha(self.r_min)
     }
 
     /// The stability policy the step is checked against: the scene's, or the rigorous bound's

@@ -105,6 +105,8 @@ fn same_bits_on_every_instruction_set<const PR: usize>(params: Params) {
     for isa in &Isa::ALL[1..] {
         if !isa.available() {
             assert!(base.clone().set_isa(*isa).is_err(), "an unavailable set is refused");
+            extern crate std;
+            std::eprintln!("SKIPPED {isa:?}: this machine lacks it, its step was not compared");
             continue;
         }
         let mut other = lattice_world_rolling::<PR>(params);
@@ -230,10 +232,16 @@ fn pair_capacity_refusal_leaves_state_unchanged() {
     for k in 0..8 {
         w.add_particle(Particle { position: [0.9 * k as f64, 5.0, 5.0], radius: 0.5, ..Default::default() }).unwrap();
     }
+    let before = w.checksum();
     match w.prepare() {
         Err(StepError::PairCapacity { needed, capacity: 2 }) => assert!(needed >= 7),
         other => panic!("{other:?}"),
     }
+    assert_eq!(w.checksum(), before, "a refused preparation leaves the state as it was");
+    assert_eq!(w.steps(), 0);
+    // and so does a refused step: the same refusal, the same bits
+    assert!(matches!(w.step(), Err(StepError::PairCapacity { .. })));
+    assert_eq!(w.checksum(), before);
 }
 
 #[test]

@@ -52,13 +52,21 @@ pub struct Files {
     units: (f64, f64),
     /// the checkpoints this run wrote, oldest first
     written: VecDeque<PathBuf>,
+    /// what an earlier run had written into the directory, removed before this one starts
+    cleared: Vec<String>,
 }
 
 impl Files {
-    /// The files of a run with `opts`; its output directory is made here (one that cannot be
-    /// is bad input, found before any step).
-    pub fn create(opts: &RunOptions) -> Result<Self, InputError> {
-        std::fs::create_dir_all(&opts.out).map_err(|e| crate::error::cannot_write(&opts.out, e))?;
+    /// The files of `job`'s run with `opts`; its output directory is made here (one that cannot
+    /// be is bad input, found before any step). What an earlier run wrote there is removed
+    /// first, so that the directory holds this run's outputs only ([`Self::cleared`] names
+    /// them), except when `job` resumes a run into its own directory: that run's files are this
+    /// one's.
+    pub fn create(opts: &RunOptions, job: &Job) -> Result<Self, InputError> {
+        let out = &opts.out;
+        std::fs::create_dir_all(out).map_err(|e| crate::error::cannot_write(out, e))?;
+        let continues_here = job.resume.as_ref().is_some_and(|r| same_dir(&r.dir, out));
+        let cleared = if continues_here { Vec::new() } else { clear_outputs(out)? };
         Ok(Self {
             opts: opts.clone(),
             history: None,
@@ -66,7 +74,14 @@ impl Files {
             vtk_every: None,
             units: (1.0, 1.0),
             written: VecDeque::new(),
+            cleared,
         })
+    }
+
+    /// The names of what an earlier run had written into the directory and [`Self::create`]
+    /// removed.
+    pub fn cleared(&self) -> &[String] {
+        &self.cleared
     }
 
     fn out(&self, name: &str) -> PathBuf {
@@ -82,10 +97,8 @@ impl Files {
         let packing = packing_of(w, self.units.0, self.units.1);
         let csv = self.out(&format!("packing-stage{stage}.csv"));
         std::fs::write(&csv, crate::packing::write_csv(&packing)).map_err(|e| Error::io(&csv, e))?;
-        // Yade's text packing knows boxes only: a sheared cell's packing is in the CSV
-        if packing.matrix.is_some() {
-            return Ok(());
-        }
+        // (a sheared cell's matrix goes into the text's `# cell` comment: Yade takes the spheres
+        // and sets its cell itself, dimdem reads both back)
         let txt = self.out(&format!("packing-stage{stage}.txt"));
         std::fs::write(&txt, crate::packing::write_yade(&packing)).map_err(|e| Error::io(&txt, e))
     }
@@ -94,6 +107,54 @@ impl Files {
         let dir = self.out("vtk");
         self.vtk.as_mut().map_or(Ok(()), |v| v.snapshot(w).map_err(|e| Error::io(dir, e)))
     }
+}
+
+/// Whether `a` and `b` name the same directory.
+fn same_dir(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// Whether `name` is a file `dimdem run` writes into its output directory.
+fn is_run_output(name: &str) -> bool {
+    let stem_ext = |prefix: &str, exts: &[&str]| {
+        name.strip_prefix(prefix).is_some_and(|rest| exts.iter().any(|e| rest.ends_with(e)))
+    };
+    matches!(
+        name,
+        "history.csv"
+            | "summary.json"
+            | "final_packing.csv"
+            | "stress_strain.svg"
+            | "stress_path.svg"
+            | "particles.pvd"
+            | "contacts.pvd"
+            | "cell.pvd"
+    ) || stem_ext("checkpoint-", &[".bin"])
+        || stem_ext("packing-stage", &[".csv", ".txt"])
+}
+
+/// Removes from `out` every file an earlier `dimdem run` writes (and its `vtk/` directory),
+/// nothing else; returns their names, sorted.
+fn clear_outputs(out: &Path) -> Result<Vec<String>, InputError> {
+    let cannot = |e| crate::error::cannot_write(out, e);
+    let mut cleared = Vec::new();
+    for entry in std::fs::read_dir(out).map_err(cannot)? {
+        let entry = entry.map_err(cannot)?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let path = entry.path();
+        if name == "vtk" && path.is_dir() {
+            std::fs::remove_dir_all(&path).map_err(|e| crate::error::cannot_write(&path, e))?;
+            cleared.push("vtk/".to_string());
+        } else if is_run_output(&name) && path.is_file() {
+            std::fs::remove_file(&path).map_err(|e| crate::error::cannot_write(&path, e))?;
+            cleared.push(name);
+        }
+    }
+    cleared.sort();
+    Ok(cleared)
 }
 
 impl Sink for Files {
@@ -157,6 +218,7 @@ impl Sink for Files {
             header.history_digest = checkpoint::digest(h.text.as_bytes());
         }
         header.vtk = self.vtk.as_ref().map(|v| v.state.clone());
+        header.outputs = Some(self.opts.outputs());
         let path = self.out(&format!("checkpoint-{step:09}.bin"));
         checkpoint::write(&path, &header, words).map_err(|e| Error::io(&path, e))?;
         // only the newest `keep_checkpoints` of this run stay

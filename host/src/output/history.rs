@@ -39,13 +39,27 @@ pub struct Row {
     pub cycle: u32,
 }
 
-/// The shear-plane columns of a row: γ, τ, τ/σ_n, the angle of σ1 in the plane (degrees) and
-/// the mobilised friction angle (degrees).
-fn plane_measures(m: &Measures, (i, j): (usize, usize)) -> [f64; 5] {
+/// γ = F_ij, τ = −σ_ij and τ/σ_n (σ_n = σ_jj; 0 when σ_n ≤ 0) of the plane (i, j) in state `m`.
+pub fn shear_of(m: &Measures, (i, j): (usize, usize)) -> [f64; 3] {
     let gamma = m.deformation_gradient[i][j];
     let tau = crate::drive::shear_stress(m, (i, j));
-    let sn = m.stress[j][j];
-    let ratio = if sn > 0.0 { tau / sn } else { 0.0 };
+    [gamma, tau, ratio_to_normal(tau, m.stress[j][j])]
+}
+
+/// τ/σ_n, 0 when σ_n ≤ 0 (no normal stress to mobilise).
+pub fn ratio_to_normal(tau: f64, sigma_n: f64) -> f64 {
+    if sigma_n > 0.0 {
+        tau / sigma_n
+    } else {
+        0.0
+    }
+}
+
+/// The shear-plane columns of a row: γ, τ, τ/σ_n, the angle of σ1 in the plane (degrees) and
+/// the mobilised friction angle (degrees).
+fn plane_measures(m: &Measures, plane: (usize, usize)) -> [f64; 5] {
+    let [gamma, tau, ratio] = shear_of(m, plane);
+    let (i, j) = plane;
     let d = m.major_direction;
     let mut angle = d[j].atan2(d[i]).to_degrees();
     if angle <= -90.0 {

@@ -15,8 +15,9 @@ pub use files::Files;
 pub use chart::{
     stress_path_chart, stress_strain_chart, stress_strain_chart_with, Axes, ChartError, Series, AXIAL, SHEAR,
 };
-pub use history::{value_at, History, Row, ShearCurve, COLUMNS, HEADER, NUMERIC};
+pub use history::{ratio_to_normal, shear_of, value_at, History, Row, ShearCurve, COLUMNS, HEADER, NUMERIC};
 pub use summary::{
-    Dimensionless, FinalState, Inputs, Physical, PhysicalStage, StageReport, StepStats, Summary, TimeStepRecord,
+    Dimensionless, FinalState, Inputs, Physical, PhysicalStage, ShearReport, StageReport, StepStats, Summary,
+    TimeStepRecord,
 };
 pub use vtk::{Vtk, VtkState};

@@ -153,6 +153,9 @@ pub struct FinalState {
     pub q_over_p: f64,
     pub rates: [f64; 3],
     pub rolling_loss: f64,
+    /// the shear in the last stage's plane, when it is driven in one (absent otherwise)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shear: Option<ShearReport>,
     pub sliding: usize,
     pub solid_fraction: f64,
     pub step: u64,
@@ -162,6 +165,13 @@ pub struct FinalState {
     pub ufr: f64,
     pub z: f64,
     pub z_mech: f64,
+}
+
+impl FinalState {
+    /// The final state `m`, with the shear of `plane` when the last stage is driven in one.
+    pub fn of(m: &dimdem_core::Measures, plane: Option<(usize, usize)>) -> Self {
+        Self { shear: plane.map(|p| ShearReport::of(m, p)), ..Self::from(m) }
+    }
 }
 
 impl From<&dimdem_core::Measures> for FinalState {
@@ -186,6 +196,7 @@ impl From<&dimdem_core::Measures> for FinalState {
             q_over_p: m.q_over_p,
             rates: m.rates,
             rolling_loss: m.rolling_loss,
+            shear: None,
             sliding: m.sliding,
             solid_fraction: m.solid_fraction,
             step: m.step,
@@ -196,6 +207,29 @@ impl From<&dimdem_core::Measures> for FinalState {
             z: m.z,
             z_mech: m.z_mech,
         }
+    }
+}
+
+/// The shear of a stage driven in a plane (simple shear; a deformation with an off-diagonal
+/// velocity gradient): the plane and γ, τ, τ/σ_n there (fields in alphabetical order).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShearReport {
+    /// γ = F_ij since the stage's start
+    pub gamma: f64,
+    /// the plane "ij", v_i = γ̇·x_j ("xy", "xz", …)
+    pub plane: String,
+    /// τ = −σ_ij (positive when it resists the shearing)
+    pub tau: f64,
+    /// τ/σ_jj
+    pub tau_over_sigma_n: f64,
+}
+
+impl ShearReport {
+    /// The shear of plane (i, j) in state `m`.
+    pub fn of(m: &dimdem_core::Measures, plane: (usize, usize)) -> Self {
+        let [gamma, tau, tau_over_sigma_n] = crate::output::shear_of(m, plane);
+        let axis = |k: usize| ["x", "y", "z"][k];
+        Self { gamma, plane: format!("{}{}", axis(plane.0), axis(plane.1)), tau, tau_over_sigma_n }
     }
 }
 
@@ -218,6 +252,9 @@ pub struct StageReport {
     pub eps_a: f64,
     /// ε_v at the end (from the stage start)
     pub eps_v: f64,
+    /// the shear at the end, of a stage driven in a plane (absent otherwise)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shear: Option<ShearReport>,
     /// solid fraction at the end
     pub solid_fraction: f64,
 }
@@ -246,6 +283,11 @@ pub struct Summary {
     pub peak_q_over_p: Option<f64>,
     /// ε_a at that peak
     pub eps_a_at_peak: Option<f64>,
+    /// the τ/σ_n of largest magnitude in the simple shear stages, with its sign (null without
+    /// one)
+    pub peak_tau_over_sigma_n: Option<f64>,
+    /// γ at that peak
+    pub gamma_at_peak: Option<f64>,
     /// precision and math backend
     pub kernel: String,
     /// particle capacity and pair capacity used

@@ -111,19 +111,23 @@ pub fn read_csv(text: &str, file: &str) -> Result<Packing, InputError> {
     })
 }
 
-/// Writes a packing as dimdem CSV (velocities included).
-pub fn write_csv(p: &Packing) -> String {
-    let mut s = String::new();
+/// The `# cell` comment line of a packing (with its newline): the nine entries of its matrix
+/// row by row when it has one, else its three sides; empty without a cell. Both writers use it,
+/// and both readers read it back exactly.
+pub(super) fn cell_line(p: &Packing) -> String {
     match (p.matrix, p.cell) {
         (Some(m), _) => {
             let v: Vec<String> = m.iter().flatten().map(|x| x.to_string()).collect();
-            let _ = writeln!(s, "# cell {}", v.join(" "));
+            format!("# cell {}\n", v.join(" "))
         }
-        (None, Some(c)) => {
-            let _ = writeln!(s, "# cell {} {} {}", c[0], c[1], c[2]);
-        }
-        (None, None) => {}
+        (None, Some(c)) => format!("# cell {} {} {}\n", c[0], c[1], c[2]),
+        (None, None) => String::new(),
     }
+}
+
+/// Writes a packing as dimdem CSV (velocities included).
+pub fn write_csv(p: &Packing) -> String {
+    let mut s = cell_line(p);
     s.push_str("x,y,z,r,vx,vy,vz\n");
     for q in &p.particles {
         let _ = writeln!(

@@ -22,13 +22,13 @@ pub fn read_yade(text: &str, file: &str) -> Result<Packing, InputError> {
 }
 
 /// Writes a packing in Yade's text format (`yade.export.text`, read back by `ymport.text`):
-/// a `# x y z r` header, `# cell LX LY LZ` when the cell is known, one sphere per line.
+/// a `# x y z r` header, the `# cell` comment when the cell is known (its sides, or the nine
+/// entries of a sheared cell's matrix, which Yade skips as a comment and dimdem reads back),
+/// one sphere per line.
 pub fn write_yade(p: &Packing) -> String {
     use std::fmt::Write as _;
     let mut s = String::from("# x y z r\n");
-    if let Some(c) = p.cell {
-        let _ = writeln!(s, "# cell {} {} {}", c[0], c[1], c[2]);
-    }
+    s.push_str(&super::csv::cell_line(p));
     for q in &p.particles {
         let _ = writeln!(s, "{} {} {} {}", q.position[0], q.position[1], q.position[2], q.radius);
     }
@@ -49,6 +49,12 @@ mod tests {
         assert!(read_yade("1 2 3\n", "y.txt").unwrap_err().to_string().contains("y.txt:1: 3 numbers"));
         // what write_yade writes reads back exactly, cell included
         let p = Packing { cell: Some([3.0, 4.5, 0.1 + 0.2]), matrix: None, ..read_yade(t, "y.txt").unwrap() };
+        assert_eq!(read_yade(&write_yade(&p), "w.txt").unwrap(), p);
+        // and so does a sheared cell's matrix, in the `# cell` comment (found by the fuzzer: it
+        // was read, then written as its diagonal only)
+        let t = "# cell 10 1 0 0.1 1 1 0 0.1 1\n0 0.1 1 1\n";
+        let p = read_yade(t, "y.txt").unwrap();
+        assert!(p.matrix.is_some());
         assert_eq!(read_yade(&write_yade(&p), "w.txt").unwrap(), p);
     }
 }

@@ -23,7 +23,7 @@ use std::sync::atomic::AtomicBool;
 
 pub(crate) use kernel::build_cell_world;
 pub use kernel::{CAPACITIES, PAIRS_PER_PARTICLE, RUN_STACK};
-pub use options::{execute, RunOptions};
+pub use options::{execute, Outputs, RunOptions, KEEP_CHECKPOINTS};
 pub use outcome::Outcome;
 pub use prepare::{job_of, prepare, resume, Job, Resume, MAX_CELLS_AWAY, MAX_CELL_DIAMETERS, MAX_INITIAL_OVERLAP};
 pub use report::{Reporter, Silent, StageInfo};

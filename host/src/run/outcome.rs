@@ -25,11 +25,12 @@ pub struct Outcome {
     pub final_packing: Packing,
 }
 
-/// The inputs of `job` as its world resolved them: `count` spheres up to R̃_max `r_max`, the
-/// kernel's α̃ `alpha`.
-pub(super) fn inputs(job: &Job, count: usize, r_max: f64, alpha: f64) -> Inputs {
+/// The inputs of `job` as its world resolved them: `count` spheres from R̃_min `r_min` to R̃_max
+/// `r_max`. α̃ is the scene's (`[numerics]`), whatever the stage a resumed world is in.
+pub(super) fn inputs(job: &Job, count: usize, [r_min, r_max]: [f64; 2]) -> Inputs {
     let r = &job.resolved;
     let p = &r.params;
+    let alpha = p.damping.alpha(r_min);
     let dimensionless = Dimensionless {
         alpha,
         cell: job.cell,
@@ -77,8 +78,9 @@ pub(super) fn inputs(job: &Job, count: usize, r_max: f64, alpha: f64) -> Inputs 
 }
 
 /// How stage `kind` ended after `steps` steps, at `m`.
-pub(super) fn report(kind: &str, steps: u64, status: &str, m: &Measures) -> StageReport {
+pub(super) fn report(kind: &str, steps: u64, status: &str, m: &Measures, plane: Option<(usize, usize)>) -> StageReport {
     StageReport {
+        shear: plane.map(|p| crate::output::ShearReport::of(m, p)),
         kind: kind.into(),
         steps,
         status: status.into(),
@@ -114,6 +116,7 @@ pub(super) struct End<'a> {
     pub status: &'a Result<(), Error>,
     pub wall_s: f64,
     pub peak: Option<[f64; 2]>,
+    pub shear_peak: Option<[f64; 2]>,
     pub kernel: String,
     pub capacity: [usize; 2],
     pub dt_paper: f64,
@@ -138,6 +141,8 @@ pub(super) fn outcome(job: &Job, w: &dyn View, history: History, end: End<'_>) -
         dt_c: end.dt_paper,
         peak_q_over_p: end.peak.map(|p| p[0]),
         eps_a_at_peak: end.peak.map(|p| p[1]),
+        peak_tau_over_sigma_n: end.shear_peak.map(|p| p[0]),
+        gamma_at_peak: end.shear_peak.map(|p| p[1]),
         kernel: end.kernel,
         capacity: end.capacity,
         inputs: end.inputs,
@@ -146,7 +151,10 @@ pub(super) fn outcome(job: &Job, w: &dyn View, history: History, end: End<'_>) -
         warnings: res.warnings.clone(),
         stages: end.stages,
         events: end.events,
-        final_state: FinalState::from(&m),
+        final_state: FinalState::of(
+            &m,
+            res.stages.last().filter(|st| crate::drive::shears_a_plane(st)).map(crate::drive::plane),
+        ),
     };
     Outcome { history, summary, final_packing: crate::view::packing_of(w, 1.0, 1.0) }
 }

@@ -20,6 +20,9 @@ pub struct StageInfo {
     pub start_step: u64,
     /// the global step now (later than `start_step` for the stage a resume continues)
     pub step: u64,
+    /// the plane (i, j) of a stage driven in one (simple shear, a shearing deformation), whose
+    /// γ and τ/σ_n progress reports show instead of ε_a and q/p
+    pub plane: Option<(usize, usize)>,
 }
 
 /// Takes a run's progress and warnings.

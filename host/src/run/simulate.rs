@@ -12,6 +12,7 @@ use crate::drive::{Action, Budget, Drive};
 use crate::error::{Error, InputError};
 use crate::output::{History, Row, StageReport};
 use crate::resolve::Stage;
+use crate::scene::StageKind;
 use crate::shim::Shim;
 use crate::view::View;
 
@@ -30,6 +31,7 @@ struct Runner<'j, 'a, 'b, W> {
     drive: Drive,
     history: History,
     peak: Option<[f64; 2]>,
+    shear_peak: Option<[f64; 2]>,
     stage_start: u64,
     reports: Vec<StageReport>,
     wall0: f64,
@@ -45,7 +47,7 @@ pub(super) fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>, c
     let mut slot = Box::<World<R, N, P, B, PR>>::new_uninit();
     let w = build_world::<R, N, P, B, PR>(job, &mut slot)?;
     let mut run = Runner::new(job, w, Sinks(sinks), reporter)?;
-    let inputs = outcome::inputs(job, run.w.len(), run.w.r_max(), run.w.alpha());
+    let inputs = outcome::inputs(job, run.w.len(), [run.w.r_min(), run.w.r_max()]);
     run.sinks.each(|s| s.start(job))?;
     let status = run.stages();
     let end = End {
@@ -53,6 +55,7 @@ pub(super) fn simulate<R: Real, const N: usize, const P: usize, B: Backend<R>, c
         status: &status,
         wall_s: run.wall_s(),
         peak: run.peak,
+        shear_peak: run.shear_peak,
         kernel: format!("{}/{}", R::NAME, B::NAME),
         capacity: [N, P],
         dt_paper: run.w.dt_crit_paper(),
@@ -150,6 +153,7 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
             drive: Drive::default(),
             history: History::new(),
             peak: None,
+            shear_peak: None,
             stage_start: 0,
             reports: Vec::new(),
             wall0: 0.0,
@@ -160,7 +164,8 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
             run.history = History::parse(&r.history).map_err(|line| {
                 InputError::at(&r.dir.join("history.csv").display().to_string(), Some(line), None, "not a history row")
             })?;
-            (run.stage_start, run.peak, run.wall0, run.drive) = (h.stage_start, h.peak, h.wall_s, h.drive);
+            (run.stage_start, run.peak, run.shear_peak) = (h.stage_start, h.peak, h.shear_peak);
+            (run.wall0, run.drive) = (h.wall_s, h.drive);
             run.reports.clone_from(&h.stages_done);
             run.shim.counts = h.events.clone();
         }
@@ -189,13 +194,15 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
                 expected_steps: Drive::expected_steps(st, self.job.resolved.dt),
                 start_step: self.stage_start,
                 step: self.w.steps(),
+                plane: crate::drive::shears_a_plane(st).then(|| crate::drive::plane(st)),
             });
             let outcome = self.steps(si, st);
             self.reporter.stage_ended();
             let m = self.end_stage(si, st, outcome.is_ok())?;
             let steps = self.w.steps() - self.stage_start;
             let status = outcome.as_ref().map_or_else(Error::status, |()| "ok");
-            self.reports.push(outcome::report(st.kind.name(), steps, status, &m));
+            let plane = crate::drive::shears_a_plane(st).then(|| crate::drive::plane(st));
+            self.reports.push(outcome::report(st.kind.name(), steps, status, &m, plane));
             outcome?;
         }
         Ok(())
@@ -227,15 +234,20 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
     }
 
     /// The peak of the shear stages so far takes the state after the step just taken into
-    /// account, at every step (so it does not depend on how often rows are taken): q/p of the
-    /// stress of the force pass ([`World::stress_now`], the history's q/p to round-off; only
-    /// its diagonal enters q = σ_zz − (σ_xx + σ_yy)/2) at the cell's ε_a.
+    /// account, at every step (so it does not depend on how often rows are taken), from the
+    /// stress of the force pass ([`World::stress_now`], the history's to round-off): q/p at the
+    /// cell's ε_a in axial shear stages (only the diagonal enters q = σ_zz − (σ_xx + σ_yy)/2),
+    /// τ/σ_n at γ in simple shear stages.
     fn track_peak(&mut self, st: &Stage) {
+        let (diag, shear) = self.w.stress_now();
         if st.kind.is_shear() {
-            let (diag, _) = self.w.stress_now();
             let s = [[diag[0], 0.0, 0.0], [0.0, diag[1], 0.0], [0.0, 0.0, diag[2]]];
             let (_, _, q_over_p) = dimdem_core::invariants(&s);
             self.peak = Some(larger_peak(self.peak, q_over_p, self.w.cell().strain()[2]));
+        } else if st.kind == StageKind::SimpleShear {
+            let (gamma, tau) = crate::drive::controlled(st, (diag, shear), self.w.cell());
+            let ratio = crate::output::ratio_to_normal(tau, diag[crate::drive::plane(st).1]);
+            self.shear_peak = Some(larger_peak(self.shear_peak, ratio, gamma));
         }
     }
 
@@ -328,6 +340,7 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
             stage: si,
             stage_start: self.stage_start,
             peak: self.peak,
+            shear_peak: self.shear_peak,
             wall_s: self.wall_s(),
             stages_done: self.reports.clone(),
             drive: self.drive,

@@ -8,7 +8,11 @@ fn main() {
     let o = dimdem_cm_scene::run(&mut w).expect("scene runs");
     println!("dimdem-host checksum={:016x} steps={} p_bits={:016x} flips={}", o.checksum, o.steps, o.p_bits, o.flips);
     // every other instruction set this machine has (the world's default, `Isa::best`, last)
-    for isa in Isa::ALL.into_iter().skip(1).filter(|i| i.available()) {
+    for isa in Isa::ALL.into_iter().skip(1) {
+        if !isa.available() {
+            println!("dimdem-host-{} SKIPPED: this machine lacks it, its step was not compared", isa.name());
+            continue;
+        }
         let mut b = Box::new(dimdem_cm_scene::world().expect("scene world"));
         b.set_isa(isa).expect("available");
         let ob = dimdem_cm_scene::run(&mut b).expect("scene runs");
