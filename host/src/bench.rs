@@ -48,10 +48,12 @@ pub enum BenchError {
         error: StepError,
     },
     /// more particles than the largest benchmark world
-    #[error("{count} particles: at most 110592 (48³) in the benchmark")]
+    #[error("{count} particles: at most {largest} in the benchmark")]
     TooMany {
         /// particles asked for
         count: usize,
+        /// the largest capacity of this build ([`crate::run::CAPACITIES`])
+        largest: usize,
     },
     /// the benchmark thread could not start, or panicked
     #[error("the benchmark thread {0}")]
@@ -288,8 +290,20 @@ fn median(x: &mut [f64]) -> Option<f64> {
     Some(if x.len() % 2 == 1 { x[m] } else { 0.5 * (x[m - 1] + x[m]) })
 }
 
-/// Pair slots per particle in the benchmark worlds.
-pub const BENCH_PAIRS: usize = 4;
+/// The benchmark on the world of the smallest run capacity that holds its particles.
+struct Bench {
+    side: f64,
+    parts: Vec<Particle>,
+    shorten: u64,
+    isa: Isa,
+}
+
+impl crate::run::OnSize for Bench {
+    type Out = Result<BenchResult, BenchError>;
+    fn on<const N: usize, const P: usize>(self) -> Self::Out {
+        run::<f64, N, P, Libm>(self.side, self.parts, self.shorten, self.isa)
+    }
+}
 
 /// Runs the benchmark for about `n` particles (rounded to a cube for the lattice; raised to
 /// what the cell of a mixture's coarse spheres needs), f64/libm, with the step compiled for
@@ -303,14 +317,9 @@ pub fn bench(n: usize, shorten: u64, isa: Isa, mix: Option<Mixture>) -> Result<B
         Some(mix) => mixture(n, mix, 4321)?,
     };
     let count = parts.len();
-    let go = move || -> Result<BenchResult, BenchError> {
-        macro_rules! cap {
-            ($($c:literal),*) => {
-                $(if count <= $c { return run::<f64, $c, { $c * BENCH_PAIRS }, Libm>(side, parts, shorten, isa); })*
-            };
-        }
-        cap!(1000, 4096, 8000, 16384, 32768, 65536, 110592);
-        Err(BenchError::TooMany { count })
+    let go = move || {
+        crate::run::by_capacity(count, Bench { side, parts, shorten, isa })
+            .unwrap_or(Err(BenchError::TooMany { count, largest: crate::run::LARGEST }))
     };
     std::thread::Builder::new()
         .name("dimdem-bench".into())
@@ -329,10 +338,11 @@ mod tests {
     fn a_benchmark_beyond_its_largest_world_is_refused_by_variant() {
         // 58³ = 195,112 spheres on the lattice, more than 110,592
         let e = bench(200_000, 10, Isa::Baseline, None).unwrap_err();
-        assert!(matches!(e, BenchError::TooMany { count: 195_112 }), "{e:?}");
+        let largest = crate::run::LARGEST;
+        assert!(matches!(e, BenchError::TooMany { count: 195_112, largest: l } if l == largest), "{e:?}");
         let e = crate::error::Error::from(e);
         assert_eq!((e.status(), e.exit_code()), ("failed", 1));
-        assert!(e.to_string().starts_with("bench: 195112 particles: at most 110592"), "{e}");
+        assert!(e.to_string().starts_with(&format!("bench: 195112 particles: at most {largest} in")), "{e}");
     }
 
     #[test]
@@ -361,20 +371,22 @@ mod tests {
 
     #[test]
     fn a_world_of_the_largest_capacity_needs_no_large_stack() {
-        // World<f64, 110592, 442368> is ≈ 32 MB; built in place on the heap it runs on a
+        // World<f64, 131072, 1048576> is ≈ 53 MB; built in place on the heap it runs on a
         // thread with a 256 KiB stack (a world built by value would overflow it at once).
-        let big = World::<f64, 110_592, { 110_592 * BENCH_PAIRS }, Libm>::BYTES;
-        assert!(big > 30_000_000, "{big}");
+        const N: usize = crate::run::CAPACITIES[2];
+        const P: usize = N * crate::run::PAIRS_PER_PARTICLE;
+        let big = World::<f64, N, P, Libm>::BYTES;
+        assert!(big > 50_000_000, "{big}");
         let r = std::thread::Builder::new()
             .stack_size(256 << 10)
             .spawn(|| {
                 let (side, parts) = lattice(4, 4321);
-                run::<f64, 110_592, { 110_592 * BENCH_PAIRS }, Libm>(side, parts, 1000, Isa::Baseline)
+                run::<f64, N, P, Libm>(side, parts, 1000, Isa::Baseline)
             })
             .unwrap()
             .join()
             .expect("the run thread must not overflow its stack");
         let r = r.unwrap();
-        assert_eq!((r.n, r.capacity), (64, 110_592));
+        assert_eq!((r.n, r.capacity), (64, N));
     }
 }

@@ -231,7 +231,7 @@ mod tests {
         let chart = crate::output::ChartError::LayoutError;
         let table: [(Error, &str, u8); 9] = [
             (Error::NoReference, "failed", 1),
-            (Error::Bench(crate::bench::BenchError::TooMany { count: 200_000 }), "failed", 1),
+            (Error::Bench(crate::bench::BenchError::TooMany { count: 200_000, largest: 131_072 }), "failed", 1),
             (Error::Chart { path: "c.svg".into(), source: chart }, "io", 1),
             (InputError::new("x").into(), "refused", 2),
             (Error::Step { stage: 1, kind: "isotropic", step: 3, error: unstable }, "unstable", 1),

@@ -103,9 +103,10 @@ struct AdviseArgs {
 
 #[derive(Debug, Args)]
 struct BenchArgs {
-    /// particles, 64 to 110592 (rounded to a cube; default the reference's 16³ = 4096)
+    /// particles, 64 to 125000 (rounded to a cube, at most 50³ within the largest capacity;
+    /// default the reference's 16³ = 4096)
     #[arg(long, default_value_t = 4096,
-          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(64..=110_592))]
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(64..=125_000))]
     n: usize,
     /// divide both stages' step counts by this (same strains in fewer steps), for quick looks
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]

@@ -2,8 +2,10 @@
 //! rolling resistance, picked once ([`OnKernel`]: run it, or build a step-by-step cell's
 //! world), and the thread the run steps in.
 
+use core::marker::PhantomData;
 #[cfg(not(fuzzing))]
 use dimdem_core::Micromath;
+
 use dimdem_core::{Backend, Libm, Real};
 
 use crate::cell::{spawn_world, WorldThread};
@@ -14,8 +16,12 @@ use crate::shim::Shim;
 
 use super::{simulate, Failure, Job, Outcome, Reporter, Sink};
 
-/// Particle capacities the host is compiled for; the pair capacity is 8 per particle.
-pub const CAPACITIES: [usize; 4] = [1024, 8192, 32768, 131072];
+/// Particle capacities the host is compiled for (runs, cells and the benchmark); the pair
+/// capacity is [`PAIRS_PER_PARTICLE`] per particle. A world's memory is fixed by its capacity,
+/// and a step costs what its particles cost, not its capacity: a run takes the smallest that
+/// holds it, at most 16× its particles' memory (6.5 MB at f64 for 1,025 spheres). Each capacity
+/// is a compiled kernel per precision, backend and rolling history, so there are few.
+pub const CAPACITIES: [usize; 3] = [1024, 16384, 131072];
 
 /// Pair slots per particle slot.
 pub const PAIRS_PER_PARTICLE: usize = 8;
@@ -106,51 +112,73 @@ fn on_kernel<K: OnKernel>(res: &Resolved, n: usize, k: K) -> Result<K::Out, Inpu
 }
 
 fn by_size<R: Real, B: Backend<R>, K: OnKernel>(res: &Resolved, n: usize, k: K) -> Result<K::Out, InputError> {
-    const C: [usize; 4] = CAPACITIES;
     let rolling = res.params.material.has_rolling_resistance();
-    Ok(if n <= C[0] {
-        with_rolling::<R, { C[0] }, { C[0] * PAIRS_PER_PARTICLE }, B, K>(rolling, k)
-    } else if let Some(out) = larger::<R, B, K>(n, rolling, k) {
-        out
-    } else {
-        let msg = format!("{n} particles exceed the largest capacity {}", LARGEST);
-        return Err(InputError::at(&res.source, None, None, msg));
+    by_capacity(n, WithRolling::<R, B, K> { rolling, k, of: PhantomData }).ok_or_else(|| {
+        let msg = format!("{n} particles exceed the largest capacity {LARGEST}");
+        InputError::at(&res.source, None, None, msg)
     })
+}
+
+/// What is done with a world of `N` particle and `P` pair slots, once the size is known (a run's
+/// kernel, or the benchmark's).
+pub(crate) trait OnSize {
+    /// what doing it gives
+    type Out;
+    /// does it on a world of capacity `N`, `P`
+    fn on<const N: usize, const P: usize>(self) -> Self::Out;
+}
+
+/// `s` done on the smallest capacity of [`CAPACITIES`] that holds `n` particles, with
+/// [`PAIRS_PER_PARTICLE`] pair slots per particle slot; `None` above the largest this build
+/// holds ([`LARGEST`]).
+pub(crate) fn by_capacity<S: OnSize>(n: usize, s: S) -> Option<S::Out> {
+    const C: [usize; 3] = CAPACITIES;
+    if n <= C[0] {
+        Some(s.on::<{ C[0] }, { C[0] * PAIRS_PER_PARTICLE }>())
+    } else {
+        larger(n, s)
+    }
 }
 
 /// The largest capacity this build holds.
-const LARGEST: usize = if cfg!(any(test, fuzzing)) { CAPACITIES[0] } else { CAPACITIES[3] };
+pub(crate) const LARGEST: usize = if cfg!(any(test, fuzzing)) { CAPACITIES[0] } else { CAPACITIES[2] };
 
 /// The capacities above the first. The host's own unit tests and the fuzz targets (built with
 /// sanitizers and coverage) run no world above the first capacity: their builds leave out
-/// the larger ones, a quarter of the kernel code to compile. Every other build, the binary's,
+/// the larger ones, two thirds of the kernel code to compile. Every other build, the binary's,
 /// the library's and the integration tests', has them all.
 #[cfg(not(any(test, fuzzing)))]
-fn larger<R: Real, B: Backend<R>, K: OnKernel>(n: usize, rolling: bool, k: K) -> Option<K::Out> {
-    const C: [usize; 4] = CAPACITIES;
-    Some(if n <= C[1] {
-        with_rolling::<R, { C[1] }, { C[1] * PAIRS_PER_PARTICLE }, B, K>(rolling, k)
+fn larger<S: OnSize>(n: usize, s: S) -> Option<S::Out> {
+    const C: [usize; 3] = CAPACITIES;
+    if n <= C[1] {
+        Some(s.on::<{ C[1] }, { C[1] * PAIRS_PER_PARTICLE }>())
     } else if n <= C[2] {
-        with_rolling::<R, { C[2] }, { C[2] * PAIRS_PER_PARTICLE }, B, K>(rolling, k)
-    } else if n <= C[3] {
-        with_rolling::<R, { C[3] }, { C[3] * PAIRS_PER_PARTICLE }, B, K>(rolling, k)
+        Some(s.on::<{ C[2] }, { C[2] * PAIRS_PER_PARTICLE }>())
     } else {
-        return None;
-    })
+        None
+    }
 }
 
 #[cfg(any(test, fuzzing))]
-#[allow(clippy::extra_unused_type_parameters)] // the signature of the full build's `larger`
-fn larger<R: Real, B: Backend<R>, K: OnKernel>(_n: usize, _rolling: bool, _k: K) -> Option<K::Out> {
+fn larger<S: OnSize>(_n: usize, _s: S) -> Option<S::Out> {
     None
 }
 
-/// A world with room for the pairs' rolling histories only when the material has rolling
-/// resistance (`PR` = `P`; otherwise nothing is stored for it).
-fn with_rolling<R: Real, const N: usize, const P: usize, B: Backend<R>, K: OnKernel>(rolling: bool, k: K) -> K::Out {
-    if rolling {
-        k.on::<R, N, P, B, P>()
-    } else {
-        k.on::<R, N, P, B, 0>()
+/// `k` on a world with room for the pairs' rolling histories only when the material has
+/// rolling resistance (`PR` = `P`; otherwise nothing is stored for it).
+struct WithRolling<R, B, K> {
+    rolling: bool,
+    k: K,
+    of: PhantomData<fn() -> (R, B)>,
+}
+
+impl<R: Real, B: Backend<R>, K: OnKernel> OnSize for WithRolling<R, B, K> {
+    type Out = K::Out;
+    fn on<const N: usize, const P: usize>(self) -> K::Out {
+        if self.rolling {
+            self.k.on::<R, N, P, B, P>()
+        } else {
+            self.k.on::<R, N, P, B, 0>()
+        }
     }
 }

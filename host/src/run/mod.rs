@@ -22,6 +22,7 @@ mod sink;
 use std::sync::atomic::AtomicBool;
 
 pub(crate) use kernel::build_cell_world;
+pub(crate) use kernel::{by_capacity, OnSize, LARGEST};
 pub use kernel::{CAPACITIES, PAIRS_PER_PARTICLE, RUN_STACK};
 pub use options::{execute, Outputs, RunOptions, KEEP_CHECKPOINTS};
 pub use outcome::Outcome;
