@@ -163,6 +163,48 @@ impl Stage {
     pub fn control(&self) -> CellControl {
         self.control_in(1.0)
     }
+
+    /// The stresses the stage drives the cell to or holds (σ̃), each named by its scene key:
+    /// `stress` (isotropic), `lateral_stress` (triaxial), `mean_stress` (constant_p,
+    /// true_triaxial), `normal_stress` (a drained simple shear), `stress.xx` … `stress.xy` (the
+    /// components a deformation holds); none for the strain-driven kinds and relax.
+    pub fn controlled_stresses(&self) -> Vec<(&'static str, f64)> {
+        const HELD: [&str; 6] = ["stress.xx", "stress.yy", "stress.zz", "stress.yz", "stress.xz", "stress.xy"];
+        match self.kind {
+            StageKind::Isotropic => vec![("stress", self.stress)],
+            StageKind::Triaxial => vec![("lateral_stress", self.lateral_stress)],
+            StageKind::ConstantP | StageKind::TrueTriaxial => vec![("mean_stress", self.lateral_stress)],
+            StageKind::SimpleShear if !self.constant_volume => vec![("normal_stress", self.lateral_stress)],
+            StageKind::Deformation => HELD.iter().zip(self.held).filter_map(|(k, v)| Some((*k, v?))).collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// The rate the stage is driven at (1/T0), named by its scene key: `strain_rate` (axial
+    /// kinds; for isotropic the servo's largest rate), `shear_rate` (simple shear), the largest
+    /// |L̃_ij| of a deformation's `velocity_gradient`; none for relax.
+    pub fn controlled_rate(&self) -> Option<(&'static str, f64)> {
+        match self.kind {
+            StageKind::SimpleShear => Some(("shear_rate", self.strain_rate)),
+            StageKind::Deformation => Some(("velocity_gradient", self.strain_rate)),
+            StageKind::Relax => None,
+            _ => Some(("strain_rate", self.strain_rate)),
+        }
+    }
+
+    /// The strain the stage ends at, named by its scene key: `until_axial_strain` (axial
+    /// kinds), `until_shear_strain` (simple shear, γ); none for the other kinds and for a
+    /// cyclic stage (it ends after its cycles).
+    pub fn target_strain(&self) -> Option<(&'static str, f64)> {
+        if self.cyclic.is_some() {
+            return None;
+        }
+        match self.kind {
+            StageKind::SimpleShear => Some(("until_shear_strain", self.until_axial_strain)),
+            k if k.is_shear() => Some(("until_axial_strain", self.until_axial_strain)),
+            _ => None,
+        }
+    }
 }
 
 /// The servo's largest rate when none is written, for a loading whose largest rate is `rate`

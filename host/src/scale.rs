@@ -12,7 +12,7 @@ use dimdem_core::{KgPerM3, Meters, Number, Pascals, Scales};
 use crate::error::InputError;
 use crate::output::value_at;
 use crate::resolve::Resolved;
-use crate::scene::{Scene, StageKind, Units};
+use crate::scene::{Scene, Units};
 
 /// A scaling technique and its factor s.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,21 +96,25 @@ pub fn speedup(original: &Resolved, scaled: &Resolved) -> f64 {
 /// The report of what the technique does to each stage, in the dimensionless scale.
 pub fn report(original: &Resolved, scaled: &Resolved, t: Technique) -> String {
     let mut s = format!("{}\n", t.describe());
-    s.push_str("stage  kind             sigma~ -> sigma~'            rate~ -> rate~'\n");
+    s.push_str("stage  kind             sigma~ -> sigma~'                           rate~ -> rate~'\n");
     for (i, (a, b)) in original.stages.iter().zip(&scaled.stages).enumerate() {
-        let (sa, sb) = match a.kind {
-            StageKind::Triaxial => (a.lateral_stress, b.lateral_stress),
-            _ => (a.stress, b.stress),
+        let rate = match (a.controlled_rate(), b.controlled_rate()) {
+            (Some((_, ra)), Some((_, rb))) => format!("{:<12.6e} -> {:<12.6e}", ra, rb),
+            _ => "-".to_string(),
         };
-        s.push_str(&format!(
-            "{:<6} {:<16} {:<12.6e} -> {:<12.6e}  {:<12.6e} -> {:<12.6e}\n",
-            i + 1,
-            a.kind.name(),
-            sa,
-            sb,
-            a.strain_rate,
-            b.strain_rate
-        ));
+        let (sa, sb) = (a.controlled_stresses(), b.controlled_stresses());
+        // one row per stress the stage drives or holds; "-" where it holds none
+        let stresses: Vec<String> = if sa.is_empty() {
+            vec!["-".to_string()]
+        } else {
+            sa.iter().zip(&sb).map(|((k, x), (_, y))| format!("{k} {x:<12.6e} -> {y:<12.6e}")).collect()
+        };
+        for (r, st) in stresses.iter().enumerate() {
+            let (n, kind, rate) =
+                if r == 0 { ((i + 1).to_string(), a.kind.name(), rate.as_str()) } else { (String::new(), "", "") };
+            s.push_str(format!("{n:<6} {kind:<16} {st:<42} {rate}").trim_end());
+            s.push('\n');
+        }
     }
     // six decimals, with an exponent for extreme factors
     s.push_str(&format!(
@@ -219,6 +223,33 @@ mod tests {
             }
             assert!((speedup(&base, &sc) - rate_f).abs() < tol * rate_f);
         }
+    }
+
+    #[test]
+    fn the_report_shows_the_stress_each_kind_controls_scaled() {
+        // a stiffness factor of 4 scales every held stress by 4: the normal stress of a drained
+        // simple shear, the mean stress of a true triaxial, the components a deformation holds
+        let text = crate::scene::DEFAULT_SCENE.split("[[stage]]").next().unwrap().to_string()
+            + "[[stage]]\nkind = \"isotropic\"\nstress = 1e-4\n"
+            + "[[stage]]\nkind = \"true_triaxial\"\nb = 0.5\nmean_stress = 1e-4\nstrain_rate = 1e-5\nuntil_axial_strain = 0.001\n"
+            + "[[stage]]\nkind = \"simple_shear\"\nnormal_stress = 1e-4\nshear_rate = 1e-5\nuntil_shear_strain = 0.001\n"
+            + "[[stage]]\nkind = \"deformation\"\nvelocity_gradient = [[0, 1e-4, 0], [0, 0, 0], [0, 0, 0]]\n"
+            + "duration = 1\nstress = { yy = 1e-4, zz = 2e-4 }\n"
+            + "[[stage]]\nkind = \"oedometric\"\nstrain_rate = 1e-5\nuntil_axial_strain = 0.001\n";
+        let base = Scene::parse(&text, "s.toml", std::path::PathBuf::from(".")).unwrap();
+        let t = Technique::Stiffness(4.0);
+        let r = report(&resolved(&base), &resolved(&scale_scene(&base, t).unwrap()), t);
+        // the rows with their padding collapsed
+        let r: String = r.lines().map(|l| l.split_whitespace().collect::<Vec<_>>().join(" ") + "\n").collect();
+        for key in ["stress", "mean_stress", "normal_stress", "stress.yy"] {
+            let row =
+                r.lines().find(|l| l.contains(&format!(" {key} 1.000000e-4"))).unwrap_or_else(|| panic!("{key}:\n{r}"));
+            assert!(row.contains("-> 4.000000e-4"), "{row}");
+        }
+        assert!(r.lines().any(|l| l.contains("stress.zz 2.000000e-4 -> 8.000000e-4")), "{r}");
+        let oed = r.lines().find(|l| l.contains("oedometric")).unwrap();
+        assert!(oed.split_whitespace().nth(2) == Some("-"), "oedometric holds no stress: {oed}");
+        assert!(!r.contains("0.000000e0 -> 0.000000e0"), "{r}");
     }
 
     #[test]

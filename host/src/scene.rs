@@ -1316,9 +1316,20 @@ impl Scene {
                         finite("velocity_gradient", *x)?;
                     }
                     self.require(key("duration"), Some(*duration))?;
-                    for (_, _, v, name) in stress.map(|s| s.components()).unwrap_or_default() {
+                    for (ci, cj, v, name) in stress.map(|s| s.components()).unwrap_or_default() {
                         if !v.is_finite() {
                             return Err(self.error(key("stress"), format!("`{name}` must be a finite number")));
+                        }
+                        // cohesionless spheres carry no tension: a held normal stress is a
+                        // compression (shear components take either sign)
+                        if ci == cj && v <= 0.0 {
+                            return Err(self.error(
+                                key("stress"),
+                                format!(
+                                    "`{name}` = {}: a held normal stress must be > 0 (compression positive; cohesionless spheres carry no tension)",
+                                    Number(v)
+                                ),
+                            ));
                         }
                     }
                     self.positive(key("servo_max_rate"), *servo_max_rate)?;

@@ -1147,6 +1147,8 @@ fn vtk_snapshots_and_saved_packings() {
         let pvd = std::fs::read_to_string(d.join(format!("o/{what}.pvd"))).unwrap();
         let files: Vec<&str> = pvd.split("file=\"").skip(1).map(|s| s.split('"').next().unwrap()).collect();
         assert!(files.len() > 3, "{what}: {files:?}");
+        let first: u64 = files[0].rsplit('-').next().unwrap().trim_end_matches(".vtu").parse().unwrap();
+        assert_eq!(first, 0, "{what}: the first snapshot is the initial state, step 0: {}", files[0]);
         for f in &files {
             let vtu = std::fs::read_to_string(d.join("o").join(f)).unwrap();
             assert!(vtu.starts_with("<?xml") && vtu.contains("<UnstructuredGrid>"), "{f}");
@@ -1339,6 +1341,14 @@ fn bad_general_cell_stages_are_one_line_errors() {
         (
             "[[stage]]\nkind = \"deformation\"\nvelocity_gradient = [[0.0, 1e-3, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]\nstress = { qq = 1e-4 }\nduration = 20.0\n",
             "unknown field `qq`",
+        ),
+        (
+            "[[stage]]\nkind = \"deformation\"\nvelocity_gradient = [[0.0, 1e-3, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]\nstress = { xx = -1e-4, xy = -1e-5 }\nduration = 20.0\n",
+            "`xx` = -0.0001: a held normal stress must be > 0",
+        ),
+        (
+            "[[stage]]\nkind = \"deformation\"\nvelocity_gradient = [[0.0, 1e-3, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]\nstress = { yy = 0.0 }\nduration = 20.0\n",
+            "`yy` = 0: a held normal stress must be > 0",
         ),
         (
             "[[stage]]\nkind = \"simple_shear\"\nshear_rate = 1.0\nuntil_shear_strain = 0.1\n",

@@ -16,6 +16,25 @@ pub struct Series {
     pub points: Vec<(f64, f64, f64)>,
 }
 
+/// A tick label of `v` on an axis spanning `span`: "0" at zero (never "-0.0"), otherwise in
+/// scientific notation with the significant digits that tell ticks a tenth of the span apart
+/// (`1.5e-5`, `-2e-5`): stresses in units of E are of order 1e-4, where fixed decimals print
+/// every tick alike.
+fn tick_label(v: f64, span: f64) -> String {
+    if v.abs() <= span * 1e-9 {
+        return "0".into();
+    }
+    let digits = ((10.0 * v.abs() / span).log10().ceil().max(0.0) as usize).min(15);
+    let s = format!("{v:.digits$e}");
+    let (mantissa, exp) = s.split_once('e').unwrap_or((&s, "0"));
+    let mantissa = if mantissa.contains('.') { mantissa.trim_end_matches('0').trim_end_matches('.') } else { mantissa };
+    if exp == "0" {
+        mantissa.to_string()
+    } else {
+        format!("{mantissa}e{exp}")
+    }
+}
+
 fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for x in v.filter(|x| x.is_finite()) {
@@ -113,6 +132,8 @@ pub fn stress_path_chart(
         .configure_mesh()
         .x_desc("mean stress p (E, compression +)")
         .y_desc("deviator q = s33 - (s11 + s22)/2 (E)")
+        .x_label_formatter(&|v| tick_label(*v, xr.1 - xr.0))
+        .y_label_formatter(&|v| tick_label(*v, yr.1 - yr.0))
         .draw()?;
     let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
     for (k, (label, pts)) in series.iter().enumerate() {
@@ -129,4 +150,29 @@ pub fn stress_path_chart(
         .position(SeriesLabelPosition::UpperLeft)
         .draw()?;
     root.present()
+}
+
+#[cfg(test)]
+mod tick_tests {
+    use super::tick_label;
+
+    #[test]
+    fn tick_labels_of_small_stresses_differ_and_zero_has_no_sign() {
+        // the ticks of a stress path with q from −1e-5 to 1e-5 (E), a tenth of the span apart
+        let span = 2.2e-5;
+        let labels: Vec<String> = (-5..=5).map(|k| tick_label(k as f64 * 2e-6, span)).collect();
+        assert_eq!(labels[5], "0");
+        assert_eq!(tick_label(-0.0, span), "0");
+        assert_eq!((labels[0].as_str(), labels[10].as_str(), labels[6].as_str()), ("-1e-5", "1e-5", "2e-6"));
+        let distinct: std::collections::BTreeSet<&String> = labels.iter().collect();
+        assert_eq!(distinct.len(), labels.len(), "{labels:?}");
+        // each label reads back as its tick to the digits the span needs
+        for (k, l) in labels.iter().enumerate() {
+            let v: f64 = l.parse().unwrap();
+            assert!((v - (k as f64 - 5.0) * 2e-6).abs() < span * 1e-3, "{l}");
+        }
+        assert_eq!(tick_label(1.2e-4, 1e-5), "1.2e-4");
+        assert_eq!(tick_label(1.25e-4, 1e-5), "1.25e-4");
+        assert_eq!(tick_label(0.25, 1.0), "2.5e-1");
+    }
 }

@@ -186,6 +186,10 @@ impl Sink for Files {
         if let Some(v) = &mut self.vtk {
             v.stage_started(w);
         }
+        // the initial state, before the first step: the snapshot at step 0
+        if w.steps() == 0 && self.vtk.as_ref().is_some_and(|v| v.state.snapshots.is_empty()) {
+            self.snapshot(w)?;
+        }
         Ok(())
     }
 

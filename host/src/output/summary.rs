@@ -1,5 +1,7 @@
 //! `summary.json`: inputs in physical and dimensionless form, status, cost and results.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 // Every struct below whose docs say so declares its fields in alphabetical order: that is the
@@ -82,19 +84,47 @@ pub struct Physical {
     pub youngs_modulus_pa: f64,
 }
 
-/// A stage of an SI scene in SI units (fields in alphabetical order).
-#[derive(Debug, Clone, Serialize)]
+/// A stage of an SI scene in SI units (fields in alphabetical order): what its kind drives or
+/// holds, named by the scene key with its unit (`lateral_stress_pa`, `shear_rate_per_s`, …);
+/// a key the kind does not have is absent, not zero ([`crate::resolve::Stage`]'s
+/// `controlled_stresses`, `controlled_rate`, `target_strain`).
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct PhysicalStage {
+    /// a deformation stage's duration, s
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration_s: Option<f64>,
+    /// the stress components a deformation stage holds (xx, yy, zz, yz, xz, xy), Pa
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub held_stress_pa: BTreeMap<&'static str, f64>,
     /// the stage kind
     pub kind: &'static str,
-    /// the lateral (mean, normal) stress, Pa
-    pub lateral_stress_pa: f64,
-    /// the rate, 1/s
-    pub strain_rate_per_s: f64,
-    /// the isotropic target, Pa
-    pub stress_pa: f64,
-    /// the target strain
-    pub until_axial_strain: f64,
+    /// a triaxial stage's lateral stress, Pa
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lateral_stress_pa: Option<f64>,
+    /// the mean stress of constant_p and true_triaxial, Pa
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_stress_pa: Option<f64>,
+    /// a drained simple shear's normal stress, Pa
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal_stress_pa: Option<f64>,
+    /// a simple shear's γ̇, 1/s
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shear_rate_per_s: Option<f64>,
+    /// the axial rate (isotropic: the servo's largest rate), 1/s
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub strain_rate_per_s: Option<f64>,
+    /// an isotropic stage's target, Pa
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stress_pa: Option<f64>,
+    /// the target ε_a of an axial stage
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub until_axial_strain: Option<f64>,
+    /// the target γ of a simple shear
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub until_shear_strain: Option<f64>,
+    /// a deformation stage's velocity gradient L, 1/s
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity_gradient_per_s: Option<[[f64; 3]; 3]>,
 }
 
 /// How the step was chosen and what it was (fields in alphabetical order).

@@ -64,6 +64,10 @@ fn draw(d: &Distribution, rng: &mut SplitMix64) -> f64 {
 /// spheres is ≈ 0.64): its cell must still hold the minimum image there.
 pub const DENSEST_SOLID_FRACTION: f64 = 0.65;
 
+/// The radii (L0) a packing may be generated with: their volumes, and the sums over a sample's
+/// spheres, are normal f64 numbers far from underflow and overflow.
+pub const RADIUS_RANGE: [f64; 2] = [1e-30, 1e30];
+
 /// Why spheres could not be placed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GenerateError {
@@ -79,6 +83,17 @@ pub enum GenerateError {
         limit: f64,
         /// spheres of these radii that would do
         need: f64,
+    },
+    /// Radii whose volumes f64 cannot hold (they underflow to zero or overflow), or that are
+    /// not positive numbers: no cell can be sized for them.
+    #[error("= {count}: spheres of radii {r_min:e} to {r_max:e} (L0) have volumes that f64 cannot hold; radii from {:e} to {:e} L0 are allowed", RADIUS_RANGE[0], RADIUS_RANGE[1])]
+    Unrepresentable {
+        /// spheres asked for
+        count: usize,
+        /// the smallest radius drawn (L0)
+        r_min: f64,
+        /// the largest radius drawn (L0)
+        r_max: f64,
     },
     /// A sphere found no free place in a million draws.
     #[error("could not place sphere {sphere} of {count} without overlap at solid fraction {phi}")]
@@ -99,6 +114,10 @@ pub enum GenerateError {
 /// to [`DENSEST_SOLID_FRACTION`] their cell must stay at least 2·(2·R_max + `skin`) wide (the
 /// kernel's minimum-image limit); the message says how many spheres of these radii would do.
 pub fn generate(count: usize, dist: &Distribution, phi: f64, seed: u64, skin: f64) -> Result<Packing, GenerateError> {
+    let (r_min, r_max) = (dist.r_min(), dist.r_max());
+    if !(r_min >= RADIUS_RANGE[0] && r_max <= RADIUS_RANGE[1]) {
+        return Err(GenerateError::Unrepresentable { count, r_min, r_max });
+    }
     let mut rng = SplitMix64(seed);
     let radii: Vec<f64> = (0..count).map(|_| draw(dist, &mut rng)).collect();
     place(radii, phi, &mut rng, skin)
@@ -112,6 +131,11 @@ pub fn place(mut radii: Vec<f64>, phi: f64, rng: &mut SplitMix64, skin: f64) -> 
     let vol: f64 = radii.iter().map(|&r| dimdem_core::sphere_mass(r)).sum();
     let side = (vol / phi).cbrt();
     let r_max = radii.first().copied().unwrap_or(0.0);
+    let r_min = radii.last().copied().unwrap_or(0.0);
+    // (negated, so that a NaN radius is refused too)
+    if !(r_min >= RADIUS_RANGE[0] && r_max <= RADIUS_RANGE[1]) {
+        return Err(GenerateError::Unrepresentable { count, r_min, r_max });
+    }
     let limit = 2.0 * (2.0 * r_max + skin);
     let dense_side = (vol / DENSEST_SOLID_FRACTION).cbrt();
     if dense_side < limit || dense_side.is_nan() {
@@ -189,5 +213,22 @@ mod tests {
         // (12 spheres: just enough for the cell at the densest fraction without a skin)
         let e = place(vec![0.5; 12], 0.9, &mut SplitMix64(1), 0.0).unwrap_err();
         assert!(matches!(e, GenerateError::NoRoom { count: 12, .. }), "{e:?}");
+    }
+
+    #[test]
+    fn radii_whose_volumes_f64_cannot_hold_are_refused_by_name_without_nan() {
+        let sieve = Distribution::Gradation(super::super::Gradation::new(&[1e-300, 2e-300], &[0.0, 100.0]).unwrap());
+        for d in [
+            Distribution::Uniform { min: 1e-300, max: 2e-300 },
+            sieve,
+            Distribution::Uniform { min: 1e200, max: 2e200 },
+        ] {
+            let e = generate(1000, &d, 0.3, 1, 0.1).unwrap_err();
+            assert!(matches!(e, GenerateError::Unrepresentable { count: 1000, .. }), "{d:?}: {e:?}");
+            let m = e.to_string();
+            assert!(!m.contains("NaN") && !m.contains("inf") && m.contains("radii from 1e-30 to 1e30 L0"), "{m}");
+        }
+        let e = place(vec![0.5, f64::NAN, 0.5], 0.3, &mut SplitMix64(1), 0.1).unwrap_err();
+        assert!(matches!(e, GenerateError::Unrepresentable { .. }), "{e:?}");
     }
 }

@@ -11,7 +11,7 @@ mod yade;
 
 pub use csv::{read_csv, write_csv};
 pub use distribution::{Distribution, DistributionError, DistributionKeys};
-pub use generate::{generate, place, GenerateError, SplitMix64, DENSEST_SOLID_FRACTION};
+pub use generate::{generate, place, GenerateError, SplitMix64, DENSEST_SOLID_FRACTION, RADIUS_RANGE};
 pub use gradation::{Characteristic, Gradation, COARSE_END_SPHERES};
 pub use order::{morton_key, sort_spatially, Order};
 pub use yade::{read_yade, write_yade};

@@ -9,6 +9,7 @@ use crate::output::{
     TimeStepRecord,
 };
 use crate::packing::Packing;
+use crate::resolve::Stage;
 use crate::shim::Counts;
 use crate::view::View;
 
@@ -60,17 +61,7 @@ pub(super) fn inputs(job: &Job, count: usize, [r_min, r_max]: [f64; 2]) -> Input
         l0_m: sc.l0().0,
         radius_max_m: sc.length_si(r_max).0,
         radius_min_m: sc.length_si(r.r_min).0,
-        stages: r
-            .stages
-            .iter()
-            .map(|st| PhysicalStage {
-                kind: st.kind.name(),
-                lateral_stress_pa: sc.stress_si(st.lateral_stress).0,
-                strain_rate_per_s: sc.rate_si(st.strain_rate).0,
-                stress_pa: sc.stress_si(st.stress).0,
-                until_axial_strain: st.until_axial_strain,
-            })
-            .collect(),
+        stages: r.stages.iter().map(|st| physical_stage(st, &sc)).collect(),
         t0_s: sc.t0().0,
         youngs_modulus_pa: sc.youngs_modulus().0,
     });
@@ -157,4 +148,66 @@ pub(super) fn outcome(job: &Job, w: &dyn View, history: History, end: End<'_>) -
         ),
     };
     Outcome { history, summary, final_packing: crate::view::packing_of(w, 1.0, 1.0) }
+}
+
+/// A resolved stage in SI units: what its kind drives or holds, each under its scene key.
+fn physical_stage(st: &Stage, sc: &dimdem_core::Scales) -> PhysicalStage {
+    let mut p = PhysicalStage { kind: st.kind.name(), ..PhysicalStage::default() };
+    for (key, s) in st.controlled_stresses() {
+        let pa = sc.stress_si(s).0;
+        match key {
+            "stress" => p.stress_pa = Some(pa),
+            "lateral_stress" => p.lateral_stress_pa = Some(pa),
+            "mean_stress" => p.mean_stress_pa = Some(pa),
+            "normal_stress" => p.normal_stress_pa = Some(pa),
+            held => {
+                p.held_stress_pa.insert(held.trim_start_matches("stress."), pa);
+            }
+        }
+    }
+    match st.controlled_rate() {
+        Some(("shear_rate", r)) => p.shear_rate_per_s = Some(sc.rate_si(r).0),
+        Some(("velocity_gradient", _)) => {
+            p.velocity_gradient_per_s = Some(st.velocity_gradient.map(|row| row.map(|x| sc.rate_si(x).0)));
+            p.duration_s = Some(sc.time_si(st.duration).0);
+        }
+        Some((_, r)) => p.strain_rate_per_s = Some(sc.rate_si(r).0),
+        None => {}
+    }
+    match st.target_strain() {
+        Some(("until_shear_strain", g)) => p.until_shear_strain = Some(g),
+        Some((_, e)) => p.until_axial_strain = Some(e),
+        None => {}
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+
+    #[test]
+    fn si_stages_name_what_their_kind_controls() {
+        // glass beads (E = 70 GPa, T0 = 1.8898e-7 s) sheared simply, then deformed holding yy
+        let base = include_str!("../../../scenes/glass_beads_si.toml").split("[[stage]]").next().unwrap();
+        let text = base.to_string()
+            + "[[stage]]\nkind = \"isotropic\"\nstress = 7e6\n"
+            + "[[stage]]\nkind = \"simple_shear\"\nnormal_stress = 7e5\nshear_rate = 100.0\nuntil_shear_strain = 0.01\n"
+            + "[[stage]]\nkind = \"deformation\"\nvelocity_gradient = [[0, 50.0, 0], [0, 0, 0], [0, 0, 0]]\n"
+            + "duration = 1e-4\nstress = { yy = 7e5 }\n";
+        let job = crate::run::prepare(Scene::parse(&text, "si.toml", std::path::PathBuf::from(".")).unwrap()).unwrap();
+        let stages = inputs(&job, 1000, [0.5, 0.75]).physical.unwrap().stages;
+        let json: Vec<serde_json::Value> = stages.iter().map(|s| serde_json::to_value(s).unwrap()).collect();
+        let close = |v: &serde_json::Value, x: f64| (v.as_f64().unwrap() / x - 1.0).abs() < 1e-12;
+        let (iso, shear, def) = (&json[0], &json[1], &json[2]);
+        assert!(close(&iso["stress_pa"], 7e6) && iso.get("lateral_stress_pa").is_none(), "{iso}");
+        assert!(close(&shear["normal_stress_pa"], 7e5), "{shear}");
+        assert!(close(&shear["shear_rate_per_s"], 100.0) && close(&shear["until_shear_strain"], 0.01), "{shear}");
+        for absent in ["lateral_stress_pa", "until_axial_strain", "strain_rate_per_s", "stress_pa"] {
+            assert!(shear.get(absent).is_none(), "simple shear has no {absent}: {shear}");
+        }
+        assert!(close(&def["velocity_gradient_per_s"][0][1], 50.0) && close(&def["duration_s"], 1e-4), "{def}");
+        assert!(close(&def["held_stress_pa"]["yy"], 7e5) && def["held_stress_pa"].get("xx").is_none(), "{def}");
+    }
 }

@@ -217,8 +217,18 @@ fn map_cases(base: &Scene) -> Vec<(&'static str, f64, Result<Scene, InputError>)
 
 /// A sweep measures the q/p–ε_a curve of a shear stage against the reference's: a scene
 /// without one has nothing to measure (every knob would score the isotropic stage's noise).
+///
+/// The judged stage, the first shear stage, must be monotonic: a cyclic one has no q/p at
+/// small strain nor a peak of one loading to compare (its measures would all be NaN).
 pub fn check(base: &Scene) -> Result<(), InputError> {
-    if base.keys.stages.iter().any(|s| s.kind().is_shear()) {
+    if let Some((i, st)) = base.keys.stages.iter().enumerate().find(|(_, s)| s.kind().is_shear()) {
+        if let Some((Some(cycles), ..)) = st.cyclic() {
+            let msg = format!(
+                "= {cycles}: `sweep` judges a monotonic q/p-eps_a curve (q/p at eps_a <= 0.02 and its peak), and the first shear stage ({}) is cyclic; give it `until_axial_strain` instead",
+                st.kind().name()
+            );
+            return Err(base.error(crate::scene::Key::stage(i, "cycles"), msg));
+        }
         return Ok(());
     }
     let kinds: Vec<&str> = base.keys.stages.iter().map(|s| s.kind().name()).collect();
@@ -514,6 +524,16 @@ fn write_csv(path: &Path, res: &[Outcome]) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cyclic_shear_stage_cannot_be_swept() {
+        let text = crate::scene::DEFAULT_SCENE.replace("until_axial_strain = 0.10", "cycles = 2\namplitude = 0.005");
+        let cyclic = Scene::parse(&text, "cyclic.toml", PathBuf::from(".")).unwrap();
+        let e = check(&cyclic).unwrap_err().to_string();
+        assert!(e.contains("[[stage]] #2 `cycles` = 2: `sweep` judges") && e.contains("(triaxial) is cyclic"), "{e}");
+        assert!(e.starts_with("cyclic.toml:"), "names the line: {e}");
+        assert!(check(&Scene::default_scene()).is_ok());
+    }
 
     #[test]
     fn a_sweep_that_cannot_stand_for_a_scene_says_why_by_variant() {
