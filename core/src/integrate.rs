@@ -16,7 +16,7 @@
 //! step the damping force −α̃·m̃·ū, ū = (u(n−½) + u(n+½))/2, does the work −α̃·m̃·|ū|²·Δt̃
 //! exactly, which is how the kernel books the damping loss.
 
-use crate::Real;
+use crate::{LocalDamping, Real};
 
 /// The two coefficients of the centred update `v' = c1·v + c2·a` with a = F/m.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,34 +55,36 @@ impl<R: Real> Leapfrog<R> {
     }
 }
 
-/// The work of the centred damping over one step, α̃Δt̃·Σ(m̃|ū|² + Ĩ|ω̄|²) (the spin term only
-/// when the spins are damped), from
-/// `alpha_dt` = α̃Δt̃ (Δt̃ the kick's, the interval the damping force acts over) and the sum over
-/// the particles.
+/// The work of the damping over one step, Δt̃·P from `kick` = Δt̃ (the kick's, the interval
+/// the damping forces act over) and the damping power P = Σ α̃·(m̃|ū|² + Ĩ|ω̄|²) − F_d·ū − T_d·ω̄
+/// over the particles (the spin's mass term only when the spins are damped; F_d, T_d the
+/// local damping's forces, [`crate::local_damping`]).
 #[inline(always)]
-pub fn damping_work(alpha_dt: f64, sum_m_mean_v2: f64) -> f64 {
-    alpha_dt * sum_m_mean_v2
+pub fn damping_work(kick: f64, power: f64) -> f64 {
+    kick * power
 }
 
 /// Velocities at the integer step n, for energies: the half-step v(n−½) synchronised with the
-/// force F(n) of the same instant, v(n) = [v(n−½) + ½Δt̃·F(n)/m̃]/(1 + ½α̃Δt̃) (likewise ω), Δt̃
-/// the step that ended at n (the time from n−½ to n is half of it),
-/// so that kinetic and elastic energy refer to one instant and the balance closes to O(Δt̃²).
+/// force F(n) of the same instant, v(n) = [v(n−½) + ½Δt̃·a(n)]/(1 + ½α̃Δt̃) (likewise ω), Δt̃
+/// the step that ended at n (the time from n−½ to n is half of it) and a(n) = F(n)/m̃ with the
+/// local damping's factor ([`LocalDamping`]), so that kinetic and elastic energy refer to one
+/// instant and the balance closes to O(Δt̃²).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Synchronise {
     half: f64,
     den: f64,
+    local: LocalDamping<f64>,
 }
 
 impl Synchronise {
-    /// For step `dt` (Δt̃) and mass damping `alpha` (α̃).
-    pub fn new(dt: f64, alpha: f64) -> Self {
-        Self { half: 0.5 * dt, den: 1.0 + 0.5 * alpha * dt }
+    /// For step `dt` (Δt̃), mass damping `alpha` (α̃) and local damping `local` (α_l).
+    pub fn new(dt: f64, alpha: f64, local: f64) -> Self {
+        Self { half: 0.5 * dt, den: 1.0 + 0.5 * alpha * dt, local: LocalDamping::new(local, dt) }
     }
     /// v(n) from v(n−½), the force (or torque) and the inverse mass (or inertia).
     #[inline(always)]
     pub fn velocity(&self, v: f64, force: f64, inverse_mass: f64) -> f64 {
-        (v + self.half * force * inverse_mass) / self.den
+        (v + self.half * self.local.damped(v, force * inverse_mass)) / self.den
     }
 }
 

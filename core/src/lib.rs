@@ -7,7 +7,8 @@
 //! Lengths are in units of L0 (default 2·R_min), time in T0 = L0·√(ρ/E), stresses in E, so
 //! ρ̃ = Ẽ = 1 ([`Scales`] converts at the door). A [`World`] holds up to `N` spheres and `P`
 //! neighbour pairs in fixed arrays, steps them at Δt̃ with a simplified Hertz–Mindlin contact
-//! ([`hertz_mindlin`]), global mass damping α̃ = 2·ξ·ω̃_max centred in time ([`Leapfrog`]),
+//! ([`hertz_mindlin`]), global mass damping α̃ = 2·ξ·ω̃_max centred in time ([`Leapfrog`]) and Cundall's local
+//! damping α_l ([`local_damping`]),
 //! a periodic cell deformed at given strain rates or stresses ([`CellControl`]), and checks
 //! every step against the stability bound ([`stability`]): it never panics, every failure is
 //! a typed error, and a refused step leaves the state as it was.
@@ -49,6 +50,7 @@ pub mod hertz_mindlin;
 mod in_place;
 mod integrate;
 mod isa;
+pub mod local_damping;
 pub mod mat3;
 mod material;
 mod math;
@@ -72,6 +74,7 @@ pub use control::*;
 pub use error::*;
 pub use integrate::*;
 pub use isa::Isa;
+pub use local_damping::LocalDamping;
 pub use mat3::Mat3;
 pub use material::*;
 pub use math::{Backend, ExactSqrt, Libm, Micromath};

@@ -81,6 +81,10 @@ pub struct Params {
     pub material: Material,
     /// mass damping (default ξ = 0.1)
     pub damping: Damping,
+    /// Cundall's local non-viscous damping α_l, 0 ≤ α_l < 1 (default 0: none; Yade scripts
+    /// use 0.05–0.4, PFC 0.7 for static problems), on every component of the force and
+    /// torque ([`crate::local_damping`]); it combines with the mass damping
+    pub local_damping: f64,
     /// whether the mass damping also acts on the spins (default `false`: the paper's eqs. 2–5
     /// damp the translational motion only; with friction the tangential forces still drain
     /// the spins through the damped translations)
@@ -105,6 +109,7 @@ impl Default for Params {
         Self {
             material: Material::default(),
             damping: Damping::Ratio(0.1),
+            local_damping: 0.0,
             damp_rotations: false,
             time_step: TimeStep::Absolute(0.2),
             policy: StabilityPolicy::Paper,
@@ -131,6 +136,13 @@ impl Params {
         match self.damping {
             Damping::Ratio(x) => nonneg("damping_ratio", x)?,
             Damping::Coefficient(a) => nonneg("alpha", a)?,
+        }
+        if !self.local_damping.is_finite() {
+            return Err(ConfigError::NonFinite("local_damping"));
+        }
+        if !(self.local_damping >= 0.0 && self.local_damping < 1.0) {
+            let value = self.local_damping;
+            return Err(ConfigError::OutOfRange { name: "local_damping", value, min: 0.0, max: 1.0 });
         }
         let positive = |name, v: f64| {
             if !v.is_finite() {

@@ -4,6 +4,11 @@
 //! A cyclic stage goes 0 → +A → −A → 0 in the sense of its rate (A the strain amplitude, or
 //! the stress amplitude of q or τ), reversing its controlled rate at ±A; a cycle is complete
 //! when it comes back through 0, and the stage ends after `cycles` of them.
+//!
+//! A stage with a `ramp_strain` ε_r starts its rate from zero ([`ramp`]): the rate is
+//! ε̇·s(t/t_r), s(x) = x²·(3 − 2x) (smoothstep: no jump in the rate nor in its derivative at
+//! either end) over t_r = 2·ε_r/|ε̇|, so that the ramp strains the cell by ε_r (∫₀¹ s = ½), and
+//! the stage takes ε_r/|ε̇| longer to reach its target than it would at once.
 
 use dimdem_core::{Cell, Measures, Number, SHEAR_AXES};
 use serde::{Deserialize, Serialize};
@@ -93,7 +98,30 @@ pub fn controlled(st: &Stage, (diag, shear): ([f64; 3], [f64; 3]), cell: &Cell) 
     }
 }
 
+/// The factor s ∈ [0, 1] on the rate of stage `st` at t̃ = `time` (see the module docs): 1
+/// without a ramp and after it. Polynomial, so the same bits on every target.
+pub fn ramp(st: &Stage, start_time: f64, time: f64) -> f64 {
+    if st.ramp_strain <= 0.0 || st.strain_rate == 0.0 {
+        return 1.0;
+    }
+    let t_r = 2.0 * st.ramp_strain / st.strain_rate.abs();
+    let x = (time - start_time) / t_r;
+    if x >= 1.0 {
+        1.0
+    } else if x <= 0.0 {
+        0.0
+    } else {
+        x * x * (3.0 - 2.0 * x)
+    }
+}
+
 impl Drive {
+    /// The factor on the stage's rate for the step from t̃ = `time` of length `dt`, taken at
+    /// the step's middle ([`ramp`]).
+    pub fn ramp(&self, st: &Stage, time: f64, dt: f64) -> f64 {
+        ramp(st, self.start_time, time + 0.5 * dt)
+    }
+
     /// The drive of a stage starting at t̃ = `time`.
     pub fn starting_at(time: f64) -> Self {
         Self { direction: 1.0, phase: 0, cycles_done: 0, start_time: time }
@@ -234,7 +262,9 @@ impl Drive {
     /// strain-controlled stage to its target strain, a deformation for its duration.
     pub fn expected_steps(st: &Stage, dt: f64) -> Option<u64> {
         if st.cyclic.is_none() && (st.kind.is_shear() || st.kind == StageKind::SimpleShear) {
-            Some((st.until_axial_strain / (st.strain_rate * dt)).abs().ceil() as u64)
+            // a ramp takes t_r = 2·ε_r/|ε̇| for the strain ε_r
+            let strain = st.until_axial_strain.abs() + st.ramp_strain;
+            Some((strain / (st.strain_rate * dt)).abs().ceil() as u64)
         } else if st.kind == StageKind::Deformation {
             Some((st.duration / dt).ceil() as u64)
         } else {
@@ -247,6 +277,26 @@ impl Drive {
 mod tests {
     use super::*;
     use crate::resolve::Cyclic;
+
+    #[test]
+    fn a_ramp_rises_smoothly_and_strains_the_cell_by_its_ramp_strain() {
+        let mut st = crate::resolve::tests::stage(StageKind::Triaxial);
+        st.strain_rate = -2e-5;
+        st.ramp_strain = 1e-3;
+        let t_r = 2.0 * 1e-3 / 2e-5;
+        assert_eq!((ramp(&st, 5.0, 5.0), ramp(&st, 5.0, 5.0 + t_r), ramp(&st, 5.0, 1e9)), (0.0, 1.0, 1.0));
+        assert_eq!(ramp(&st, 5.0, 5.0 + 0.5 * t_r), 0.5);
+        // the midpoint sum of the rate over the ramp is the ramp strain, to the rule's O(h²)
+        let n = 1000;
+        let h = t_r / n as f64;
+        let strain: f64 = (0..n).map(|k| st.strain_rate.abs() * ramp(&st, 0.0, (k as f64 + 0.5) * h) * h).sum();
+        assert!((strain / st.ramp_strain - 1.0).abs() < 1e-6, "{strain}");
+        // monotone, and without a ramp always 1
+        let s: Vec<f64> = (0..=n).map(|k| ramp(&st, 0.0, k as f64 * h)).collect();
+        assert!(s.windows(2).all(|w| w[1] >= w[0]));
+        st.ramp_strain = 0.0;
+        assert_eq!(ramp(&st, 5.0, 5.0), 1.0);
+    }
 
     #[test]
     fn a_cycle_goes_up_down_and_back_through_zero() {

@@ -88,10 +88,14 @@ pub struct Stage {
     /// triaxial lateral σ̃, the mean stress of constant_p and true_triaxial, the normal stress
     /// of a drained simple shear
     pub lateral_stress: f64,
+    /// Cundall's local damping α_l of the stage: its own `local_damping`, or `[numerics]`'s
+    pub local_damping: f64,
     /// step budget
     pub max_steps: u64,
     /// the plane (i, j) of a simple shear, v_i = γ̇·x_j
     pub plane: Option<(usize, usize)>,
+    /// the strain over which the stage's rate rises from 0 (0: none; [`crate::drive::ramp`])
+    pub ramp_strain: f64,
     /// the servo's largest rate (axial stages with a servo, simple shear, deformation), the
     /// default lowered to the kernel's limit
     pub servo_max_rate: f64,
@@ -148,6 +152,7 @@ impl Stage {
             servo_max_rate: 0.0,
             until_axial_strain: 0.0,
             plane: None,
+            ramp_strain: 0.0,
             constant_volume: false,
             b: 0.0,
             velocity_gradient: [[0.0; 3]; 3],
@@ -155,6 +160,7 @@ impl Stage {
             duration: 0.0,
             cyclic: None,
             damping_ratio: 0.0,
+            local_damping: 0.0,
             max_steps,
             ufr_below: None,
         }
@@ -274,6 +280,8 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
     for (i, spec) in scene.keys.stages.iter().enumerate() {
         let mut st = Stage::empty(spec.kind(), spec.max_steps().map_or(DEFAULT_MAX_STEPS, |k| k.max(1) as u64));
         st.damping_ratio = spec.damping_ratio().unwrap_or(scene.numerics.damping_ratio);
+        st.local_damping = spec.local_damping().unwrap_or(scene.numerics.local_damping);
+        st.ramp_strain = spec.ramp_strain().unwrap_or(0.0);
         // the servo's default largest rate: ten times the stage's, at least 1e-3 per T0,
         // lowered to the kernel's limit; a written one beyond the limit is refused
         let servo = |written: Option<f64>, rate: f64| match written {
@@ -402,7 +410,8 @@ pub const HERTZ_STRESS: f64 = 1e-2;
 /// runs for hundreds of thousands of steps: a shear stage outside the quasi-static range
 /// (inertial number I = |ε̇̃|·d̃/√σ̃ above [`QUASI_STATIC_INERTIAL_NUMBER`], d̃ = 2·R̃_min, σ̃
 /// the confining stress), ξ > 1 (overdamped), Δt/Δt_c < 1e-3, an SI stress below 1 Pa or an
-/// SI rate below 1e-6 1/s (probably written in dimensionless units), σ̃ > [`HERTZ_STRESS`].
+/// SI rate below 1e-6 1/s (probably written in dimensionless units), σ̃ > [`HERTZ_STRESS`],
+/// local damping beside a mass damping left to its default.
 pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
     let mut w = Vec::new();
     let n = &scene.numerics;
@@ -411,6 +420,20 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
         w.push(format!(
             "damping_ratio = {}: above 1 the damping is supercritical at the highest frequency, and slows every mode below it",
             Number(xi)
+        ));
+    }
+    // local damping beside a mass damping nobody asked for (Yade's and PFC's runs have none)
+    let defaulted = scene.keys.numerics.damping_ratio.is_none();
+    let beside = r.stages.iter().zip(&scene.keys.stages).position(|(st, spec)| {
+        st.local_damping > 0.0 && st.damping_ratio > 0.0 && defaulted && spec.damping_ratio().is_none()
+    });
+    if let Some(i) = beside {
+        w.push(format!(
+            "stage {} ({}): local_damping = {} acts beside the default mass damping (damping_ratio = {}); write damping_ratio = 0 for local damping alone, as in Yade's NewtonIntegrator(damping = ...) and PFC",
+            i + 1,
+            r.stages[i].kind.name(),
+            Number(r.stages[i].local_damping),
+            Number(r.stages[i].damping_ratio)
         ));
     }
     if !n.time_step.is_adaptive() && n.dt_over_dt_c < 1e-3 {
@@ -554,6 +577,14 @@ pub(crate) mod tests {
             (OK.to_string() + &shear.replace("RATE", "1e-3"), 0.5, vec!["stage 2 (triaxial): inertial number I = 0.1"]),
             (OK.to_string() + "[numerics]\ndamping_ratio = 1.5\n", 0.5, vec!["damping_ratio = 1.5"]),
             (OK.to_string() + "[numerics]\ndt_over_dt_c = 1e-4\n", 0.5, vec!["dt_over_dt_c = 0.0001"]),
+            // local damping beside the default mass damping; not when ξ is written (0 or not)
+            (
+                OK.to_string() + "[numerics]\nlocal_damping = 0.2\n",
+                0.5,
+                vec!["stage 1 (isotropic): local_damping = 0.2 acts beside the default mass damping"],
+            ),
+            (OK.to_string() + "[numerics]\nlocal_damping = 0.2\ndamping_ratio = 0.0\n", 0.5, vec![]),
+            (OK.to_string() + "[numerics]\nlocal_damping = 0.2\ndamping_ratio = 0.05\n", 0.5, vec![]),
             (
                 OK.replace("stress = 1e-4", "stress = 0.05"),
                 0.5,

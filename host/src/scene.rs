@@ -218,6 +218,10 @@ pub struct NumericsKeys {
     /// translations only)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub damp_rotations: Option<bool>,
+    /// Cundall's local non-viscous damping α_l (default 0: none; 0 <= α_l < 1), beside the
+    /// mass damping (`damping_ratio = 0` for local damping alone, as Yade's and PFC's)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub local_damping: Option<f64>,
 }
 
 /// `[output]` as written.
@@ -254,6 +258,10 @@ pub enum StageSpec {
         /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
         #[serde(skip_serializing_if = "Option::is_none")]
         damping_ratio: Option<f64>,
+        /// Cundall's local damping α_l of this stage, overriding `[numerics] local_damping`
+        /// (0 <= α_l < 1)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        local_damping: Option<f64>,
         /// step budget (default 10,000,000)
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -269,6 +277,10 @@ pub enum StageSpec {
         /// ε_a at which the stage ends (the sign of `strain_rate`; not with `cycles`)
         #[serde(skip_serializing_if = "Option::is_none")]
         until_axial_strain: Option<f64>,
+        /// strain over which the rate rises smoothly from 0 at the start of the stage
+        /// (smoothstep in time; default: none, the rate at once)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ramp_strain: Option<f64>,
         /// the lateral servo's largest rate (default 10·|strain_rate|, at least 1e-3 per T0,
         /// lowered to the kernel's limit)
         #[serde(skip_serializing_if = "Option::is_none")]
@@ -285,6 +297,10 @@ pub enum StageSpec {
         /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
         #[serde(skip_serializing_if = "Option::is_none")]
         damping_ratio: Option<f64>,
+        /// Cundall's local damping α_l of this stage, overriding `[numerics] local_damping`
+        /// (0 <= α_l < 1)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        local_damping: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -296,6 +312,10 @@ pub enum StageSpec {
         /// ε_a at which the stage ends (not with `cycles`)
         #[serde(skip_serializing_if = "Option::is_none")]
         until_axial_strain: Option<f64>,
+        /// strain over which the rate rises smoothly from 0 at the start of the stage
+        /// (smoothstep in time; default: none, the rate at once)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ramp_strain: Option<f64>,
         /// full cycles of cyclic loading
         #[serde(skip_serializing_if = "Option::is_none")]
         cycles: Option<i64>,
@@ -308,6 +328,10 @@ pub enum StageSpec {
         /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
         #[serde(skip_serializing_if = "Option::is_none")]
         damping_ratio: Option<f64>,
+        /// Cundall's local damping α_l of this stage, overriding `[numerics] local_damping`
+        /// (0 <= α_l < 1)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        local_damping: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -319,6 +343,10 @@ pub enum StageSpec {
         /// ε_a at which the stage ends (not with `cycles`)
         #[serde(skip_serializing_if = "Option::is_none")]
         until_axial_strain: Option<f64>,
+        /// strain over which the rate rises smoothly from 0 at the start of the stage
+        /// (smoothstep in time; default: none, the rate at once)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ramp_strain: Option<f64>,
         /// full cycles of cyclic loading
         #[serde(skip_serializing_if = "Option::is_none")]
         cycles: Option<i64>,
@@ -331,6 +359,10 @@ pub enum StageSpec {
         /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
         #[serde(skip_serializing_if = "Option::is_none")]
         damping_ratio: Option<f64>,
+        /// Cundall's local damping α_l of this stage, overriding `[numerics] local_damping`
+        /// (0 <= α_l < 1)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        local_damping: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -346,6 +378,10 @@ pub enum StageSpec {
         /// ε_a at which the stage ends (not with `cycles`)
         #[serde(skip_serializing_if = "Option::is_none")]
         until_axial_strain: Option<f64>,
+        /// strain over which the rate rises smoothly from 0 at the start of the stage
+        /// (smoothstep in time; default: none, the rate at once)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ramp_strain: Option<f64>,
         /// the lateral servo's largest rate (default as triaxial)
         #[serde(skip_serializing_if = "Option::is_none")]
         servo_max_rate: Option<f64>,
@@ -361,6 +397,10 @@ pub enum StageSpec {
         /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
         #[serde(skip_serializing_if = "Option::is_none")]
         damping_ratio: Option<f64>,
+        /// Cundall's local damping α_l of this stage, overriding `[numerics] local_damping`
+        /// (0 <= α_l < 1)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        local_damping: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -377,12 +417,20 @@ pub enum StageSpec {
         strain_rate: f64,
         /// ε_a at which the stage ends
         until_axial_strain: f64,
+        /// strain over which the rate rises smoothly from 0 at the start of the stage
+        /// (smoothstep in time; default: none, the rate at once)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ramp_strain: Option<f64>,
         /// the lateral servo's largest rate (default as triaxial)
         #[serde(skip_serializing_if = "Option::is_none")]
         servo_max_rate: Option<f64>,
         /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
         #[serde(skip_serializing_if = "Option::is_none")]
         damping_ratio: Option<f64>,
+        /// Cundall's local damping α_l of this stage, overriding `[numerics] local_damping`
+        /// (0 <= α_l < 1)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        local_damping: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -405,6 +453,10 @@ pub enum StageSpec {
         /// γ at which the stage ends (the sign of `shear_rate`; not with `cycles`)
         #[serde(skip_serializing_if = "Option::is_none")]
         until_shear_strain: Option<f64>,
+        /// strain over which the rate rises smoothly from 0 at the start of the stage
+        /// (smoothstep in time; default: none, the rate at once)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ramp_strain: Option<f64>,
         /// the normal servo's largest rate (default 10·|shear_rate|, at least 1e-3 per T0)
         #[serde(skip_serializing_if = "Option::is_none")]
         servo_max_rate: Option<f64>,
@@ -420,6 +472,10 @@ pub enum StageSpec {
         /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
         #[serde(skip_serializing_if = "Option::is_none")]
         damping_ratio: Option<f64>,
+        /// Cundall's local damping α_l of this stage, overriding `[numerics] local_damping`
+        /// (0 <= α_l < 1)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        local_damping: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -442,6 +498,10 @@ pub enum StageSpec {
         /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
         #[serde(skip_serializing_if = "Option::is_none")]
         damping_ratio: Option<f64>,
+        /// Cundall's local damping α_l of this stage, overriding `[numerics] local_damping`
+        /// (0 <= α_l < 1)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        local_damping: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -451,6 +511,10 @@ pub enum StageSpec {
         /// ξ of this stage, overriding `[numerics] damping_ratio` (>= 0)
         #[serde(skip_serializing_if = "Option::is_none")]
         damping_ratio: Option<f64>,
+        /// Cundall's local damping α_l of this stage, overriding `[numerics] local_damping`
+        /// (0 <= α_l < 1)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        local_damping: Option<f64>,
         /// step budget (required without `ufr_below`)
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -595,9 +659,52 @@ impl StageSpec {
     pub fn damping_ratio(&self) -> Option<f64> {
         self.clone().damping_ratio_mut().to_owned()
     }
+    /// α_l of this stage as written (`None`: the `[numerics]` one).
+    pub fn local_damping_mut(&mut self) -> &mut Option<f64> {
+        match self {
+            Self::Isotropic { local_damping, .. }
+            | Self::Triaxial { local_damping, .. }
+            | Self::ConstantVolume { local_damping, .. }
+            | Self::Oedometric { local_damping, .. }
+            | Self::ConstantP { local_damping, .. }
+            | Self::TrueTriaxial { local_damping, .. }
+            | Self::SimpleShear { local_damping, .. }
+            | Self::Deformation { local_damping, .. }
+            | Self::Relax { local_damping, .. } => local_damping,
+        }
+    }
+    /// α_l of this stage as written.
+    pub fn local_damping(&self) -> Option<f64> {
+        self.clone().local_damping_mut().to_owned()
+    }
     /// The step budget as written.
     pub fn max_steps(&self) -> Option<i64> {
         self.clone().max_steps_mut().to_owned()
+    }
+    /// The ramp strain of a strain-controlled stage (`None` for the kinds that have none), for
+    /// derived scenes (a sweep's ramp knob).
+    pub fn ramp_strain_mut(&mut self) -> Option<&mut Option<f64>> {
+        match self {
+            Self::Triaxial { ramp_strain, .. }
+            | Self::ConstantVolume { ramp_strain, .. }
+            | Self::Oedometric { ramp_strain, .. }
+            | Self::ConstantP { ramp_strain, .. }
+            | Self::TrueTriaxial { ramp_strain, .. }
+            | Self::SimpleShear { ramp_strain, .. } => Some(ramp_strain),
+            _ => None,
+        }
+    }
+    /// The strain over which a strain-controlled stage ramps its rate up, as written.
+    pub fn ramp_strain(&self) -> Option<f64> {
+        match *self {
+            Self::Triaxial { ramp_strain, .. }
+            | Self::ConstantVolume { ramp_strain, .. }
+            | Self::Oedometric { ramp_strain, .. }
+            | Self::ConstantP { ramp_strain, .. }
+            | Self::TrueTriaxial { ramp_strain, .. }
+            | Self::SimpleShear { ramp_strain, .. } => ramp_strain,
+            _ => None,
+        }
     }
     /// The cyclic keys of a strain-controlled stage.
     pub fn cyclic(&self) -> Option<CyclicKeys> {
@@ -765,6 +872,8 @@ pub struct Numerics {
     pub damping_ratio: f64,
     /// the damping acts on the spins too
     pub damp_rotations: bool,
+    /// Cundall's local damping α_l (of every stage that does not give its own; 0: none)
+    pub local_damping: f64,
     /// Δt/Δt_c (paper's Δt_c) of a fixed step; for an adaptive one, the step it is compared
     /// with (0.3)
     pub dt_over_dt_c: f64,
@@ -928,6 +1037,7 @@ impl Scene {
             numerics: Numerics {
                 damping_ratio: 0.0,
                 damp_rotations: false,
+                local_damping: 0.0,
                 dt_over_dt_c: 0.0,
                 time_step: TimeStep::FractionOfPaper(0.0),
                 stability: StabilityPolicy::Paper,
@@ -1011,6 +1121,17 @@ impl Scene {
         }
     }
 
+    /// Cundall's local damping α_l: 0 <= α_l < 1 (at 1 a force along the motion would vanish).
+    fn local_damping(&self, key: Key<'_>, a: f64) -> Result<(), InputError> {
+        if a.is_finite() && (0.0..1.0).contains(&a) {
+            return Ok(());
+        }
+        Err(self.error(
+            key,
+            format!("= {}: allowed 0 <= local_damping < 1 (Yade scripts use 0.05 to 0.4, PFC 0.7)", Number(a)),
+        ))
+    }
+
     fn ufr(&self, i: usize, v: Option<f64>) -> Result<(), InputError> {
         match v {
             Some(u) if !(u.is_finite() && u > 0.0 && u < 1.0) => {
@@ -1029,7 +1150,7 @@ impl Scene {
         };
         let key = match name {
             "poisson" | "friction" | "rolling_friction" => Key::of("material", name),
-            "damping_ratio" | "dt_over_dt_c" | "skin" | "safety" => Key::of("numerics", name),
+            "damping_ratio" | "dt_over_dt_c" | "skin" | "safety" | "local_damping" => Key::of("numerics", name),
             _ => return InputError::at(&self.source, None, None, e),
         };
         // the kernel's message names the value itself: show the location, then the message
@@ -1148,6 +1269,8 @@ impl Scene {
         if math == Math::Micromath && precision == Precision::F64 {
             return Err(self.error(key("math"), "= \"micromath\" needs precision = \"f32\" (micromath is f32 only)"));
         }
+        let local_damping = n.local_damping.unwrap_or(0.0);
+        self.local_damping(key("local_damping"), local_damping)?;
         let output_every = match n.output_every {
             Some(k) if k >= 1 => k as u64,
             Some(k) => return Err(self.error(key("output_every"), format!("= {k}: must be >= 1"))),
@@ -1156,6 +1279,7 @@ impl Scene {
         Ok(Numerics {
             damping_ratio: n.damping_ratio.unwrap_or(0.1),
             damp_rotations: n.damp_rotations.unwrap_or(false),
+            local_damping,
             dt_over_dt_c,
             time_step,
             stability,
@@ -1201,8 +1325,23 @@ impl Scene {
                 }
                 let cyclic = st.cyclic().unwrap_or((None, None, None));
                 self.check_cycles(i, cyclic, until_key, until.is_some())?;
+                let ramp = self.positive(key("ramp_strain"), st.ramp_strain())?;
+                // the ramp ends before the stage's strain does (its target, or its amplitude)
+                let room = |r: f64, bound: f64, name: &str| {
+                    if r < bound.abs() {
+                        Ok(())
+                    } else {
+                        Err(self.error(
+                            key("ramp_strain"),
+                            format!("= {}: must be below |{name}| = {}", Number(r), Number(bound.abs())),
+                        ))
+                    }
+                };
                 if cyclic.0.is_some() {
-                    return Ok(());
+                    return match (ramp, cyclic.1) {
+                        (Some(r), Some(a)) => room(r, a, "amplitude"),
+                        _ => Ok(()),
+                    };
                 }
                 let Some(e) = until else {
                     return Err(self.error(key(until_key), "is required (or give cycles and amplitude)"));
@@ -1214,7 +1353,7 @@ impl Scene {
                         format!("= {}: must have the sign of {rate_key} and |e| < 1", Number(e)),
                     ));
                 }
-                Ok(())
+                ramp.map_or(Ok(()), |r| room(r, e, until_key))
             };
             self.max_steps(i, st.max_steps())?;
             if let Some(xi) = st.damping_ratio() {
@@ -1224,6 +1363,9 @@ impl Scene {
                         format!("= {}: allowed a finite damping ratio >= 0", Number(xi)),
                     ));
                 }
+            }
+            if let Some(a) = st.local_damping() {
+                self.local_damping(key("local_damping"), a)?;
             }
             match st {
                 StageSpec::Isotropic { stress, strain_rate, ufr_below, .. } => {
@@ -1402,6 +1544,7 @@ impl Scene {
             material: self.material,
             damping: Damping::Ratio(n.damping_ratio),
             damp_rotations: n.damp_rotations,
+            local_damping: n.local_damping,
             time_step: n.time_step,
             policy: n.stability,
             skin: n.skin,
@@ -1551,6 +1694,14 @@ mod tests {
             ),
             ("[particles\n", "s.toml:1:"),
             (&(OK.to_string() + "[numerics]\nmath = \"micromath\"\n"), "needs precision = \"f32\""),
+            (
+                &(OK.to_string() + "[numerics]\nlocal_damping = 1.0\n"),
+                "s.toml:10: [numerics] `local_damping` = 1: allowed 0 <= local_damping < 1",
+            ),
+            (
+                &OK.replace("stress = 1e-4", "stress = 1e-4\nlocal_damping = -0.2"),
+                "s.toml:9: [[stage]] #1 `local_damping` = -0.2: allowed 0 <= local_damping < 1",
+            ),
             (&(OK.to_string() + &shear.replace("1e-5", "0.0")), "`strain_rate` = 0: a strain-controlled stage needs"),
             (&(OK.to_string() + &shear.replace("= 0.1", "= -0.1")), "`until_axial_strain` = -0.1: must have the sign"),
             (&(OK.to_string() + shear + "ufr_below = 0.01\n"), "unknown field `ufr_below`"),

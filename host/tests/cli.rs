@@ -235,8 +235,9 @@ fn damping_per_stage_and_damp_rotations() {
     let d = tmp("damping");
     let shear_xi = SMALL.replace("until_axial_strain = 0.02", "until_axial_strain = 0.02\ndamping_ratio = 0.0");
     let rot = SMALL.replace("output_every = 50", "output_every = 50\ndamp_rotations = true");
+    let local = SMALL.replace("until_axial_strain = 0.02", "until_axial_strain = 0.02\nlocal_damping = 0.2");
     let mut hist = Vec::new();
-    for (name, scene) in [("base", SMALL.to_string()), ("shear_xi", shear_xi), ("rot", rot)] {
+    for (name, scene) in [("base", SMALL.to_string()), ("shear_xi", shear_xi), ("rot", rot), ("local", local)] {
         std::fs::write(d.join(format!("{name}.toml")), &scene).unwrap();
         let o = dimdem(&["run", &format!("{name}.toml"), "--out", name, "--quiet"], &d);
         assert!(o.status.success(), "{name}: {}", stderr(&o));
@@ -245,10 +246,13 @@ fn damping_per_stage_and_damp_rotations() {
         let st = &s["inputs"]["dimensionless"]["stages"];
         let rotations = s["inputs"]["dimensionless"]["damp_rotations"].as_bool().unwrap();
         let xis = (st[0]["damping_ratio"].as_f64().unwrap(), st[1]["damping_ratio"].as_f64().unwrap());
+        let locals = (st[0]["local_damping"].as_f64().unwrap(), st[1]["local_damping"].as_f64().unwrap());
+        assert_eq!(s["inputs"]["dimensionless"]["local_damping"], 0.0, "{name}");
         match name {
-            "base" => assert_eq!((xis, rotations), ((0.2, 0.2), false)),
-            "shear_xi" => assert_eq!((xis, rotations), ((0.2, 0.0), false)),
-            _ => assert_eq!((xis, rotations), ((0.2, 0.2), true)),
+            "base" => assert_eq!((xis, rotations, locals), ((0.2, 0.2), false, (0.0, 0.0))),
+            "shear_xi" => assert_eq!((xis, rotations, locals), ((0.2, 0.0), false, (0.0, 0.0))),
+            "rot" => assert_eq!((xis, rotations, locals), ((0.2, 0.2), true, (0.0, 0.0))),
+            _ => assert_eq!((xis, rotations, locals), ((0.2, 0.2), false, (0.0, 0.2))),
         }
         hist.push(std::fs::read_to_string(d.join(name).join("history.csv")).unwrap());
     }
@@ -260,6 +264,9 @@ fn damping_per_stage_and_damp_rotations() {
     assert_eq!(isotropic(&hist[0]), isotropic(&hist[1]));
     assert_ne!(hist[0], hist[1]);
     assert_ne!(isotropic(&hist[0]), isotropic(&hist[2]));
+    // so does the stage's local damping
+    assert_eq!(isotropic(&hist[0]), isotropic(&hist[3]));
+    assert_ne!(hist[0], hist[3]);
 }
 
 #[test]
@@ -1372,6 +1379,15 @@ fn resume_in_a_cyclic_simple_shear_is_bit_identical() {
         "[[stage]]\nkind = \"simple_shear\"\nshear_rate = 1e-3\nnormal_stress = 1e-4\ncycles = 2\namplitude = 0.01\n",
     );
     assert_every_resume_is_identical(&d, &scene, 1500, |c| c.iter().rev().take(3).cloned().collect());
+}
+
+#[test]
+fn resume_with_local_damping_is_bit_identical() {
+    // the local damping is part of the kernel's state: a resume in the shear stage that damps
+    // locally, and one in the compression before it, continue as the run never stopped
+    let d = tmp("resume-local");
+    let scene = SMALL.replace("until_axial_strain = 0.02", "until_axial_strain = 0.02\nlocal_damping = 0.3");
+    assert_every_resume_is_identical(&d, &scene, 1500, |c| vec![c[0].clone(), c[c.len() - 1].clone()]);
 }
 
 #[test]

@@ -101,3 +101,42 @@ fn the_history_columns_are_the_header() {
     assert_eq!(History::parse(&format!("{HEADER}\n1,2,3\n")), Err(2));
     assert_eq!(History::parse("step,t\n"), Err(1));
 }
+
+/// A small scene (64 spheres, isotropic then triaxial to ε_a = 0.02 at Δt̃ = 0.4, ε̇ = 1e-4)
+/// with `extra` in its triaxial stage, run in memory.
+fn small_triaxial(extra: &str) -> dimdem::run::Outcome {
+    let text = format!(
+        "units = \"dimensionless\"\n[particles]\ncount = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n\
+         [numerics]\ndamping_ratio = 0.2\ndt_over_dt_c = 0.4\noutput_every = 10\n\
+         [[stage]]\nkind = \"isotropic\"\nstress = 1e-4\nstrain_rate = 2e-3\nufr_below = 0.05\nmax_steps = 60000\n\
+         [[stage]]\nkind = \"triaxial\"\nstrain_rate = 1e-4\nuntil_axial_strain = 0.02\n{extra}"
+    );
+    let job = prepare(Scene::parse(&text, "ramp.toml", PathBuf::new()).unwrap()).unwrap();
+    run(job, &mut [], &mut Silent).unwrap_or_else(|f| panic!("{extra}: {}", f.error))
+}
+
+#[test]
+fn a_ramped_stage_starts_from_rest_and_takes_its_ramp_strain_over_the_rate_longer() {
+    // ε_r = 0.005: the ramp takes t_r = 2·ε_r/ε̇ = 100 T0 for a strain of ε_r, so the stage takes
+    // ε_r/(ε̇·Δt̃) = 125 steps more (± 2 for the step at which each crosses 0.02); the
+    // compression before it is the same, bit for bit; the first shear rows strain the cell by
+    // s(x)·ε̇·Δt̃ per step, far less than the abrupt start's ε̇·Δt̃
+    let (at_once, ramped) = (small_triaxial(""), small_triaxial("ramp_strain = 0.005\n"));
+    let (a, b) = (&at_once.summary.stages, &ramped.summary.stages);
+    assert_eq!((a[0].steps, a[0].p.to_bits()), (b[0].steps, b[0].p.to_bits()));
+    let extra = b[1].steps as i64 - a[1].steps as i64;
+    assert!((extra - 125).abs() <= 2, "{} against {} steps", b[1].steps, a[1].steps);
+    let s = serde_json::to_value(&ramped.summary).unwrap();
+    assert_eq!(s["inputs"]["dimensionless"]["stages"][1]["ramp_strain"], 0.005);
+    // the first shear row after the stage's start row: 10 steps into the ramp
+    let first_shear = |o: &dimdem::run::Outcome| {
+        let (eps, step) = (o.history.column("eps_a").unwrap(), o.history.column("step").unwrap());
+        let kinds = o.history.kinds();
+        let k = kinds.iter().position(|k| k == "triaxial").unwrap();
+        assert_eq!(step[k + 1] - step[k], 10.0, "rows 10 steps apart");
+        eps[k + 1] - eps[k]
+    };
+    let (da, db) = (first_shear(&at_once), first_shear(&ramped));
+    // 10 steps at once: 10·ε̇·Δt̃ = 4e-4; ramped: Σ s((k + ½)·0.4/100)·4e-5 < 1e-6
+    assert!((da - 4e-4).abs() < 1e-6 && db > 0.0 && db < 1e-6, "{da} {db}");
+}

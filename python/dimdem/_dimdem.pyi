@@ -111,6 +111,10 @@ class Cell:
         """position, velocity, spin (N×3), radius (N), cell (3) and matrix (3×3)."""
     def set_damping_ratio(self, xi: float) -> None:
         """ξ of the steps to come (global mass damping α̃ = 2·ω̃_max·ξ)."""
+    def set_local_damping(self, alpha: float) -> None:
+        """Cundall's local damping α_l of the steps to come (0 <= α_l < 1; default 0), every
+        force and torque component reduced by α_l·|F|·sgn(v), as Yade's
+        NewtonIntegrator(damping=α_l)."""
     def reset_strain(self) -> None:
         """Strains counted from here on."""
     def snapshot(self) -> bytes:

@@ -230,6 +230,12 @@ impl PyCell {
         self.inner.set_damping_ratio(xi).map_err(|e| errors::input(py, &e))
     }
 
+    /// Cundall's local damping α_l of the steps to come (0 <= α_l < 1; the scene's
+    /// `local_damping` at first, 0 by default), as Yade's `NewtonIntegrator(damping=α_l)`.
+    fn set_local_damping(&mut self, py: Python<'_>, alpha: f64) -> PyResult<()> {
+        self.inner.set_local_damping(alpha).map_err(|e| errors::input(py, &e))
+    }
+
     /// Strains counted from here on.
     fn reset_strain(&mut self) {
         self.inner.reset_strain();

@@ -57,6 +57,28 @@ def test_a_cell_driven_as_a_triaxial_stage_gives_the_runs_bits(consolidated, who
     assert bits(np.diag(cell.stress)) == bits([whole.history[c][-1] for c in ("s11", "s22", "s33")])
 
 
+def test_a_cell_with_local_damping_gives_the_bits_of_a_stage_that_damps_locally(consolidated):
+    # the triaxial stage with local damping in the scene, and the same stage driven as a cell
+    # whose local damping is set by hand: the same bits; refused values change nothing
+    local = dict(TRIAXIAL, local_damping=0.25, damping_ratio=0.0)
+    whole = dimdem.run(SCENE.replace({"stage": [ISOTROPIC, local]}))
+    assert whole.summary["inputs"]["dimensionless"]["stages"][1]["local_damping"] == 0.25
+    cell = dimdem.Cell.from_result(consolidated)
+    before = cell.snapshot()
+    for bad in (1.0, -0.1, math.nan):
+        with pytest.raises(dimdem.InputError, match="local_damping"):
+            cell.set_local_damping(bad)
+    assert cell.snapshot() == before
+    cell.set_damping_ratio(0.0)
+    cell.set_local_damping(0.25)
+    cell.reset_strain()
+    steps = whole.summary["stages"][1]["steps"]
+    assert cell.deform(L_TRIAXIAL, steps=steps, stress=LATERAL) == steps
+    got, want = cell.particles(), whole.final_packing
+    for k in ("position", "velocity", "spin"):
+        assert bits(got[k]) == bits(want[k]), k
+
+
 def test_snapshots_and_pickles_continue_bit_for_bit(consolidated):
     a = dimdem.Cell.from_result(consolidated)
     a.deform(L_TRIAXIAL, steps=50, stress=LATERAL)

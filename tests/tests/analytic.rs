@@ -8,11 +8,13 @@ struct Impact {
     restitution: f64,
 }
 
-/// Two spheres approaching head-on along x at relative speed `v`, no damping, no friction;
-/// contact start and end found by linear interpolation of the gap between steps.
-fn impact(r1: f64, r2: f64, v: f64, dt: f64) -> Impact {
+/// Two spheres approaching head-on along x at relative speed `v`, no mass damping, no friction,
+/// local damping `local` (α_l), total momentum zero; contact start and end found by linear
+/// interpolation of the gap between steps.
+fn impact(r1: f64, r2: f64, v: f64, dt: f64, local: f64) -> Impact {
     let mut params = Params {
         damping: Damping::Ratio(0.0),
+        local_damping: local,
         time_step: TimeStep::Absolute(dt),
         policy: StabilityPolicy::Rigorous,
         ..Params::default()
@@ -70,7 +72,7 @@ fn hertz_head_on_impact_duration_overlap_restitution_and_order() {
         let rs = r1 * r2 / (r1 + r2);
         let tc = 2.868 * (ms * ms / (rs * es * es * v)).powf(0.2);
         let dmax = (15.0 * ms * v * v / (16.0 * es * rs.sqrt())).powf(0.4);
-        let runs: Vec<Impact> = [50.0, 100.0, 200.0, 400.0].iter().map(|k| impact(r1, r2, v, tc / k)).collect();
+        let runs: Vec<Impact> = [50.0, 100.0, 200.0, 400.0].iter().map(|k| impact(r1, r2, v, tc / k, 0.0)).collect();
         // Richardson: successive differences fall as Δt² (order between 1.8 and 2.2)
         let order = |f: &dyn Fn(&Impact) -> f64| {
             let d1 = (f(&runs[1]) - f(&runs[0])).abs();
@@ -95,6 +97,35 @@ fn hertz_head_on_impact_duration_overlap_restitution_and_order() {
         assert!((fine.peak_overlap / dmax - 1.0).abs() < 1e-3, "delta_max");
         assert!((fine.restitution - 1.0).abs() < 1e-4, "restitution 1 without damping");
         assert!((1.8..=2.2).contains(&o2), "order of t_c {o1} {o2}");
+    }
+}
+
+/// Local damping α_l in a head-on impact: the force opposes each sphere's motion while they
+/// approach and follows it while they separate (in the frame of zero momentum, where both
+/// velocities turn at once), so 1 + α_l times the elastic energy goes in and 1 − α_l times it
+/// comes back: e = √((1 − α_l)/(1 + α_l)) for any contact law (local_damping.rs). The
+/// discrete error is that of the step where the velocities turn (the factor is taken from the
+/// velocity estimated at the step, which is within |a|·Δt̃ of zero): it misassigns a fraction
+/// of order (π·Δt̃/t_c)² of the stored energy, so the returned energy e² is off by that over
+/// (1 − α_l)/(1 + α_l), and e by half of it. Asserted with a factor 2 for the constant, at
+/// 100, 200 and 400 steps per contact; two size ratios, three speeds, four coefficients.
+#[test]
+fn local_damping_restitution_of_a_head_on_impact() {
+    let es = Material::default().e_star();
+    for (r1, r2, v) in [(0.5, 0.5, 1e-3), (0.5, 1.0, 1e-2), (0.5, 1.0, 1e-4)] {
+        let (m1, m2) = (dimdem_core::sphere_mass(r1), dimdem_core::sphere_mass(r2));
+        let (ms, rs) = (m1 * m2 / (m1 + m2), r1 * r2 / (r1 + r2));
+        let tc = 2.868 * (ms * ms / (rs * es * es * v)).powf(0.2);
+        for alpha in [0.05, 0.2, 0.5, 0.9] {
+            let expect = dimdem_core::local_damping::restitution(alpha);
+            for steps in [100.0, 200.0, 400.0] {
+                let e = impact(r1, r2, v, tc / steps, alpha).restitution;
+                let tol = (core::f64::consts::PI / steps).powi(2) * (1.0 + alpha) / (1.0 - alpha);
+                let err = (e / expect - 1.0).abs();
+                eprintln!("R1={r1} R2={r2} v={v} alpha_l={alpha} t_c/dt={steps}: e = {e:.6} vs {expect:.6}, relative error {err:.2e} (allowed {tol:.2e})");
+                assert!(err < tol, "R1={r1} R2={r2} v={v} alpha_l={alpha} t_c/dt={steps}: {e} vs {expect}");
+            }
+        }
     }
 }
 

@@ -51,7 +51,7 @@ fn energy_balance_closes_as_dt_shrinks() {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
             let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| w.run((t / dt) as u64).unwrap();
-            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, rot, 0.0), TRIAXIAL, step);
+            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, rot, 0.0, 0.0), TRIAXIAL, step);
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} damp_rotations={rot} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
@@ -87,7 +87,7 @@ fn energy_balance_closes_with_an_adaptive_step() {
                     w.step().unwrap();
                 }
             };
-            let (err, _) = closure_error(TimeStep::Adaptive { safety }, (mu, xi, false, 0.0), TRIAXIAL, until);
+            let (err, _) = closure_error(TimeStep::Adaptive { safety }, (mu, xi, false, 0.0, 0.0), TRIAXIAL, until);
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} safety={safety}: closure error {err:.3e}");
         }
@@ -106,7 +106,7 @@ fn energy_balance_closes_in_simple_shear() {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
             let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| w.run((t / dt) as u64).unwrap();
-            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, false, 0.0), shear, step);
+            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, false, 0.0, 0.0), shear, step);
             errs[k] = err;
             eprintln!("simple shear mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
@@ -130,7 +130,7 @@ fn energy_balance_closes_with_rolling_resistance() {
                 w.run((t / dt) as u64).unwrap();
                 rolled = rolled.max(w.measure().rolling_loss);
             };
-            let (err, work) = closure_error(TimeStep::Absolute(dt), (0.5, xi, rot, mu_r), TRIAXIAL, step);
+            let (err, work) = closure_error(TimeStep::Absolute(dt), (0.5, xi, rot, mu_r, 0.0), TRIAXIAL, step);
             errs[k] = err;
             eprintln!(
                 "mu_r={mu_r} xi={xi} damp_rotations={rot} dt={dt}: closure error {err:.3e} of the work {work:.4e}"
@@ -142,20 +142,45 @@ fn energy_balance_closes_with_rolling_resistance() {
     }
 }
 
+/// The same balance with Cundall's local damping (α_l = 0.2 alone, frictionless and
+/// frictional; 0.1 beside mass damping): its forces act over the kick with the step's mean
+/// velocity, so their work is booked exactly and the closure error is the integrator's, of
+/// the same order as without it.
+#[test]
+fn energy_balance_closes_with_local_damping() {
+    for (mu, xi, local) in [(0.0, 0.0, 0.2), (0.5, 0.0, 0.2), (0.5, 0.1, 0.1)] {
+        let mut errs = [0.0f64; 3];
+        let mut lost = 0.0f64;
+        for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
+            let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| {
+                w.run((t / dt) as u64).unwrap();
+                lost = w.measure().damping_loss;
+            };
+            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, false, 0.0, local), TRIAXIAL, step);
+            errs[k] = err;
+            eprintln!("local={local} mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
+            // the damping took a sizeable part of the work (the test tests its booking)
+            assert!(lost > 0.05 * work.abs(), "local={local} mu={mu}: damping loss {lost} of the work {work}");
+        }
+        converges(errs, mu == 0.0, 1e-3, &format!("local={local} mu={mu}"));
+    }
+}
+
 /// The second stage of the balance tests: drained triaxial shear.
 const TRIAXIAL: CellControl = CellControl::triaxial(1e-4, 1e-4, 1e-3);
 
 /// The relative closure error |work − Δkinetic − Δelastic − losses|/|work| (and the work) of
 /// 600 T0 of isotropic compression then 300 T0 under `second` (a shear), `advance` stepping
-/// the world through a duration; `(mu, xi, damp_rotations, mu_r)` the friction, the damping
-/// and the rolling friction.
+/// the world through a duration; `(mu, xi, damp_rotations, mu_r, local)` the friction, the
+/// mass damping, the rolling friction and the local damping.
 fn closure_error<const PR: usize>(
     time_step: TimeStep,
-    (mu, xi, damp_rotations, mu_r): (f64, f64, bool, f64),
+    (mu, xi, damp_rotations, mu_r, local): (f64, f64, bool, f64, f64),
     second: CellControl,
     mut advance: impl FnMut(&mut Box<World<f64, N, P, Libm, PR>>, f64),
 ) -> (f64, f64) {
-    let mut params = Params { damping: Damping::Ratio(xi), damp_rotations, time_step, ..Params::default() };
+    let mut params =
+        Params { damping: Damping::Ratio(xi), damp_rotations, time_step, local_damping: local, ..Params::default() };
     params.material.friction = mu;
     params.material.rolling_friction = mu_r;
     let mut w = world_with::<f64, Libm, PR>(params);

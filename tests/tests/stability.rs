@@ -139,6 +139,11 @@ fn graded_assembly() -> impl Strategy<Value = (f64, Vec<([f64; 3], f64)>, bool)>
     })
 }
 
+/// Cundall's local damping α_l: none half of the time, else 0.05 to 0.7.
+fn local() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(0.0), 0.05f64..0.7]
+}
+
 /// Mass damping: ξ (none half of the time, else up to 0.3) and whether it acts on the spins.
 fn damping() -> impl Strategy<Value = (f64, bool)> {
     (prop_oneof![Just(0.0), 0.0f64..0.3], any::<bool>())
@@ -453,51 +458,58 @@ fn a_step_above_the_rigorous_bound_is_refused_and_nothing_changes() {
 #[test]
 fn an_adaptive_step_never_reaches_the_true_stability_limit() {
     // Random assemblies (overlaps from none to large, so the spheres fly apart), frictional or
-    // not, damped or not (spins too, or not: centred damping never lowers the limit), with an
-    // adaptive step at a random safety: before every fourth step the step the kernel is about
-    // to take times the true highest eigenfrequency of the state stays below 2 (decided by one
-    // LDLᵀ factorisation of (2/Δt)²·I − A). A step may be refused for moving a sphere too far
+    // not, damped or not (spins too, or not: centred damping never lowers the limit), with
+    // local damping or not, with an adaptive step at a random safety: before every fourth step
+    // the step the kernel is about to take times the true highest eigenfrequency of the state,
+    // times √(1 + α_l) with local damping, stays below 2 (decided by one LDLᵀ factorisation of
+    // (2/Δt)²·I − A). A step may be refused for moving a sphere too far
     // (the dynamics of a large overlap), never for instability. Cases set aside (the kernel
     // refuses to build them, coincident centres) are counted; at least half must be checked.
     let (checked, states, aside) = (Cell::new(0u32), Cell::new(0u32), Cell::new(0u32));
     let cases = 12;
     runner(cases)
-        .run(&(assembly(), 0.3f64..0.95, damping()), |((side, spheres, frictional), safety, (xi, damp_rotations))| {
-            let mut params = Params {
-                time_step: TimeStep::Adaptive { safety },
-                damping: Damping::Ratio(xi),
-                damp_rotations,
-                ..Params::default()
-            };
-            params.material.friction = if frictional { 0.5 } else { 0.0 };
-            let Some(mut w) = world_with(params, side, &spheres) else {
-                aside.set(aside.get() + 1);
-                return Ok(());
-            };
-            for step in 0..24 {
-                if step % 4 == 0 {
-                    let parts: Vec<Particle> = (0..w.len()).map(|i| w.particle(i).unwrap()).collect();
-                    if centres_coincide(&parts, side) {
-                        break;
+        .run(
+            &(assembly(), 0.3f64..0.95, damping(), local()),
+            |((side, spheres, frictional), safety, (xi, damp_rotations), local_damping)| {
+                let mut params = Params {
+                    time_step: TimeStep::Adaptive { safety },
+                    damping: Damping::Ratio(xi),
+                    damp_rotations,
+                    local_damping,
+                    ..Params::default()
+                };
+                params.material.friction = if frictional { 0.5 } else { 0.0 };
+                let Some(mut w) = world_with(params, side, &spheres) else {
+                    aside.set(aside.get() + 1);
+                    return Ok(());
+                };
+                for step in 0..24 {
+                    if step % 4 == 0 {
+                        let parts: Vec<Particle> = (0..w.len()).map(|i| w.particle(i).unwrap()).collect();
+                        if centres_coincide(&parts, side) {
+                            break;
+                        }
+                        // local damping stiffens what the step sees by up to 1 + α_l: the frozen
+                        // damped system's highest frequency is √(1 + α_l)·ω_true
+                        let limit = 2.0 / (w.dt() * (1.0 + local_damping).sqrt());
+                        prop_assert!(
+                            omega_max_below(&parts, [side; 3], &params.material, frictional, limit),
+                            "step {step}: dt {} · ω_true >= 2",
+                            w.dt()
+                        );
+                        prop_assert!(w.dt() * w.omega_bound() <= 2.0 * safety * (1.0 + 1e-12));
+                        states.set(states.get() + 1);
                     }
-                    let limit = 2.0 / w.dt();
-                    prop_assert!(
-                        omega_max_below(&parts, [side; 3], &params.material, frictional, limit),
-                        "step {step}: dt {} · ω_true >= 2",
-                        w.dt()
-                    );
-                    prop_assert!(w.dt() * w.omega_bound() <= 2.0 * safety * (1.0 + 1e-12));
-                    states.set(states.get() + 1);
+                    match w.step() {
+                        Ok(()) => {}
+                        Err(e @ StepError::Unstable { .. }) => prop_assert!(false, "refused as unstable: {e}"),
+                        Err(_) => break,
+                    }
                 }
-                match w.step() {
-                    Ok(()) => {}
-                    Err(e @ StepError::Unstable { .. }) => prop_assert!(false, "refused as unstable: {e}"),
-                    Err(_) => break,
-                }
-            }
-            checked.set(checked.get() + 1);
-            Ok(())
-        })
+                checked.set(checked.get() + 1);
+                Ok(())
+            },
+        )
         .unwrap();
     let (c, n, a) = (checked.get(), states.get(), aside.get());
     eprintln!("{c} of {cases} cases checked, {n} states ({a} set aside)");

@@ -5,7 +5,7 @@
 use crate::metric::Metric;
 use crate::neighbors::PositionView;
 use crate::particles::{Particles, LAST, T};
-use crate::{Backend, Leapfrog, Real, StepError};
+use crate::{Backend, Leapfrog, LocalDamping, Real, StepError};
 
 use super::World;
 
@@ -21,6 +21,8 @@ pub(super) struct Kin<R> {
     pub(super) lf_spin: Leapfrog<R>,
     /// 1 when the spins are damped, else 0: the weight of Ĩ|ω̄|² in the damping loss
     pub(super) damp_spin: f64,
+    /// the local damping of the forces and torques (α_l = 0: none)
+    pub(super) local: LocalDamping<R>,
     /// 2/(h_old + h_new) per axis, and 0 in the padding lane (a box)
     pub(super) inv_h: [R; 4],
     /// ((h_old + h_new)/2)⁻¹ (a general cell)
@@ -49,6 +51,10 @@ struct Advanced<R> {
     /// the velocity and spin at the start of the step, turned with a spinning cell
     u0: [R; 4],
     w0: [R; 4],
+    /// the local damping's change of the acceleration and of the angular acceleration
+    /// (a_damped − a, in the frame of `u`)
+    ud: [R; 4],
+    wd: [R; 4],
 }
 
 /// t·v on the first three lanes (the fourth carried through).
@@ -108,16 +114,19 @@ fn wrap01<R: Real>(s: R) -> R {
 /// rebuild's predicted positions and the commit all call it, so they agree bit for bit).
 #[inline(always)]
 fn advance<R: Real, const N: usize, const G: bool>(p: &Particles<R, N>, k: &Kin<R>, i: usize) -> Advanced<R> {
-    if k.frictional {
-        advance_with::<R, N, true, G>(p, k, i)
-    } else {
-        advance_with::<R, N, false, G>(p, k, i)
+    match (k.frictional, k.local.alpha > R::ZERO) {
+        (true, true) => advance_with::<R, N, true, true, G>(p, k, i),
+        (true, false) => advance_with::<R, N, true, false, G>(p, k, i),
+        (false, true) => advance_with::<R, N, false, true, G>(p, k, i),
+        (false, false) => advance_with::<R, N, false, false, G>(p, k, i),
     }
 }
 
-/// [`advance`] with the frictional switch known at compile time (no branch in the loops).
+/// [`advance`] with the frictional and the local-damping switches known at compile time (no
+/// branch in the loops; without local damping the kick is the undamped one, no arithmetic
+/// spent on a factor of 1).
 #[inline(always)]
-fn advance_with<R: Real, const N: usize, const FRICTION: bool, const G: bool>(
+fn advance_with<R: Real, const N: usize, const FRICTION: bool, const LOCAL: bool, const G: bool>(
     p: &Particles<R, N>,
     k: &Kin<R>,
     i: usize,
@@ -134,17 +143,22 @@ fn advance_with<R: Real, const N: usize, const FRICTION: bool, const G: bool>(
     let mut u = [R::ZERO; 4];
     let mut s = [R::ZERO; 4];
     let mut du = R::ZERO;
+    let mut ud = [R::ZERO; 4];
     if G {
         // a general cell: ds = ((h_old + h_new)/2)⁻¹·Δx, then a flip's re-mapping; in a
         // spinning cell Δx takes the mean of the new velocity in the new and the old frame,
         // ½·(I + exp(W·Δt̃)ᵀ)·u, so that a rigid rotation moves nothing relative to the cell
         let mut d = [R::ZERO; 3];
         for c in 0..4 {
-            let uc = k.lf.kick(um[c], ft[c] * im);
+            let a = ft[c] * im;
+            let ad = if LOCAL { k.local.damped(um[c], a) } else { a };
+            ud[c] = ad - a;
+            let uc = k.lf.kick(um[c], ad);
             u[c] = if c == LAST { um[c] } else { uc };
         }
         if let Some(t) = turn {
             u = turned(t, u);
+            ud = turned(t, ud);
         }
         let v = match &k.turn {
             Some((_, back)) => {
@@ -170,7 +184,10 @@ fn advance_with<R: Real, const N: usize, const FRICTION: bool, const G: bool>(
         }
     } else {
         for c in 0..4 {
-            let uc = k.lf.kick(um[c], ft[c] * im);
+            let a = ft[c] * im;
+            let ad = if LOCAL { k.local.damped(um[c], a) } else { a };
+            ud[c] = ad - a;
+            let uc = k.lf.kick(um[c], ad);
             let d = k.lf.dt * uc;
             let sc = wrap01(sr[c] + d * k.inv_h[c]);
             u[c] = if c == LAST { um[c] } else { uc };
@@ -180,26 +197,31 @@ fn advance_with<R: Real, const N: usize, const FRICTION: bool, const G: bool>(
             }
         }
     }
-    let (w, spin_du) = if FRICTION {
+    let (w, spin_du, wd) = if FRICTION {
         let ii = wi[LAST];
         let mut w = [R::ZERO; 4];
+        let mut wd = [R::ZERO; 4];
         let mut sum = R::ZERO;
         for c in 0..4 {
-            let wc = k.lf_spin.kick(wi[c], ft[T + c] * ii);
+            let b = ft[T + c] * ii;
+            let bd = if LOCAL { k.local.damped(wi[c], b) } else { b };
+            wd[c] = bd - b;
+            let wc = k.lf_spin.kick(wi[c], bd);
             w[c] = if c == LAST { wi[c] } else { wc };
             if c != LAST {
                 sum += wc.abs();
             }
         }
-        (w, sum * sr[LAST] * k.lf.dt)
+        (w, sum * sr[LAST] * k.lf.dt, wd)
     } else {
-        (wi, R::ZERO)
+        (wi, R::ZERO, [R::ZERO; 4])
     };
-    let (w, u0, w0) = match turn {
-        Some(t) => (if FRICTION { turned(t, w) } else { w }, turned(t, um), turned(t, wi)),
-        None => (w, um, wi),
+    let (w, u0, w0, wd) = match turn {
+        Some(t) if FRICTION => (turned(t, w), turned(t, um), turned(t, wi), turned(t, wd)),
+        Some(t) => (w, turned(t, um), turned(t, wi), wd),
+        None => (w, um, wi, wd),
     };
-    Advanced { u, w, s, du, spin_du, u0, w0 }
+    Advanced { u, w, s, du, spin_du, u0, w0, ud, wd }
 }
 
 /// The particles' positions as they are.
@@ -243,14 +265,27 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
     #[inline(always)]
     pub(super) fn dry_run<const G: bool>(&self, kin: &Kin<R>, hr: &Metric<R, G>) -> Result<(R, R), StepError> {
         if kin.frictional {
-            self.dry_run_with::<true, G>(kin, hr)
+            self.dry_run_local::<true, G>(kin, hr)
         } else {
-            self.dry_run_with::<false, G>(kin, hr)
+            self.dry_run_local::<false, G>(kin, hr)
         }
     }
 
     #[inline(always)]
-    fn dry_run_with<const FRICTION: bool, const G: bool>(
+    fn dry_run_local<const FRICTION: bool, const G: bool>(
+        &self,
+        kin: &Kin<R>,
+        hr: &Metric<R, G>,
+    ) -> Result<(R, R), StepError> {
+        if kin.local.alpha > R::ZERO {
+            self.dry_run_with::<FRICTION, true, G>(kin, hr)
+        } else {
+            self.dry_run_with::<FRICTION, false, G>(kin, hr)
+        }
+    }
+
+    #[inline(always)]
+    fn dry_run_with<const FRICTION: bool, const LOCAL: bool, const G: bool>(
         &self,
         kin: &Kin<R>,
         hr: &Metric<R, G>,
@@ -261,7 +296,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         // that of their bits), which vectorises where a float max reduction does not
         let (mut bad, mut md, mut mu) = (false, 0u64, 0u64);
         for i in 0..n {
-            let a = advance_with::<R, N, FRICTION, G>(&self.p, kin, i);
+            let a = advance_with::<R, N, FRICTION, LOCAL, G>(&self.p, kin, i);
             bad |= !a.acceptable(limit);
             md = md.max(self.p.displacement2_from_reference(i, a.s, hr).to_bits_u64());
             mu = mu.max(a.du.to_bits_u64());
@@ -297,38 +332,50 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         StepError::NonFinite { what: "velocity", particle: 0 }
     }
 
-    /// Writes the step's velocities, spins and positions; returns Σ m̃|ū|² + Ĩ|ω̄|² over the
-    /// particles (ū the step's mean velocity; the spin term only when the spins are damped)
-    /// when `damped`, for the damping loss. The terms
-    /// go through the stability weights `wb` as scratch (dead until the force pass that
-    /// follows rewrites them), so that the loop is a pure map and vectorises; the sum is then
-    /// taken in index order, in `f64`.
+    /// Writes the step's velocities, spins and positions; returns the damping power over the
+    /// particles when `damped` (α̃ > 0 or α_l > 0), for the damping loss:
+    /// Σ α̃·(m̃|ū|² + Ĩ|ω̄|²) − m̃·Δa·ū − Ĩ·Δb·ω̄, ū, ω̄ the step's mean velocity and spin (the
+    /// spin's mass term only when the spins are damped), Δa, Δb the local damping's change of
+    /// the accelerations ([`crate::local_damping`]). The terms go through the stability
+    /// weights `ft[LAST]` as scratch (dead until the force pass that follows rewrites them),
+    /// so that the loop is a pure map and vectorises; the sum is then taken in index order,
+    /// in `f64`.
     #[inline(always)]
-    pub(super) fn commit_kinematics<const G: bool>(&mut self, kin: &Kin<R>, damped: bool) -> f64 {
-        match (damped, kin.frictional) {
-            (true, true) => self.commit_with::<true, true, G>(kin),
-            (true, false) => self.commit_with::<true, false, G>(kin),
-            (false, true) => self.commit_with::<false, true, G>(kin),
-            (false, false) => self.commit_with::<false, false, G>(kin),
+    pub(super) fn commit_kinematics<const G: bool>(&mut self, kin: &Kin<R>, damped: bool, alpha: f64) -> f64 {
+        // local damping is always booked (`damped` is then true)
+        match (damped, kin.frictional, kin.local.alpha > R::ZERO) {
+            (true, true, true) => self.commit_with::<true, true, true, G>(kin, alpha),
+            (true, false, true) => self.commit_with::<true, false, true, G>(kin, alpha),
+            (true, true, false) => self.commit_with::<true, true, false, G>(kin, alpha),
+            (true, false, false) => self.commit_with::<true, false, false, G>(kin, alpha),
+            (false, true, _) => self.commit_with::<false, true, false, G>(kin, alpha),
+            (false, false, _) => self.commit_with::<false, false, false, G>(kin, alpha),
         }
     }
 
     #[inline(always)]
-    fn commit_with<const DAMPED: bool, const FRICTION: bool, const G: bool>(&mut self, kin: &Kin<R>) -> f64 {
+    fn commit_with<const DAMPED: bool, const FRICTION: bool, const LOCAL: bool, const G: bool>(
+        &mut self,
+        kin: &Kin<R>,
+        alpha: f64,
+    ) -> f64 {
         let n = self.p.n.min(N);
         let p = &mut self.p;
         for i in 0..n {
-            let a = advance_with::<R, N, FRICTION, G>(p, kin, i);
+            let a = advance_with::<R, N, FRICTION, LOCAL, G>(p, kin, i);
             if DAMPED {
                 let r = p.sr[i][LAST].to_f64();
                 let mean = Leapfrog::<R>::mean;
                 let (u0, w0) = (a.u0, a.w0);
                 let ub = [mean(u0[0], a.u[0]), mean(u0[1], a.u[1]), mean(u0[2], a.u[2])];
                 let wb = [mean(w0[0], a.w[0]), mean(w0[1], a.w[1]), mean(w0[2], a.w[2])];
-                let u2 = (ub[0] * ub[0] + ub[1] * ub[1] + ub[2] * ub[2]).to_f64();
-                let w2 = (wb[0] * wb[0] + wb[1] * wb[1] + wb[2] * wb[2]).to_f64();
-                p.ft[i][LAST] =
-                    R::from_f64(crate::sphere_mass(r) * u2 + crate::sphere_inertia(r) * (w2 * kin.damp_spin));
+                let dot = |x: [R; 3], y: [R; 4]| (x[0] * y[0] + x[1] * y[1] + x[2] * y[2]).to_f64();
+                let u2 = dot(ub, [ub[0], ub[1], ub[2], R::ZERO]);
+                let w2 = dot(wb, [wb[0], wb[1], wb[2], R::ZERO]);
+                let (m, inertia) = (crate::sphere_mass(r), crate::sphere_inertia(r));
+                let mass = alpha * (m * u2 + inertia * (w2 * kin.damp_spin));
+                let local = if LOCAL { m * dot(ub, a.ud) + inertia * dot(wb, a.wd) } else { 0.0 };
+                p.ft[i][LAST] = R::from_f64(mass - local);
             }
             p.um[i] = a.u;
             p.wi[i] = a.w;

@@ -25,8 +25,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
     /// ([`Synchronise`]).
     fn kinetic_now(&self) -> f64 {
         let p = &self.p;
-        let s = Synchronise::new(self.dt_prev, self.alpha);
-        let sw = Synchronise::new(self.dt_prev, self.alpha_spin());
+        let local = self.params.local_damping;
+        let s = Synchronise::new(self.dt_prev, self.alpha, local);
+        let sw = Synchronise::new(self.dt_prev, self.alpha_spin(), local);
         let mut ke = 0.0f64;
         for i in 0..p.n {
             let r = p.sr[i][LAST].to_f64();

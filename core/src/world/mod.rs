@@ -50,10 +50,10 @@ use crate::{
 /// scene comes within orders of magnitude of it.
 pub const MAX_SPEED: f64 = 1e6;
 
-/// First word of every checkpoint ("dimdem" + format version 8: the cell as a matrix with its
+/// First word of every checkpoint ("dimdem" + format version 9: the cell as a matrix with its
 /// deformation gradient and flips, the shear and spin controls, whether the spins are damped,
-/// the rolling friction, its loss and the pairs' rolling histories).
-pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0008;
+/// the rolling friction, its loss and the pairs' rolling histories, the local damping).
+pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0009;
 
 /// What the last force evaluation found.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -447,15 +447,21 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
     /// The rigorous Δt̃_crit = 2/ω̃_b at the current contacts (∞ with none, or before the
     /// first force evaluation).
     pub fn dt_crit_rigorous(&self) -> f64 {
-        stability::dt_crit_rigorous(self.stats.omega_b)
+        stability::dt_crit_rigorous(self.omega_bound())
     }
     /// Δt̃/Δt̃_crit against the rigorous bound at the current contacts
     /// ([`stability::dt_over_dt_crit`]; 0 with no contact).
     pub fn dt_over_dt_crit(&self) -> f64 {
         stability::dt_over_dt_crit(self.dt, self.dt_crit_rigorous())
     }
-    /// ω̃_b, the rigorous upper bound of the highest eigenfrequency at the current contacts.
+    /// ω̃_b, the rigorous upper bound of the highest eigenfrequency at the current contacts,
+    /// times √(1 + α_l) with local damping ([`crate::local_damping::frequency_factor`]): what
+    /// the step is checked against.
     pub fn omega_bound(&self) -> f64 {
+        self.stats.omega_b * crate::local_damping::frequency_factor(self.params.local_damping)
+    }
+    /// ω̃_b of the contacts alone (the bound of the undamped system).
+    pub fn omega_bound_contacts(&self) -> f64 {
         self.stats.omega_b
     }
     /// The stress of the last force evaluation without a pass over the contacts: σ̃_xx, σ̃_yy,
@@ -534,6 +540,16 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         self.alpha = self.damping_alpha();
         Ok(())
     }
+    /// Changes Cundall's local damping α_l (0 ≤ α_l < 1, [`crate::local_damping`]; validated
+    /// as in [`Params::validate`]) from the next step on; the step is checked against the
+    /// bound it implies from then on.
+    pub fn set_local_damping(&mut self, alpha: f64) -> Result<(), ConfigError> {
+        let mut p = self.params;
+        p.local_damping = alpha;
+        p.validate()?;
+        self.params = p;
+        Ok(())
+    }
     /// Changes the stability policy.
     pub fn set_policy(&mut self, policy: StabilityPolicy) {
         self.params.policy = policy;
@@ -610,7 +626,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
     /// The adaptive schedule after a force evaluation that bounded the stiffness over a step
     /// of `candidate`: `safety`·2/ω̃_b, and no more than the candidate.
     fn adapted(&self, safety: f64, candidate: f64) -> f64 {
-        candidate.min(safety * stability::dt_crit_rigorous(self.stats.omega_b))
+        candidate.min(safety * stability::dt_crit_rigorous(self.omega_bound()))
     }
 
     fn cutoff_max(&self) -> f64 {

@@ -177,6 +177,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         wf(v, &mut pr.servo.integral_ratio);
         wf(v, &mut pr.flip_tilt);
         wb(v, &mut pr.damp_rotations);
+        wf(v, &mut pr.local_damping);
         for x in [
             &mut self.dt,
             &mut self.dt_prev,

@@ -9,8 +9,8 @@ use crate::metric::{Affine, Metric};
 use crate::neighbors::must_rebuild;
 use crate::particles::REFERENCE_ERROR;
 use crate::{
-    stability, AxisControl, Backend, ConfigError, Event, Flow, Leapfrog, NoObserver, Observer, Real, StepError,
-    TimeStep, MAX_SIZE_RATIO, MAX_STRAIN_PER_STEP,
+    stability, AxisControl, Backend, ConfigError, Event, Flow, Leapfrog, LocalDamping, NoObserver, Observer, Real,
+    StepError, TimeStep, MAX_SIZE_RATIO, MAX_STRAIN_PER_STEP,
 };
 
 use super::kinematics::{Current, Kin, Predicted};
@@ -105,7 +105,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         // the velocities live at half steps: they are kicked over the mean of the step before
         // and this one (both the same with a fixed step)
         let kick = 0.5 * (self.dt_prev + dt);
-        if let Err(e) = stability::check(self.policy(), dt, self.dt_crit_paper(), self.stats.omega_b) {
+        if let Err(e) = stability::check(self.policy(), dt, self.dt_crit_paper(), self.omega_bound()) {
             if let StepError::Unstable { bound, .. } = e {
                 obs.event(Event::Refused { step: self.step, bound: Some(bound) });
             }
@@ -151,7 +151,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         let lf = Leapfrog::variable(kick, dt, self.alpha);
         let lf_spin = Leapfrog::variable(kick, dt, self.alpha_spin());
         let damp_spin = if self.params.damp_rotations { 1.0 } else { 0.0 };
-        let kin = Kin { lf, lf_spin, damp_spin, inv_h, inv_m, flip, turn, frictional: self.frictional };
+        let local = LocalDamping::new(self.params.local_damping, self.dt_prev);
+        let kin = Kin { lf, lf_spin, damp_spin, local, inv_h, inv_m, flip, turn, frictional: self.frictional };
         // dry run
         let n = self.p.n;
         let (max_disp2, max_du) = self.dry_run(&kin, &hr)?;
@@ -168,9 +169,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             self.nb.count(&view, n, &hr, skin_r, self.frictional)?;
         }
         // commit
-        let alpha_dt = R::from_f64(self.alpha * kick);
-        let damp = self.commit_kinematics::<G>(&kin, alpha_dt > R::ZERO);
-        self.damping_loss += damping_work(alpha_dt.to_f64(), damp);
+        let damped = R::from_f64(self.alpha * kick) > R::ZERO || self.params.local_damping > 0.0;
+        let power = self.commit_kinematics::<G>(&kin, damped, self.alpha);
+        self.damping_loss += damping_work(kick, power);
         let v_old = self.cell.volume();
         let (sigma_old, tau_old) = (self.stats.diag, self.stats.shear);
         self.cell = cell_new;
@@ -315,7 +316,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
     #[inline(always)]
     fn emit<O: Observer>(&mut self, obs: &mut O) {
         let dt = self.dt;
-        let ratio = dt * self.stats.omega_b / 2.0;
+        let ratio = dt * self.omega_bound() / 2.0;
         let band = (ratio * 10.0).clamp(0.0, 10.0) as u8;
         if band != self.margin_band && (band >= 5 || self.margin_band >= 5) {
             obs.event(Event::StabilityMargin { step: self.step, dt_over_dt_crit: ratio });

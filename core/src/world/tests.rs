@@ -91,6 +91,8 @@ fn every_instruction_set_gives_the_same_bits() {
     for params in [Params::default(), adaptive] {
         same_bits_on_every_instruction_set::<0>(params);
     }
+    // local damping: its factors on every force and torque component, in every lane
+    same_bits_on_every_instruction_set::<0>(Params { local_damping: 0.3, ..Params::default() });
     // rolling resistance: its lanes, torques and histories
     let mut rolling = Params::default();
     rolling.material.rolling_friction = 0.1;
@@ -312,6 +314,8 @@ fn checkpoint_resume_is_bit_identical() {
     // in the middle of an adaptive run (its longer steps compress this small cell sooner):
     // the step, the last step and the schedule come back
     checkpoint_resume_with(Params { time_step: TimeStep::Adaptive { safety: 0.7 }, ..Params::default() }, 20);
+    // the local damping comes back with the state (a world built without it resumes with it)
+    checkpoint_resume_with(Params { local_damping: 0.25, ..Params::default() }, 300);
 }
 
 fn checkpoint_resume_with(params: Params, steps: u64) {
@@ -439,4 +443,46 @@ fn rolling_resistance_needs_room_for_its_history() {
     b.run(300).unwrap();
     assert_eq!(a.checksum(), b.checksum());
     assert_eq!(World::<f64, 216, 2048, Libm, 2048>::BYTES - World::<f64, 216, 2048>::BYTES, 2048 * 3 * 8);
+}
+
+#[test]
+fn local_damping_is_validated_changes_from_the_next_step_and_scales_the_bound() {
+    let mut w = pair(Params { damping: Damping::Ratio(0.0), ..Params::default() }, -0.02);
+    w.prepare().unwrap();
+    let contacts = w.omega_bound();
+    assert!(contacts > 0.0);
+    let before = *w.params();
+    for bad in [-0.1, 1.0, 1.5, f64::NAN, f64::INFINITY] {
+        assert!(w.set_local_damping(bad).is_err(), "α_l = {bad}");
+        assert_eq!(*w.params(), before, "a refused change keeps the old local damping");
+    }
+    let mut undamped = w.clone();
+    w.set_local_damping(0.44).unwrap();
+    // ω̃_b·√(1 + α_l), the contacts' own bound kept apart
+    assert_eq!(w.omega_bound(), contacts * crate::math::sqrt64(1.44));
+    assert_eq!(w.omega_bound_contacts(), contacts);
+    assert_eq!(w.dt_crit_rigorous(), 2.0 / (contacts * crate::math::sqrt64(1.44)));
+    // the pair pushes apart: the force follows the motion after the first step, so local damping
+    // takes (1 − α_l) of it and the spheres separate more slowly than undamped ones
+    w.run(20).unwrap();
+    undamped.run(20).unwrap();
+    let speed = |w: &World<f64, 2, 4>| w.particle(1).unwrap().velocity[0];
+    assert!(speed(&w) > 0.0 && speed(&w) < speed(&undamped), "{} vs {}", speed(&w), speed(&undamped));
+    assert!(w.measure().damping_loss > 0.0, "the local damping's work is booked");
+}
+
+#[test]
+fn a_step_between_the_damped_and_the_contacts_bound_is_refused_and_nothing_changes() {
+    let params = Params { policy: StabilityPolicy::Rigorous, local_damping: 0.5, ..Params::default() };
+    let mut w = pair(params, -0.02);
+    w.prepare().unwrap();
+    // stable for the contacts alone, not with the damping's stiffening by up to 1.5
+    let dt = 0.95 * 2.0 / w.omega_bound_contacts();
+    assert!(dt > w.dt_crit_rigorous());
+    w.set_time_step(TimeStep::Absolute(dt)).unwrap();
+    let before = w.checksum();
+    assert!(matches!(w.step(), Err(StepError::Unstable { .. })));
+    assert_eq!(w.checksum(), before);
+    w.set_time_step(TimeStep::Absolute(0.99 * w.dt_crit_rigorous())).unwrap();
+    w.step().unwrap();
 }

@@ -156,12 +156,18 @@ pub fn advise(
         }
     };
     // the user's own setting: the sweep's "scene" runs when the user's scene is the swept one;
-    // else (--from) its numerics, rate and shear ξ on the swept packings
+    // else (--from) its numerics, rate, shear ξ, α_l and ramp on the swept packings
     let scene = match outcomes.iter().find(|o| o.knob == "scene").and_then(Measured::of) {
         Some(m) if from.is_none() => m,
         _ => {
             let rates = sweep::rate_factor(&swept, base);
-            let s = Setting { rates, damping_ratio: Some(sweep::shear_xi(base)), ..Setting::of_scene(base) };
+            let s = Setting {
+                rates,
+                damping_ratio: Some(sweep::shear_xi(base)),
+                local_damping: Some(sweep::shear_local_damping(base)),
+                ramp_strain: Some(sweep::shear_ramp(base)),
+                ..Setting::of_scene(base)
+            };
             measure(&s, "scene")
         }
     };

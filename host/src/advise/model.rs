@@ -149,6 +149,9 @@ pub fn candidates(swept: &Scene, outcomes: &[Outcome], tolerance: f64) -> Vec<Ca
                             rates: f,
                             damping_ratio: xi,
                             damp_rotations: sp.setting.damp_rotations,
+                            // (the advice does not combine local damping or ramps yet)
+                            local_damping: None,
+                            ramp_strain: None,
                             sample: 1.0,
                         };
                         if w <= tolerance && wall.is_finite() {

@@ -13,7 +13,8 @@ use crate::scene::{Scene, Stability};
 use crate::sweep::replicas::first_shear;
 use crate::sweep::{scene_dt, Step};
 
-/// The advised setting as JSON: the step, the kernel, the rates and the damping of the shear.
+/// The advised setting as JSON: the step, the kernel, the rates, the damping of the shear
+/// (mass and local) and its ramp.
 pub fn setting_json(s: &Setting) -> serde_json::Value {
     let step = match s.step {
         Step::Fixed(dt, pol) => json!({ "time_step": "fixed", "dt_over_dt_c": dt, "stability": stability_name(pol) }),
@@ -26,6 +27,8 @@ pub fn setting_json(s: &Setting) -> serde_json::Value {
         "strain_rate_factor": s.rates,
         "damping_ratio_shear": s.damping_ratio,
         "damp_rotations": s.damp_rotations,
+        "local_damping_shear": s.local_damping,
+        "ramp_strain": s.ramp_strain,
     })
 }
 
@@ -157,6 +160,14 @@ pub fn advice_toml(path: &Path, base: &Scene, swept: &Scene, a: &Advice) -> Resu
         }
         if let Some(xi) = s.damping_ratio {
             set(table, "damping_ratio", Some(Value::from(xi)), &why);
+        }
+        // the shear's local damping and ramp, on the stages as the sweep ran them (not in
+        // [numerics], which the preparation stages read too)
+        if let Some(alpha) = s.local_damping {
+            set(table, "local_damping", Some(Value::from(alpha)), &why);
+        }
+        if let Some(r) = s.ramp_strain.filter(|_| st.ramp_strain_mut().is_some()) {
+            set(table, "ramp_strain", Some(Value::from(r)), &why);
         }
         if let Some(m) = base_st.max_steps().filter(|_| budget > 1.0) {
             let m = ((m as f64) * budget).ceil() as i64;

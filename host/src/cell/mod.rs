@@ -131,6 +131,15 @@ impl Cell {
             .map_err(|e| InputError::at("cell", None, Some("`damping_ratio`".into()), e))
     }
 
+    /// Cundall's local damping α_l of the steps to come (0 <= α_l < 1; the scene's
+    /// `local_damping` when the cell was built, 0 by default): every force and torque
+    /// component reduced by α_l·|F|·sgn(v) (core `local_damping`).
+    pub fn set_local_damping(&mut self, alpha: f64) -> Result<(), InputError> {
+        self.world
+            .with(move |w, _| w.set_local_damping(alpha))
+            .map_err(|e| InputError::at("cell", None, Some("`local_damping`".into()), e))
+    }
+
     /// Strains (ε_a, ε_v, γ and the deformation gradient of the measures) counted from here.
     pub fn reset_strain(&mut self) {
         self.world.with(|w, _| w.reset_strain_reference());

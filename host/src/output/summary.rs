@@ -37,6 +37,8 @@ pub struct Dimensionless {
     pub dt_over_dt_c: f64,
     /// μ
     pub friction: f64,
+    /// Cundall's local damping α_l of `[numerics]` (each stage's in `stages`)
+    pub local_damping: f64,
     /// the square-root backend
     pub math: &'static str,
     /// ν

@@ -42,6 +42,7 @@ pub(super) fn inputs(job: &Job, count: usize, [r_min, r_max]: [f64; 2]) -> Input
         dt_c: dt_crit_paper_tilde(r.r_min),
         dt_over_dt_c: r.dt_over_dt_c,
         friction: p.material.friction,
+        local_damping: job.scene.numerics.local_damping,
         math: r.math.name(),
         poisson: p.material.poisson,
         precision: r.precision.name(),

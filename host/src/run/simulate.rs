@@ -213,7 +213,8 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
         self.drive = Drive::starting_at(self.w.time());
         let damping = Damping::Ratio(st.damping_ratio);
         let damp_rotations = self.job.resolved.params.damp_rotations;
-        if let Err(e) = self.w.set_control(st.control()).and_then(|()| self.w.set_damping(damping, damp_rotations)) {
+        let set = self.w.set_control(st.control()).and_then(|()| self.w.set_damping(damping, damp_rotations));
+        if let Err(e) = set.and_then(|()| self.w.set_local_damping(st.local_damping)) {
             let msg = format!("stage {} ({}): {e}", si + 1, st.kind.name());
             return Err(InputError::at(&self.job.resolved.source, None, None, msg).into());
         }
@@ -257,13 +258,16 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
         let (stage, kind) = (si + 1, st.kind.name());
         loop {
             let k = self.w.steps() - self.stage_start;
-            match self.drive.next(st, k, &*self.w) {
-                Action::Done => return Ok(()),
-                Action::Reverse => self
-                    .w
-                    .adjust_control(st.control_in(self.drive.direction))
-                    .map_err(|e| InputError::at(&res.source, None, None, format!("stage {stage} ({kind}): {e}")))?,
-                Action::Continue => {}
+            let action = self.drive.next(st, k, &*self.w);
+            if action == Action::Done {
+                return Ok(());
+            }
+            // a reversal, or a stage ramping its rate up (every step: the factor follows time)
+            if action == Action::Reverse || st.ramp_strain > 0.0 {
+                let s = self.drive.ramp(st, self.w.time(), self.w.dt());
+                self.w
+                    .adjust_control(st.control_in(self.drive.direction * s))
+                    .map_err(|e| InputError::at(&res.source, None, None, format!("stage {stage} ({kind}): {e}")))?;
             }
             match self.drive.budget(st, k, &*self.w) {
                 Budget::Done => return Ok(()),

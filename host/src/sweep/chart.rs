@@ -10,11 +10,13 @@ use super::{Outcome, RunResult};
 use crate::output::ChartError;
 
 /// The knobs drawn, each in its colour.
-const KNOBS: [(&str, RGBColor); 12] = [
+const KNOBS: [(&str, RGBColor); 14] = [
     ("scene", RGBColor(255, 0, 255)),
     ("strain_rate", BLUE),
     ("damping_ratio", RED),
     ("damp_rotations", RGBColor(255, 140, 0)),
+    ("local_damping", RGBColor(220, 20, 60)),
+    ("ramp_strain", RGBColor(128, 0, 128)),
     ("dt_over_dt_c", GREEN),
     ("rigorous_policy", RGBColor(0, 100, 0)),
     ("adaptive", MAGENTA),

@@ -12,7 +12,9 @@
 //!   the shear strain, ε_v at the end; significant when beyond twice the standard error.
 //! - **Knobs** ([`Setting`]): ε̇̃ × ¼, ½, 2, 4, 8 (what density scaling by f², size scaling by
 //!   f or stiffness scaling by f² with its raised stress buy); ξ of the shear stages 0, 0.01,
-//!   0.02, 0.05, 0.1, 0.2; `damp_rotations` the other way; Δt/Δt_c 0.1 … 1.0; the rigorous
+//!   0.02, 0.05, 0.1, 0.2; `damp_rotations` the other way; Cundall's local damping α_l 0.05,
+//!   0.1, 0.2, 0.4 alone (ξ = 0, as Yade and PFC damp); an undamped shear ramped up over
+//!   ε_r = 0.001 and 0.004 (`ramp_strain`); Δt/Δt_c 0.1 … 1.0; the rigorous
 //!   policy past 1; the adaptive step; f32; micromath; the sample size N/2 and 2N (different
 //!   packings: unpaired errors).
 //! - **Outputs**: `sweep.csv` (one row per configuration with all its replicas; failed
@@ -158,6 +160,14 @@ pub fn configs(base: &Scene, sample_knob: bool) -> Vec<Config> {
     }
     let other = !s.damp_rotations;
     push("damp_rotations", f64::from(u8::from(other)), Setting { damp_rotations: other, ..s });
+    // Cundall's local damping alone (no mass damping), over the range Yade's scripts use
+    for a in [0.05, 0.1, 0.2, 0.4] {
+        push("local_damping", a, Setting { local_damping: Some(a), damping_ratio: Some(0.0), ..s });
+    }
+    // an undamped shear started gently, against the ringing of an abrupt start
+    for r in [0.001, 0.004] {
+        push("ramp_strain", r, Setting { ramp_strain: Some(r), damping_ratio: Some(0.0), ..s });
+    }
     for dt in [0.1, 0.2, 0.3, 0.5, 0.8, 1.0] {
         push("dt_over_dt_c", dt, Setting { step: Step::Fixed(dt, Stability::Paper), ..s });
     }
@@ -349,6 +359,17 @@ pub fn shear_xi(scene: &Scene) -> f64 {
     st.and_then(|s| s.damping_ratio()).unwrap_or(scene.numerics.damping_ratio)
 }
 
+/// α_l of the judged shear stage of `scene` (its own, or `[numerics]`').
+pub fn shear_local_damping(scene: &Scene) -> f64 {
+    let st = scene.keys.stages.get(scene.judged_stage());
+    st.and_then(|s| s.local_damping()).unwrap_or(scene.numerics.local_damping)
+}
+
+/// The ramp strain of the judged shear stage of `scene` (0: none).
+pub fn shear_ramp(scene: &Scene) -> f64 {
+    scene.keys.stages.get(scene.judged_stage()).and_then(|s| s.ramp_strain()).unwrap_or(0.0)
+}
+
 /// The strain rate of the judged shear stage of `scene`, in its file's units.
 fn judged_rate(scene: &Scene) -> f64 {
     // the stage's first rate (its strain or shear rate: map_rates visits it first)
@@ -376,6 +397,10 @@ fn sample_keys(scene: &Scene) -> Result<String, toml::ser::Error> {
     keys.numerics = Default::default();
     for st in &mut keys.stages {
         *st.damping_ratio_mut() = None;
+        *st.local_damping_mut() = None;
+        if let Some(r) = st.ramp_strain_mut() {
+            *r = None;
+        }
         *st.max_steps_mut() = None;
         st.map_rates(|_| 1.0);
     }
@@ -389,7 +414,7 @@ fn sample_keys(scene: &Scene) -> Result<String, toml::ser::Error> {
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
     /// the scene's sample or loading path is not the swept one's
-    #[error("was swept from a scene with other particles, material or stages (only [numerics], a stage's damping_ratio, rates and max_steps may differ)")]
+    #[error("was swept from a scene with other particles, material or stages (only [numerics], a stage's damping_ratio, local_damping, ramp_strain, rates and max_steps may differ)")]
     OtherSample,
     /// a scene's keys could not be written as TOML to be compared
     #[error("{0}")]
@@ -551,6 +576,23 @@ mod tests {
     use std::path::PathBuf;
 
     #[test]
+    fn the_damping_and_ramp_knobs_are_written_into_the_shear_scene() {
+        // the shear stages of the default scene, with each knob applied: local damping alone
+        // (ξ = 0 in [numerics], no stage's own), an undamped ramp on every strain-driven stage
+        let base = Scene::default_scene();
+        let shear = base.derive("shear only", |k| k.stages.retain(|st| st.kind().is_shear())).unwrap();
+        let all = configs(&base, false);
+        let pick = |knob, value| all.iter().find(|c| c.knob == knob && c.value == value).unwrap().setting;
+        let local = pick("local_damping", 0.2).apply(&shear, 0.3).unwrap();
+        assert_eq!((local.numerics.local_damping, local.numerics.damping_ratio), (0.2, 0.0));
+        assert!(local.keys.stages.iter().all(|st| st.local_damping().is_none() && st.damping_ratio().is_none()));
+        assert!(local.source.contains("local damping 0.2"), "{}", local.source);
+        let ramp = pick("ramp_strain", 0.004).apply(&shear, 0.3).unwrap();
+        assert_eq!(ramp.numerics.damping_ratio, 0.0);
+        assert!(!ramp.keys.stages.is_empty() && ramp.keys.stages.iter().all(|st| st.ramp_strain() == Some(0.004)));
+    }
+
+    #[test]
     fn every_run_writes_to_its_own_directory() {
         // runs go in parallel: two sharing a directory would read each other's history
         let base = Scene::default_scene();
@@ -605,7 +647,7 @@ mod tests {
         assert_eq!((all[0].knob, all[1].knob), ("reference", "reference_check"));
         assert_eq!((r.rates, c.rates), (0.125, 0.25));
         for s in [r, c] {
-            assert_eq!(s.damping_ratio, Some(0.0));
+            assert_eq!((s.damping_ratio, s.local_damping), (Some(0.0), Some(0.0)));
             assert_eq!(s.step, Step::Fixed(0.1, Stability::Paper));
             assert_eq!(s.precision, Precision::F64);
         }

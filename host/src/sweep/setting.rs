@@ -43,6 +43,11 @@ pub struct Setting {
     pub damping_ratio: Option<f64>,
     /// the damping acts on the spins too
     pub damp_rotations: bool,
+    /// Cundall's local damping α_l of every shear stage (`None`: as the scene gives it)
+    pub local_damping: Option<f64>,
+    /// the ramp strain of every strain-controlled shear stage (`None`: as the scene gives it;
+    /// 0: none)
+    pub ramp_strain: Option<f64>,
     /// the number of spheres times this (the packings are prepared for it)
     pub sample: f64,
 }
@@ -65,12 +70,14 @@ impl Setting {
             rates: 1.0,
             damping_ratio: None,
             damp_rotations: n.damp_rotations,
+            local_damping: None,
+            ramp_strain: None,
             sample: 1.0,
         }
     }
 
     /// The quasi-static reference at `rates` of the scene's (1/8, and 1/4 for its check): no
-    /// damping, Δt = 0.1·Δt_c, f64.
+    /// damping (mass or local), Δt = 0.1·Δt_c, f64; the scene's ramps, if any.
     pub fn reference(s: &Scene, rates: f64) -> Self {
         Self {
             step: Step::Fixed(0.1, Stability::Paper),
@@ -78,6 +85,7 @@ impl Setting {
             math: Math::Libm,
             rates,
             damping_ratio: Some(0.0),
+            local_damping: Some(0.0),
             ..Self::of_scene(s)
         }
     }
@@ -100,10 +108,19 @@ impl Setting {
                 if self.damping_ratio.is_some() {
                     *st.damping_ratio_mut() = None;
                 }
+                if self.local_damping.is_some() {
+                    *st.local_damping_mut() = None;
+                }
+                if let (Some(r), Some(slot)) = (self.ramp_strain, st.ramp_strain_mut()) {
+                    *slot = (r > 0.0).then_some(r);
+                }
             }
             let n = &mut k.numerics;
             if let Some(xi) = self.damping_ratio {
                 n.damping_ratio = Some(xi);
+            }
+            if let Some(a) = self.local_damping {
+                n.local_damping = Some(a);
             }
             n.damp_rotations = Some(self.damp_rotations);
             match self.step {
@@ -133,8 +150,13 @@ impl Setting {
             Step::Adaptive(s) => format!("adaptive step, safety {s}"),
         };
         let xi = self.damping_ratio.map_or("the scene's damping".to_string(), |x| format!("xi = {x}"));
+        let local = self.local_damping.map_or(String::new(), |a| format!(", local damping {a}"));
+        let ramp = match self.ramp_strain {
+            Some(r) if r > 0.0 => format!(", ramp over {r}"),
+            _ => String::new(),
+        };
         format!(
-            "{step}, {}, {}, rates x {}, {xi}{}, sample x {}",
+            "{step}, {}, {}, rates x {}, {xi}{}{local}{ramp}, sample x {}",
             self.precision.name(),
             self.math.name(),
             self.rates,

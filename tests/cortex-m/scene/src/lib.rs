@@ -1,8 +1,9 @@
 //! The scene both sides run: 125 spheres (f32, libm) on a periodic 5×5×5 lattice with random
 //! radii and velocities, 300 steps of isotropic compression by the servo and 100 of relaxation
-//! at a fixed step, then 200 steps of compression to twice the stress with the adaptive step,
-//! then 160 steps of drained simple shear at a fixed step (γ = 0.8: the cell flips once), all
-//! with rolling resistance (μ_r = 0.05).
+//! at a fixed step, then 200 steps of compression to twice the stress with the adaptive step
+//! (these two with Cundall's local damping α_l = 0.3 beside the mass damping), then 160 steps
+//! of drained simple shear at a fixed step (γ = 0.8: the cell flips once), all with rolling
+//! resistance (μ_r = 0.05).
 //! Everything derives from a fixed seed with integer arithmetic, so both sides start from the
 //! same bits.
 #![no_std]
@@ -62,10 +63,12 @@ pub fn run(w: &mut SceneWorld) -> Result<Outcome, dimdem_core::StepError> {
     w.set_control(CellControl::isotropic(1e-4, 2e-3))?;
     w.run(300)?;
     w.set_control(CellControl::fixed())?;
+    w.set_local_damping(0.3)?;
     w.run(100)?;
     w.set_time_step(TimeStep::Adaptive { safety: 0.8 })?;
     w.set_control(CellControl::isotropic(2e-4, 2e-3))?;
     w.run(200)?;
+    w.set_local_damping(0.0)?;
     // v_x = γ̇·y, σ_yy held: γ = 0.005 a step for 160 steps
     w.set_time_step(TimeStep::Absolute(0.3))?;
     // the shear with the spins undamped (the paper's damping), after compression with them damped
