@@ -111,7 +111,20 @@ pub(crate) struct Batch<R> {
     pub sliding: [bool; LANES],
     /// work dissipated by rolling at the cap (with rolling resistance)
     pub rloss: [R; LANES],
+    /// with dashpots ([`crate::dashpot`]): their work over the step, and the contact's weights
+    /// in the damping rows V of the bound at i's and j's ends
+    pub dloss: [R; LANES],
+    pub dw: [R; LANES],
+    pub dw_j: [R; LANES],
     // ---- scratch
+    /// the tangential velocity of j's contact point relative to i's (with friction)
+    vtx: [R; LANES],
+    vty: [R; LANES],
+    vtz: [R; LANES],
+    /// the normal dashpot's coefficient c_n
+    cn: [R; LANES],
+    /// the stiffness growth over the next step
+    grow: [R; LANES],
     /// R* (with rolling resistance)
     rstar: [R; LANES],
     dist: [R; LANES],
@@ -177,6 +190,14 @@ impl<R: Real> Batch<R> {
             mindlin: z,
             sliding: [false; LANES],
             rloss: z,
+            dloss: z,
+            dw: z,
+            dw_j: z,
+            vtx: z,
+            vty: z,
+            vtz: z,
+            cn: z,
+            grow: z,
             rstar: z,
             dist: z,
             delta: z,
@@ -234,7 +255,8 @@ impl<R: Real> Batch<R> {
             if ROLL {
                 self.rolling::<B>(c);
             }
-        } else {
+        }
+        if !FRICTION {
             for l in 0..LANES {
                 self.kt[l] = R::ZERO;
                 self.nfx[l] = R::ZERO;
@@ -246,6 +268,9 @@ impl<R: Real> Batch<R> {
                 self.ai[l] = R::ZERO;
                 self.aj[l] = R::ZERO;
             }
+        }
+        if c.law.damped() {
+            self.dashpots::<B, FRICTION>(c);
         }
         // stiffness at the deepest overlap of the next step ([`crate::stability`]: the
         // approach, then the growth factor of k ∝ √δ). `tmp` holds the closing speed, then
@@ -267,6 +292,7 @@ impl<R: Real> Batch<R> {
                 (R::ZERO, R::ZERO)
             };
             let (kn, kt) = (self.kn[l] * grow, self.kt[l] * grow);
+            self.grow[l] = grow;
             // kept for the split below
             self.kn_grown[l] = kn;
             self.kt_grown[l] = kt;
@@ -293,6 +319,81 @@ impl<R: Real> Batch<R> {
         }
         if ROLL {
             self.rolling_weights(c);
+        }
+        if c.law.damped() {
+            self.dashpot_weights::<FRICTION>(c);
+        }
+    }
+
+    /// The dashpots ([`crate::dashpot`]): c_n = η·√(k_n·m*) and c_t = c_n·√(k_t/k_n); the
+    /// force c_n·(v·n)·n, and c_t·v_t while the contact sticks, added to the force on i and
+    /// (the tangential part) to n × F_t; their work over the step in `dloss`. On entry `tmp`
+    /// holds the closing speed −v·n, and with friction `vt*` the tangential velocity.
+    #[inline(always)]
+    fn dashpots<B: Backend<R>, const FRICTION: bool>(&mut self, c: &PassConsts<R>) {
+        for l in 0..LANES {
+            self.cn[l] = crate::dashpot::coefficient::<R, B>(c.law.damping, self.kn[l], self.imi[l] + self.imj[l]);
+        }
+        for l in 0..LANES {
+            let c_n = self.cn[l];
+            let vn = -self.tmp[l];
+            let f = c_n * vn;
+            let (nx, ny, nz) = (self.nx[l], self.ny[l], self.nz[l]);
+            self.fx[l] += nx * f;
+            self.fy[l] += ny * f;
+            self.fz[l] += nz * f;
+            let mut power = f * vn;
+            if FRICTION {
+                let c_t = if self.sliding[l] { R::ZERO } else { c_n * c.law.tangential_damping };
+                let (vx, vy, vz) = (self.vtx[l], self.vty[l], self.vtz[l]);
+                let (dx, dy, dz) = (vx * c_t, vy * c_t, vz * c_t);
+                self.fx[l] += dx;
+                self.fy[l] += dy;
+                self.fz[l] += dz;
+                self.nfx[l] += ny * dz - nz * dy;
+                self.nfy[l] += nz * dx - nx * dz;
+                self.nfz[l] += nx * dy - ny * dx;
+                power += dx * vx + dy * vy + dz * vz;
+            }
+            self.dloss[l] = power * c.dt_hist;
+        }
+    }
+
+    /// The dashpots' weights in the damping rows of the bound ([`crate::dashpot`]): the same
+    /// splits as the stiffnesses' ([`crate::stability::contact_weights`]) with (c_n, c_t), each
+    /// grown by [`crate::dashpot::coefficient_growth`] of the stiffness growth.
+    #[inline(always)]
+    fn dashpot_weights<const FRICTION: bool>(&mut self, c: &PassConsts<R>) {
+        for l in 0..LANES {
+            let c_n = self.cn[l] * crate::dashpot::coefficient_growth(self.grow[l]);
+            let (c_t, rot_i, rot_j) = if FRICTION {
+                let (ai, aj) = (self.ai[l], self.aj[l]);
+                (c_n * c.law.tangential_damping, ai * ai * self.iii[l], aj * aj * self.iij[l])
+            } else {
+                (R::ZERO, R::ZERO, R::ZERO)
+            };
+            self.kn_grown[l] = c_n;
+            self.kt_grown[l] = c_t;
+            self.rot_i[l] = rot_i;
+            self.rot_j[l] = rot_j;
+            self.dw[l] = crate::stability::end_weight(c_n, c_t, self.imi[l], rot_i);
+            self.dw_j[l] = crate::stability::end_weight(c_n, c_t, self.imj[l], rot_j);
+            self.dist[l] = self.dw[l] * self.dw_j[l];
+        }
+        for l in 0..LANES {
+            self.dist[l] = self.dist[l].sqrt_exact();
+        }
+        for l in 0..LANES {
+            let (wi, wj) = crate::stability::contact_weights(
+                self.kn_grown[l],
+                self.kt_grown[l],
+                [self.imi[l], self.imj[l]],
+                [self.rot_i[l], self.rot_j[l]],
+                [self.dw[l], self.dw_j[l]],
+                self.dist[l],
+            );
+            self.dw[l] = wi;
+            self.dw_j[l] = wj;
         }
     }
 
@@ -429,9 +530,12 @@ impl<R: Real> Batch<R> {
             let vz = self.vz[l] - (sx * ny - sy * nx);
             let vn = vx * nx + vy * ny + vz * nz;
             self.tmp[l] = -vn;
-            ux[l] = (vx - nx * vn) * c.dt_hist;
-            uy[l] = (vy - ny * vn) * c.dt_hist;
-            uz[l] = (vz - nz * vn) * c.dt_hist;
+            self.vtx[l] = vx - nx * vn;
+            self.vty[l] = vy - ny * vn;
+            self.vtz[l] = vz - nz * vn;
+            ux[l] = self.vtx[l] * c.dt_hist;
+            uy[l] = self.vty[l] * c.dt_hist;
+            uz[l] = self.vtz[l] * c.dt_hist;
             let (hx, hy, hz) = (self.hx[l], self.hy[l], self.hz[l]);
             let o2 = hx * hx + hy * hy + hz * hz;
             old2[l] = o2;
@@ -511,21 +615,28 @@ mod tests {
 
     #[test]
     fn lanes_match_the_scalar_law_bit_for_bit() {
-        lanes_match(false);
+        lanes_match(false, 1.0);
     }
 
     #[test]
     fn lanes_match_the_scalar_law_bit_for_bit_with_rolling_resistance() {
-        lanes_match(true);
+        lanes_match(true, 1.0);
     }
 
-    fn lanes_match(roll: bool) {
+    #[test]
+    fn lanes_match_the_scalar_law_bit_for_bit_with_dashpots() {
+        lanes_match(false, 0.3);
+        lanes_match(true, 0.6);
+    }
+
+    fn lanes_match(roll: bool, restitution: f64) {
         // The scalar functions of `hertz_mindlin` (and `rolling`) are the specification; the
         // lanes evaluate the same operations in the same order, so every result must have the
         // same bits. Cases: overlaps from 1e-6 to 0.5 R, stick and slip (rolling and at the
         // rolling cap), no history, history along n, coincident centres.
         let mu_r = if roll { 0.1 } else { 0.0 };
-        let law: ContactLaw<f64> = ContactLaw::new(&Material { rolling_friction: mu_r, ..Material::default() });
+        let law: ContactLaw<f64> =
+            ContactLaw::new(&Material { rolling_friction: mu_r, restitution, ..Material::default() });
         let c = PassConsts { law, dt_hist: 0.1, dt_next: 0.1 };
         let mut g = Gen(7);
         let mut b = Batch::<f64>::new();
@@ -592,14 +703,27 @@ mod tests {
                 let du = (v - nc.n * vn) * c.dt_hist;
                 let old = Vec3::new(input.hx[l], input.hy[l], input.hz[l]);
                 let t = tangential::<f64, Libm>(&law, &nc, old, du);
-                let f = nc.n * (-nc.f_n) + t.f_t;
+                let mut f = nc.n * (-nc.f_n) + t.f_t;
+                let mut nxf = nc.n.cross(t.f_t);
+                if law.damped() {
+                    // the dashpots (dashpot.rs): c_n·(v·n)·n, and c_t·v_t unless sliding
+                    let c_n =
+                        crate::dashpot::coefficient::<f64, Libm>(law.damping, nc.k_n, input.imi[l] + input.imj[l]);
+                    let c_t = if t.sliding { 0.0 } else { c_n * law.tangential_damping };
+                    let vt = v - nc.n * vn;
+                    let (fd, td) = (nc.n * (c_n * vn), vt * c_t);
+                    f = f + fd + td;
+                    nxf = nxf + nc.n.cross(td);
+                    let power = c_n * vn * vn + td.dot(vt);
+                    assert_eq!(b.dloss[l].to_bits(), (power * c.dt_hist).to_bits(), "dashpot work, lane {l}");
+                    assert!(c_n > 0.0 && b.dw[l] > 0.0 && b.dw_j[l] > 0.0, "dashpot weights, lane {l}");
+                }
                 let bits = |x: f64| x.to_bits();
                 assert_eq!([b.fx[l], b.fy[l], b.fz[l]].map(bits), f.to_array().map(bits), "force, lane {l}");
                 assert_eq!([b.hx[l], b.hy[l], b.hz[l]].map(bits), t.f_t.to_array().map(bits), "history, lane {l}");
                 assert_eq!((bits(b.kn[l]), bits(b.kt[l])), (bits(nc.k_n), bits(t.k_t)));
                 assert_eq!(b.sliding[l], t.sliding);
                 assert_eq!(bits(b.loss[l]), bits(t.friction_loss));
-                let nxf = nc.n.cross(t.f_t);
                 assert_eq!([b.nfx[l], b.nfy[l], b.nfz[l]].map(bits), nxf.to_array().map(bits));
                 // the weight: the stiffness after closing for the next step, as the module says
                 let a = 2.0 * (-vn).max(0.0) * c.dt_next;

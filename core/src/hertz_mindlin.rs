@@ -34,6 +34,10 @@ pub struct ContactLaw<R> {
     pub rolling_friction: R,
     /// 2.25·μ_r², the factor of the rolling stiffness ([`crate::rolling::stiffness_factor`])
     pub rolling_factor: R,
+    /// η, the dashpots' factor of √(k·m*) from the restitution ([`crate::dashpot`]; 0: none)
+    pub damping: R,
+    /// √(k_t/k_n) = √(4G*/E*): c_t = c_n·√(k_t/k_n)
+    pub tangential_damping: R,
 }
 
 impl<R: Real> ContactLaw<R> {
@@ -45,6 +49,8 @@ impl<R: Real> ContactLaw<R> {
             friction: R::from_f64(m.friction),
             rolling_friction: R::from_f64(m.rolling_friction),
             rolling_factor: R::from_f64(crate::rolling::stiffness_factor(m.rolling_friction)),
+            damping: R::from_f64(crate::dashpot::damping_factor(m.restitution)),
+            tangential_damping: R::from_f64(crate::math::sqrt64(m.stiffness_ratio())),
         }
     }
 
@@ -52,6 +58,12 @@ impl<R: Real> ContactLaw<R> {
     #[inline(always)]
     pub fn k_n(&self, sr: R) -> R {
         R::TWO * self.e_star * sr
+    }
+
+    /// `true` when the contacts have dashpots (η > 0).
+    #[inline(always)]
+    pub fn damped(&self) -> bool {
+        self.damping > R::ZERO
     }
 
     /// Tangential (Mindlin) stiffness k_t = 8·G*·√(R*·δ) (units of E·L0), from `sr` = √(R*·δ).

@@ -45,6 +45,7 @@ mod batch;
 mod cell;
 pub mod checkpoint;
 mod control;
+pub mod dashpot;
 mod error;
 pub mod hertz_mindlin;
 mod in_place;

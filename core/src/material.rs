@@ -19,16 +19,20 @@ pub struct Material {
     /// §4). At 0 nothing of it is computed or stored; above 0 it needs μ > 0 (without friction
     /// the spheres do not spin) and a world with rolling-history capacity (`World<…, PR = P>`).
     pub rolling_friction: f64,
+    /// Coefficient of restitution e ∈ (0, 1] of the viscous contact dashpots (default 1: none):
+    /// c_n = η·√(k_n·m*), c_t = η·√(k_t·m*), η = −2·√(5/6)·ln e/√(ln²e + π²)
+    /// ([`crate::dashpot`], Tsuji et al. 1992, as LIGGGHTS's `model hertz`).
+    pub restitution: f64,
 }
 
 impl Default for Material {
     fn default() -> Self {
-        Self { poisson: 0.3, friction: 0.5, rolling_friction: 0.0 }
+        Self { poisson: 0.3, friction: 0.5, rolling_friction: 0.0, restitution: 1.0 }
     }
 }
 
 impl Material {
-    /// Checks ν ∈ (−1, 0.5), μ ∈ [0, ∞) and μ_r ∈ [0, ∞), μ_r = 0 when μ = 0.
+    /// Checks ν ∈ (−1, 0.5), μ ∈ [0, ∞), μ_r ∈ [0, ∞) (μ_r = 0 when μ = 0) and e ∈ (0, 1].
     pub fn validate(&self) -> Result<(), ConfigError> {
         if !self.poisson.is_finite() {
             return Err(ConfigError::NonFinite("poisson"));
@@ -59,6 +63,12 @@ impl Material {
                 max: max_rolling,
             });
         }
+        if !self.restitution.is_finite() {
+            return Err(ConfigError::NonFinite("restitution"));
+        }
+        if self.restitution <= 0.0 || self.restitution > 1.0 {
+            return Err(ConfigError::OutOfRange { name: "restitution", value: self.restitution, min: 0.0, max: 1.0 });
+        }
         Ok(())
     }
     /// E* = 1/(2·(1 − ν²)) (units of E).
@@ -80,6 +90,10 @@ impl Material {
     /// `true` when μ > 0.
     pub fn is_frictional(&self) -> bool {
         self.friction > 0.0
+    }
+    /// `true` when e < 1 (the contacts have dashpots).
+    pub fn has_dashpots(&self) -> bool {
+        self.restitution < 1.0
     }
     /// `true` when μ_r > 0 (rolling resistance is computed).
     pub fn has_rolling_resistance(&self) -> bool {
@@ -110,21 +124,26 @@ mod tests {
 
     #[test]
     fn rejects_meaningless_values() {
-        // (ν, μ, μ_r)
+        // (ν, μ, μ_r, e)
         let bad = [
-            (0.5, 0.5, 0.0),
-            (-1.0, 0.5, 0.0),
-            (f64::NAN, 0.5, 0.0),
-            (0.3, -0.1, 0.0),
-            (0.3, f64::INFINITY, 0.0),
-            (0.3, 0.5, -0.01),
-            (0.3, 0.5, f64::NAN),
-            (0.3, 0.0, 0.05),
+            (0.5, 0.5, 0.0, 1.0),
+            (-1.0, 0.5, 0.0, 1.0),
+            (f64::NAN, 0.5, 0.0, 1.0),
+            (0.3, -0.1, 0.0, 1.0),
+            (0.3, f64::INFINITY, 0.0, 1.0),
+            (0.3, 0.5, -0.01, 1.0),
+            (0.3, 0.5, f64::NAN, 1.0),
+            (0.3, 0.0, 0.05, 1.0),
+            (0.3, 0.5, 0.0, 0.0),
+            (0.3, 0.5, 0.0, 1.01),
+            (0.3, 0.5, 0.0, f64::NAN),
+            (0.3, 0.5, 0.0, -0.5),
         ];
-        for (nu, mu, mu_r) in bad {
-            let m = Material { poisson: nu, friction: mu, rolling_friction: mu_r };
-            assert!(m.validate().is_err(), "nu={nu} mu={mu} mu_r={mu_r}");
+        for (nu, mu, mu_r, e) in bad {
+            let m = Material { poisson: nu, friction: mu, rolling_friction: mu_r, restitution: e };
+            assert!(m.validate().is_err(), "nu={nu} mu={mu} mu_r={mu_r} e={e}");
         }
+        assert!(Material { restitution: 0.01, ..Material::default() }.validate().is_ok());
         assert!(Material::default().validate().is_ok());
         assert!(Material { rolling_friction: 0.1, ..Material::default() }.validate().is_ok());
         assert!(Material { friction: 0.0, ..Material::default() }.validate().is_ok());

@@ -5,7 +5,7 @@
 //! real position is x = h ⊙ s. Velocities are relative to the affine flow (the "fluctuating"
 //! velocity u that mass damping acts on, docs/PHYSICS.md §2).
 //!
-//! Footprint: 19 numbers of the precision plus 14 bytes per particle (see
+//! Footprint: 21 numbers of the precision plus 8 bytes per particle (see
 //! [`crate::World::BYTES_PER_PARTICLE_BASE`] for the whole world).
 
 use crate::metric::Metric;
@@ -91,6 +91,9 @@ pub(crate) struct Particles<R, const N: usize> {
     /// numbers in one word ([`REF_BITS`]): it only bounds displacements against the skin,
     /// so ⌊s·2²¹⌋ is enough, with its rounding (< 2⁻²¹ of a side per axis) added to the bound
     pub rf: [u64; N],
+    /// the contact dashpots' row V_i of the rigorous bound ([`crate::dashpot`]): scratch of the
+    /// force pass, written only when the contacts are damped
+    pub wd: [R; N],
     pub n: usize,
 }
 
@@ -103,6 +106,7 @@ impl<R: Real, const N: usize> Particles<R, N> {
             um: [[R::ZERO; 4]; N],
             wi: [[R::ZERO; 4]; N],
             rf: [0; N],
+            wd: [R::ZERO; N],
             n: 0,
         }
     }
@@ -129,6 +133,7 @@ impl<R: Real, const N: usize> Particles<R, N> {
             fill(core::ptr::addr_of_mut!((*slot).um), [z; 4]);
             fill(core::ptr::addr_of_mut!((*slot).wi), [z; 4]);
             fill(core::ptr::addr_of_mut!((*slot).rf), 0u64);
+            fill(core::ptr::addr_of_mut!((*slot).wd), z);
             core::ptr::addr_of_mut!((*slot).n).write(0);
         }
     }
@@ -137,7 +142,7 @@ impl<R: Real, const N: usize> Particles<R, N> {
     /// [`Self::init_in_place`] cannot silently leave one uninitialised.
     #[allow(dead_code)]
     fn every_field_is_written_by_init_in_place(&self) {
-        let Self { ft: _, sr: _, um: _, wi: _, rf: _, n: _ } = self;
+        let Self { ft: _, sr: _, um: _, wi: _, rf: _, wd: _, n: _ } = self;
     }
 }
 

@@ -64,6 +64,9 @@ struct Case {
     damp_rotations: bool,
     /// rolling friction μ_r (last, as `damp_rotations`: older inputs decode as before, without)
     rolling: Option<Num>,
+    /// restitution e of the contact dashpots (last, as `rolling`: older inputs decode as
+    /// before, without)
+    restitution: Option<Num>,
 }
 
 const N: usize = 12;
@@ -75,6 +78,7 @@ fuzz_target!(|c: Case| {
             poisson: c.poisson.range(0.0, 0.49),
             friction: c.friction.range(0.0, 1.0),
             rolling_friction: c.rolling.map_or(0.0, |r| r.range(0.0, 0.5)),
+            restitution: c.restitution.map_or(1.0, |e| e.range(0.05, 1.0)),
         },
         damping: Damping::Ratio(if c.axes.is_none() { 0.0 } else { c.xi.range(0.0, 1.0) }),
         damp_rotations: c.damp_rotations,

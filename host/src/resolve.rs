@@ -436,6 +436,21 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
             Number(r.stages[i].damping_ratio)
         ));
     }
+    // contact dashpots beside a mass damping nobody asked for (LIGGGHTS's and Yade's Mindlin
+    // runs have none)
+    let e = scene.material.restitution;
+    let mass_damped = r
+        .stages
+        .iter()
+        .zip(&scene.keys.stages)
+        .any(|(st, spec)| st.damping_ratio > 0.0 && spec.damping_ratio().is_none());
+    if e < 1.0 && defaulted && mass_damped {
+        w.push(format!(
+            "restitution = {}: the contact dashpots act beside the default mass damping (damping_ratio = {}); write damping_ratio = 0 for the dashpots alone, as in LIGGGHTS's model hertz and Yade's MindlinPhys(en = ...)",
+            Number(e),
+            Number(n.damping_ratio)
+        ));
+    }
     if !n.time_step.is_adaptive() && n.dt_over_dt_c < 1e-3 {
         w.push(format!(
             "dt_over_dt_c = {}: below 1e-3 a run takes a thousand times the steps it needs for stability",
@@ -585,6 +600,18 @@ pub(crate) mod tests {
             ),
             (OK.to_string() + "[numerics]\nlocal_damping = 0.2\ndamping_ratio = 0.0\n", 0.5, vec![]),
             (OK.to_string() + "[numerics]\nlocal_damping = 0.2\ndamping_ratio = 0.05\n", 0.5, vec![]),
+            // dashpots beside the default mass damping; not when ξ is written
+            (
+                OK.replace("[particles]", "[material]\nrestitution = 0.5\n[particles]"),
+                0.5,
+                vec!["restitution = 0.5: the contact dashpots act beside the default mass damping"],
+            ),
+            (
+                OK.replace("[particles]", "[material]\nrestitution = 0.5\n[particles]")
+                    + "[numerics]\ndamping_ratio = 0\n",
+                0.5,
+                vec![],
+            ),
             (
                 OK.replace("stress = 1e-4", "stress = 0.05"),
                 0.5,

@@ -4,7 +4,7 @@
 //! uses, in one place.
 //!
 //! Keys (a contract, see the README): `units = "si" | "dimensionless"`; `[material]`
-//! `density`, `youngs_modulus` (SI only), `poisson`, `friction`, `rolling_friction`;
+//! `density`, `youngs_modulus` (SI only), `poisson`, `friction`, `rolling_friction`, `restitution`;
 //! `[particles]` `count`,
 //! `radius_min`, `radius_max` or `distribution` with its keys, `seed`, `solid_fraction`, or
 //! `packing = "file"` with `cell` (when the file states none) and `packing_scale`;
@@ -129,6 +129,9 @@ pub struct MaterialKeys {
     /// μ_r, the rolling friction coefficient (default 0: no rolling resistance)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rolling_friction: Option<f64>,
+    /// e, the coefficient of restitution of the contact dashpots (default 1: none)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<f64>,
 }
 
 /// `[particles]` as written.
@@ -1078,6 +1081,7 @@ impl Scene {
             poisson: m.poisson.unwrap_or(0.3),
             friction: m.friction.unwrap_or(0.5),
             rolling_friction: m.rolling_friction.unwrap_or(0.0),
+            restitution: m.restitution.unwrap_or(1.0),
         };
         if self.material.rolling_friction > 0.0 && self.material.friction == 0.0 {
             return Err(self.error(
@@ -1149,7 +1153,7 @@ impl Scene {
             _ => "",
         };
         let key = match name {
-            "poisson" | "friction" | "rolling_friction" => Key::of("material", name),
+            "poisson" | "friction" | "rolling_friction" | "restitution" => Key::of("material", name),
             "damping_ratio" | "dt_over_dt_c" | "skin" | "safety" | "local_damping" => Key::of("numerics", name),
             _ => return InputError::at(&self.source, None, None, e),
         };
@@ -1666,6 +1670,14 @@ mod tests {
             (
                 &OK.replace("[particles]", "[material]\nrolling_friction = -0.1\n[particles]"),
                 "s.toml:3: [material] `rolling_friction` = -0.1 is out of range",
+            ),
+            (
+                &OK.replace("[particles]", "[material]\nrestitution = 0\n[particles]"),
+                "s.toml:3: [material] `restitution` = 0 is out of range: allowed 0 to 1",
+            ),
+            (
+                &OK.replace("[particles]", "[material]\nrestitution = 1.5\n[particles]"),
+                "s.toml:3: [material] `restitution` = 1.5 is out of range: allowed 0 to 1",
             ),
             (
                 &OK.replace("[particles]", "[material]\nfriction = 0\nrolling_friction = 0.1\n[particles]"),

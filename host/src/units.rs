@@ -175,7 +175,7 @@ fn steps_text(n: f64) -> String {
 /// The human-readable report.
 pub fn text(i: &UnitsInput, o: &UnitsOutput) -> String {
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.6e}"));
-    let m = dimdem_core::Material { poisson: i.poisson, friction: 0.0, rolling_friction: 0.0 };
+    let m = dimdem_core::Material { poisson: i.poisson, friction: 0.0, ..dimdem_core::Material::default() };
     format!(
         "characteristic time      T0 = L0*sqrt(rho/E)        = {:.6e} s\n\
          critical step (paper)  dt_c = 2*R_min*sqrt(rho/E)   = {:.6e} s  ({:.6} T0)\n\

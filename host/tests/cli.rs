@@ -1391,6 +1391,18 @@ fn resume_with_local_damping_is_bit_identical() {
 }
 
 #[test]
+fn resume_with_dashpots_is_bit_identical() {
+    // the restitution is part of the kernel's state: resumes continue as the run never
+    // stopped, and the summary records it
+    let d = tmp("resume-dashpots");
+    let scene = SMALL.replace("friction = 0.5", "friction = 0.5\nrestitution = 0.5");
+    assert_every_resume_is_identical(&d, &scene, 1500, |c| vec![c[0].clone(), c[c.len() - 1].clone()]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("full/summary.json")).unwrap()).unwrap();
+    assert_eq!(s["inputs"]["dimensionless"]["restitution"], 0.5);
+}
+
+#[test]
 fn resume_with_rolling_resistance_is_bit_identical() {
     // the pairs' rolling torques are part of the state: a resumed run must carry them
     let d = tmp("resume-rolling");

@@ -12,6 +12,11 @@ struct Impact {
 /// local damping `local` (α_l), total momentum zero; contact start and end found by linear
 /// interpolation of the gap between steps.
 fn impact(r1: f64, r2: f64, v: f64, dt: f64, local: f64) -> Impact {
+    impact_with(r1, r2, v, dt, local, 1.0)
+}
+
+/// [`impact`] with contact dashpots of restitution `restitution`.
+fn impact_with(r1: f64, r2: f64, v: f64, dt: f64, local: f64, restitution: f64) -> Impact {
     let mut params = Params {
         damping: Damping::Ratio(0.0),
         local_damping: local,
@@ -20,6 +25,7 @@ fn impact(r1: f64, r2: f64, v: f64, dt: f64, local: f64) -> Impact {
         ..Params::default()
     };
     params.material.friction = 0.0;
+    params.material.restitution = restitution;
     let side = 4.0 * (r1 + r2) + 2.0;
     let mut w = Box::new(World::<f64, 2, 4>::new(params, [side; 3]).unwrap());
     let gap0 = 0.01 * (r1 + r2);
@@ -124,6 +130,40 @@ fn local_damping_restitution_of_a_head_on_impact() {
                 let err = (e / expect - 1.0).abs();
                 eprintln!("R1={r1} R2={r2} v={v} alpha_l={alpha} t_c/dt={steps}: e = {e:.6} vs {expect:.6}, relative error {err:.2e} (allowed {tol:.2e})");
                 assert!(err < tol, "R1={r1} R2={r2} v={v} alpha_l={alpha} t_c/dt={steps}: {e} vs {expect}");
+            }
+        }
+    }
+}
+
+/// The dashpots of restitution e ([`dimdem_core::dashpot`]) in a head-on impact return e:
+/// LIGGGHTS 3.8 and Yade 2023.02a, with the same law, return 0.1000 / 0.5000 / 0.9000 and
+/// 0.1001 / 0.5000 / 0.8999 (two 1 mm spheres, E = 1e7 Pa, ν = 0.3, ρ = 2500, no friction, at
+/// 0.1 and 1 m/s; #29). Tsuji's c ∝ δ^{1/4} makes e independent of the speed: three speeds
+/// over two decades, two size ratios. The dashpot takes the velocity half a step old, so its
+/// impulse is off by a fraction of order ζ·ω·Δt̃ (ζ the damping ratio, ω·t_c ≈ π): the
+/// relative error of e is allowed 2π·ζ/(t_c/Δt̃), plus 5e-4 for the Tsuji fit of √(5/6) and
+/// the interpolated end of contact (the peers' 4 digits); at e = 0.1, where ζ = 0.54 makes the
+/// first-order error dominate, it must fall by at least 4 from 100 to 800 steps per contact.
+#[test]
+fn dashpot_restitution_of_a_head_on_impact() {
+    let es = Material::default().e_star();
+    for (r1, r2, v) in [(0.5, 0.5, 1e-3), (0.5, 1.0, 1e-2), (0.5, 1.0, 1e-4)] {
+        let (m1, m2) = (dimdem_core::sphere_mass(r1), dimdem_core::sphere_mass(r2));
+        let (ms, rs) = (m1 * m2 / (m1 + m2), r1 * r2 / (r1 + r2));
+        let tc = 2.868 * (ms * ms / (rs * es * es * v)).powf(0.2);
+        for want in [0.1, 0.5, 0.9] {
+            let zeta = dimdem_core::dashpot::damping_ratio(want);
+            let mut errs = Vec::new();
+            for steps in [100.0, 200.0, 400.0, 800.0] {
+                let e = impact_with(r1, r2, v, tc / steps, 0.0, want).restitution;
+                let err = (e / want - 1.0).abs();
+                let tol = 2.0 * core::f64::consts::PI * zeta / steps + 5e-4;
+                eprintln!("R1={r1} R2={r2} v={v} e={want} t_c/dt={steps}: e = {e:.6}, relative error {err:.2e} (allowed {tol:.2e})");
+                assert!(err < tol, "R1={r1} R2={r2} v={v} e={want} t_c/dt={steps}: {e}");
+                errs.push(err);
+            }
+            if want == 0.1 {
+                assert!(errs[3] < errs[0] / 4.0, "R1={r1} R2={r2} v={v}: not converging, {errs:?}");
             }
         }
     }

@@ -166,6 +166,30 @@ fn energy_balance_closes_with_local_damping() {
     }
 }
 
+/// The same balance with contact dashpots (e = 0.5 and 0.2, frictionless and frictional, no
+/// mass damping; beside local damping): their work is booked from the velocities of the
+/// step before the force evaluation, a first-order estimate ([`dimdem_core::dashpot`]), so
+/// the closure error must fall at least as first order does.
+#[test]
+fn energy_balance_closes_with_dashpots() {
+    for (mu, e, local) in [(0.0, 0.5, 0.0), (0.5, 0.5, 0.0), (0.5, 0.2, 0.1)] {
+        let mut errs = [0.0f64; 3];
+        let mut lost = 0.0f64;
+        for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
+            let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| {
+                w.run((t / dt) as u64).unwrap();
+                lost = w.measure().damping_loss;
+            };
+            let (err, work) =
+                closure_error_with(TimeStep::Absolute(dt), (mu, 0.0, false, 0.0, local), e, TRIAXIAL, step);
+            errs[k] = err;
+            eprintln!("e={e} mu={mu} local={local} dt={dt}: closure error {err:.3e} of the work {work:.4e}, damping {lost:.4e}");
+            assert!(lost > 0.05 * work.abs(), "e={e} mu={mu}: damping loss {lost} of the work {work}");
+        }
+        converges(errs, false, 1e-2, &format!("e={e} mu={mu}"));
+    }
+}
+
 /// The second stage of the balance tests: drained triaxial shear.
 const TRIAXIAL: CellControl = CellControl::triaxial(1e-4, 1e-4, 1e-3);
 
@@ -175,7 +199,18 @@ const TRIAXIAL: CellControl = CellControl::triaxial(1e-4, 1e-4, 1e-3);
 /// mass damping, the rolling friction and the local damping.
 fn closure_error<const PR: usize>(
     time_step: TimeStep,
+    knobs: (f64, f64, bool, f64, f64),
+    second: CellControl,
+    advance: impl FnMut(&mut Box<World<f64, N, P, Libm, PR>>, f64),
+) -> (f64, f64) {
+    closure_error_with(time_step, knobs, 1.0, second, advance)
+}
+
+/// [`closure_error`] with contact dashpots of restitution `restitution`.
+fn closure_error_with<const PR: usize>(
+    time_step: TimeStep,
     (mu, xi, damp_rotations, mu_r, local): (f64, f64, bool, f64, f64),
+    restitution: f64,
     second: CellControl,
     mut advance: impl FnMut(&mut Box<World<f64, N, P, Libm, PR>>, f64),
 ) -> (f64, f64) {
@@ -183,6 +218,7 @@ fn closure_error<const PR: usize>(
         Params { damping: Damping::Ratio(xi), damp_rotations, time_step, local_damping: local, ..Params::default() };
     params.material.friction = mu;
     params.material.rolling_friction = mu_r;
+    params.material.restitution = restitution;
     let mut w = world_with::<f64, Libm, PR>(params);
     w.prepare().unwrap();
     let m0 = w.measure();

@@ -544,3 +544,85 @@ fn the_adaptive_leapfrog_is_second_order() {
     assert!(d1 < 0.5, "bounded");
     assert!(d1 / d2 > 2.5 && d1 / d2 < 6.0, "second order: {}", d1 / d2);
 }
+
+/// A frictionless chain of four spheres of radius ½ along x, periodic, each pressed into its
+/// neighbours by `overlap` and at rest, the alternate ones nudged by ±`v0`: its highest mode
+/// (neighbours in opposition) has ω² = 4k/m and the dashpots damp it at ζ = c/√(k·m) (c the
+/// pair's c_n), and the kernel's rows are exact for it (W = 4k/m, V = 4c/m).
+fn chain(params: Params, overlap: f64, v0: f64) -> Box<World<f64, 4, 16, Libm>> {
+    let s = 1.0 - overlap;
+    let mut params = params;
+    params.material.friction = 0.0;
+    params.policy = StabilityPolicy::Rigorous;
+    let mut w = Box::new(World::<f64, 4, 16, Libm>::new(params, [4.0 * s, 4.0, 4.0]).unwrap());
+    for k in 0..4 {
+        let v = if k % 2 == 0 { v0 } else { -v0 };
+        w.add_particle(Particle {
+            position: [0.3 + k as f64 * s, 2.0, 2.0],
+            radius: 0.5,
+            velocity: [v, 0.0, 0.0],
+            ..Default::default()
+        })
+        .unwrap();
+    }
+    w.set_control(CellControl::fixed()).unwrap();
+    w.prepare().unwrap();
+    w
+}
+
+#[test]
+fn dashpots_are_stable_below_their_bound_which_is_the_lagged_limit() {
+    // The dashpots are explicit (they take the velocity half a step old), so a mode of
+    // frequency ω and damping ratio ζ is stable only for ωΔt < 2(√(1 + ζ²) − ζ), far below 2
+    // for strong damping (dashpot.rs). The kernel's bound must be that limit where its rows are
+    // exact (the chain's top mode; ≤ 3 % below it for the stiffness growth it anticipates), the
+    // kernel must take every step below it and lose energy, and refuse every step above it
+    // leaving the state as it was. e from 0.05 to 0.99, overlaps δ/R from 1e-3 to 0.1, steps
+    // drawn on either side.
+    let (below, above) = (Cell::new(0usize), Cell::new(0usize));
+    let cases = (0.05f64..0.99, -3.0f64..-1.0, prop_oneof![0.05f64..0.98, 1.001f64..1.5]);
+    runner(64)
+        .run(&cases, |(e, log_overlap, r)| {
+            let overlap = 0.5 * 10f64.powf(log_overlap);
+            let mut params = Params { damping: Damping::Ratio(0.0), ..Params::default() };
+            params.material.restitution = e;
+            let m = dimdem_core::sphere_mass(0.5);
+            let k = 2.0 * params.material.e_star() * (0.25 * overlap).sqrt();
+            let omega = (4.0 * k / m).sqrt();
+            let c = dimdem_core::dashpot::damping_factor(e) * (k * m / 2.0).sqrt();
+            let zeta = c / (k * m).sqrt();
+            let lagged = 2.0 * ((1.0 + zeta * zeta).sqrt() - zeta) / omega;
+            let mut w = chain(params, overlap, 1e-4 * overlap * omega);
+            let dtc = w.dt_crit_rigorous();
+            prop_assert!(
+                dtc <= lagged && dtc > 0.97 * lagged,
+                "e={e} δ={overlap}: bound {dtc} against the lagged limit {lagged}"
+            );
+            w.set_time_step(TimeStep::Absolute(r * dtc)).unwrap();
+            if r > 1.0 {
+                let before = w.checksum();
+                let refused = matches!(w.step(), Err(StepError::Unstable { bound: Bound::Rigorous, .. }));
+                prop_assert!(refused && w.checksum() == before, "e={e} δ={overlap} Δt/Δt_b={r}: taken");
+                above.set(above.get() + 1);
+                return Ok(());
+            }
+            // the oscillation's energy: kinetic and elastic less the chain's at rest
+            let rest = chain(params, overlap, 0.0).measure().elastic;
+            let energy = |w: &World<f64, 4, 16, Libm>| {
+                let m = w.measure();
+                m.kinetic + (m.elastic - rest)
+            };
+            let start = energy(&w);
+            for step in 0..3000 {
+                let s = w.step();
+                prop_assert!(s.is_ok(), "e={e} δ={overlap} Δt/Δt_b={r}, step {step}: {s:?}");
+            }
+            let end = energy(&w);
+            prop_assert!(end.is_finite() && end < start, "e={e} δ={overlap} Δt/Δt_b={r}: {start} → {end}");
+            below.set(below.get() + 1);
+            Ok(())
+        })
+        .unwrap();
+    let (below, above) = (below.get(), above.get());
+    assert!(below >= 16 && above >= 16, "cases below {below}, above {above}");
+}

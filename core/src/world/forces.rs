@@ -29,6 +29,8 @@ struct PassSums<R> {
     mindlin: R,
     /// rolling at the cap (with rolling resistance)
     rolling: R,
+    /// the contact dashpots' work (with dashpots)
+    viscous: R,
 }
 
 /// Listed pairs found apart by the force pass's walk, handled [`LANES`] at a time.
@@ -78,6 +80,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             let p = &mut self.p;
             for i in 0..n {
                 p.ft[i] = [R::ZERO; 8];
+            }
+            if law.damped() {
+                for i in 0..n {
+                    p.wd[i] = R::ZERO;
+                }
             }
         }
         let servo = self.control.axes.iter().any(|a| matches!(a, AxisControl::Stress { .. }));
@@ -134,7 +141,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         if batch.len > 0 {
             self.flush(&mut batch, &consts, (servo, shear_servo), approach, &aff, &mut acc);
         }
-        let PassSums { sd, md, so, ms, contacts, sliding, friction, mindlin, rolling } = acc;
+        let PassSums { sd, md, so, ms, contacts, sliding, friction, mindlin, rolling, viscous } = acc;
         let inv_v = 1.0 / self.cell.volume();
         let mut s = Stats::default();
         for k in 0..3 {
@@ -143,11 +150,8 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             s.shear[k] = so[k].to_f64() * inv_v;
             s.shear_modulus[k] = ms[k].to_f64() * inv_v;
         }
-        let mut wmax = R::ZERO;
-        for i in 0..n {
-            wmax = wmax.max(self.p.ft[i][LAST]);
-        }
-        s.omega_b = crate::math::sqrt64(wmax.to_f64());
+        s.omega_b = self.contact_bound(law.damped());
+        self.damping_loss += viscous.to_f64();
         s.contacts = contacts;
         s.sliding = sliding;
         self.friction_loss += friction.to_f64();
@@ -156,6 +160,26 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             self.rolling_loss += rolling.to_f64();
         }
         self.stats = s;
+    }
+
+    /// ω̃_b from the rows of the last force pass: √(max_i W_i), or with dashpots
+    /// max_i [`crate::dashpot::equivalent_frequency`] of W_i and s·V_i, s = √(1 + α_l) (so that
+    /// [`Self::omega_bound`]'s factor s for the local damping scales both rows by 1 + α_l).
+    fn contact_bound(&self, damped: bool) -> f64 {
+        let p = &self.p;
+        if !damped {
+            let mut wmax = R::ZERO;
+            for i in 0..p.n {
+                wmax = wmax.max(p.ft[i][LAST]);
+            }
+            return crate::math::sqrt64(wmax.to_f64());
+        }
+        let s = crate::local_damping::frequency_factor(self.params.local_damping);
+        let mut omega = 0.0f64;
+        for i in 0..p.n {
+            omega = omega.max(crate::dashpot::equivalent_frequency(p.ft[i][LAST].to_f64(), s * p.wd[i].to_f64()));
+        }
+        omega
     }
 
     /// A listed pair that does not touch: its history (if any) is dropped, and if it may
@@ -210,6 +234,19 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             let (wi, wj) = stability::contact_weights(kn, kt, inv_m, [rot.0, rot.1], g, (g[0] * g[1]).sqrt_exact());
             p.ft[i][LAST] += wi;
             p.ft[j][LAST] += wj;
+            if law.damped() {
+                // the dashpots at that stiffness ([`crate::dashpot`])
+                let c_n = crate::dashpot::coefficient::<R, B>(law.damping, kn, inv_m[0] + inv_m[1]);
+                let c_t = if frictional { c_n * law.tangential_damping } else { R::ZERO };
+                let g = [
+                    stability::end_weight(c_n, c_t, inv_m[0], rot.0),
+                    stability::end_weight(c_n, c_t, inv_m[1], rot.1),
+                ];
+                let (vi, vj) =
+                    stability::contact_weights(c_n, c_t, inv_m, [rot.0, rot.1], g, (g[0] * g[1]).sqrt_exact());
+                p.wd[i] += vi;
+                p.wd[j] += vj;
+            }
             if rolling {
                 let k_r = crate::rolling::rolling_stiffness(law.rolling_factor, ri * rj / (ri + rj), kn);
                 let inv_i = [p.wi[i][LAST], p.wi[j][LAST]];
@@ -308,7 +345,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             mut friction,
             mut mindlin,
             rolling: mut roll_loss,
+            mut viscous,
         } = *acc;
+        let damped = consts.law.damped();
         for l in 0..batch.len.min(LANES) {
             let (q, i, j) = (batch.slot[l] as usize, batch.pi[l] as usize, batch.pj[l] as usize);
             if !batch.valid[l] {
@@ -323,6 +362,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             // force and weight as one group of four (x − f ≡ x + (−f) bit for bit)
             add4::<R, 0>(&mut p.ft[i], [fx, fy, fz, wi]);
             add4::<R, 0>(&mut p.ft[j], [-fx, -fy, -fz, wj]);
+            if damped {
+                p.wd[i] += batch.dw[l];
+                p.wd[j] += batch.dw_j[l];
+                viscous += batch.dloss[l];
+            }
             if frictional {
                 let (nx, ny, nz) = (batch.nfx[l], batch.nfy[l], batch.nfz[l]);
                 let (ai, aj) = (batch.ai[l], batch.aj[l]);
@@ -370,7 +414,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             }
             contacts += 1;
         }
-        *acc = PassSums { sd, md, so, ms, contacts, sliding, friction, mindlin, rolling: roll_loss };
+        *acc = PassSums { sd, md, so, ms, contacts, sliding, friction, mindlin, rolling: roll_loss, viscous };
         batch.len = 0;
     }
 }

@@ -50,10 +50,11 @@ use crate::{
 /// scene comes within orders of magnitude of it.
 pub const MAX_SPEED: f64 = 1e6;
 
-/// First word of every checkpoint ("dimdem" + format version 9: the cell as a matrix with its
+/// First word of every checkpoint ("dimdem" + format version 10: the cell as a matrix with its
 /// deformation gradient and flips, the shear and spin controls, whether the spins are damped,
-/// the rolling friction, its loss and the pairs' rolling histories, the local damping).
-pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_0009;
+/// the rolling friction, its loss and the pairs' rolling histories, the local damping, the
+/// restitution).
+pub const CHECKPOINT_MAGIC: u64 = 0x6469_6d64_656d_000a;
 
 /// What the last force evaluation found.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -134,7 +135,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
     /// The exact static footprint of this world type in bytes.
     pub const BYTES: usize = core::mem::size_of::<Self>();
     /// Bytes per particle of the particle arrays and the grid, without the pair list.
-    pub const BYTES_PER_PARTICLE_BASE: usize = 20 * R::BYTES + 8 + 4 * 4;
+    pub const BYTES_PER_PARTICLE_BASE: usize = 21 * R::BYTES + 8 + 4 * 4;
     /// Bytes per neighbour pair (index and tangential history, and the rolling history when
     /// `PR` = `P`).
     pub const BYTES_PER_PAIR: usize = 4 + 3 * R::BYTES + if PR > 0 { 3 * R::BYTES } else { 0 };

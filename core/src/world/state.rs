@@ -150,6 +150,7 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         wf(v, &mut pr.material.poisson);
         wf(v, &mut pr.material.friction);
         wf(v, &mut pr.material.rolling_friction);
+        wf(v, &mut pr.material.restitution);
         let (mut tag, mut d) = match pr.damping {
             Damping::Ratio(x) => (0u64, x),
             Damping::Coefficient(a) => (1u64, a),

@@ -93,6 +93,10 @@ fn every_instruction_set_gives_the_same_bits() {
     }
     // local damping: its factors on every force and torque component, in every lane
     same_bits_on_every_instruction_set::<0>(Params { local_damping: 0.3, ..Params::default() });
+    // contact dashpots: their lanes, the damping rows and the bound from them
+    let mut dashpots = Params::default();
+    dashpots.material.restitution = 0.3;
+    same_bits_on_every_instruction_set::<0>(dashpots);
     // rolling resistance: its lanes, torques and histories
     let mut rolling = Params::default();
     rolling.material.rolling_friction = 0.1;
@@ -316,6 +320,10 @@ fn checkpoint_resume_is_bit_identical() {
     checkpoint_resume_with(Params { time_step: TimeStep::Adaptive { safety: 0.7 }, ..Params::default() }, 20);
     // the local damping comes back with the state (a world built without it resumes with it)
     checkpoint_resume_with(Params { local_damping: 0.25, ..Params::default() }, 300);
+    // and so does the restitution of the dashpots
+    let mut dashpots = Params::default();
+    dashpots.material.restitution = 0.4;
+    checkpoint_resume_with(dashpots, 300);
 }
 
 fn checkpoint_resume_with(params: Params, steps: u64) {

@@ -47,6 +47,8 @@ pub struct Dimensionless {
     pub precision: &'static str,
     /// R̃_max (L0)
     pub radius_max: f64,
+    /// e, the restitution of the contact dashpots (1: none)
+    pub restitution: f64,
     /// R̃_min (L0)
     pub radius_min: f64,
     /// μ_r

@@ -48,6 +48,7 @@ pub(super) fn inputs(job: &Job, count: usize, [r_min, r_max]: [f64; 2]) -> Input
         precision: r.precision.name(),
         radius_max: r_max,
         radius_min: r.r_min,
+        restitution: p.material.restitution,
         rolling_friction: p.material.rolling_friction,
         skin: p.skin,
         stability: p.policy.name(),

@@ -3,7 +3,7 @@
 //! at a fixed step, then 200 steps of compression to twice the stress with the adaptive step
 //! (these two with Cundall's local damping α_l = 0.3 beside the mass damping), then 160 steps
 //! of drained simple shear at a fixed step (γ = 0.8: the cell flips once), all with rolling
-//! resistance (μ_r = 0.05).
+//! resistance (μ_r = 0.05) and contact dashpots (e = 0.7).
 //! Everything derives from a fixed seed with integer arithmetic, so both sides start from the
 //! same bits.
 #![no_std]
@@ -90,5 +90,6 @@ pub fn world() -> Result<SceneWorld, dimdem_core::ConfigError> {
         ..Params::default()
     };
     params.material.rolling_friction = 0.05;
+    params.material.restitution = 0.7;
     World::new(params, [5.0 * 1.45; 3])
 }
