@@ -713,7 +713,7 @@ mod tests {
                     let vt = v - nc.n * vn;
                     let (fd, td) = (nc.n * (c_n * vn), vt * c_t);
                     f = f + fd + td;
-                    nxf = nxf + nc.n.cross(td);
+                    nxf += nc.n.cross(td);
                     let power = c_n * vn * vn + td.dot(vt);
                     assert_eq!(b.dloss[l].to_bits(), (power * c.dt_hist).to_bits(), "dashpot work, lane {l}");
                     assert!(c_n > 0.0 && b.dw[l] > 0.0 && b.dw_j[l] > 0.0, "dashpot weights, lane {l}");

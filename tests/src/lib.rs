@@ -43,9 +43,45 @@ pub fn omega_max_below(parts: &[Particle], cell: [f64; 3], m: &Material, frictio
     eigen::positive_definite(a, size)
 }
 
+/// Whether the explicit step Δt̃ is stable for the same assembly as [`true_omega_max`] with the
+/// contact dashpots of `m.restitution` (written here independently of the kernel: c = η·√(k·m*),
+/// η = −2·√(5/6)·ln e/√(ln²e + π²), on the normal and the tangential stiffness), every force
+/// scaled by up to `scale` (1 + α_l with local damping, else 1): whether
+/// λ_max(scale·(Δt̃²A + 2Δt̃D)) < 4, A and D the mass-scaled stiffness and damping, i.e. whether
+/// (2/Δt̃)²·I − scale·(A + (2/Δt̃)·D) is positive definite (one LDLᵀ factorisation). The energy
+/// of the lagged scheme is then positive definite and never grows (docs/PHYSICS.md §3). Without
+/// dashpots it is `omega_max_below(…, 2/(Δt̃·√scale))`.
+pub fn explicit_step_stable(
+    parts: &[Particle],
+    cell: [f64; 3],
+    m: &Material,
+    frictional: bool,
+    dt: f64,
+    scale: f64,
+) -> bool {
+    let (mut a, size) = scaled_operator(parts, cell, m, frictional, 2.0 / dt);
+    let w2 = (2.0 / dt) * (2.0 / dt);
+    for (k, x) in a.iter_mut().enumerate() {
+        *x = if k % (size + 1) == 0 { w2 - scale * *x } else { -scale * *x };
+    }
+    eigen::positive_definite(a, size)
+}
+
 /// The mass-scaled stiffness M^{-1/2} K M^{-1/2} of [`true_omega_max`] (row-major) and its
 /// size.
 fn scaled_stiffness(parts: &[Particle], cell: [f64; 3], m: &Material, frictional: bool) -> (Vec<f64>, usize) {
+    scaled_operator(parts, cell, m, frictional, 0.0)
+}
+
+/// M^{-1/2}·(K + `viscous`·C)·M^{-1/2}, C the dashpots' damping matrix (built as K, with c_n and
+/// c_t in place of k_n and k_t), and its size.
+fn scaled_operator(
+    parts: &[Particle],
+    cell: [f64; 3],
+    m: &Material,
+    frictional: bool,
+    viscous: f64,
+) -> (Vec<f64>, usize) {
     let n = parts.len();
     let dof = if frictional { 6 } else { 3 };
     let size = dof * n;
@@ -69,6 +105,17 @@ fn scaled_stiffness(parts: &[Particle], cell: [f64; 3], m: &Material, frictional
             let rs = pi.radius * pj.radius / (pi.radius + pj.radius);
             let kn = 2.0 * es * (rs * delta).sqrt();
             let kt = if frictional { 8.0 * gs * (rs * delta).sqrt() } else { 0.0 };
+            // the dashpots: c = η·√(k·m*) (Tsuji et al. 1992)
+            let (mi, mj) = (dimdem_core::sphere_mass(pi.radius), dimdem_core::sphere_mass(pj.radius));
+            let m_star = mi * mj / (mi + mj);
+            let eta = if m.restitution < 1.0 {
+                let l = m.restitution.ln();
+                -2.0 * (5.0f64 / 6.0).sqrt() * l / (l * l + core::f64::consts::PI * core::f64::consts::PI).sqrt()
+            } else {
+                0.0
+            };
+            let (kn_el, kn, kt) =
+                (kn, kn + viscous * eta * (kn * m_star).sqrt(), kt + viscous * eta * (kt * m_star).sqrt());
             let (ai, aj) = (pi.radius - delta / 2.0, pj.radius - delta / 2.0);
             // B: Δ = u_j − u_i − (a_i θ_i + a_j θ_j) × n ; [θ×n]_r = ε_rst θ_s n_t
             let mut b = vec![[0.0f64; 3]; 2 * dof]; // columns: (dof index within the pair) → 3-vector
@@ -107,7 +154,7 @@ fn scaled_stiffness(parts: &[Particle], cell: [f64; 3], m: &Material, frictional
             }
             if frictional && m.rolling_friction > 0.0 {
                 // rolling: k_r·(I − nnᵀ) on θ_i − θ_j, k_r = 2.25·μ_r²·R*²·k_n
-                let kr = 2.25 * m.rolling_friction * m.rolling_friction * rs * rs * kn;
+                let kr = 2.25 * m.rolling_friction * m.rolling_friction * rs * rs * kn_el;
                 for r in 0..3 {
                     for s in 0..3 {
                         let p = kr * ((r == s) as u8 as f64 - nrm[r] * nrm[s]);

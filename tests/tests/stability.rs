@@ -6,7 +6,7 @@ use dimdem_core::{
     World,
 };
 use dimdem_tests::prop::runner;
-use dimdem_tests::{omega_max_below, true_omega_max};
+use dimdem_tests::{explicit_step_stable, omega_max_below, true_omega_max};
 use proptest::prelude::*;
 
 /// Largest |x| over `steps` steps of x'' = −ω²x − 2ξω x' from x = 1, v = 0, centred damping
@@ -144,6 +144,11 @@ fn local() -> impl Strategy<Value = f64> {
     prop_oneof![Just(0.0), 0.05f64..0.7]
 }
 
+/// The restitution of the contact dashpots: none (1) half of the time, else 0.05 to 1.
+fn restitution() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(1.0), 0.05f64..1.0]
+}
+
 /// Mass damping: ξ (none half of the time, else up to 0.3) and whether it acts on the spins.
 fn damping() -> impl Strategy<Value = (f64, bool)> {
     (prop_oneof![Just(0.0), 0.0f64..0.3], any::<bool>())
@@ -263,6 +268,42 @@ fn rigorous_bound_holds_with_rolling_resistance() {
         bound_is_never_below_truth(assembly(), 32, mu_r);
         bound_is_never_below_truth(graded_assembly(), 32, mu_r);
     }
+}
+
+/// With contact dashpots (e drawn from 0.05 to 1, frictional or not, equal and graded spheres,
+/// at rest): the step 2/ω̃_b the kernel allows, less round-off, is stable for the true A and D,
+/// λ_max(Δt²A + 2ΔtD) < 4 ([`explicit_step_stable`]). Cases set aside counted.
+#[test]
+fn rigorous_bound_holds_with_dashpots() {
+    let (checked, aside) = (Cell::new(0u32), Cell::new(0u32));
+    for graded in [false, true] {
+        let assemblies = if graded { graded_assembly().boxed() } else { assembly().boxed() };
+        runner(32)
+            .run(&(assemblies, 0.05f64..1.0), |((side, spheres, frictional), e)| {
+                let m =
+                    Material { friction: if frictional { 0.5 } else { 0.0 }, restitution: e, ..Material::default() };
+                let Some(w) = world_at_rest(side, &spheres, m) else {
+                    aside.set(aside.get() + 1);
+                    return Ok(());
+                };
+                let parts: Vec<Particle> = (0..w.len()).map(|i| w.particle(i).unwrap()).collect();
+                if centres_coincide(&parts, side) || w.omega_bound() == 0.0 {
+                    aside.set(aside.get() + 1);
+                    return Ok(());
+                }
+                let dt = 2.0 / (w.omega_bound() * (1.0 + 1e-10));
+                prop_assert!(
+                    explicit_step_stable(&parts, [side; 3], &m, frictional, dt, 1.0),
+                    "e={e}: the bound's step {dt} is beyond the explicit limit"
+                );
+                checked.set(checked.get() + 1);
+                Ok(())
+            })
+            .unwrap();
+    }
+    let (c, a) = (checked.get(), aside.get());
+    eprintln!("{c} of 64 cases checked ({a} set aside)");
+    assert!(c >= 32, "too few cases checked: {c} of 64");
 }
 
 /// The same at size ratios up to 20, where the bound's mass scaling matters: a large sphere's
@@ -459,18 +500,19 @@ fn a_step_above_the_rigorous_bound_is_refused_and_nothing_changes() {
 fn an_adaptive_step_never_reaches_the_true_stability_limit() {
     // Random assemblies (overlaps from none to large, so the spheres fly apart), frictional or
     // not, damped or not (spins too, or not: centred damping never lowers the limit), with
-    // local damping or not, with an adaptive step at a random safety: before every fourth step
-    // the step the kernel is about to take times the true highest eigenfrequency of the state,
-    // times √(1 + α_l) with local damping, stays below 2 (decided by one LDLᵀ factorisation of
-    // (2/Δt)²·I − A). A step may be refused for moving a sphere too far
+    // local damping or not, with contact dashpots or not, with an adaptive step at a random
+    // safety: before every fourth step the step the kernel is about to take is stable for the
+    // true stiffness A and dashpot damping D of the state, λ_max((1 + α_l)·(Δt²A + 2ΔtD)) < 4
+    // (without dashpots: Δt·ω_true·√(1 + α_l) < 2), decided by one LDLᵀ factorisation of
+    // (2/Δt)²·I − (1 + α_l)·(A + (2/Δt)·D). A step may be refused for moving a sphere too far
     // (the dynamics of a large overlap), never for instability. Cases set aside (the kernel
     // refuses to build them, coincident centres) are counted; at least half must be checked.
     let (checked, states, aside) = (Cell::new(0u32), Cell::new(0u32), Cell::new(0u32));
     let cases = 12;
     runner(cases)
         .run(
-            &(assembly(), 0.3f64..0.95, damping(), local()),
-            |((side, spheres, frictional), safety, (xi, damp_rotations), local_damping)| {
+            &(assembly(), 0.3f64..0.95, damping(), local(), restitution()),
+            |((side, spheres, frictional), safety, (xi, damp_rotations), local_damping, restitution)| {
                 let mut params = Params {
                     time_step: TimeStep::Adaptive { safety },
                     damping: Damping::Ratio(xi),
@@ -479,6 +521,7 @@ fn an_adaptive_step_never_reaches_the_true_stability_limit() {
                     ..Params::default()
                 };
                 params.material.friction = if frictional { 0.5 } else { 0.0 };
+                params.material.restitution = restitution;
                 let Some(mut w) = world_with(params, side, &spheres) else {
                     aside.set(aside.get() + 1);
                     return Ok(());
@@ -489,12 +532,11 @@ fn an_adaptive_step_never_reaches_the_true_stability_limit() {
                         if centres_coincide(&parts, side) {
                             break;
                         }
-                        // local damping stiffens what the step sees by up to 1 + α_l: the frozen
-                        // damped system's highest frequency is √(1 + α_l)·ω_true
-                        let limit = 2.0 / (w.dt() * (1.0 + local_damping).sqrt());
+                        // local damping stiffens what the step sees by up to 1 + α_l
+                        let m = &params.material;
                         prop_assert!(
-                            omega_max_below(&parts, [side; 3], &params.material, frictional, limit),
-                            "step {step}: dt {} · ω_true >= 2",
+                            explicit_step_stable(&parts, [side; 3], m, frictional, w.dt(), 1.0 + local_damping),
+                            "step {step}: dt {} beyond the explicit limit (e = {restitution})",
                             w.dt()
                         );
                         prop_assert!(w.dt() * w.omega_bound() <= 2.0 * safety * (1.0 + 1e-12));
