@@ -49,7 +49,8 @@ pub fn damping_factor(restitution: f64) -> f64 {
         return 0.0;
     }
     let l = libm::log(restitution);
-    -2.0 * libm::sqrt(5.0 / 6.0) * l / libm::sqrt(l * l + core::f64::consts::PI * core::f64::consts::PI)
+    -2.0 * crate::math::sqrt64(5.0 / 6.0) * l
+        / crate::math::sqrt64(l * l + core::f64::consts::PI * core::f64::consts::PI)
 }
 
 /// The damping ratio ζ = η/2 of the normal dashpot (c_n over 2·√(k_n·m*), the critical
