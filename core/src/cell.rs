@@ -93,6 +93,15 @@ impl Cell {
         [self.h[0][0], self.h[1][1], self.h[2][2]]
     }
 
+    /// The length of the cell's longest edge, max_k |h_k| (L0), h_k the columns of h: the
+    /// span over which the flow's velocity is bounded ([`crate::MAX_SPEED`]).
+    pub fn extent(&self) -> f64 {
+        let edge = |k: usize| {
+            crate::math::sqrt64(self.h[0][k] * self.h[0][k] + self.h[1][k] * self.h[1][k] + self.h[2][k] * self.h[2][k])
+        };
+        edge(0).max(edge(1)).max(edge(2))
+    }
+
     /// V = det h (h_1·h_2·h_3 for a box).
     pub fn volume(&self) -> f64 {
         volume_of(&self.h)

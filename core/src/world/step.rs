@@ -10,7 +10,7 @@ use crate::neighbors::must_rebuild;
 use crate::particles::REFERENCE_ERROR;
 use crate::{
     stability, AxisControl, Backend, ConfigError, Event, Flow, Leapfrog, LocalDamping, NoObserver, Observer, Real,
-    StepError, TimeStep, MAX_SIZE_RATIO, MAX_STRAIN_PER_STEP,
+    StepError, TimeStep, MAX_SIZE_RATIO, MAX_SPEED, MAX_STRAIN_PER_STEP,
 };
 
 use super::kinematics::{Current, Kin, Predicted};
@@ -41,7 +41,12 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
     }
 
     /// The rates of the step: given, or the servo's for a stress-controlled component
-    /// (updating the copy `servo` of its memory).
+    /// (updating the copy `servo` of its memory). Each rate is refused beyond
+    /// min([`MAX_STRAIN_PER_STEP`]/Δt̃, [`MAX_SPEED`]/L̃): the cell strained by at most 1 % a
+    /// step, and the flow's velocity across the cell's longest edge L̃ ([`crate::Cell::extent`])
+    /// no faster than a particle may be given. (Without the second, a rate of 10²⁴⁵ at a
+    /// denormal Δt̃ strains the cell by nothing, but the dashpots' forces from its velocities
+    /// overflow.)
     fn loading(&self, servo: &mut [ServoAxis; 6], dt: f64) -> Result<Flow, StepError> {
         let mut flow = Flow { spin: self.control.spin, ..Flow::default() };
         let phi = self.vol_particles / self.cell.volume();
@@ -66,10 +71,11 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
             let side = widths[a].min(widths[b]);
             flow.shear[k] = rate(3 + k, self.control.shear[k], self.stats.shear[k], self.stats.shear_modulus[k], side);
         }
-        let limit = MAX_STRAIN_PER_STEP / dt;
+        let extent = self.cell.extent();
+        let limit = (MAX_STRAIN_PER_STEP / dt).min(MAX_SPEED / extent);
         for (name, values) in [("strain_rate", flow.rates), ("shear_rate", flow.shear), ("spin", flow.spin)] {
             for r in values {
-                if (r * dt).abs() > MAX_STRAIN_PER_STEP || r.is_nan() {
+                if (r * dt).abs() > MAX_STRAIN_PER_STEP || r.abs() * extent > MAX_SPEED || r.is_nan() {
                     return Err(ConfigError::OutOfRange { name, value: r, min: -limit, max: limit }.into());
                 }
             }

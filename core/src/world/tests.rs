@@ -494,3 +494,44 @@ fn a_step_between_the_damped_and_the_contacts_bound_is_refused_and_nothing_chang
     w.set_time_step(TimeStep::Absolute(0.99 * w.dt_crit_rigorous())).unwrap();
     w.step().unwrap();
 }
+
+#[test]
+fn a_flow_faster_than_a_particle_may_move_is_refused_even_at_a_tiny_step() {
+    // (component, rate, Δt̃, refused): the cell is 10 long, so |rate| ≤ MAX_SPEED/10 = 10⁵,
+    // whatever the strain per step (here ≤ 2·10⁻⁷, far below MAX_STRAIN_PER_STEP)
+    let cases = [
+        ("strain_rate", 0.9e5, 1e-12, false),
+        ("strain_rate", 2e5, 1e-12, true),
+        ("shear_rate", -2e5, 1e-12, true),
+        ("spin", 2e5, 1e-12, true),
+        // the step fuzzer's find: at a denormal step such a rate strains by nothing, but the
+        // dashpots' forces from the flow's velocity overflowed the measures
+        ("shear_rate", -1.4e245, 3.2e-319, true),
+    ];
+    let params = Params { material: Material { restitution: 0.4, ..Material::default() }, ..Params::default() };
+    for (name, r, dt, refused) in cases {
+        let mut w = pair(params, -0.02);
+        let mut ctl = CellControl::fixed();
+        match name {
+            "strain_rate" => ctl.axes[2] = AxisControl::Rate(r),
+            "shear_rate" => ctl.shear[2] = AxisControl::Rate(r),
+            _ => ctl.spin[0] = r,
+        }
+        w.set_control(ctl).unwrap();
+        w.set_time_step(TimeStep::Absolute(dt)).unwrap();
+        w.prepare().unwrap();
+        let before = w.checksum();
+        match (w.step(), refused) {
+            (Ok(()), false) => {
+                let m = w.measure();
+                assert!(m.ufr.is_finite() && m.p.is_finite() && m.damping_loss.is_finite(), "{name} {r}: {m:?}");
+            }
+            (Err(StepError::Config(ConfigError::OutOfRange { name: got, max, .. })), true) => {
+                assert_eq!(got, name);
+                assert!(max <= MAX_SPEED / 10.0 && r.abs() > max, "{name} {r}: limit {max}");
+                assert_eq!(w.checksum(), before, "a refused step changed the state");
+            }
+            (res, _) => panic!("{name} {r} at Δt̃ {dt}: {res:?}, expected refused = {refused}"),
+        }
+    }
+}
