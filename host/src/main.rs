@@ -77,6 +77,10 @@ struct SweepArgs {
     /// 2,000 spheres, 2 above; 1 for a packing file)
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
     replicas: Option<usize>,
+    /// only these knobs beside the reference, its check and the scene's setting
+    /// (comma-separated, e.g. damping_ratio,local_damping,restitution,ramp_strain; default all)
+    #[arg(long)]
+    knobs: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -555,13 +559,17 @@ fn cmd_pack(a: PackArgs) -> Result<(), Exit> {
     }
     // what `run` cannot take is refused here too: more spheres than its largest capacity, or
     // too few for a periodic cell (with the default skin, 0.1·L0 = 0.2·R_min)
-    let largest = dimdem::run::CAPACITIES[dimdem::run::CAPACITIES.len() - 1];
+    let largest = dimdem::run::LARGEST;
     if a.count as usize > largest {
         return Err(InputError {
             file: None,
             line: None,
             key: Some("--count".into()),
-            message: format!("= {}: exceeds the largest capacity of `dimdem run`, {largest}", a.count),
+            message: format!(
+                "= {}: exceeds the largest capacity of `dimdem run`, {largest}{}",
+                a.count,
+                dimdem::run::LARGEST_NOTE
+            ),
         }
         .into());
     }
@@ -629,7 +637,10 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
 fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     let scene = load_scene(&a.scene)?;
     dimdem::sweep::check(&scene)?;
-    let opts = dimdem::sweep::Options::for_scene(&scene, a.jobs, a.replicas);
+    let mut opts = dimdem::sweep::Options::for_scene(&scene, a.jobs, a.replicas);
+    if let Some(list) = &a.knobs {
+        opts = opts.with_knobs(dimdem::sweep::Knobs::parse(list)?);
+    }
     // an output directory that cannot be made is bad input (exit 2), as for `run`
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
     let rep = dimdem::sweep::sweep(&scene, &a.out, opts, &dimdem::sweep::Threads(opts.threads))?;

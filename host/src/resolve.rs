@@ -90,6 +90,9 @@ pub struct Stage {
     pub lateral_stress: f64,
     /// Cundall's local damping α_l of the stage: its own `local_damping`, or `[numerics]`'s
     pub local_damping: f64,
+    /// the restitution e of the stage's contact dashpots: its own `restitution`, or
+    /// `[material]`'s (1: none)
+    pub restitution: f64,
     /// step budget
     pub max_steps: u64,
     /// the plane (i, j) of a simple shear, v_i = γ̇·x_j
@@ -161,6 +164,7 @@ impl Stage {
             cyclic: None,
             damping_ratio: 0.0,
             local_damping: 0.0,
+            restitution: 1.0,
             max_steps,
             ufr_below: None,
         }
@@ -281,6 +285,7 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
         let mut st = Stage::empty(spec.kind(), spec.max_steps().map_or(DEFAULT_MAX_STEPS, |k| k.max(1) as u64));
         st.damping_ratio = spec.damping_ratio().unwrap_or(scene.numerics.damping_ratio);
         st.local_damping = spec.local_damping().unwrap_or(scene.numerics.local_damping);
+        st.restitution = spec.restitution().unwrap_or(params.material.restitution);
         st.ramp_strain = spec.ramp_strain().unwrap_or(0.0);
         // the servo's default largest rate: ten times the stage's, at least 1e-3 per T0,
         // lowered to the kernel's limit; a written one beyond the limit is refused
@@ -438,17 +443,16 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
     }
     // contact dashpots beside a mass damping nobody asked for (LIGGGHTS's and Yade's Mindlin
     // runs have none)
-    let e = scene.material.restitution;
-    let mass_damped = r
-        .stages
-        .iter()
-        .zip(&scene.keys.stages)
-        .any(|(st, spec)| st.damping_ratio > 0.0 && spec.damping_ratio().is_none());
-    if e < 1.0 && defaulted && mass_damped {
+    let beside = r.stages.iter().zip(&scene.keys.stages).position(|(st, spec)| {
+        st.restitution < 1.0 && st.damping_ratio > 0.0 && defaulted && spec.damping_ratio().is_none()
+    });
+    if let Some(i) = beside {
         w.push(format!(
-            "restitution = {}: the contact dashpots act beside the default mass damping (damping_ratio = {}); write damping_ratio = 0 for the dashpots alone, as in LIGGGHTS's model hertz and Yade's MindlinPhys(en = ...)",
-            Number(e),
-            Number(n.damping_ratio)
+            "stage {} ({}): restitution = {}: the contact dashpots act beside the default mass damping (damping_ratio = {}); write damping_ratio = 0 for the dashpots alone, as in LIGGGHTS's model hertz and Yade's MindlinPhys(en = ...)",
+            i + 1,
+            r.stages[i].kind.name(),
+            Number(r.stages[i].restitution),
+            Number(r.stages[i].damping_ratio)
         ));
     }
     if !n.time_step.is_adaptive() && n.dt_over_dt_c < 1e-3 {
@@ -582,6 +586,18 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_stage_takes_its_own_restitution_or_the_materials() {
+        let text = OK.replace("[particles]", "[material]\nrestitution = 0.5\n[particles]")
+            + "[[stage]]\nkind = \"triaxial\"\nstrain_rate = 1e-5\nuntil_axial_strain = 0.01\nrestitution = 1\n"
+            + "[[stage]]\nkind = \"relax\"\nmax_steps = 100\nrestitution = 0.2\n";
+        let sc = Scene::parse(&text, "s.toml", PathBuf::new()).expect(&text);
+        let r = resolve(&sc, Door::new(&sc, 0.5).unwrap(), 0.5).unwrap();
+        let e: Vec<f64> = r.stages.iter().map(|st| st.restitution).collect();
+        assert_eq!(e, [0.5, 1.0, 0.2]);
+        assert_eq!(r.params.material.restitution, 0.5, "the world starts with the material's");
+    }
+
+    #[test]
     fn warnings_name_what_is_probably_not_meant() {
         let shear = "[[stage]]\nkind = \"triaxial\"\nstrain_rate = RATE\nuntil_axial_strain = 0.1\n";
         let si = "units = \"si\"\n[material]\ndensity = 2500.0\nyoungs_modulus = 70e9\n[particles]\ncount = 10\nradius_min = 0.5e-3\n[[stage]]\nkind = \"isotropic\"\nstress = STRESS\nstrain_rate = 5291.0\n[[stage]]\nkind = \"triaxial\"\nstrain_rate = 1e-7\nuntil_axial_strain = 0.1\n";
@@ -604,8 +620,17 @@ pub(crate) mod tests {
             (
                 OK.replace("[particles]", "[material]\nrestitution = 0.5\n[particles]"),
                 0.5,
-                vec!["restitution = 0.5: the contact dashpots act beside the default mass damping"],
+                vec![
+                    "stage 1 (isotropic): restitution = 0.5: the contact dashpots act beside the default mass damping",
+                ],
             ),
+            // a stage's own dashpots, named by the stage; none when that stage is undamped
+            (
+                OK.replace("stress = 1e-4", "stress = 1e-4\nrestitution = 0.3"),
+                0.5,
+                vec!["stage 1 (isotropic): restitution = 0.3: the contact dashpots act beside"],
+            ),
+            (OK.replace("stress = 1e-4", "stress = 1e-4\nrestitution = 0.3\ndamping_ratio = 0"), 0.5, vec![]),
             (
                 OK.replace("[particles]", "[material]\nrestitution = 0.5\n[particles]")
                     + "[numerics]\ndamping_ratio = 0\n",

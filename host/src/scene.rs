@@ -265,6 +265,10 @@ pub enum StageSpec {
         /// (0 <= α_l < 1)
         #[serde(skip_serializing_if = "Option::is_none")]
         local_damping: Option<f64>,
+        /// restitution e of the contact dashpots in this stage, overriding `[material]
+        /// restitution` (0 < e <= 1; 1: none)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        restitution: Option<f64>,
         /// step budget (default 10,000,000)
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -304,6 +308,10 @@ pub enum StageSpec {
         /// (0 <= α_l < 1)
         #[serde(skip_serializing_if = "Option::is_none")]
         local_damping: Option<f64>,
+        /// restitution e of the contact dashpots in this stage, overriding `[material]
+        /// restitution` (0 < e <= 1; 1: none)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        restitution: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -335,6 +343,10 @@ pub enum StageSpec {
         /// (0 <= α_l < 1)
         #[serde(skip_serializing_if = "Option::is_none")]
         local_damping: Option<f64>,
+        /// restitution e of the contact dashpots in this stage, overriding `[material]
+        /// restitution` (0 < e <= 1; 1: none)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        restitution: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -366,6 +378,10 @@ pub enum StageSpec {
         /// (0 <= α_l < 1)
         #[serde(skip_serializing_if = "Option::is_none")]
         local_damping: Option<f64>,
+        /// restitution e of the contact dashpots in this stage, overriding `[material]
+        /// restitution` (0 < e <= 1; 1: none)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        restitution: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -404,6 +420,10 @@ pub enum StageSpec {
         /// (0 <= α_l < 1)
         #[serde(skip_serializing_if = "Option::is_none")]
         local_damping: Option<f64>,
+        /// restitution e of the contact dashpots in this stage, overriding `[material]
+        /// restitution` (0 < e <= 1; 1: none)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        restitution: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -434,6 +454,10 @@ pub enum StageSpec {
         /// (0 <= α_l < 1)
         #[serde(skip_serializing_if = "Option::is_none")]
         local_damping: Option<f64>,
+        /// restitution e of the contact dashpots in this stage, overriding `[material]
+        /// restitution` (0 < e <= 1; 1: none)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        restitution: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -479,6 +503,10 @@ pub enum StageSpec {
         /// (0 <= α_l < 1)
         #[serde(skip_serializing_if = "Option::is_none")]
         local_damping: Option<f64>,
+        /// restitution e of the contact dashpots in this stage, overriding `[material]
+        /// restitution` (0 < e <= 1; 1: none)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        restitution: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -505,6 +533,10 @@ pub enum StageSpec {
         /// (0 <= α_l < 1)
         #[serde(skip_serializing_if = "Option::is_none")]
         local_damping: Option<f64>,
+        /// restitution e of the contact dashpots in this stage, overriding `[material]
+        /// restitution` (0 < e <= 1; 1: none)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        restitution: Option<f64>,
         /// step budget
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -518,6 +550,10 @@ pub enum StageSpec {
         /// (0 <= α_l < 1)
         #[serde(skip_serializing_if = "Option::is_none")]
         local_damping: Option<f64>,
+        /// restitution e of the contact dashpots in this stage, overriding `[material]
+        /// restitution` (0 < e <= 1; 1: none)
+        #[serde(skip_serializing_if = "Option::is_none")]
+        restitution: Option<f64>,
         /// step budget (required without `ufr_below`)
         #[serde(skip_serializing_if = "Option::is_none")]
         max_steps: Option<i64>,
@@ -679,6 +715,24 @@ impl StageSpec {
     /// α_l of this stage as written.
     pub fn local_damping(&self) -> Option<f64> {
         self.clone().local_damping_mut().to_owned()
+    }
+    /// e of this stage as written (`None`: the `[material]` one).
+    pub fn restitution_mut(&mut self) -> &mut Option<f64> {
+        match self {
+            Self::Isotropic { restitution, .. }
+            | Self::Triaxial { restitution, .. }
+            | Self::ConstantVolume { restitution, .. }
+            | Self::Oedometric { restitution, .. }
+            | Self::ConstantP { restitution, .. }
+            | Self::TrueTriaxial { restitution, .. }
+            | Self::SimpleShear { restitution, .. }
+            | Self::Deformation { restitution, .. }
+            | Self::Relax { restitution, .. } => restitution,
+        }
+    }
+    /// e of this stage as written.
+    pub fn restitution(&self) -> Option<f64> {
+        self.clone().restitution_mut().to_owned()
     }
     /// The step budget as written.
     pub fn max_steps(&self) -> Option<i64> {
@@ -1136,6 +1190,14 @@ impl Scene {
         ))
     }
 
+    /// A stage's restitution e: the kernel's rule for `[material] restitution` (0 < e <= 1).
+    fn restitution(&self, key: Key<'_>, e: f64) -> Result<(), InputError> {
+        match (dimdem_core::Material { restitution: e, ..dimdem_core::Material::default() }).validate() {
+            Ok(()) => Ok(()),
+            Err(_) => Err(self.error(key, format!("= {}: allowed 0 < restitution <= 1 (1: no dashpots)", Number(e)))),
+        }
+    }
+
     fn ufr(&self, i: usize, v: Option<f64>) -> Result<(), InputError> {
         match v {
             Some(u) if !(u.is_finite() && u > 0.0 && u < 1.0) => {
@@ -1370,6 +1432,9 @@ impl Scene {
             }
             if let Some(a) = st.local_damping() {
                 self.local_damping(key("local_damping"), a)?;
+            }
+            if let Some(e) = st.restitution() {
+                self.restitution(key("restitution"), e)?;
             }
             match st {
                 StageSpec::Isotropic { stress, strain_rate, ufr_below, .. } => {
@@ -1713,6 +1778,14 @@ mod tests {
             (
                 &OK.replace("stress = 1e-4", "stress = 1e-4\nlocal_damping = -0.2"),
                 "s.toml:9: [[stage]] #1 `local_damping` = -0.2: allowed 0 <= local_damping < 1",
+            ),
+            (
+                &OK.replace("stress = 1e-4", "stress = 1e-4\nrestitution = 0"),
+                "s.toml:9: [[stage]] #1 `restitution` = 0: allowed 0 < restitution <= 1",
+            ),
+            (
+                &OK.replace("stress = 1e-4", "stress = 1e-4\nrestitution = 1.2"),
+                "s.toml:9: [[stage]] #1 `restitution` = 1.2: allowed 0 < restitution <= 1",
             ),
             (&(OK.to_string() + &shear.replace("1e-5", "0.0")), "`strain_rate` = 0: a strain-controlled stage needs"),
             (&(OK.to_string() + &shear.replace("= 0.1", "= -0.1")), "`until_axial_strain` = -0.1: must have the sign"),

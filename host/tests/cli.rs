@@ -377,6 +377,7 @@ fn bad_input_is_one_line_and_exit_code_2() {
         (vec!["sweep", "ok.toml", "--out", "ok.toml"], "ok.toml: cannot write"),
         (vec!["run", "ok.toml", "--out", "ok.toml", "--quiet"], "ok.toml: cannot write"),
         (vec!["bench", "--n", "0"], "--n"),
+        (vec!["sweep", "--knobs", "damping_ratio,bogus"], "--knobs = bogus: not a knob; allowed"),
         (vec!["bench", "--n", "1000000000"], "--n"),
         (vec!["units", "--density", "-1", "--youngs", "1", "--r-min", "1"], "--density = -1: must be"),
         (vec!["units", "--density", "abc", "--youngs", "1", "--r-min", "1"], "'abc'"),

@@ -115,6 +115,10 @@ class Cell:
         """Cundall's local damping α_l of the steps to come (0 <= α_l < 1; default 0), every
         force and torque component reduced by α_l·|F|·sgn(v), as Yade's
         NewtonIntegrator(damping=α_l)."""
+    def set_restitution(self, e: float) -> None:
+        """The restitution e of the contact dashpots of the steps to come (0 < e <= 1,
+        1: none; the scene's [material] restitution at first): Tsuji et al. (1992) normal
+        and tangential dashpots, as LIGGGHTS's model hertz and Yade's MindlinPhys(en=e)."""
     def reset_strain(self) -> None:
         """Strains counted from here on."""
     def snapshot(self) -> bytes:

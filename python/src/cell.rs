@@ -236,6 +236,13 @@ impl PyCell {
         self.inner.set_local_damping(alpha).map_err(|e| errors::input(py, &e))
     }
 
+    /// The restitution e of the contact dashpots of the steps to come (0 < e <= 1, 1: none;
+    /// the scene's `[material] restitution` at first), as LIGGGHTS's `model hertz` and
+    /// Yade's `MindlinPhys(en=e)`.
+    fn set_restitution(&mut self, py: Python<'_>, e: f64) -> PyResult<()> {
+        self.inner.set_restitution(e).map_err(|err| errors::input(py, &err))
+    }
+
     /// Strains counted from here on.
     fn reset_strain(&mut self) {
         self.inner.reset_strain();

@@ -79,6 +79,32 @@ def test_a_cell_with_local_damping_gives_the_bits_of_a_stage_that_damps_locally(
         assert bits(got[k]) == bits(want[k]), k
 
 
+def test_a_cell_with_dashpots_gives_the_bits_of_a_stage_with_its_own_restitution(consolidated):
+    # the triaxial stage with its own restitution (none in [material]), and the same stage
+    # driven as a cell whose restitution is set by hand: the same bits; refused values change
+    # nothing
+    damped = dict(TRIAXIAL, restitution=0.3, damping_ratio=0.0)
+    whole = dimdem.run(SCENE.replace({"stage": [ISOTROPIC, damped]}))
+    assert whole.summary["inputs"]["dimensionless"]["stages"][1]["restitution"] == 0.3
+    cell = dimdem.Cell.from_result(consolidated)
+    before = cell.snapshot()
+    for bad in (0.0, 1.5, math.nan):
+        with pytest.raises(dimdem.InputError, match="restitution"):
+            cell.set_restitution(bad)
+    assert cell.snapshot() == before
+    cell.set_damping_ratio(0.0)
+    cell.set_restitution(0.3)
+    cell.reset_strain()
+    steps = whole.summary["stages"][1]["steps"]
+    assert cell.deform(L_TRIAXIAL, steps=steps, stress=LATERAL) == steps
+    got, want = cell.particles(), whole.final_packing
+    for k in ("position", "velocity", "spin"):
+        assert bits(got[k]) == bits(want[k]), k
+    # and the dashpots did act: the undamped stage ends elsewhere
+    undamped = dimdem.run(SCENE.replace({"stage": [ISOTROPIC, dict(TRIAXIAL, damping_ratio=0.0)]}))
+    assert bits(undamped.final_packing["velocity"]) != bits(want["velocity"])
+
+
 def test_snapshots_and_pickles_continue_bit_for_bit(consolidated):
     a = dimdem.Cell.from_result(consolidated)
     a.deform(L_TRIAXIAL, steps=50, stress=LATERAL)

@@ -551,6 +551,22 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Wo
         self.params = p;
         Ok(())
     }
+    /// Changes the restitution e of the contact dashpots (0 < e ≤ 1, 1 for none;
+    /// [`crate::dashpot`], validated as in [`crate::Material::validate`]) from the next step on. The
+    /// contacts are evaluated afresh before that step (as [`Self::prepare`] does: the forces
+    /// the step kicks with carry the new dashpots, and the bound it is checked against their
+    /// weights); the springs' histories are kept.
+    pub fn set_restitution(&mut self, e: f64) -> Result<(), ConfigError> {
+        let mut p = self.params;
+        p.material.restitution = e;
+        p.validate()?;
+        if p.material.restitution.to_bits() != self.params.material.restitution.to_bits() {
+            self.params = p;
+            self.law = ContactLaw::new(&p.material);
+            self.ready = false;
+        }
+        Ok(())
+    }
     /// Changes the stability policy.
     pub fn set_policy(&mut self, policy: StabilityPolicy) {
         self.params.policy = policy;

@@ -535,3 +535,50 @@ fn a_flow_faster_than_a_particle_may_move_is_refused_even_at_a_tiny_step() {
         }
     }
 }
+
+#[test]
+fn set_restitution_is_validated_and_the_next_step_sees_the_new_dashpots() {
+    // a frictionless pair closing head-on in a cell of side 8 (positions round-trip exactly)
+    let params = Params { time_step: TimeStep::Absolute(0.02), damping: Damping::Ratio(0.0), ..Params::default() };
+    let build = |e: f64, parts: &[Particle]| {
+        let mut p = params;
+        p.material.restitution = e;
+        let mut w = World::<f64, 2, 4>::new(p, [8.0; 3]).unwrap();
+        for q in parts {
+            w.add_particle(*q).unwrap();
+        }
+        w.prepare().unwrap();
+        w
+    };
+    let start = [
+        Particle { position: [3.5, 4.0, 4.0], radius: 0.5, velocity: [0.01, 0.0, 0.0], ..Default::default() },
+        Particle { position: [4.49, 4.0, 4.0], radius: 0.5, velocity: [-0.01, 0.0, 0.0], ..Default::default() },
+    ];
+    let mut a = build(1.0, &start);
+    a.run(20).unwrap();
+    // refused: out of (0, 1] or not finite; nothing changes
+    let before = (a.checksum(), a.omega_bound().to_bits());
+    for bad in [0.0, -0.5, 1.5, f64::NAN] {
+        assert!(a.set_restitution(bad).is_err(), "{bad}");
+        assert_eq!((a.checksum(), a.omega_bound().to_bits()), before, "{bad}");
+    }
+    // the same value again is no change at all
+    a.set_restitution(1.0).unwrap();
+    assert_eq!(a.checksum(), before.0);
+    // dashpots from now on: the same as a world built with them at this state
+    let undamped_bound = a.omega_bound();
+    a.set_restitution(0.2).unwrap();
+    let now: [Particle; 2] = core::array::from_fn(|i| a.particle(i).unwrap());
+    let mut b = build(0.2, &now);
+    a.prepare().unwrap();
+    assert_eq!(a.omega_bound().to_bits(), b.omega_bound().to_bits());
+    assert!(a.omega_bound() > undamped_bound, "the dashpots raise the bound's frequency");
+    a.run(10).unwrap();
+    b.run(10).unwrap();
+    for i in 0..2 {
+        let (p, q) = (a.particle(i).unwrap(), b.particle(i).unwrap());
+        assert_eq!(p.position.map(f64::to_bits), q.position.map(f64::to_bits), "particle {i}");
+        assert_eq!(p.velocity.map(f64::to_bits), q.velocity.map(f64::to_bits), "particle {i}");
+    }
+    assert!(a.measure().damping_loss > 0.0, "the dashpots dissipate");
+}

@@ -166,6 +166,7 @@ pub fn advise(
                 damping_ratio: Some(sweep::shear_xi(base)),
                 local_damping: Some(sweep::shear_local_damping(base)),
                 ramp_strain: Some(sweep::shear_ramp(base)),
+                restitution: Some(base.keys.material.restitution.unwrap_or(1.0)),
                 ..Setting::of_scene(base)
             };
             measure(&s, "scene")

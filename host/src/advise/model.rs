@@ -152,6 +152,7 @@ pub fn candidates(swept: &Scene, outcomes: &[Outcome], tolerance: f64) -> Vec<Ca
                             // (the advice does not combine local damping or ramps yet)
                             local_damping: None,
                             ramp_strain: None,
+                            restitution: None,
                             sample: 1.0,
                         };
                         if w <= tolerance && wall.is_finite() {

@@ -14,7 +14,7 @@ use crate::sweep::replicas::first_shear;
 use crate::sweep::{scene_dt, Step};
 
 /// The advised setting as JSON: the step, the kernel, the rates, the damping of the shear
-/// (mass and local) and its ramp.
+/// (mass, local and the dashpots' restitution) and its ramp.
 pub fn setting_json(s: &Setting) -> serde_json::Value {
     let step = match s.step {
         Step::Fixed(dt, pol) => json!({ "time_step": "fixed", "dt_over_dt_c": dt, "stability": stability_name(pol) }),
@@ -29,6 +29,7 @@ pub fn setting_json(s: &Setting) -> serde_json::Value {
         "damp_rotations": s.damp_rotations,
         "local_damping_shear": s.local_damping,
         "ramp_strain": s.ramp_strain,
+        "restitution": s.restitution,
     })
 }
 
@@ -141,6 +142,14 @@ pub fn advice_toml(path: &Path, base: &Scene, swept: &Scene, a: &Advice) -> Resu
     }
     if s.damp_rotations || n.contains_key("damp_rotations") {
         set(n, "damp_rotations", Some(Value::from(s.damp_rotations)), &why);
+    }
+    // the dashpots are the material's: the preparation runs with them too, as the header says
+    if let Some(e) = s.restitution.filter(|&e| e != base.keys.material.restitution.unwrap_or(1.0)) {
+        if !doc.contains_key("material") {
+            doc.insert("material", Item::Table(toml_edit::Table::new()));
+        }
+        let m = doc["material"].as_table_mut().ok_or_else(|| bad("[material] is not a table".into()))?;
+        set(m, "restitution", Some(Value::from(e)), &why);
     }
     // the shear stages: the swept scene's rates times the factor, the shear's ξ, the budget
     let first = first_shear(swept);

@@ -16,6 +16,8 @@ pub(crate) trait Driven: View + Send + Sync {
     fn set_damping(&mut self, damping: Damping, damp_rotations: bool) -> Result<(), ConfigError>;
     /// Cundall's local damping α_l of the steps to come
     fn set_local_damping(&mut self, alpha: f64) -> Result<(), ConfigError>;
+    /// the restitution e of the contact dashpots of the steps to come
+    fn set_restitution(&mut self, e: f64) -> Result<(), ConfigError>;
     /// one step, its events to `shim`; a refused step leaves the state as it was
     fn step(&mut self, shim: &mut Shim) -> Result<(), StepError>;
     /// Δt̃ of the next step
@@ -44,6 +46,9 @@ impl<R: Real, const N: usize, const P: usize, B: Backend<R>, const PR: usize> Dr
     }
     fn set_local_damping(&mut self, alpha: f64) -> Result<(), ConfigError> {
         World::set_local_damping(self, alpha)
+    }
+    fn set_restitution(&mut self, e: f64) -> Result<(), ConfigError> {
+        World::set_restitution(self, e)
     }
     fn step(&mut self, shim: &mut Shim) -> Result<(), StepError> {
         self.step_with(shim)

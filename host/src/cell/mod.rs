@@ -140,6 +140,16 @@ impl Cell {
             .map_err(|e| InputError::at("cell", None, Some("`local_damping`".into()), e))
     }
 
+    /// The restitution e of the contact dashpots of the steps to come (0 < e <= 1, 1: none;
+    /// the scene's `[material] restitution` when the cell was built): the Tsuji et al. (1992)
+    /// dashpots of core `dashpot`, as LIGGGHTS's `model hertz` and Yade's
+    /// `MindlinPhys(en = e)`. The contacts are evaluated afresh before the next step.
+    pub fn set_restitution(&mut self, e: f64) -> Result<(), InputError> {
+        self.world
+            .with(move |w, _| w.set_restitution(e))
+            .map_err(|e| InputError::at("cell", None, Some("`restitution`".into()), e))
+    }
+
     /// Strains (ε_a, ε_v, γ and the deformation gradient of the measures) counted from here.
     pub fn reset_strain(&mut self) {
         self.world.with(|w, _| w.reset_strain_reference());

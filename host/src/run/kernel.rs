@@ -114,7 +114,7 @@ fn on_kernel<K: OnKernel>(res: &Resolved, n: usize, k: K) -> Result<K::Out, Inpu
 fn by_size<R: Real, B: Backend<R>, K: OnKernel>(res: &Resolved, n: usize, k: K) -> Result<K::Out, InputError> {
     let rolling = res.params.material.has_rolling_resistance();
     by_capacity(n, WithRolling::<R, B, K> { rolling, k, of: PhantomData }).ok_or_else(|| {
-        let msg = format!("{n} particles exceed the largest capacity {LARGEST}");
+        let msg = format!("{n} particles exceed the largest capacity {LARGEST}{LARGEST_NOTE}");
         InputError::at(&res.source, None, None, msg)
     })
 }
@@ -140,23 +140,53 @@ pub(crate) fn by_capacity<S: OnSize>(n: usize, s: S) -> Option<S::Out> {
     }
 }
 
-/// The largest capacity this build holds.
-pub(crate) const LARGEST: usize = if cfg!(any(test, fuzzing)) { CAPACITIES[0] } else { CAPACITIES[2] };
+/// The largest capacity this build holds: all of [`CAPACITIES`] in an optimised build without
+/// debug assertions (`--release`, and `pip install ./python`); in a build with them (the test
+/// profile, `cargo build`) the first two, which hold every scene of the tests (the benchmark's
+/// 4,096 spheres the largest); in the host's own unit tests and the fuzz targets (sanitizers
+/// and coverage), which run no world above the first, the first. Each capacity left out is a
+/// sixth of the kernel code to compile; the one left out of the test profile is the same
+/// generic code at a larger `N`.
+pub const LARGEST: usize = if cfg!(any(test, fuzzing)) {
+    CAPACITIES[0]
+} else if cfg!(debug_assertions) {
+    CAPACITIES[1]
+} else {
+    CAPACITIES[2]
+};
 
-/// The capacities above the first. The host's own unit tests and the fuzz targets (built with
-/// sanitizers and coverage) run no world above the first capacity: their builds leave out
-/// the larger ones, two thirds of the kernel code to compile. Every other build, the binary's,
-/// the library's and the integration tests', has them all.
+/// What a refusal beyond [`LARGEST`] adds: where the larger capacity is, if this build left it
+/// out.
+pub const LARGEST_NOTE: &str = if LARGEST < CAPACITIES[2] {
+    " of this build (it has debug assertions; a --release build holds 131072)"
+} else {
+    ""
+};
+
+/// The capacities above the first that this build holds ([`LARGEST`]).
 #[cfg(not(any(test, fuzzing)))]
 fn larger<S: OnSize>(n: usize, s: S) -> Option<S::Out> {
     const C: [usize; 3] = CAPACITIES;
     if n <= C[1] {
         Some(s.on::<{ C[1] }, { C[1] * PAIRS_PER_PARTICLE }>())
-    } else if n <= C[2] {
+    } else {
+        largest(n, s)
+    }
+}
+
+#[cfg(not(any(test, fuzzing, debug_assertions)))]
+fn largest<S: OnSize>(n: usize, s: S) -> Option<S::Out> {
+    const C: [usize; 3] = CAPACITIES;
+    if n <= C[2] {
         Some(s.on::<{ C[2] }, { C[2] * PAIRS_PER_PARTICLE }>())
     } else {
         None
     }
+}
+
+#[cfg(all(debug_assertions, not(any(test, fuzzing))))]
+fn largest<S: OnSize>(_n: usize, _s: S) -> Option<S::Out> {
+    None
 }
 
 #[cfg(any(test, fuzzing))]

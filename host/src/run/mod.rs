@@ -22,8 +22,8 @@ mod sink;
 use std::sync::atomic::AtomicBool;
 
 pub(crate) use kernel::build_cell_world;
-pub(crate) use kernel::{by_capacity, OnSize, LARGEST};
-pub use kernel::{CAPACITIES, PAIRS_PER_PARTICLE, RUN_STACK};
+pub(crate) use kernel::{by_capacity, OnSize};
+pub use kernel::{CAPACITIES, LARGEST, LARGEST_NOTE, PAIRS_PER_PARTICLE, RUN_STACK};
 pub use options::{execute, Outputs, RunOptions, KEEP_CHECKPOINTS};
 pub use outcome::Outcome;
 pub use prepare::{job_of, prepare, resume, Job, Resume, MAX_CELLS_AWAY, MAX_CELL_DIAMETERS, MAX_INITIAL_OVERLAP};

@@ -11,7 +11,7 @@ use crate::packing::{generate, Packing};
 use crate::resolve::{resolve, Door, Resolved};
 use crate::scene::{Key, ParticleSource, Scene};
 
-use super::kernel::CAPACITIES;
+use super::kernel::{LARGEST, LARGEST_NOTE};
 
 /// The largest overlap δ/min(R_i, R_j) accepted in a starting packing (10 %: a packing
 /// stressed to σ̃ ≈ 1e-2 has overlaps of a few per cent; beyond that it is not a packing).
@@ -60,11 +60,12 @@ pub struct Resume {
 /// scene resolved for them: the fresh path of every run.
 pub fn prepare(scene: Scene) -> Result<Job, InputError> {
     let key = |k| Key::of("particles", k);
-    let largest = CAPACITIES[CAPACITIES.len() - 1];
+    let largest = LARGEST;
     let (door, packing) = match &scene.particles {
         ParticleSource::Generate { count, distribution, seed, solid_fraction } => {
             if *count > largest {
-                return Err(scene.error(key("count"), format!("= {count}: exceeds the largest capacity {largest}")));
+                return Err(scene
+                    .error(key("count"), format!("= {count}: exceeds the largest capacity {largest}{LARGEST_NOTE}")));
             }
             let door = Door::new(&scene, distribution.r_min())?;
             let dist = distribution.scaled(door.length_factor());
@@ -81,7 +82,7 @@ pub fn prepare(scene: Scene) -> Result<Job, InputError> {
                     &name,
                     None,
                     None,
-                    format!("{} spheres exceed the largest capacity {largest}", p.particles.len()),
+                    format!("{} spheres exceed the largest capacity {largest}{LARGEST_NOTE}", p.particles.len()),
                 ));
             }
             match (p.cell, cell) {

@@ -208,13 +208,15 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
         Ok(())
     }
 
-    /// Stage `si` starts: its control and damping set, strains measured from here, its first row.
+    /// Stage `si` starts: its control and damping (mass, local, dashpots) set, strains measured
+    /// from here, its first row.
     fn start_stage(&mut self, si: usize, st: &Stage) -> Result<(), Error> {
         self.drive = Drive::starting_at(self.w.time());
         let damping = Damping::Ratio(st.damping_ratio);
         let damp_rotations = self.job.resolved.params.damp_rotations;
         let set = self.w.set_control(st.control()).and_then(|()| self.w.set_damping(damping, damp_rotations));
-        if let Err(e) = set.and_then(|()| self.w.set_local_damping(st.local_damping)) {
+        let set = set.and_then(|()| self.w.set_local_damping(st.local_damping));
+        if let Err(e) = set.and_then(|()| self.w.set_restitution(st.restitution)) {
             let msg = format!("stage {} ({}): {e}", si + 1, st.kind.name());
             return Err(InputError::at(&self.job.resolved.source, None, None, msg).into());
         }

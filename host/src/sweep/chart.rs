@@ -10,13 +10,14 @@ use super::{Outcome, RunResult};
 use crate::output::ChartError;
 
 /// The knobs drawn, each in its colour.
-const KNOBS: [(&str, RGBColor); 14] = [
+const KNOBS: [(&str, RGBColor); 15] = [
     ("scene", RGBColor(255, 0, 255)),
     ("strain_rate", BLUE),
     ("damping_ratio", RED),
     ("damp_rotations", RGBColor(255, 140, 0)),
     ("local_damping", RGBColor(220, 20, 60)),
     ("ramp_strain", RGBColor(128, 0, 128)),
+    ("restitution", RGBColor(0, 128, 128)),
     ("dt_over_dt_c", GREEN),
     ("rigorous_policy", RGBColor(0, 100, 0)),
     ("adaptive", MAGENTA),

@@ -13,7 +13,8 @@
 //! - **Knobs** ([`Setting`]): ε̇̃ × ¼, ½, 2, 4, 8 (what density scaling by f², size scaling by
 //!   f or stiffness scaling by f² with its raised stress buy); ξ of the shear stages 0, 0.01,
 //!   0.02, 0.05, 0.1, 0.2; `damp_rotations` the other way; Cundall's local damping α_l 0.05,
-//!   0.1, 0.2, 0.4 alone (ξ = 0, as Yade and PFC damp); an undamped shear ramped up over
+//!   0.1, 0.2, 0.4 alone (ξ = 0, as Yade and PFC damp); contact dashpots of restitution
+//!   e = 0.1, 0.5, 0.9 alone (ξ = 0, as LIGGGHTS and EDEM damp); an undamped shear ramped up over
 //!   ε_r = 0.001 and 0.004 (`ramp_strain`); Δt/Δt_c 0.1 … 1.0; the rigorous
 //!   policy past 1; the adaptive step; f32; micromath; the sample size N/2 and 2N (different
 //!   packings: unpaired errors).
@@ -52,6 +53,58 @@ pub struct Options {
     pub replicas: usize,
     /// parallel runs, at least 1
     pub threads: usize,
+    /// the knobs run beside the reference, its check and the scene's own setting (default all)
+    pub knobs: Knobs,
+}
+
+/// Every knob of a sweep, in its order ([`configs`]; `stability_map` the map's cases).
+pub const KNOB_NAMES: [&str; 13] = [
+    "strain_rate",
+    "damping_ratio",
+    "damp_rotations",
+    "local_damping",
+    "restitution",
+    "ramp_strain",
+    "dt_over_dt_c",
+    "rigorous_policy",
+    "adaptive",
+    "precision_f32",
+    "math_micromath",
+    "sample_size",
+    "stability_map",
+];
+
+/// A set of the knobs of [`KNOB_NAMES`] (`--knobs damping_ratio,local_damping,...`); the
+/// reference, its check and the scene's own setting always run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Knobs(u32);
+
+impl Knobs {
+    /// Every knob.
+    pub const ALL: Self = Self((1 << KNOB_NAMES.len()) - 1);
+
+    /// The knobs named in `list`, comma-separated; an unknown name is refused with the names
+    /// allowed.
+    pub fn parse(list: &str) -> Result<Self, InputError> {
+        let mut bits = 0u32;
+        for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let Some(k) = KNOB_NAMES.iter().position(|&n| n == name) else {
+                let msg = format!("= {name}: not a knob; allowed (comma-separated): {}", KNOB_NAMES.join(", "));
+                return Err(InputError { file: None, line: None, key: Some("--knobs".into()), message: msg });
+            };
+            bits |= 1 << k;
+        }
+        if bits == 0 {
+            let msg = format!("is empty; allowed (comma-separated): {}", KNOB_NAMES.join(", "));
+            return Err(InputError { file: None, line: None, key: Some("--knobs".into()), message: msg });
+        }
+        Ok(Self(bits))
+    }
+
+    /// Whether configuration `knob` runs: the reference, its check and the scene always do.
+    pub fn runs(self, knob: &str) -> bool {
+        KNOB_NAMES.iter().position(|&n| n == knob).is_none_or(|k| self.0 & (1 << k) != 0)
+    }
 }
 
 impl Options {
@@ -61,7 +114,13 @@ impl Options {
         Self {
             replicas: replicas.unwrap_or_else(|| replicas::default_replicas(scene)),
             threads: threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+            knobs: Knobs::ALL,
         }
+    }
+
+    /// These options with only `knobs` run.
+    pub fn with_knobs(self, knobs: Knobs) -> Self {
+        Self { knobs, ..self }
     }
 }
 
@@ -163,6 +222,10 @@ pub fn configs(base: &Scene, sample_knob: bool) -> Vec<Config> {
     // Cundall's local damping alone (no mass damping), over the range Yade's scripts use
     for a in [0.05, 0.1, 0.2, 0.4] {
         push("local_damping", a, Setting { local_damping: Some(a), damping_ratio: Some(0.0), ..s });
+    }
+    // the contact dashpots alone (no mass damping), over the range LIGGGHTS and EDEM studies use
+    for e in [0.1, 0.5, 0.9] {
+        push("restitution", e, Setting { restitution: Some(e), damping_ratio: Some(0.0), ..s });
     }
     // an undamped shear started gently, against the ringing of an abrupt start
     for r in [0.001, 0.004] {
@@ -291,15 +354,17 @@ pub fn sweep(base: &Scene, out: &Path, opts: Options, batch: &dyn Batch) -> Resu
                 .to_string(),
         );
     }
-    let samples: Vec<f64> = if generated { vec![1.0, 0.5, 2.0] } else { vec![1.0] };
+    let sample_knob = generated && opts.knobs.runs("sample_size");
+    let samples: Vec<f64> = if sample_knob { vec![1.0, 0.5, 2.0] } else { vec![1.0] };
     let path = out.join(SCENE_RECORD);
     let text = record(base).map_err(|e| Error::io(&path, std::io::Error::other(e)))?;
     std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
     let sets = prepare_replicas(base, &samples, k, out, batch);
-    let all = configs(base, generated);
+    let mut all = configs(base, sample_knob);
+    all.retain(|c| opts.knobs.runs(c.knob));
     let runs = run_configs(base, &all, &samples, &sets, out, batch);
     // the stability map, one packing each
-    let maps = map_cases(base);
+    let maps = if opts.knobs.runs("stability_map") { map_cases(base) } else { Vec::new() };
     let map_jobs = maps
         .iter()
         .map(|(knob, value, scene)| {
@@ -465,7 +530,11 @@ pub fn load(swept: &Scene, dir: &Path) -> Result<Vec<Outcome>, SweepError> {
                 .collect()
         })
         .collect();
-    Ok(outcomes_of(&all, runs))
+    // a knob the sweep did not run (`--knobs`) has no record at all: left out, not counted
+    // as failed
+    let mut outcomes = outcomes_of(&all, runs);
+    outcomes.retain(|o| o.knob.starts_with("reference") || o.runs.iter().any(|r| r.status != "not run"));
+    Ok(outcomes)
 }
 
 /// Each configuration's runs measured against the reference's (the first).
@@ -590,6 +659,52 @@ mod tests {
         let ramp = pick("ramp_strain", 0.004).apply(&shear, 0.3).unwrap();
         assert_eq!(ramp.numerics.damping_ratio, 0.0);
         assert!(!ramp.keys.stages.is_empty() && ramp.keys.stages.iter().all(|st| st.ramp_strain() == Some(0.004)));
+        // the dashpots alone: the shear's material, no mass damping; the reference has none
+        for e in [0.1, 0.5, 0.9] {
+            let d = pick("restitution", e).apply(&shear, 0.3).unwrap();
+            assert_eq!((d.params().material.restitution, d.numerics.damping_ratio), (e, 0.0));
+            assert!(d.source.contains(&format!("restitution {e}")), "{}", d.source);
+        }
+        let dashpots = shear.derive("with dashpots", |k| k.material.restitution = Some(0.3)).unwrap();
+        let reference = pick("reference", 0.125).apply(&dashpots, 0.3).unwrap();
+        assert!(!reference.params().material.has_dashpots(), "the reference is undamped");
+    }
+
+    #[test]
+    fn knobs_are_chosen_by_name_and_every_knob_has_one() {
+        let base = Scene::default_scene();
+        let names: std::collections::BTreeSet<&str> = configs(&base, true)
+            .iter()
+            .map(|c| c.knob)
+            .filter(|k| !k.starts_with("reference") && *k != "scene")
+            // (the map's cases, fixed steps and adaptive, run together as `stability_map`)
+            .chain(
+                map_cases(&base)
+                    .iter()
+                    .map(|(k, _, _)| if k.starts_with("stability_map") { "stability_map" } else { k }),
+            )
+            .collect();
+        assert_eq!(names, KNOB_NAMES.into_iter().collect(), "KNOB_NAMES lists every knob the sweep runs");
+        let k = Knobs::parse("damping_ratio, restitution").unwrap();
+        for (knob, runs) in [
+            ("damping_ratio", true),
+            ("restitution", true),
+            ("local_damping", false),
+            ("stability_map", false),
+            ("reference", true),
+            ("reference_check", true),
+            ("scene", true),
+        ] {
+            assert_eq!(k.runs(knob), runs, "{knob}");
+        }
+        assert!(KNOB_NAMES.iter().all(|n| Knobs::ALL.runs(n)));
+        for bad in ["bogus", "", " , "] {
+            let e = Knobs::parse(bad).unwrap_err().to_string();
+            assert!(
+                e.contains("--knobs") && e.contains("allowed (comma-separated): strain_rate, damping_ratio"),
+                "{e}"
+            );
+        }
     }
 
     #[test]

@@ -48,6 +48,9 @@ pub struct Setting {
     /// the ramp strain of every strain-controlled shear stage (`None`: as the scene gives it;
     /// 0: none)
     pub ramp_strain: Option<f64>,
+    /// the restitution e of the contact dashpots in the shear (`[material] restitution`;
+    /// `None`: the scene's; 1: no dashpots)
+    pub restitution: Option<f64>,
     /// the number of spheres times this (the packings are prepared for it)
     pub sample: f64,
 }
@@ -72,12 +75,13 @@ impl Setting {
             damp_rotations: n.damp_rotations,
             local_damping: None,
             ramp_strain: None,
+            restitution: None,
             sample: 1.0,
         }
     }
 
     /// The quasi-static reference at `rates` of the scene's (1/8, and 1/4 for its check): no
-    /// damping (mass or local), Δt = 0.1·Δt_c, f64; the scene's ramps, if any.
+    /// damping (mass, local or dashpots), Δt = 0.1·Δt_c, f64; the scene's ramps, if any.
     pub fn reference(s: &Scene, rates: f64) -> Self {
         Self {
             step: Step::Fixed(0.1, Stability::Paper),
@@ -86,6 +90,7 @@ impl Setting {
             rates,
             damping_ratio: Some(0.0),
             local_damping: Some(0.0),
+            restitution: Some(1.0),
             ..Self::of_scene(s)
         }
     }
@@ -123,6 +128,10 @@ impl Setting {
                 n.local_damping = Some(a);
             }
             n.damp_rotations = Some(self.damp_rotations);
+            // (the shear scene starts from the prepared packing: its material is the shear's)
+            if let Some(e) = self.restitution {
+                k.material.restitution = Some(e);
+            }
             match self.step {
                 Step::Fixed(dt, policy) => {
                     n.time_step = None;
@@ -151,12 +160,16 @@ impl Setting {
         };
         let xi = self.damping_ratio.map_or("the scene's damping".to_string(), |x| format!("xi = {x}"));
         let local = self.local_damping.map_or(String::new(), |a| format!(", local damping {a}"));
+        let dashpots = match self.restitution {
+            Some(e) if e < 1.0 => format!(", restitution {e}"),
+            _ => String::new(),
+        };
         let ramp = match self.ramp_strain {
             Some(r) if r > 0.0 => format!(", ramp over {r}"),
             _ => String::new(),
         };
         format!(
-            "{step}, {}, {}, rates x {}, {xi}{}{local}{ramp}, sample x {}",
+            "{step}, {}, {}, rates x {}, {xi}{}{local}{dashpots}{ramp}, sample x {}",
             self.precision.name(),
             self.math.name(),
             self.rates,
