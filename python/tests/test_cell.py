@@ -82,10 +82,11 @@ def test_a_cell_with_local_damping_gives_the_bits_of_a_stage_that_damps_locally(
 def test_a_cell_with_dashpots_gives_the_bits_of_a_stage_with_its_own_restitution(consolidated):
     # the triaxial stage with its own restitution (none in [material]), and the same stage
     # driven as a cell whose restitution is set by hand: the same bits; refused values change
-    # nothing
-    damped = dict(TRIAXIAL, restitution=0.3, damping_ratio=0.0)
+    # nothing. (e = 0.7: at e = 0.3 the dashpots bring the bound below this scene's
+    # 0.4 dt_c, and the stage is refused as unstable, as it should be)
+    damped = dict(TRIAXIAL, restitution=0.7, damping_ratio=0.0)
     whole = dimdem.run(SCENE.replace({"stage": [ISOTROPIC, damped]}))
-    assert whole.summary["inputs"]["dimensionless"]["stages"][1]["restitution"] == 0.3
+    assert whole.summary["inputs"]["dimensionless"]["stages"][1]["restitution"] == 0.7
     cell = dimdem.Cell.from_result(consolidated)
     before = cell.snapshot()
     for bad in (0.0, 1.5, math.nan):
@@ -93,7 +94,7 @@ def test_a_cell_with_dashpots_gives_the_bits_of_a_stage_with_its_own_restitution
             cell.set_restitution(bad)
     assert cell.snapshot() == before
     cell.set_damping_ratio(0.0)
-    cell.set_restitution(0.3)
+    cell.set_restitution(0.7)
     cell.reset_strain()
     steps = whole.summary["stages"][1]["steps"]
     assert cell.deform(L_TRIAXIAL, steps=steps, stress=LATERAL) == steps
