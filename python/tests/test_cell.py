@@ -57,51 +57,37 @@ def test_a_cell_driven_as_a_triaxial_stage_gives_the_runs_bits(consolidated, who
     assert bits(np.diag(cell.stress)) == bits([whole.history[c][-1] for c in ("s11", "s22", "s33")])
 
 
-def test_a_cell_with_local_damping_gives_the_bits_of_a_stage_that_damps_locally(consolidated):
-    # the triaxial stage with local damping in the scene, and the same stage driven as a cell
-    # whose local damping is set by hand: the same bits; refused values change nothing
-    local = dict(TRIAXIAL, local_damping=0.25, damping_ratio=0.0)
-    whole = dimdem.run(SCENE.replace({"stage": [ISOTROPIC, local]}))
-    assert whole.summary["inputs"]["dimensionless"]["stages"][1]["local_damping"] == 0.25
+# (a stage's own damping key, its value, values the cell refuses). Restitution 0.7: at 0.3 the
+# dashpots bring the bound below this scene's 0.4 dt_c, and the stage is, rightly, refused.
+STAGE_DAMPING = [
+    ("local_damping", 0.25, (1.0, -0.1, math.nan)),
+    ("restitution", 0.7, (0.0, 1.5, math.nan)),
+]
+
+
+@pytest.mark.parametrize("key, value, refused", STAGE_DAMPING, ids=[k for k, _, _ in STAGE_DAMPING])
+def test_a_cell_damped_by_hand_gives_the_bits_of_a_stage_with_its_own_damping(consolidated, key, value, refused):
+    # the triaxial stage with its own local damping or dashpots (and no mass damping), and the
+    # same stage driven as a cell whose damping is set by hand (Cell.set_<key>): the same
+    # bits; refused values change nothing; and the damping did act
+    stage = dict(TRIAXIAL, damping_ratio=0.0, **{key: value})
+    whole = dimdem.run(SCENE.replace({"stage": [ISOTROPIC, stage]}))
+    assert whole.summary["inputs"]["dimensionless"]["stages"][1][key] == value
     cell = dimdem.Cell.from_result(consolidated)
+    set_it = getattr(cell, f"set_{key}")
     before = cell.snapshot()
-    for bad in (1.0, -0.1, math.nan):
-        with pytest.raises(dimdem.InputError, match="local_damping"):
-            cell.set_local_damping(bad)
+    for bad in refused:
+        with pytest.raises(dimdem.InputError, match=key):
+            set_it(bad)
     assert cell.snapshot() == before
     cell.set_damping_ratio(0.0)
-    cell.set_local_damping(0.25)
+    set_it(value)
     cell.reset_strain()
     steps = whole.summary["stages"][1]["steps"]
     assert cell.deform(L_TRIAXIAL, steps=steps, stress=LATERAL) == steps
     got, want = cell.particles(), whole.final_packing
     for k in ("position", "velocity", "spin"):
         assert bits(got[k]) == bits(want[k]), k
-
-
-def test_a_cell_with_dashpots_gives_the_bits_of_a_stage_with_its_own_restitution(consolidated):
-    # the triaxial stage with its own restitution (none in [material]), and the same stage
-    # driven as a cell whose restitution is set by hand: the same bits; refused values change
-    # nothing. (e = 0.7: at e = 0.3 the dashpots bring the bound below this scene's
-    # 0.4 dt_c, and the stage is refused as unstable, as it should be)
-    damped = dict(TRIAXIAL, restitution=0.7, damping_ratio=0.0)
-    whole = dimdem.run(SCENE.replace({"stage": [ISOTROPIC, damped]}))
-    assert whole.summary["inputs"]["dimensionless"]["stages"][1]["restitution"] == 0.7
-    cell = dimdem.Cell.from_result(consolidated)
-    before = cell.snapshot()
-    for bad in (0.0, 1.5, math.nan):
-        with pytest.raises(dimdem.InputError, match="restitution"):
-            cell.set_restitution(bad)
-    assert cell.snapshot() == before
-    cell.set_damping_ratio(0.0)
-    cell.set_restitution(0.7)
-    cell.reset_strain()
-    steps = whole.summary["stages"][1]["steps"]
-    assert cell.deform(L_TRIAXIAL, steps=steps, stress=LATERAL) == steps
-    got, want = cell.particles(), whole.final_packing
-    for k in ("position", "velocity", "spin"):
-        assert bits(got[k]) == bits(want[k]), k
-    # and the dashpots did act: the undamped stage ends elsewhere
     undamped = dimdem.run(SCENE.replace({"stage": [ISOTROPIC, dict(TRIAXIAL, damping_ratio=0.0)]}))
     assert bits(undamped.final_packing["velocity"]) != bits(want["velocity"])
 
