@@ -639,7 +639,7 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     dimdem::sweep::check(&scene)?;
     let mut opts = dimdem::sweep::Options::for_scene(&scene, a.jobs, a.replicas);
     if let Some(list) = &a.knobs {
-        opts = opts.with_knobs(dimdem::sweep::Knobs::parse(list)?);
+        opts = opts.with_knobs(dimdem::sweep::Knobs::parse(list, "--knobs")?);
     }
     // an output directory that cannot be made is bad input (exit 2), as for `run`
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;

@@ -135,7 +135,8 @@ def run_task(task: str) -> str:
     """One run of a sweep (its task as JSON), with the GIL released; its record as TOML.
     What ``dimdem.sweep`` and ``dimdem.advise`` send to the executor's workers."""
 
-def sweep(scene: Scene, out: _Path, run_batch: Any, replicas: Optional[int] = None) -> dict[str, Any]:
+def sweep(scene: Scene, out: _Path, run_batch: Any, replicas: Optional[int] = None,
+          knobs: Optional[str] = None) -> dict[str, Any]:
     """The host's sweep, its runs on ``run_batch(tasks) -> records``; use ``dimdem.sweep``."""
 
 def advise(scene: Scene, tolerance: float, out: _Path, run_batch: Any, replicas: Optional[int] = None,

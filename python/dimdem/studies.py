@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import os
 from concurrent.futures import Executor
-from typing import Optional, Union
+from typing import Optional, Sequence, Union
 
 from . import _dimdem
 from .batch import map
@@ -36,14 +36,21 @@ def _scene(scene) -> _dimdem.Scene:
 
 
 def sweep(scene, out: Union[str, "os.PathLike[str]"], *, replicas: Optional[int] = None,
-          executor: Optional[Executor] = None, max_workers: Optional[int] = None) -> dict:
+          knobs: Optional[Sequence[str]] = None, executor: Optional[Executor] = None,
+          max_workers: Optional[int] = None) -> dict:
     """``dimdem sweep``: every knob that trades accuracy for speed, alone, on ``replicas``
     packings (default 4 up to 2,000 spheres, else 2; 1 for a packing file), against the
     quasi-static reference; ``sweep.csv``, ``speed_accuracy.svg`` and ``stability_map.svg`` in
-    ``out``. Its runs go to ``executor`` (default: a process pool of ``max_workers``, the
-    cores). Returns ``{"out", "warnings", "noise_floor"}``; the rows are in ``out/sweep.csv``.
+    ``out``. ``knobs`` (``dimdem sweep --knobs``): only these, e.g. ``["damping_ratio",
+    "local_damping", "restitution", "ramp_strain"]`` (or that list comma-separated), beside the reference, its check and the
+    scene's setting (default all). Its runs go to ``executor`` (default: a process pool of
+    ``max_workers``, the cores). Returns ``{"out", "warnings", "noise_floor"}``; the rows are
+    in ``out/sweep.csv``.
     """
-    return _dimdem.sweep(_scene(scene), os.fspath(out), _runner(executor, max_workers), replicas=replicas)
+    # (one string is taken as the command line's comma-separated list)
+    joined = knobs if knobs is None or isinstance(knobs, str) else ",".join(knobs)
+    return _dimdem.sweep(_scene(scene), os.fspath(out), _runner(executor, max_workers), replicas=replicas,
+                         knobs=joined)
 
 
 def advise(scene, tolerance: float, out: Union[str, "os.PathLike[str]"], *, replicas: Optional[int] = None,

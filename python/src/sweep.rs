@@ -7,7 +7,7 @@ use std::cell::RefCell;
 use std::path::PathBuf;
 
 use dimdem::error::cannot_write;
-use dimdem::sweep::{Batch, Options, RunResult, Task};
+use dimdem::sweep::{Batch, Knobs, Options, RunResult, Task};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -80,15 +80,19 @@ fn start(py: Python<'_>, scene: &PyScene, out: &PathBuf, replicas: Option<usize>
 /// The sweep of `scene` into `out`, its runs on `run_batch`; returns `{"out", "warnings",
 /// "noise_floor"}` (the rows are in `out/sweep.csv`).
 #[pyfunction]
-#[pyo3(signature = (scene, out, run_batch, replicas = None))]
+#[pyo3(signature = (scene, out, run_batch, replicas = None, knobs = None))]
 pub fn sweep<'py>(
     py: Python<'py>,
     scene: &PyScene,
     out: PathBuf,
     run_batch: Bound<'py, PyAny>,
     replicas: Option<usize>,
+    knobs: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let opts = start(py, scene, &out, replicas)?;
+    let mut opts = start(py, scene, &out, replicas)?;
+    if let Some(list) = knobs {
+        opts = opts.with_knobs(Knobs::parse(&list, "knobs").map_err(|e| errors::input(py, &e))?);
+    }
     let batch = PyBatch { run_batch, raised: RefCell::new(None) };
     let rep = dimdem::sweep::sweep(&scene.inner, &out, opts, &batch);
     batch.raised()?;

@@ -94,6 +94,21 @@ def test_advice_from_a_finished_sweep_is_the_command_lines(tmp_path, cli, cli_sw
     assert "table" in got and got["table"].strip()
 
 
+def test_a_sweep_of_some_knobs_is_the_command_lines(tmp_path, cli):
+    # only the knobs named, beside the reference, its check and the scene's setting; the
+    # dashpots at e = 0.1 are refused at this scene's step (their bound is lower) and are
+    # kept as failed runs, as the command line keeps them
+    knobs = ["damping_ratio", "restitution"]
+    cli("sweep", SMALL, "--out", tmp_path / "cli", "--replicas", 1, "--knobs", ",".join(knobs), "--jobs", 2)
+    dimdem.sweep(SMALL, tmp_path / "py", replicas=1, knobs=knobs, max_workers=2)
+    want = rows_without_wall(tmp_path / "cli" / "sweep.csv")
+    assert rows_without_wall(tmp_path / "py" / "sweep.csv") == want
+    names = [r[0] for r in want[1:]]
+    assert names == ["reference", "reference_check", "scene"] + ["damping_ratio"] * 6 + ["restitution"] * 3
+    with pytest.raises(dimdem.InputError, match="knobs = bogus: not a knob"):
+        dimdem.sweep(SMALL, tmp_path / "bad", replicas=1, knobs=["damping_ratio", "bogus"])
+
+
 def test_bad_sweep_input_is_refused(tmp_path):
     with pytest.raises(dimdem.InputError, match="tolerance"):
         dimdem.advise(SMALL, -1.0, tmp_path)

@@ -84,19 +84,19 @@ impl Knobs {
     pub const ALL: Self = Self((1 << KNOB_NAMES.len()) - 1);
 
     /// The knobs named in `list`, comma-separated; an unknown name is refused with the names
-    /// allowed.
-    pub fn parse(list: &str) -> Result<Self, InputError> {
+    /// allowed, as a bad value of `key` (`--knobs` on the command line, `knobs` in Python).
+    pub fn parse(list: &str, key: &str) -> Result<Self, InputError> {
         let mut bits = 0u32;
         for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             let Some(k) = KNOB_NAMES.iter().position(|&n| n == name) else {
                 let msg = format!("= {name}: not a knob; allowed (comma-separated): {}", KNOB_NAMES.join(", "));
-                return Err(InputError { file: None, line: None, key: Some("--knobs".into()), message: msg });
+                return Err(InputError { file: None, line: None, key: Some(key.into()), message: msg });
             };
             bits |= 1 << k;
         }
         if bits == 0 {
             let msg = format!("is empty; allowed (comma-separated): {}", KNOB_NAMES.join(", "));
-            return Err(InputError { file: None, line: None, key: Some("--knobs".into()), message: msg });
+            return Err(InputError { file: None, line: None, key: Some(key.into()), message: msg });
         }
         Ok(Self(bits))
     }
@@ -685,7 +685,7 @@ mod tests {
             )
             .collect();
         assert_eq!(names, KNOB_NAMES.into_iter().collect(), "KNOB_NAMES lists every knob the sweep runs");
-        let k = Knobs::parse("damping_ratio, restitution").unwrap();
+        let k = Knobs::parse("damping_ratio, restitution", "--knobs").unwrap();
         for (knob, runs) in [
             ("damping_ratio", true),
             ("restitution", true),
@@ -699,7 +699,7 @@ mod tests {
         }
         assert!(KNOB_NAMES.iter().all(|n| Knobs::ALL.runs(n)));
         for bad in ["bogus", "", " , "] {
-            let e = Knobs::parse(bad).unwrap_err().to_string();
+            let e = Knobs::parse(bad, "--knobs").unwrap_err().to_string();
             assert!(
                 e.contains("--knobs") && e.contains("allowed (comma-separated): strain_rate, damping_ratio"),
                 "{e}"
