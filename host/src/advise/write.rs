@@ -98,6 +98,15 @@ fn set(table: &mut toml_edit::Table, key: &str, v: Option<Value>, why: &str) {
     }
 }
 
+/// The top-level table `name` of `doc`, made empty if the scene has none; `None` when the key
+/// holds something else.
+fn top_table<'d>(doc: &'d mut DocumentMut, name: &str) -> Option<&'d mut toml_edit::Table> {
+    if !doc.contains_key(name) {
+        doc.insert(name, Item::Table(toml_edit::Table::new()));
+    }
+    doc[name].as_table_mut()
+}
+
 /// Writes `advice.toml`: `base`'s text with the chosen setting of `a` (relative to `swept`, the
 /// scene the sweep ran on), then checks that it reads back as a scene.
 pub fn advice_toml(path: &Path, base: &Scene, swept: &Scene, a: &Advice) -> Result<(), Error> {
@@ -113,10 +122,7 @@ pub fn advice_toml(path: &Path, base: &Scene, swept: &Scene, a: &Advice) -> Resu
     let why =
         if a.met { why } else { format!("the closest to tolerance {} the sweep found (it misses it)", a.tolerance) };
     // [numerics]
-    if !doc.contains_key("numerics") {
-        doc.insert("numerics", Item::Table(toml_edit::Table::new()));
-    }
-    let n = doc["numerics"].as_table_mut().ok_or_else(|| bad("[numerics] is not a table".into()))?;
+    let n = top_table(&mut doc, "numerics").ok_or_else(|| bad("[numerics] is not a table".into()))?;
     match s.step {
         Step::Fixed(dt, pol) => {
             if n.contains_key("time_step") {
@@ -145,10 +151,7 @@ pub fn advice_toml(path: &Path, base: &Scene, swept: &Scene, a: &Advice) -> Resu
     }
     // the dashpots are the material's: the preparation runs with them too, as the header says
     if let Some(e) = s.restitution.filter(|&e| e != base.keys.material.restitution.unwrap_or(1.0)) {
-        if !doc.contains_key("material") {
-            doc.insert("material", Item::Table(toml_edit::Table::new()));
-        }
-        let m = doc["material"].as_table_mut().ok_or_else(|| bad("[material] is not a table".into()))?;
+        let m = top_table(&mut doc, "material").ok_or_else(|| bad("[material] is not a table".into()))?;
         set(m, "restitution", Some(Value::from(e)), &why);
     }
     // the shear stages: the swept scene's rates times the factor, the shear's ξ, the budget

@@ -156,12 +156,14 @@ pub const LARGEST: usize = if cfg!(any(test, fuzzing)) {
 };
 
 /// What a refusal beyond [`LARGEST`] adds: where the larger capacity is, if this build left it
-/// out.
+/// out. (A const cannot format: the figure is written out, and checked against
+/// [`CAPACITIES`] when this compiles.)
 pub const LARGEST_NOTE: &str = if LARGEST < CAPACITIES[2] {
     " of this build (it has debug assertions; a --release build holds 131072)"
 } else {
     ""
 };
+const _: () = assert!(CAPACITIES[2] == 131_072, "LARGEST_NOTE names the largest capacity");
 
 /// The capacities above the first that this build holds ([`LARGEST`]).
 #[cfg(not(any(test, fuzzing)))]
