@@ -39,7 +39,7 @@ pub enum TimeStep {
     /// ([`crate::stability`]), grown by at most [`ADAPTIVE_GROWTH`] per step and cut at once
     /// when the bound falls, at most [`ADAPTIVE_MAX_OVER_PAPER`] times the paper's Δt̃_c and
     /// small enough that the cell strains at most 0.9·[`crate::MAX_STRAIN_PER_STEP`] per
-    /// step. 0 < safety < 1 (0.8 is a good default). The stability policy is then the
+    /// step. 0 < safety < 1 (default [`ADAPTIVE_SAFETY`]). The stability policy is then the
     /// rigorous bound's (the paper's Δt̃_c is what the step is meant to exceed where it can).
     /// The first step is `safety`·Δt̃_c, cut by the bound of the starting contacts.
     Adaptive {
@@ -47,6 +47,12 @@ pub enum TimeStep {
         safety: f64,
     },
 }
+
+/// The default `safety` of [`TimeStep::Adaptive`], Δt̃/Δt̃_crit = 0.8: a fifth of the bound
+/// kept in reserve. It is also the margin a fixed step must have kept, on every replica, for
+/// `dimdem advise` to recommend it (a fixed step closer to the bound may be refused on another
+/// packing of the same scene).
+pub const ADAPTIVE_SAFETY: f64 = 0.8;
 
 /// The most an adaptive step grows from one step to the next (a factor): slow enough that the
 /// leapfrog with variable steps stays second order, fast enough to follow a packing that

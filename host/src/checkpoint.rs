@@ -225,7 +225,13 @@ mod tests {
             stages_done: Vec::new(),
             events: crate::shim::Counts { worst_dt_over_dt_crit: 0.1 + 0.7, ..Default::default() },
             vtk: None,
-            drive: crate::drive::Drive { direction: -1.0, phase: 1, cycles_done: 3, start_time: 0.1 + 0.2 },
+            drive: crate::drive::Drive {
+                direction: -1.0,
+                phase: 1,
+                cycles_done: 3,
+                start_time: 0.1 + 0.2,
+                held: crate::held::Drift { reached: true, largest: 0.1 + 0.2, step: 7, which: 1 },
+            },
             outputs: Some(crate::run::Outputs {
                 checkpoint_every: Some(7),
                 keep_checkpoints: 2,

@@ -39,6 +39,9 @@ pub struct Drive {
     pub cycles_done: u32,
     /// t̃ at the start of the stage
     pub start_time: f64,
+    /// how far the stresses the stage holds have departed from their targets
+    #[serde(default)]
+    pub held: crate::held::Drift,
 }
 
 impl Default for Drive {
@@ -124,7 +127,7 @@ impl Drive {
 
     /// The drive of a stage starting at t̃ = `time`.
     pub fn starting_at(time: f64) -> Self {
-        Self { direction: 1.0, phase: 0, cycles_done: 0, start_time: time }
+        Self { direction: 1.0, phase: 0, cycles_done: 0, start_time: time, held: crate::held::Drift::default() }
     }
 
     /// The current cycle, 1-based, for a cyclic stage (0 otherwise; the last once all are

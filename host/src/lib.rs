@@ -13,6 +13,7 @@ pub mod checkpoint;
 pub mod console;
 pub mod drive;
 pub mod error;
+pub mod held;
 pub mod output;
 pub mod packing;
 pub mod resolve;

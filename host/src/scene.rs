@@ -1317,7 +1317,7 @@ impl Scene {
                         "= \"paper\" cannot hold an adaptive step, which is checked against the contacts' rigorous bound: remove it or give \"rigorous\"",
                     ));
                 }
-                TimeStep::Adaptive { safety: n.safety.unwrap_or(0.8) }
+                TimeStep::Adaptive { safety: n.safety.unwrap_or(dimdem_core::ADAPTIVE_SAFETY) }
             }
         };
         let stability = match time_step {

@@ -311,6 +311,24 @@ fn bad_input_is_one_line_and_exit_code_2() {
             SMALL.replace("count = 64", "count = 5"),
             "s.toml:6: [particles] `count` = 5: too few spheres for a periodic cell",
         ),
+        // enough for the densest cube, too few once the servo's anisotropy and the shear's
+        // strain narrow it (these failed mid-run: the default radii at 20 to 28 spheres to
+        // eps_a = 0.1, and a sieve curve of size ratio 20 at 1,500 spheres)
+        (
+            SMALL.replace("count = 64", "count = 22").replace("until_axial_strain = 0.02", "until_axial_strain = 0.1"),
+            "s.toml:6: [particles] `count` = 22: too few spheres for this scene: compressed to a solid fraction of 0.65, with the servo's anisotropy 0.9 and the stages' strains, the cell's narrowest width would come to 2.",
+        ),
+        (
+            SMALL.replace("count = 64", "count = 28").replace("until_axial_strain = 0.02", "until_axial_strain = 0.1"),
+            ", by the end of stage 2 (triaxial), below the minimum-image limit",
+        ),
+        (
+            SMALL.replace(
+                "count = 64\nradius_min = 0.5\nradius_max = 0.75\n",
+                "count = 1500\ndistribution = \"gradation\"\nsizes = [1, 2, 5, 10, 20]\npassing = [0, 5, 20, 60, 100]\n",
+            ),
+            "`count` = 1500: too few spheres for this scene",
+        ),
         (
             SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"huge.csv\"\n"),
             "huge.csv: the cell's side x = 1e300 is more than 1000000 sphere diameters",
@@ -1417,4 +1435,25 @@ fn resume_with_rolling_resistance_is_bit_identical() {
     assert!(hist.lines().next().unwrap().ends_with(",rolling"));
     let last: f64 = hist.lines().last().unwrap().rsplit(',').next().unwrap().parse().unwrap();
     assert!(last > 0.0, "rolling loss {last}");
+}
+
+#[test]
+fn a_variation_of_the_default_scene_is_not_refused_mid_run() {
+    // 300 spheres from `dimdem pack --count 300 --seed 5` under the default scene's numerics:
+    // at the former fixed Δt = Δt_c the isotropic stage was refused as unstable at step 688
+    // (Δt/Δt_crit = 1.00015); the default's adaptive step is never refused
+    let d = tmp("variation");
+    assert!(dimdem(&["pack", "--count", "300", "--seed", "5", "--out", "p.csv"], &d).status.success());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let default = std::fs::read_to_string(root.join("scenes/default.toml")).unwrap();
+    let particles = "count = 1000\nradius_min = 0.5             # L0 = 2 R_min\nradius_max = 0.75\nseed = 42\n";
+    assert!(default.contains(particles), "the default scene's particles");
+    std::fs::write(d.join("s.toml"), default.replace(particles, "packing = \"p.csv\"\n")).unwrap();
+    let o = dimdem(&["run", "s.toml", "--out", "out", "--quiet"], &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/summary.json")).unwrap()).unwrap();
+    let worst = s["events"]["worst_dt_over_dt_crit"].as_f64().unwrap();
+    assert!(s["status"] == "ok" && worst < 1.0, "status {}, worst dt/dt_crit {worst}", s["status"]);
+    let _ = std::fs::remove_dir_all(&d);
 }

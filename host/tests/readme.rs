@@ -92,36 +92,40 @@ fn the_invariance_table_and_the_default_run_are_what_compare_prints() {
 
 #[test]
 fn the_adaptive_step_figures_are_what_the_default_scene_takes() {
-    // "On the default scene (safety 0.8) it takes 17,562 steps in 1.8 s against 16,929 at
-    // Δt = Δt_c (Δt̃ from 0.82 to 1.78 T0, mean 0.94; …)": the steps and the range of Δt̃
+    // "On the default scene (safety 0.8, its step) it takes 17,562 steps in 2.3 s against
+    // 16,929 at a fixed Δt = Δt_c (Δt̃ from 0.82 to 1.78 T0, mean 0.94; …)": the steps, the
+    // range of Δt̃ and the fixed step's count
     let d = tmp("adaptive");
     let scene = std::fs::read_to_string(root().join("scenes/default.toml")).unwrap();
-    let fixed = "dt_over_dt_c = 1.0 ";
-    assert!(scene.contains(fixed), "the default scene's step");
-    // (an adaptive step is checked against the rigorous bound: the paper's policy goes)
-    assert!(scene.contains("stability = \"paper\"\n"));
-    let adaptive = scene.replacen(fixed, "time_step = \"adaptive\"\nsafety = 0.8\n# ", 1).replacen(
-        "stability = \"paper\"\n",
-        "",
+    let adaptive = "time_step = \"adaptive\" ";
+    assert!(scene.contains(adaptive) && scene.contains("\nsafety = 0.8 "), "the default scene's step");
+    let fixed = scene.replacen(adaptive, "dt_over_dt_c = 1.0\nstability = \"paper\"\n# ", 1).replacen(
+        "\nsafety = 0.8 ",
+        "\n# ",
         1,
     );
-    std::fs::write(d.join("adaptive.toml"), adaptive).unwrap();
-    let out = dimdem(&["run", "adaptive.toml", "--out", "a", "--quiet"], &d);
+    std::fs::write(d.join("fixed.toml"), fixed).unwrap();
+    let out = dimdem(&["run", "--out", "a", "--quiet"], &d);
     let number_after = |text: &str, key: &str| -> String {
         let rest = text.split(key).nth(1).unwrap_or_else(|| panic!("`{key}` in {text}"));
         rest.trim_start().split([' ', ';', ')', '\n']).next().unwrap().trim_end_matches(',').to_string()
     };
     let steps: f64 = number_after(&out, "ok: ").parse().unwrap();
+    let fixed_steps: f64 =
+        number_after(&dimdem(&["run", "fixed.toml", "--out", "f", "--quiet"], &d), "ok: ").parse().unwrap();
     let line = out.lines().find(|l| l.starts_with("adaptive step: dt = ")).unwrap_or_else(|| panic!("{out}"));
     let printed = |key: &str| -> f64 { number_after(line, key).parse().unwrap() };
     let (lo, hi, mean) = (printed("dt = "), printed(" to "), printed("(mean "));
-    let quoted = README.split("On the default scene (safety 0.8) it takes").nth(1).expect("the README's figures");
+    let quoted =
+        README.split("On the default scene (safety 0.8, its\nstep) it takes").nth(1).expect("the README's figures");
     let quoted = quoted.replace('\n', " ");
     let q_steps = quoted.trim_start().split(' ').next().unwrap().to_string();
+    let q_fixed = number_after(&quoted, " s against ");
     let range = quoted.split("Δt̃ from ").nth(1).expect("the README's range of Δt̃");
     let (q_lo, q_hi, q_mean) =
         (range.split(' ').next().unwrap().to_string(), number_after(range, " to "), number_after(range, "mean "));
     assert!(agrees(&q_steps, steps), "the adaptive run takes {steps} steps, the README says {q_steps}");
+    assert!(agrees(&q_fixed, fixed_steps), "the fixed step takes {fixed_steps} steps, the README says {q_fixed}");
     for (q, v, what) in [(q_lo, lo, "smallest"), (q_hi, hi, "largest"), (q_mean, mean, "mean")] {
         assert!(agrees(&q, v), "the {what} Δt̃ is {v}, the README says {q}");
     }

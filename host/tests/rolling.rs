@@ -26,8 +26,9 @@ fn tmp(name: &str) -> PathBuf {
 
 /// The peak q/p of the default scene with rolling friction `mu_r` and packing seed `seed`,
 /// sheared to ε_a = 0.05 instead of 0.10: half the cost, and the rise with μ_r is decided there
-/// (the largest q/p to ε_a = 0.05 is still some 17 % below the peak at 0.10, by as much at
-/// every μ_r: 0.58, 0.63, 0.69 against 0.70, 0.77, 0.83 over packings 1–16).
+/// (the largest q/p to ε_a = 0.05 is still some 17–21 % below the peak at 0.10 at
+/// every μ_r: 0.57, 0.63, 0.69 against 0.72, 0.76, 0.83 over packings 1–16, with the default
+/// scene's adaptive step).
 fn peak(dir: &Path, mu_r: f64, seed: u64) -> f64 {
     let scene = include_str!("../../scenes/default.toml")
         .replace("friction = 0.5\n", &format!("friction = 0.5\nrolling_friction = {mu_r}\n"))

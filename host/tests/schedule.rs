@@ -37,13 +37,59 @@ fn outcome(text: &str, dir: &Path, every: u64, vtk: Option<u64>) -> Outcome {
     }
 }
 
-/// What must not depend on the schedule: the steps, every particle's state, the peaks (q/p of
-/// axial shear, τ/σ_n of simple shear).
-fn computed(o: &Outcome) -> (u64, String, [Option<[u64; 2]>; 2]) {
+/// What must not depend on the schedule: the steps, every particle's state (CSV), the peaks'
+/// bits (q/p of axial shear, τ/σ_n of simple shear), the bits of each stage's largest
+/// departure of a held stress.
+type Computed = (u64, String, [Option<[u64; 2]>; 2], Vec<Option<u64>>);
+
+/// What `o` computed ([`Computed`]).
+fn computed(o: &Outcome) -> Computed {
     let s = &o.summary;
     let bits = |v: Option<f64>, at: Option<f64>| v.map(|p| [p.to_bits(), at.unwrap_or(f64::NAN).to_bits()]);
     let peaks = [bits(s.peak_q_over_p, s.eps_a_at_peak), bits(s.peak_tau_over_sigma_n, s.gamma_at_peak)];
-    (s.steps, dimdem::packing::write_csv(&o.final_packing), peaks)
+    let drift = s.stages.iter().map(|st| st.held_stress_drift.map(f64::to_bits)).collect();
+    (s.steps, dimdem::packing::write_csv(&o.final_packing), peaks, drift)
+}
+
+/// Collects a run's warnings.
+#[derive(Default)]
+struct Warnings(Vec<String>);
+
+impl dimdem::run::Reporter for Warnings {
+    fn warning(&mut self, message: &str) {
+        self.0.push(message.to_string());
+    }
+}
+
+#[test]
+fn a_held_stress_the_servo_cannot_keep_is_reported_and_warned_about() {
+    // a drained cyclic triaxial stage holds its lateral stress only as well as the servo follows
+    // the reversals: at I ≈ 2e-2 it swings beyond the warning's 5 %; at a hundredth of
+    // the rate it stays within it (the servo's lag falls with the rate)
+    let d = tmp("held");
+    let small = std::fs::read_to_string(root().join("tests/vtk/scene.toml")).unwrap();
+    let head = &small[..small.find("[[stage]]\nkind = \"triaxial\"").unwrap()];
+    let cyclic = |rate: &str| {
+        format!("{head}[[stage]]\nkind = \"triaxial\"\nlateral_stress = 1e-4\nstrain_rate = {rate}\ncycles = 1\namplitude = 0.002\n")
+    };
+    let mut drift = Vec::new();
+    for rate in ["2e-4", "2e-6"] {
+        let scene = Scene::parse(&cyclic(rate), "s.toml", d.clone()).unwrap();
+        let mut w = Warnings::default();
+        let o = run(prepare(scene).unwrap(), &mut [], &mut w).unwrap_or_else(|f| panic!("{}", f.error));
+        let held = o.summary.stages.iter().map(|st| st.held_stress_drift).collect::<Vec<_>>();
+        // the isotropic stage holds nothing it reports (it drives its stress from afar)
+        assert_eq!(held[0], None, "{rate}");
+        let x = held[1].unwrap_or_else(|| panic!("{rate}: the triaxial stage reports no held_stress_drift"));
+        let warned = w.0.iter().find(|m| m.contains("stage 2 (triaxial): the held lateral_stress"));
+        drift.push((x, warned.cloned()));
+    }
+    let limit = dimdem::held::HELD_DRIFT_WARNING;
+    assert!(drift[0].0 > limit && drift[0].1.is_some(), "fast: {drift:?}");
+    // (the servo's lag at the reversals grows with the rate: 11 % against 0.8 % when seen)
+    assert!(drift[0].0 > 4.0 * drift[1].0, "{drift:?}");
+    assert!(drift[1].0 < limit && drift[1].1.is_none(), "slow: {drift:?}");
+    let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]

@@ -13,6 +13,9 @@
 //!    cheapest first, and the first whose measured errors meet the tolerance is the advice; a
 //!    single-knob setting is its sweep runs. When none meets it, the closest measured one is
 //!    shown, and said to miss.
+//! 4. Only a step that cannot be refused on another packing of the scene is advised: the
+//!    adaptive step, or a fixed one whose replicas all kept Δt̃ ≤ 0.8·Δt̃_crit
+//!    ([`dimdem_core::ADAPTIVE_SAFETY`], [`model::safe_step`]).
 //!
 //! The sample size is not a knob of the advice: it changes what is modelled, not how (the
 //! sweep reports what N/2 and 2N cost and scatter).
@@ -47,6 +50,8 @@ pub struct Measured {
     pub failed: usize,
     /// where it was measured: the sweep's knob, or "verification"
     pub by: String,
+    /// the largest Δt̃/Δt̃_crit (rigorous bound) any replica took (NaN when unknown)
+    pub worst_dt_over_dt_crit: f64,
 }
 
 impl Measured {
@@ -57,6 +62,11 @@ impl Measured {
         }
         model::worst(&self.errors)
     }
+    /// Whether its step may be advised ([`model::safe_step`]: adaptive, or a fixed step that
+    /// kept Δt̃ ≤ 0.8·Δt̃_crit on every replica).
+    pub fn advisable(&self) -> bool {
+        model::safe_step(self.setting.step, self.worst_dt_over_dt_crit)
+    }
     fn of(o: &Outcome) -> Option<Self> {
         Some(Self {
             setting: o.setting?,
@@ -64,6 +74,7 @@ impl Measured {
             wall_s: o.wall_s(),
             failed: o.failed(),
             by: format!("{} = {}", o.knob, o.value),
+            worst_dt_over_dt_crit: model::worst_ratio(&o.runs),
         })
     }
 }
@@ -153,6 +164,7 @@ pub fn advise(
             wall_s: wall,
             failed,
             by: name.into(),
+            worst_dt_over_dt_crit: model::worst_ratio(&runs),
         }
     };
     // the user's own setting: the sweep's "scene" runs when the user's scene is the swept one;
@@ -179,11 +191,16 @@ pub fn advise(
         .filter_map(Measured::of)
         .chain(std::iter::once(scene.clone()))
         .collect();
-    // within the tolerance when anything measured is; else as close as the closest measured
-    let closest = measured.iter().map(Measured::worst).fold(f64::INFINITY, f64::min);
+    // within the tolerance when anything measured is; else as close as the closest measured;
+    // only a step that cannot be refused on another packing is advised
+    let closest = measured.iter().filter(|m| m.advisable()).map(Measured::worst).fold(f64::INFINITY, f64::min);
     // (within 5 % of the closest: a cheaper setting as close within the noise is as good)
     let aim = if closest <= tolerance { tolerance } else { 1.05 * closest };
-    let mut chosen = measured.iter().filter(|m| m.worst() <= aim).min_by(|a, b| a.wall_s.total_cmp(&b.wall_s)).cloned();
+    let mut chosen = measured
+        .iter()
+        .filter(|m| m.worst() <= aim && m.advisable())
+        .min_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
+        .cloned();
     let predicted = candidates(&swept, &outcomes, aim);
     let mut verified = 0;
     for c in predicted
@@ -201,7 +218,7 @@ pub fn advise(
             c.worst,
             m.wall_s
         );
-        if m.worst() <= aim && chosen.as_ref().is_none_or(|x| m.wall_s < x.wall_s) {
+        if m.worst() <= aim && m.advisable() && chosen.as_ref().is_none_or(|x| m.wall_s < x.wall_s) {
             chosen = Some(m);
             break;
         }
@@ -232,6 +249,8 @@ pub fn to_json(a: &Advice) -> serde_json::Value {
         "speedup_vs_scene": a.scene.wall_s / a.chosen.wall_s,
         "scene_errors": errs(&a.scene),
         "scene_standard_errors": ses(&a.scene),
+        "worst_dt_over_dt_crit": a.chosen.worst_dt_over_dt_crit,
+        "scene_worst_dt_over_dt_crit": a.scene.worst_dt_over_dt_crit,
     })
 }
 
@@ -248,6 +267,13 @@ pub fn table(a: &Advice) -> String {
     s.push_str(&row("your settings", &a.scene));
     s.push_str(&row(if a.met { "advised" } else { "closest" }, &a.chosen));
     s.push_str(&format!("advice: {}\n", a.chosen.setting.describe()));
+    if !a.scene.advisable() {
+        s.push_str(&format!(
+            "your step came to {:.3} of the rigorous stability bound: a fixed step closer than {} may be refused on another packing (the adaptive step never is)\n",
+            a.scene.worst_dt_over_dt_crit,
+            dimdem_core::ADAPTIVE_SAFETY
+        ));
+    }
     if a.met {
         s.push_str(&format!(
             "every error within {} at 2 SE over {} replicas; speed-up {:.2} against your settings\n",

@@ -14,7 +14,7 @@
 use super::Setting;
 use crate::scene::Scene;
 use crate::sweep::ensemble::{largest, stat, Stat};
-use crate::sweep::{shear_xi, CurveMeasures, Outcome};
+use crate::sweep::{shear_xi, CurveMeasures, Outcome, RunResult, Step};
 
 /// A predicted combination.
 #[derive(Debug, Clone)]
@@ -36,12 +36,37 @@ fn raw(m: &CurveMeasures) -> Raw {
 }
 
 /// One knob's measured effect: its setting, its differences from the reference replica by
-/// replica (NaN where either failed) and its wall time.
+/// replica (NaN where either failed), its wall time and the largest Δt̃/Δt̃_crit any replica
+/// took.
 #[derive(Debug, Clone)]
 struct Effect {
     setting: Setting,
     d: Vec<Raw>,
     wall_s: f64,
+    worst_dt_over_dt_crit: f64,
+}
+
+/// Whether a step may be advised, given the largest Δt̃/Δt̃_crit its replicas took: an
+/// adaptive step always (it is never refused), a fixed one only when it kept the margin the
+/// adaptive step keeps, Δt̃ ≤ [`dimdem_core::ADAPTIVE_SAFETY`]·Δt̃_crit at every step of every
+/// replica (a fixed step that came closer may be refused on another packing of the scene: a
+/// 300-sphere packing at Δt = Δt_c was, at 1.00015 of its bound). NaN (unknown) does not pass.
+pub fn safe_step(step: Step, worst_dt_over_dt_crit: f64) -> bool {
+    match step {
+        Step::Adaptive(_) => true,
+        Step::Fixed(..) => worst_dt_over_dt_crit <= dimdem_core::ADAPTIVE_SAFETY,
+    }
+}
+
+/// The largest Δt̃/Δt̃_crit of `runs` (NaN when any is unknown).
+pub fn worst_ratio<'a>(runs: impl IntoIterator<Item = &'a RunResult>) -> f64 {
+    runs.into_iter().map(|r| r.worst_dt_over_dt_crit).fold(0.0, |a, b| {
+        if a.is_nan() || b.is_nan() {
+            f64::NAN
+        } else {
+            a.max(b)
+        }
+    })
 }
 
 fn effects(outcomes: &[Outcome], reference: &[Raw], knob: &str) -> Vec<Effect> {
@@ -53,7 +78,8 @@ fn effects(outcomes: &[Outcome], reference: &[Raw], knob: &str) -> Vec<Effect> {
                 let a = raw(&r.measures);
                 [0, 1, 2, 3, 4].map(|m| a[m] - x[m])
             });
-            Some(Effect { setting: o.setting?, d: d.collect(), wall_s: o.wall_s() })
+            let worst_dt_over_dt_crit = worst_ratio(&o.runs);
+            Some(Effect { setting: o.setting?, d: d.collect(), wall_s: o.wall_s(), worst_dt_over_dt_crit })
         })
         .collect()
 }
@@ -118,7 +144,9 @@ pub fn candidates(swept: &Scene, outcomes: &[Outcome], tolerance: f64) -> Vec<Ca
         v
     };
     let rates = with(&["strain_rate"]);
-    let steps = with(&["dt_over_dt_c", "rigorous_policy", "adaptive"]);
+    // (only the steps that kept their margin: see `safe_step`)
+    let mut steps = with(&["dt_over_dt_c", "rigorous_policy", "adaptive"]);
+    steps.retain(|e| safe_step(e.setting.step, e.worst_dt_over_dt_crit));
     let kernels = with(&["precision_f32", "math_micromath"]);
     let spins = with(&["damp_rotations"]);
     let mut xi_list: Vec<Option<f64>> = vec![None];
@@ -175,7 +203,42 @@ mod tests {
     /// A run whose every q/p measure is `qp` (ε_v 0), taking `wall` seconds.
     fn run(qp: f64, wall: f64) -> RunResult {
         let measures = CurveMeasures { qp_at: [qp; 3], qp_window: qp, ev_end: 0.0 };
-        RunResult { status: "ok".into(), wall_s: wall, measures, ..RunResult::not_run("") }
+        RunResult { status: "ok".into(), wall_s: wall, measures, worst_dt_over_dt_crit: 0.5, ..RunResult::not_run("") }
+    }
+
+    #[test]
+    fn a_fixed_step_that_came_near_its_bound_is_never_a_candidate() {
+        // the scene's fixed step (Δt = Δt_c) is the cheapest and exact, but one replica took
+        // 0.85 of its bound; the adaptive step costs twice as much and is within the tolerance
+        let base = Scene::default_scene();
+        let fixed = Setting { step: Step::Fixed(1.0, crate::scene::Stability::Paper), ..Setting::of_scene(&base) };
+        let outcome = |knob: &'static str, setting: Setting, err: f64, wall: f64, near: f64| Outcome {
+            knob,
+            value: 1.0,
+            map: false,
+            setting: Some(setting),
+            runs: (0..4)
+                .map(|r| RunResult { worst_dt_over_dt_crit: if r == 2 { near } else { 0.5 }, ..run(0.5 + err, wall) })
+                .collect(),
+            errors: [Stat::ZERO; 3],
+            significant: None,
+        };
+        let adaptive = Setting { step: Step::Adaptive(0.8), ..fixed };
+        for (near, advised) in [(0.85, adaptive.step), (0.8, fixed.step), (f64::NAN, adaptive.step)] {
+            let all = vec![
+                outcome("reference", fixed, 0.0, 10.0, 0.5),
+                outcome("scene", fixed, 0.0, 1.0, near),
+                outcome("adaptive", adaptive, 0.005, 2.0, 0.8),
+            ];
+            let c = candidates(&base, &all, 0.01);
+            assert!(
+                !c.is_empty()
+                    && c.iter()
+                        .all(|x| safe_step(x.setting.step, if x.setting.step == fixed.step { near } else { 0.8 })),
+                "{near}: {c:?}"
+            );
+            assert_eq!(c[0].setting.step, advised, "{near}: {c:?}");
+        }
     }
 
     #[test]

@@ -291,6 +291,10 @@ pub struct StageReport {
     pub shear: Option<ShearReport>,
     /// solid fraction at the end
     pub solid_fraction: f64,
+    /// the largest departure |σ − σ_t|/|σ_t| of a stress the stage holds from its target,
+    /// once reached ([`crate::held`]; absent for a stage that holds none)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub held_stress_drift: Option<f64>,
 }
 
 /// The whole summary.

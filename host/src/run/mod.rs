@@ -16,6 +16,7 @@ mod options;
 mod outcome;
 mod prepare;
 mod report;
+pub mod room;
 mod simulate;
 mod sink;
 

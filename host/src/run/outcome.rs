@@ -83,6 +83,7 @@ pub(super) fn report(kind: &str, steps: u64, status: &str, m: &Measures, plane: 
         eps_a: m.eps_a,
         eps_v: m.eps_v,
         solid_fraction: m.solid_fraction,
+        held_stress_drift: None,
     }
 }
 

@@ -170,6 +170,15 @@ pub fn prepare(scene: Scene) -> Result<Job, InputError> {
     };
     let r_min = packing.r_min();
     let resolved = resolve(&scene, door, r_min)?;
+    if let Err(why) = super::room::check(&resolved, &packing) {
+        return Err(match &scene.particles {
+            ParticleSource::Generate { count, .. } => scene.error(key("count"), format!("= {count}: {why}")),
+            ParticleSource::File { path, .. } => {
+                let n = packing.particles.len();
+                InputError::at(&scene.dir.join(path).display().to_string(), None, None, format!("{n} spheres: {why}"))
+            }
+        });
+    }
     let cell = packing.cell.unwrap_or([1.0; 3]);
     Ok(Job { scene, resolved, particles: packing.particles, cell, matrix: packing.matrix, resume: None })
 }

@@ -202,7 +202,12 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
             let steps = self.w.steps() - self.stage_start;
             let status = outcome.as_ref().map_or_else(Error::status, |()| "ok");
             let plane = crate::drive::shears_a_plane(st).then(|| crate::drive::plane(st));
-            self.reports.push(outcome::report(st.kind.name(), steps, status, &m, plane));
+            if let Some(w) = self.drive.held.warning(st, si + 1) {
+                self.reporter.warning(&format!("warning: {w}"));
+            }
+            let mut report = outcome::report(st.kind.name(), steps, status, &m, plane);
+            report.held_stress_drift = self.drive.held.report(st);
+            self.reports.push(report);
             outcome?;
         }
         Ok(())
@@ -294,6 +299,8 @@ impl<'j, 'a, 'b, R: Real, const N: usize, const P: usize, B: Backend<R>, const P
             self.reporter.warning(&msg);
         }
         self.track_peak(st);
+        let (diag, shear) = self.w.stress_now();
+        self.drive.held.track(st, diag, shear, self.w.steps());
         let step = self.w.steps();
         if step % self.job.resolved.output_every == 0 {
             self.row(si, st, self.w.measure())?;

@@ -281,7 +281,7 @@ fn map_cases(base: &Scene) -> Vec<(&'static str, f64, Result<Scene, InputError>)
             v.push(("stability_map", s, case));
         }
         // the adaptive step on the map, drawn at the mean Δt/Δt_c it took
-        let st = Setting { step: Step::Adaptive(0.8), ..base_setting };
+        let st = Setting { step: Step::Adaptive(dimdem_core::ADAPTIVE_SAFETY), ..base_setting };
         let case = budget(&sc, 0.25).and_then(|b| st.apply(&b, 0.25));
         v.push(("stability_map_adaptive", s, case));
     }

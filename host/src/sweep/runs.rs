@@ -34,6 +34,10 @@ pub struct RunResult {
     pub dt_over_dt_c: f64,
     /// the rigorous Δt̃_crit/Δt̃_c of the run's last state
     pub rigorous_over_paper: f64,
+    /// the largest Δt̃/Δt̃_crit (rigorous bound) after any step of the run: how close it came
+    /// to being refused (NaN when unknown: not run, or a record older than this field)
+    #[serde(default = "unknown")]
+    pub worst_dt_over_dt_crit: f64,
     /// σ̃0 of the first stage
     pub sigma: f64,
 }
@@ -60,6 +64,7 @@ impl RunResult {
             max_ufr: 0.0,
             dt_over_dt_c: f64::NAN,
             rigorous_over_paper: f64::NAN,
+            worst_dt_over_dt_crit: f64::NAN,
             sigma: 0.0,
         }
     }
@@ -106,6 +111,7 @@ pub fn run_scene(scene: Result<Scene, InputError>, dir: &Path, save_packing: boo
         max_ufr,
         dt_over_dt_c,
         rigorous_over_paper: if worst > 0.0 { dt_over_dt_c / worst } else { f64::INFINITY },
+        worst_dt_over_dt_crit: outcome.as_ref().map_or(f64::NAN, |o| o.summary.events.worst_dt_over_dt_crit),
         sigma,
     };
     // the record is what a later `advise --from` reads; a run that cannot keep it is measured
@@ -114,6 +120,10 @@ pub fn run_scene(scene: Result<Scene, InputError>, dir: &Path, save_packing: boo
         let _ = std::fs::create_dir_all(dir).and_then(|()| std::fs::write(dir.join(RECORD), text));
     }
     r
+}
+
+fn unknown() -> f64 {
+    f64::NAN
 }
 
 /// The record of a run in its directory.
