@@ -146,7 +146,7 @@ impl Drive {
             let elapsed = time - self.start_time;
             return if elapsed >= st.duration * (1.0 - 1e-9) { Action::Done } else { Action::Continue };
         }
-        if !(st.kind.is_shear() || st.kind == StageKind::SimpleShear) {
+        if !st.kind.is_sheared() {
             return Action::Continue;
         }
         let sense = st.strain_rate.signum();
@@ -264,7 +264,7 @@ impl Drive {
     /// The steps stage `st` will take at Δt̃ = `dt` when that is known beforehand: a
     /// strain-controlled stage to its target strain, a deformation for its duration.
     pub fn expected_steps(st: &Stage, dt: f64) -> Option<u64> {
-        if st.cyclic.is_none() && (st.kind.is_shear() || st.kind == StageKind::SimpleShear) {
+        if st.cyclic.is_none() && st.kind.is_sheared() {
             // a ramp takes t_r = 2·ε_r/|ε̇| for the strain ε_r
             let strain = st.until_axial_strain.abs() + st.ramp_strain;
             Some((strain / (st.strain_rate * dt)).abs().ceil() as u64)

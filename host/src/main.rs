@@ -450,6 +450,7 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
     if !a.run {
         return Ok(());
     }
+    let axes = dimdem::output::Axes::of(jobs[0].scene.judged_kind());
     let mut runs = Vec::new();
     for (name, job) in ["original", "scaled"].into_iter().zip(jobs) {
         runs.push(run_for_curve(name.to_string(), job, &a.out.join(name))?);
@@ -464,11 +465,12 @@ fn cmd_scale(a: ScaleArgs) -> Result<(), Exit> {
         })
         .collect();
     let chart = a.out.join("scaling.svg");
-    dimdem::output::stress_strain_chart(&chart, &t.describe(), &series)
+    dimdem::output::stress_strain_chart_with(&chart, &t.describe(), &series, axes)
         .map_err(|source| Error::Chart { path: chart.clone(), source })?;
     let (o, s) = (&runs[0], &runs[1]);
+    let (x, y) = (axes.strain, axes.ratio);
     out!(
-        "measured: steps {} -> {} (speed-up {:.3}), wall {:.2} s -> {:.2} s; over eps_a {} ({} overlap): max |d(q/p)| = {:.4}, |d peak q/p| = {:.4}, |d eps_v(end)| = {:.5}; chart {}",
+        "measured: steps {} -> {} (speed-up {:.3}), wall {:.2} s -> {:.2} s; over {x} {} ({} overlap): max |d({y})| = {:.4}, |d peak {y}| = {:.4}, |d eps_v(end)| = {:.5}; chart {}",
         o.steps,
         s.steps,
         o.steps as f64 / s.steps.max(1) as f64,
@@ -499,7 +501,7 @@ struct CurveRun {
 /// what it computed (the others still run, and are tabulated and charted); bad input and
 /// Ctrl-C stop the command.
 fn run_for_curve(name: String, job: Job, out: &std::path::Path) -> Result<CurveRun, Exit> {
-    let stage = job.scene.judged_stage();
+    let (stage, kind) = (job.scene.judged_stage(), job.scene.judged_kind());
     let opts = RunOptions { progress: true, warnings: true, ..RunOptions::quiet(out.to_path_buf()) };
     let (outcome, status, error) = match execute(job, &opts) {
         Ok(o) => (o, "ok", None),
@@ -509,7 +511,7 @@ fn run_for_curve(name: String, job: Job, out: &std::path::Path) -> Result<CurveR
         Err(f) => return Err(f.into()),
     };
     let (steps, wall_s) = (outcome.summary.steps, outcome.summary.wall_s);
-    Ok(CurveRun { name, curve: outcome.history.curve(stage).points, steps, wall_s, status, error })
+    Ok(CurveRun { name, curve: outcome.history.curve(stage, kind).points, steps, wall_s, status, error })
 }
 
 /// Exit code 1 naming every run that failed, after the others were reported.
@@ -598,6 +600,22 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
     for path in &a.scenes {
         jobs.push((path, prepare(load_scene(&Some(path.clone()))?)?));
     }
+    // every curve is judged as the first is: q/p against eps_a, or tau/sigma_n against gamma
+    let axes = dimdem::output::Axes::of(jobs[0].1.scene.judged_kind());
+    for (path, job) in &jobs[1..] {
+        let other = dimdem::output::Axes::of(job.scene.judged_kind());
+        if other.ratio != axes.ratio {
+            let msg = format!(
+                "its curve is {}-{} (its judged stage is {}) and the first scene's {}-{}: they cannot be compared",
+                other.ratio,
+                other.strain,
+                job.scene.judged_kind().name(),
+                axes.ratio,
+                axes.strain
+            );
+            return Err(InputError::at(&path.display().to_string(), None, None, msg).into());
+        }
+    }
     let mut runs = Vec::new();
     for (k, (path, job)) in jobs.into_iter().enumerate() {
         let out = a.out.join(format!("{}-{}", k + 1, path.file_stem().map_or("scene".into(), |s| s.to_string_lossy())));
@@ -605,21 +623,25 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
     }
     // every curve against the first, over the ε_a range both cover (and how much of them that
     // is: a difference over part of the curves, or none, is not an agreement)
-    out!("scene,status,steps,wall_s,eps_a_from,eps_a_to,overlap,max_dq_over_p_vs_first,d_peak_q_over_p,d_eps_v_end");
+    // (for simple shear the strain columns are gamma's and the ratio's tau/sigma_n: `curve`)
+    out!("scene,status,steps,wall_s,eps_a_from,eps_a_to,overlap,max_dq_over_p_vs_first,d_peak_q_over_p,d_eps_v_end,curve");
+    let e3 = |x: f64| if x.is_finite() { format!("{x:.3e}") } else { "n/a".into() };
     for r in &runs {
         let d = curve_difference(&runs[0].curve, &r.curve);
         let (from, to) =
             d.range.map_or(("n/a".to_string(), "n/a".to_string()), |(lo, hi)| (format!("{lo:.4}"), format!("{hi:.4}")));
-        let dq = if d.max_dq.is_finite() { format!("{:.3e}", d.max_dq) } else { "n/a".into() };
         out!(
-            "{},{},{},{:.2},{from},{to},{},{dq},{:.3e},{:.3e}",
+            "{},{},{},{:.2},{from},{to},{},{},{},{},{}-{}",
             r.name,
             r.status,
             r.steps,
             r.wall_s,
             d.coverage(),
-            d.d_peak,
-            d.d_eps_v_end
+            e3(d.max_dq),
+            e3(d.d_peak),
+            e3(d.d_eps_v_end),
+            axes.ratio,
+            axes.strain
         );
     }
     let series: Vec<dimdem::output::Series> = runs
@@ -628,7 +650,8 @@ fn cmd_compare(a: CompareArgs) -> Result<(), Exit> {
         .map(|r| dimdem::output::Series { label: r.name.clone(), points: r.curve.clone() })
         .collect();
     let chart = a.out.join("compare.svg");
-    dimdem::output::stress_strain_chart(&chart, "q/p and eps_v against eps_a", &series)
+    let title = format!("{} and eps_v against {}", axes.ratio, axes.strain);
+    dimdem::output::stress_strain_chart_with(&chart, &title, &series, axes)
         .map_err(|source| Error::Chart { path: chart.clone(), source })?;
     out!("chart {}", chart.display());
     failed_runs(&runs)

@@ -484,7 +484,7 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
                 ));
             }
         }
-        if st.kind.is_shear() || st.kind == StageKind::SimpleShear {
+        if st.kind.is_sheared() {
             if let Some(p) = confining.filter(|p| *p > 0.0) {
                 let i_n = dimdem_core::inertial_number(st.strain_rate, 2.0 * r.r_min, p);
                 if i_n > QUASI_STATIC_INERTIAL_NUMBER {

@@ -88,7 +88,7 @@ pub fn scale_scene(scene: &Scene, t: Technique) -> Result<Scene, InputError> {
 /// ε/(ε̇̃·Δt̃), Δt̃ being the same fraction of Δt̃_c = 2R̃_min in both.
 pub fn speedup(original: &Resolved, scaled: &Resolved) -> f64 {
     let r = |s: &Resolved| {
-        s.stages.iter().find(|st| st.kind.is_shear()).or(s.stages.first()).map_or(1.0, |st| st.strain_rate.abs())
+        s.stages.iter().find(|st| st.kind.is_sheared()).or(s.stages.first()).map_or(1.0, |st| st.strain_rate.abs())
     };
     r(scaled) / r(original)
 }
@@ -129,11 +129,12 @@ pub fn report(original: &Resolved, scaled: &Resolved, t: Technique) -> String {
 pub struct CurveDifference {
     /// max |Δ(q/p)| over the shared range (NaN when they share none)
     pub max_dq: f64,
-    /// |Δ| of their peaks (the q/p of largest magnitude, with its sign)
+    /// |Δ| of their peaks (the q/p of largest magnitude, with its sign; NaN when they share
+    /// no range)
     pub d_peak: f64,
-    /// |Δ ε_v| of their last points
+    /// |Δ ε_v| of their last points (NaN when they share no range)
     pub d_eps_v_end: f64,
-    /// the ε_a range compared: where both curves are (None when it is empty or a point)
+    /// the ε_a (or γ) range compared: where both curves are (None when it is empty or a point)
     pub range: Option<(f64, f64)>,
     /// the shared range over the larger of the two curves' ranges (1 when they cover the same
     /// strains, 0 when they share none)
@@ -175,10 +176,13 @@ pub fn curve_difference(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)]) -> CurveDi
     }
     let peak = |c: &[(f64, f64, f64)]| c.iter().map(|p| p.1).fold(0.0f64, |m, q| if q.abs() > m.abs() { q } else { m });
     let last_ev = |c: &[(f64, f64, f64)]| c.last().map_or(0.0, |p| p.2);
+    // (curves that share no range are not compared at all: their peaks and ends are not of
+    // the same loading)
+    let unless_apart = |x: f64| if range.is_some() { x } else { f64::NAN };
     CurveDifference {
         max_dq: max,
-        d_peak: (peak(a) - peak(b)).abs(),
-        d_eps_v_end: (last_ev(a) - last_ev(b)).abs(),
+        d_peak: unless_apart((peak(a) - peak(b)).abs()),
+        d_eps_v_end: unless_apart((last_ev(a) - last_ev(b)).abs()),
         range,
         overlap,
     }
@@ -271,7 +275,8 @@ mod tests {
         let c = curve_difference(&up, &down);
         assert_eq!((c.range, c.coverage(), c.overlap), (None, "none", 0.0));
         assert!(c.max_dq.is_nan(), "no difference is reported over no range: {}", c.max_dq);
-        assert!((c.d_peak - 2.3).abs() < 1e-12, "peaks +1.2 and -1.1: {}", c.d_peak);
+        // (peaks +1.2 and -1.1 of two other loadings: no difference is reported either)
+        assert!(c.d_peak.is_nan() && c.d_eps_v_end.is_nan(), "{c:?}");
         // half the strain range: partial
         let half: Vec<_> = up.iter().copied().take(6).collect();
         let c = curve_difference(&up, &half);

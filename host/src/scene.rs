@@ -649,6 +649,19 @@ impl StageKind {
     pub fn is_shear(self) -> bool {
         matches!(self, Self::Triaxial | Self::ConstantVolume | Self::Oedometric | Self::ConstantP | Self::TrueTriaxial)
     }
+    /// Stages with a stress–strain curve to judge: the axial shear stages and simple shear.
+    pub fn is_sheared(self) -> bool {
+        self.is_shear() || self == Self::SimpleShear
+    }
+    /// The `history.csv` columns of the stage's curve, (strain, stress ratio, ε_v): γ and
+    /// τ/σ_n for simple shear, ε_a and q/p for the others.
+    pub fn curve_columns(self) -> [&'static str; 3] {
+        if self == Self::SimpleShear {
+            ["gamma", "tau_over_sigma_n", "eps_v"]
+        } else {
+            ["eps_a", "q_over_p", "eps_v"]
+        }
+    }
 }
 
 impl StageSpec {
@@ -1597,11 +1610,19 @@ impl Scene {
         }
     }
 
-    /// The stage whose curve a run is judged by (0-based): the last shear stage, or the last
-    /// stage when there is none.
+    /// The stage whose curve a run is judged by (0-based): the last axial shear stage (by q/p
+    /// against ε_a), else the last simple shear stage (by τ/σ_n against γ), else the last
+    /// stage.
     pub fn judged_stage(&self) -> usize {
         let st = &self.keys.stages;
-        st.iter().rposition(|s| s.kind().is_shear()).unwrap_or(st.len().saturating_sub(1))
+        st.iter()
+            .rposition(|s| s.kind().is_shear())
+            .or_else(|| st.iter().rposition(|s| s.kind() == StageKind::SimpleShear))
+            .unwrap_or(st.len().saturating_sub(1))
+    }
+    /// The kind of [`Self::judged_stage`] (isotropic for a scene without stages).
+    pub fn judged_kind(&self) -> StageKind {
+        self.keys.stages.get(self.judged_stage()).map_or(StageKind::Isotropic, StageSpec::kind)
     }
 
     /// The kernel's parameters this scene gives: ν, μ, ξ, the step (a fraction of the paper's

@@ -1044,6 +1044,12 @@ fn compare_does_not_call_curves_that_do_not_overlap_equal_and_keeps_the_others_w
     // compression and extension share only eps_a = 0: no difference is reported
     assert_eq!(field("down.toml", "overlap"), "none", "{out}");
     assert_eq!(field("down.toml", "max_dq_over_p_vs_first"), "n/a", "{out}");
+    // (nor a difference of their peaks or ends: they are of other loadings)
+    assert_eq!(
+        (field("down.toml", "d_peak_q_over_p"), field("down.toml", "d_eps_v_end")),
+        ("n/a".into(), "n/a".into())
+    );
+    assert_eq!(field("down.toml", "curve"), "q/p-eps_a");
     assert_eq!(field("down.toml", "status"), "ok");
     // the failed run is tabulated with its status and what it computed
     assert_eq!(field("fail.toml", "status"), "budget", "{out}");
@@ -1456,4 +1462,46 @@ fn a_variation_of_the_default_scene_is_not_refused_mid_run() {
     let worst = s["events"]["worst_dt_over_dt_crit"].as_f64().unwrap();
     assert!(s["status"] == "ok" && worst < 1.0, "status {}, worst dt/dt_crit {worst}", s["status"]);
     let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn compare_judges_simple_shear_by_tau_over_sigma_n_against_gamma() {
+    // two simple shears differing in their damping: compared over gamma (not over eps_a, which
+    // a simple shear leaves at 0), by tau/sigma_n; an axial scene beside them is refused
+    let d = tmp("compare-simple-shear");
+    let iso = &SMALL[..SMALL.find("[[stage]]\nkind = \"triaxial\"").unwrap()];
+    let shear = |xi: f64| {
+        format!("{iso}[[stage]]\nkind = \"simple_shear\"\nnormal_stress = 1e-4\nshear_rate = 1e-3\nuntil_shear_strain = 0.02\ndamping_ratio = {xi}\n")
+    };
+    std::fs::write(d.join("a.toml"), shear(0.02)).unwrap();
+    std::fs::write(d.join("b.toml"), shear(0.2)).unwrap();
+    std::fs::write(d.join("axial.toml"), SMALL).unwrap();
+    let o = dimdem(&["compare", "a.toml", "b.toml", "--out", "c"], &d);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{out}{}", stderr(&o));
+    let header: Vec<&str> = out.lines().next().unwrap().split(',').collect();
+    let field = |scene: &str, name: &str| -> String {
+        let row = out.lines().find(|l| l.starts_with(&format!("{scene},"))).unwrap();
+        row.split(',').nth(header.iter().position(|c| *c == name).unwrap()).unwrap().to_string()
+    };
+    assert_eq!((field("b.toml", "curve"), field("b.toml", "overlap")), ("tau/sigma_n-gamma".into(), "full".into()));
+    let to: f64 = field("b.toml", "eps_a_to").parse().unwrap();
+    assert!((to - 0.02).abs() < 1e-3, "the range compared is gamma's, to 0.02: {out}");
+    // ten times the damping stiffens the response: a difference is measured
+    let dq: f64 = field("b.toml", "max_dq_over_p_vs_first").parse().unwrap();
+    assert!(dq > 0.0 && dq.is_finite(), "{out}");
+    let svg = std::fs::read_to_string(d.join("c/compare.svg")).unwrap();
+    assert!(svg.contains("tau/sigma_n"), "the chart's axes are simple shear's");
+    let o = dimdem(&["compare", "a.toml", "axial.toml", "--out", "m"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("axial.toml: its curve is q/p-eps_a (its judged stage is triaxial) and the first scene's tau/sigma_n-gamma: they cannot be compared"),
+        "{}",
+        stderr(&o)
+    );
+    // scale judges the same curve
+    let o = dimdem(&["scale", "--density", "4", "--run", "a.toml", "--out", "s"], &d);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{out}{}", stderr(&o));
+    assert!(out.contains("; over gamma 0.0000..0.02") && out.contains("max |d(tau/sigma_n)| = "), "{out}");
 }

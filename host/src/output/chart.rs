@@ -51,19 +51,35 @@ fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// The axis titles of [`stress_strain_chart`]: x, the top panel's y.
+/// The axis titles of [`stress_strain_chart`]: x, the top panel's y; and the short names of
+/// the strain and the stress ratio, for text.
 #[derive(Debug, Clone, Copy)]
 pub struct Axes {
     /// the strain
     pub x: &'static str,
     /// the stress ratio
     pub y: &'static str,
+    /// the strain's short name
+    pub strain: &'static str,
+    /// the stress ratio's short name
+    pub ratio: &'static str,
 }
 
 /// q/p against ε_a (axial stages).
-pub const AXIAL: Axes = Axes { x: "axial strain eps_a (log, compression +)", y: "q/p" };
+pub const AXIAL: Axes = Axes { x: "axial strain eps_a (log, compression +)", y: "q/p", strain: "eps_a", ratio: "q/p" };
 /// τ/σ_n against γ (simple shear).
-pub const SHEAR: Axes = Axes { x: "shear strain gamma", y: "tau/sigma_n" };
+pub const SHEAR: Axes = Axes { x: "shear strain gamma", y: "tau/sigma_n", strain: "gamma", ratio: "tau/sigma_n" };
+
+impl Axes {
+    /// The axes of a stage of `kind`'s curve ([`crate::scene::StageKind::curve_columns`]).
+    pub fn of(kind: crate::scene::StageKind) -> Self {
+        if kind == crate::scene::StageKind::SimpleShear {
+            SHEAR
+        } else {
+            AXIAL
+        }
+    }
+}
 
 /// Writes the two-panel chart of `series` (AXIAL axes) to `path`.
 pub fn stress_strain_chart(path: &std::path::Path, title: &str, series: &[Series]) -> Result<(), ChartError> {

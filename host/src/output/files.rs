@@ -261,8 +261,7 @@ fn charts(outcome: &Outcome, out: &Path) -> [(PathBuf, Result<(), ChartError>); 
     let mut series = Vec::new();
     for (si, st) in stages.iter().enumerate() {
         let charted = if simple { st.kind == StageKind::SimpleShear } else { st.kind.is_shear() };
-        let columns = if simple { ["gamma", "tau_over_sigma_n", "eps_v"] } else { ["eps_a", "q_over_p", "eps_v"] };
-        let points = if charted { h.points(si, columns) } else { Vec::new() };
+        let points = if charted { h.points(si, st.kind.curve_columns()) } else { Vec::new() };
         if !points.is_empty() {
             series.push(Series { label: format!("stage {} {}", si + 1, st.kind.name()), points });
         }

@@ -21,6 +21,8 @@ use std::fmt::Write as _;
 
 use dimdem_core::Measures;
 
+use crate::scene::StageKind;
+
 /// The header line.
 pub const HEADER: &str = "step,t,stage,kind,eps_a,eps_v,s11,s22,s33,p,q,q_over_p,ufr,z,z_mech,ke,phi,elastic,work,damping,friction,mindlin,dt_over_dt_crit,dt,s12,s23,s13,sigma1,sigma2,sigma3,major_angle,gamma,tau,tau_over_sigma_n,phi_mob,cycle,rolling";
 
@@ -318,14 +320,17 @@ impl History {
         (0..x.len()).map(|i| (x[i], y[i], z[i])).collect()
     }
 
-    /// The curve of stage `stage` (0-based; [`crate::scene::Scene::judged_stage`]): its
-    /// (ε_a, q/p, ε_v) rows, their largest UFR past ε_a = 0.005, and the `dt_over_dt_crit` of
-    /// the history's last row.
-    pub fn curve(&self, stage: usize) -> ShearCurve {
-        let (s, a, u) = (self.col("stage"), self.col("eps_a"), self.col("ufr"));
-        let max_ufr = (0..s.len()).filter(|&i| s[i] == stage as f64 && a[i] > 0.005).map(|i| u[i]).fold(0.0, f64::max);
+    /// The curve of stage `stage` (0-based; [`crate::scene::Scene::judged_stage`]) of kind
+    /// `kind`: its rows as (strain, stress ratio, ε_v) ([`StageKind::curve_columns`]: ε_a and
+    /// q/p, or γ and τ/σ_n for simple shear), their largest UFR past a strain of ±0.005, and
+    /// the `dt_over_dt_crit` of the history's last row.
+    pub fn curve(&self, stage: usize, kind: StageKind) -> ShearCurve {
+        let columns = kind.curve_columns();
+        let (s, a, u) = (self.col("stage"), self.col(columns[0]), self.col("ufr"));
+        let max_ufr =
+            (0..s.len()).filter(|&i| s[i] == stage as f64 && a[i].abs() > 0.005).map(|i| u[i]).fold(0.0, f64::max);
         ShearCurve {
-            points: self.points(stage, ["eps_a", "q_over_p", "eps_v"]),
+            points: self.points(stage, columns),
             max_ufr,
             last_dt_over_dt_crit: self.col("dt_over_dt_crit").last().copied().unwrap_or(0.0),
         }

@@ -288,16 +288,24 @@ fn map_cases(base: &Scene) -> Vec<(&'static str, f64, Result<Scene, InputError>)
     v
 }
 
-/// A sweep measures the q/p–ε_a curve of a shear stage against the reference's: a scene
-/// without one has nothing to measure (every knob would score the isotropic stage's noise).
+/// A sweep measures the curve of a shear stage against the reference's (q/p against ε_a, or
+/// τ/σ_n against γ for a scene whose only shear is simple shear: [`Scene::judged_stage`]): a
+/// scene without one has nothing to measure (every knob would score the isotropic stage's
+/// noise).
 ///
-/// The judged stage, the first shear stage, must be monotonic: a cyclic one has no q/p at
-/// small strain nor a peak of one loading to compare (its measures would all be NaN).
+/// The judged stage must be monotonic: a cyclic one has no stress ratio at small strain nor a
+/// peak of one loading to compare (its measures would all be NaN).
 pub fn check(base: &Scene) -> Result<(), InputError> {
-    if let Some((i, st)) = base.keys.stages.iter().enumerate().find(|(_, s)| s.kind().is_shear()) {
+    let i = base.judged_stage();
+    if let Some(st) = base.keys.stages.get(i).filter(|s| s.kind().is_sheared()) {
         if let Some((Some(cycles), ..)) = st.cyclic() {
+            let (curve, target) = if st.kind() == StageKind::SimpleShear {
+                ("tau/sigma_n-gamma curve (tau/sigma_n at gamma <= 0.02", "until_shear_strain")
+            } else {
+                ("q/p-eps_a curve (q/p at eps_a <= 0.02", "until_axial_strain")
+            };
             let msg = format!(
-                "= {cycles}: `sweep` judges a monotonic q/p-eps_a curve (q/p at eps_a <= 0.02 and its peak), and the first shear stage ({}) is cyclic; give it `until_axial_strain` instead",
+                "= {cycles}: `sweep` judges a monotonic {curve} and its peak), and the judged shear stage ({}) is cyclic; give it `{target}` instead",
                 st.kind().name()
             );
             return Err(base.error(crate::scene::Key::stage(i, "cycles"), msg));
@@ -310,7 +318,7 @@ pub fn check(base: &Scene) -> Result<(), InputError> {
         None,
         None,
         format!(
-            "`sweep` measures the q/p-eps_a curve of a shear stage (triaxial, constant_volume, oedometric, constant_p, true_triaxial); this scene has none (its stages: {})",
+            "`sweep` measures the stress-strain curve of a shear stage (triaxial, constant_volume, oedometric, constant_p, true_triaxial, simple_shear); this scene has none (its stages: {})",
             kinds.join(", ")
         ),
     ))
@@ -627,6 +635,26 @@ mod tests {
         assert!(e.contains("[[stage]] #2 `cycles` = 2: `sweep` judges") && e.contains("(triaxial) is cyclic"), "{e}");
         assert!(e.starts_with("cyclic.toml:"), "names the line: {e}");
         assert!(check(&Scene::default_scene()).is_ok());
+    }
+
+    #[test]
+    fn a_simple_shear_scene_is_swept_by_its_tau_over_sigma_n_against_gamma() {
+        let iso =
+            &crate::scene::DEFAULT_SCENE[..crate::scene::DEFAULT_SCENE.find("[[stage]]\nkind = \"triaxial\"").unwrap()];
+        let shear = format!("{iso}[[stage]]\nkind = \"simple_shear\"\nnormal_stress = 1e-4\nshear_rate = 1e-4\nuntil_shear_strain = 0.05\n");
+        let s = Scene::parse(&shear, "s.toml", PathBuf::from(".")).unwrap();
+        assert!(check(&s).is_ok());
+        assert_eq!((s.judged_stage(), s.judged_kind()), (1, StageKind::SimpleShear));
+        assert_eq!(s.judged_kind().curve_columns(), ["gamma", "tau_over_sigma_n", "eps_v"]);
+        // an axial stage after it is the one judged
+        let both = format!("{shear}[[stage]]\nkind = \"triaxial\"\nlateral_stress = 1e-4\nstrain_rate = 1e-5\nuntil_axial_strain = 0.01\n");
+        assert_eq!(Scene::parse(&both, "b.toml", PathBuf::from(".")).unwrap().judged_stage(), 2);
+        let cyclic = shear.replace("until_shear_strain = 0.05", "cycles = 2\namplitude = 0.005");
+        let e = check(&Scene::parse(&cyclic, "c.toml", PathBuf::from(".")).unwrap()).unwrap_err().to_string();
+        assert!(
+            e.contains("tau/sigma_n-gamma") && e.contains("(simple_shear) is cyclic; give it `until_shear_strain`"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -72,10 +72,10 @@ impl RunResult {
 
 /// Runs `scene` into `dir`, its history rows [`ROW_STRAIN`] apart in the judged stage.
 pub fn run_scene(scene: Result<Scene, InputError>, dir: &Path, save_packing: bool) -> RunResult {
-    let stage = scene.as_ref().map_or(0, Scene::judged_stage);
+    let (stage, kind) = scene.as_ref().map_or((0, StageKind::Isotropic), |s| (s.judged_stage(), s.judged_kind()));
     let opts = RunOptions { save_packing, ..RunOptions::quiet(dir.to_path_buf()) };
     let job = scene.and_then(prepare).map(|mut j| {
-        if let Some(st) = j.resolved.stages.get(stage).filter(|st| st.kind.is_shear()) {
+        if let Some(st) = j.resolved.stages.get(stage).filter(|st| st.kind.is_sheared()) {
             let per_step = (st.strain_rate * j.resolved.dt).abs();
             if per_step > 0.0 {
                 j.resolved.output_every = ((ROW_STRAIN / per_step).floor() as u64).clamp(1, j.resolved.output_every);
@@ -98,7 +98,7 @@ pub fn run_scene(scene: Result<Scene, InputError>, dir: &Path, save_packing: boo
     };
     let (wall_s, steps) = outcome.as_ref().map_or((0.0, 0), |o| (o.summary.wall_s, o.summary.steps));
     let ShearCurve { points, max_ufr, last_dt_over_dt_crit: worst } =
-        outcome.as_ref().map(|o| o.history.curve(stage)).unwrap_or_default();
+        outcome.as_ref().map(|o| o.history.curve(stage, kind)).unwrap_or_default();
     // an adaptive step is placed at the mean Δt/Δt_c it took
     let mean = outcome.as_ref().and_then(|o| Some(o.summary.step.dt_mean? / o.summary.step.dt_paper));
     let dt_over_dt_c = mean.filter(|_| adaptive).unwrap_or(dt_fixed);
