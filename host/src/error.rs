@@ -140,6 +140,13 @@ pub enum Error {
     /// measure errors against, so nothing to advise (exit code 1).
     #[error("the quasi-static reference did not run: nothing to advise against")]
     NoReference,
+    /// `advise --sizes`: the largest sample did not run on any replica: no size can be
+    /// measured against it (exit code 1).
+    #[error("the largest sample ({count} spheres) did not run on any replica: no size is measured against it")]
+    NoSizeReference {
+        /// its spheres
+        count: usize,
+    },
     /// The benchmark could not run its scene (exit code 1).
     #[error("bench: {0}")]
     Bench(#[from] crate::bench::BenchError),
@@ -183,7 +190,11 @@ impl Error {
             Self::Input(_) => "refused",
             Self::Step { error: StepError::Unstable { .. }, .. }
             | Self::Cell { error: StepError::Unstable { .. }, .. } => "unstable",
-            Self::Step { .. } | Self::Cell { .. } | Self::Bench(_) | Self::NoReference => "failed",
+            Self::Step { .. }
+            | Self::Cell { .. }
+            | Self::Bench(_)
+            | Self::NoReference
+            | Self::NoSizeReference { .. } => "failed",
             Self::Budget { .. } => "budget",
             Self::Io { .. } | Self::Chart { .. } => "io",
             Self::Interrupted { .. } => "interrupted",

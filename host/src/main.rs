@@ -100,9 +100,14 @@ struct AdviseArgs {
     /// parallel runs, at least 1 (default: the cores)
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     jobs: Option<usize>,
-    /// packings per configuration (as for sweep)
+    /// packings per configuration (as for sweep; with --sizes, per size, default 8)
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=64))]
     replicas: Option<usize>,
+    /// advise the sample size instead of the numerics: the scene run whole at N/4, N/2, N, 2N
+    /// and 4N spheres, each size's bias against 4N and its scatter, and the size and replicas
+    /// of least total cost within the tolerance (sizes.csv, size_advice.json)
+    #[arg(long, conflicts_with = "from")]
+    sizes: bool,
 }
 
 #[derive(Debug, Args)]
@@ -698,6 +703,13 @@ fn cmd_advise(a: AdviseArgs) -> Result<(), Exit> {
     let opts = dimdem::sweep::Options::for_scene(&scene, a.jobs, a.replicas);
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
     let batch = dimdem::sweep::Threads(opts.threads);
+    if a.sizes {
+        let k = a.replicas.unwrap_or(dimdem::advise::sizes::DEFAULT_REPLICAS);
+        let advice = dimdem::advise::sizes::advise_sizes(&scene, &a.out, a.tolerance, k, &batch)?;
+        out!("{}", dimdem::advise::sizes::table(&advice).trim_end());
+        out!("sizes.csv and size_advice.json in {}", a.out.display());
+        return Ok(());
+    }
     let advice = dimdem::advise::advise(&scene, a.from.as_deref(), &a.out, a.tolerance, opts, &batch)?;
     out!("{}", dimdem::advise::table(&advice).trim_end());
     out!("advice.toml and advice.json in {}", a.out.display());

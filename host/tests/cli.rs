@@ -1505,3 +1505,50 @@ fn compare_judges_simple_shear_by_tau_over_sigma_n_against_gamma() {
     assert!(o.status.success(), "{out}{}", stderr(&o));
     assert!(out.contains("; over gamma 0.0000..0.02") && out.contains("max |d(tau/sigma_n)| = "), "{out}");
 }
+
+#[test]
+fn advise_sizes_measures_each_size_against_the_largest_and_advises_the_cheapest_within_reach() {
+    let d = tmp("sizes");
+    std::fs::write(d.join("s.toml"), SMALL).unwrap();
+    let o = dimdem(
+        &["advise", "s.toml", "--sizes", "--replicas", "3", "--tolerance", "0.2", "--out", "a", "--jobs", "2"],
+        &d,
+    );
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{out}{}", stderr(&o));
+    let csv = std::fs::read_to_string(d.join("a/sizes.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    // N/4 … 4N of the scene's 64 spheres; 16 are too few for its cell, so that size fails
+    let counts: Vec<&str> = rows.iter().map(|r| r[col("count")]).collect();
+    assert_eq!(counts, ["16", "32", "64", "128", "256"], "{csv}");
+    assert_eq!((rows[0][col("failed")], rows[0][col("replicas_needed")]), ("3", "n/a"), "{csv}");
+    // the largest is the reference: no bias by definition
+    for m in ["ratio_at_0.005", "ratio_window", "ev_end"] {
+        assert_eq!(rows[4][col(&format!("bias_{m}"))], "0.00000", "{csv}");
+    }
+    // the advice is the cheapest size within reach, as size_advice.json says
+    let total = |r: &Vec<&str>| r[col("total_s")].parse::<f64>().ok();
+    let best = rows.iter().filter_map(|r| Some((total(r)?, r[col("count")]))).min_by(|a, b| a.0.total_cmp(&b.0));
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("a/size_advice.json")).unwrap()).unwrap();
+    match best {
+        Some((_, count)) => {
+            assert_eq!(js["chosen"]["count"].to_string(), count, "{js}");
+            assert!(out.contains(&format!("advice: {count} spheres")), "{out}");
+        }
+        None => assert!(js["chosen"].is_null() && out.contains("no size is provably within 0.2"), "{out}"),
+    }
+    // a packing file has no size to vary
+    std::fs::write(d.join("p.csv"), "# cell 10 10 10\nx,y,z,r\n1,1,1,0.5\n5,5,5,0.5\n").unwrap();
+    std::fs::write(
+        d.join("f.toml"),
+        SMALL.replace("count = 64\nradius_min = 0.5\nradius_max = 0.75\nseed = 5\n", "packing = \"p.csv\"\n"),
+    )
+    .unwrap();
+    let o = dimdem(&["advise", "f.toml", "--sizes", "--out", "b"], &d);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("f.toml: `advise --sizes` draws samples of N/4 to 4N spheres"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&d);
+}

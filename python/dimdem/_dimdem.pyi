@@ -140,5 +140,5 @@ def sweep(scene: Scene, out: _Path, run_batch: Any, replicas: Optional[int] = No
     """The host's sweep, its runs on ``run_batch(tasks) -> records``; use ``dimdem.sweep``."""
 
 def advise(scene: Scene, tolerance: float, out: _Path, run_batch: Any, replicas: Optional[int] = None,
-           from_dir: Optional[_Path] = None) -> dict[str, Any]:
+           from_dir: Optional[_Path] = None, sizes: bool = False) -> dict[str, Any]:
     """The host's advice, its runs on ``run_batch``; use ``dimdem.advise``."""

@@ -55,15 +55,21 @@ def sweep(scene, out: Union[str, "os.PathLike[str]"], *, replicas: Optional[int]
 
 def advise(scene, tolerance: float, out: Union[str, "os.PathLike[str]"], *, replicas: Optional[int] = None,
            executor: Optional[Executor] = None, max_workers: Optional[int] = None,
-           from_dir: Optional[Union[str, "os.PathLike[str]"]] = None) -> dict:
+           from_dir: Optional[Union[str, "os.PathLike[str]"]] = None, sizes: bool = False) -> dict:
     """``dimdem advise``: the cheapest settings whose q/p stays within ``tolerance`` of the
     quasi-static answer (after a sweep, or from the finished sweep in ``from_dir``), verified on
     the replicas; ``advice.toml`` and ``advice.json`` in ``out``. Its runs go to ``executor`` as
     for :func:`sweep`. Returns the dict of ``advice.json`` with ``"table"``, the command
-    line's printed table."""
+    line's printed table.
+
+    With ``sizes=True`` (``dimdem advise --sizes``) it advises the sample size instead: the
+    scene run whole at N/4, N/2, N, 2N and 4N spheres (``replicas`` each, default 8), each
+    size's bias against 4N and its scatter, and the size and replicas of least total cost
+    within ``tolerance``; returns the dict of ``size_advice.json`` with ``"table"``."""
     done = _dimdem.advise(_scene(scene), tolerance, os.fspath(out), _runner(executor, max_workers),
-                          replicas=replicas, from_dir=None if from_dir is None else os.fspath(from_dir))
-    with open(os.path.join(done["out"], "advice.json")) as f:
+                          replicas=replicas, from_dir=None if from_dir is None else os.fspath(from_dir),
+                          sizes=sizes)
+    with open(os.path.join(done["out"], "size_advice.json" if sizes else "advice.json")) as f:
         advice = json.load(f)
     advice["table"] = done["table"]
     return advice

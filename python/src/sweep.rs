@@ -106,9 +106,11 @@ pub fn sweep<'py>(
 
 /// The advice for `scene` at `tolerance` into `out` (after its sweep, or from the finished
 /// sweep in `from_dir`), its runs on `run_batch`; returns `{"out", "table"}` (the advice in
-/// `out/advice.json` and `out/advice.toml`).
+/// `out/advice.json` and `out/advice.toml`). With `sizes`, the sample-size advice instead
+/// (`advise --sizes`: `out/size_advice.json` and `out/sizes.csv`).
 #[pyfunction]
-#[pyo3(signature = (scene, tolerance, out, run_batch, replicas = None, from_dir = None))]
+#[pyo3(signature = (scene, tolerance, out, run_batch, replicas = None, from_dir = None, sizes = false))]
+#[allow(clippy::too_many_arguments)]
 pub fn advise<'py>(
     py: Python<'py>,
     scene: &PyScene,
@@ -117,10 +119,27 @@ pub fn advise<'py>(
     run_batch: Bound<'py, PyAny>,
     replicas: Option<usize>,
     from_dir: Option<PathBuf>,
+    sizes: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     dimdem::advise::check_tolerance(tolerance).map_err(|e| errors::input(py, &e))?;
     let opts = start(py, scene, &out, replicas)?;
     let batch = PyBatch { run_batch, raised: RefCell::new(None) };
+    if sizes {
+        if from_dir.is_some() {
+            let e = dimdem::error::InputError::new(
+                "from_dir: the size advice runs its own samples (give one or the other)",
+            );
+            return Err(errors::input(py, &e));
+        }
+        let k = replicas.unwrap_or(dimdem::advise::sizes::DEFAULT_REPLICAS);
+        let advice = dimdem::advise::sizes::advise_sizes(&scene.inner, &out, tolerance, k, &batch);
+        batch.raised()?;
+        let advice = advice.map_err(|e| errors::run_failed(py, &e, None))?;
+        let d = PyDict::new(py);
+        d.set_item("out", out)?;
+        d.set_item("table", dimdem::advise::sizes::table(&advice))?;
+        return Ok(d);
+    }
     let advice = dimdem::advise::advise(&scene.inner, from_dir.as_deref(), &out, tolerance, opts, &batch);
     batch.raised()?;
     let advice = advice.map_err(|e| errors::run_failed(py, &e, None))?;

@@ -94,6 +94,18 @@ def test_advice_from_a_finished_sweep_is_the_command_lines(tmp_path, cli, cli_sw
     assert "table" in got and got["table"].strip()
 
 
+def test_the_size_advice_over_a_process_pool_is_the_command_lines(tmp_path, cli):
+    # every size's biases and scatters the same bits; which size is cheapest follows the wall
+    # times, which are left out
+    cli("advise", SMALL, "--sizes", "--replicas", 2, "--tolerance", 0.2, "--out", tmp_path / "cli", "--jobs", 2)
+    got = dimdem.advise(SMALL, 0.2, tmp_path / "py", sizes=True, replicas=2, max_workers=2)
+    want = json.loads((tmp_path / "cli" / "size_advice.json").read_text())
+    strip = lambda a: [{k: v for k, v in row.items() if k not in ("wall_s", "total_s")} for row in a["sizes"]]
+    assert strip(got) == strip(want) and len(want["sizes"]) == 5
+    assert [row["factor"] for row in want["sizes"]] == [0.25, 0.5, 1.0, 2.0, 4.0]
+    assert "size" in got["table"] and got["tolerance"] == 0.2
+
+
 def test_a_sweep_of_some_knobs_is_the_command_lines(tmp_path, cli):
     # only the knobs named, beside the reference, its check and the scene's setting; the
     # dashpots at e = 0.1 are refused at this scene's step (their bound is lower) and are

@@ -21,6 +21,7 @@
 //! sweep reports what N/2 and 2N cost and scatter).
 
 mod model;
+pub mod sizes;
 mod write;
 
 use std::path::Path;

@@ -31,7 +31,7 @@ pub struct Candidate {
 /// ε_v at the end.
 type Raw = [f64; 5];
 
-fn raw(m: &CurveMeasures) -> Raw {
+pub(super) fn raw(m: &CurveMeasures) -> Raw {
     [m.qp_at[0], m.qp_at[1], m.qp_at[2], m.qp_window, m.ev_end]
 }
 

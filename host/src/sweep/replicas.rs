@@ -36,7 +36,7 @@ pub fn default_replicas(scene: &Scene) -> usize {
 
 /// `base` with the generator's seed moved by `replica` and its count times `sample`; the
 /// scene itself for a packing file (replica 0, sample 1 only: the caller asks for no other).
-fn sampled(base: &Scene, replica: usize, sample: f64) -> Result<Scene, InputError> {
+pub fn sampled(base: &Scene, replica: usize, sample: f64) -> Result<Scene, InputError> {
     if !seeded(base) {
         return Ok(base.clone());
     }
