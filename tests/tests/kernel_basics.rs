@@ -51,7 +51,8 @@ fn energy_balance_closes_as_dt_shrinks() {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
             let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| w.run((t / dt) as u64).unwrap();
-            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, rot, 0.0, 0.0), TRIAXIAL, step);
+            let (err, work) =
+                closure_error(TimeStep::Absolute(dt), Knobs { mu, xi, damp_rotations: rot, ..NONE }, TRIAXIAL, step);
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} damp_rotations={rot} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
@@ -87,7 +88,7 @@ fn energy_balance_closes_with_an_adaptive_step() {
                     w.step().unwrap();
                 }
             };
-            let (err, _) = closure_error(TimeStep::Adaptive { safety }, (mu, xi, false, 0.0, 0.0), TRIAXIAL, until);
+            let (err, _) = closure_error(TimeStep::Adaptive { safety }, Knobs { mu, xi, ..NONE }, TRIAXIAL, until);
             errs[k] = err;
             eprintln!("mu={mu} xi={xi} safety={safety}: closure error {err:.3e}");
         }
@@ -106,7 +107,7 @@ fn energy_balance_closes_in_simple_shear() {
         let mut errs = [0.0f64; 3];
         for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
             let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| w.run((t / dt) as u64).unwrap();
-            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, false, 0.0, 0.0), shear, step);
+            let (err, work) = closure_error(TimeStep::Absolute(dt), Knobs { mu, xi, ..NONE }, shear, step);
             errs[k] = err;
             eprintln!("simple shear mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
         }
@@ -130,7 +131,12 @@ fn energy_balance_closes_with_rolling_resistance() {
                 w.run((t / dt) as u64).unwrap();
                 rolled = rolled.max(w.measure().rolling_loss);
             };
-            let (err, work) = closure_error(TimeStep::Absolute(dt), (0.5, xi, rot, mu_r, 0.0), TRIAXIAL, step);
+            let (err, work) = closure_error(
+                TimeStep::Absolute(dt),
+                Knobs { mu: 0.5, xi, damp_rotations: rot, mu_r, ..NONE },
+                TRIAXIAL,
+                step,
+            );
             errs[k] = err;
             eprintln!(
                 "mu_r={mu_r} xi={xi} damp_rotations={rot} dt={dt}: closure error {err:.3e} of the work {work:.4e}"
@@ -142,83 +148,83 @@ fn energy_balance_closes_with_rolling_resistance() {
     }
 }
 
-/// The same balance with Cundall's local damping (α_l = 0.2 alone, frictionless and
-/// frictional; 0.1 beside mass damping): its forces act over the kick with the step's mean
-/// velocity, so their work is booked exactly and the closure error is the integrator's, of
-/// the same order as without it.
+/// The same balance with Cundall's local damping and with contact dashpots, table-driven.
+/// Local damping (α_l = 0.2 alone, frictionless and frictional; 0.1 beside mass damping): its
+/// forces act over the kick with the step's mean velocity, so their work is booked exactly and
+/// the closure error is the integrator's, of the same order as without it (second order when
+/// frictionless), within 0.1 % of the work. Dashpots (e = 0.5 and 0.2, frictionless and
+/// frictional, no mass damping; beside local damping): their work is booked from the
+/// velocities of the step before the force evaluation, a first-order estimate
+/// ([`dimdem_core::dashpot`]), so the error must fall at least as first order does, within 1 %.
+/// In every case the damping takes a sizeable part of the work, so its booking is tested.
 #[test]
-fn energy_balance_closes_with_local_damping() {
-    for (mu, xi, local) in [(0.0, 0.0, 0.2), (0.5, 0.0, 0.2), (0.5, 0.1, 0.1)] {
+fn energy_balance_closes_with_local_damping_and_dashpots() {
+    let local = |mu, xi, local| Knobs { mu, xi, local, ..NONE };
+    let dashpots = |mu, restitution, local| Knobs { mu, restitution, local, ..NONE };
+    // (knobs, second order, ceiling on the closure error relative to the work)
+    let cases = [
+        (local(0.0, 0.0, 0.2), true, 1e-3),
+        (local(0.5, 0.0, 0.2), false, 1e-3),
+        (local(0.5, 0.1, 0.1), false, 1e-3),
+        (dashpots(0.0, 0.5, 0.0), false, 1e-2),
+        (dashpots(0.5, 0.5, 0.0), false, 1e-2),
+        (dashpots(0.5, 0.2, 0.1), false, 1e-2),
+    ];
+    for (k, second_order, ceiling) in cases {
         let mut errs = [0.0f64; 3];
         let mut lost = 0.0f64;
-        for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
+        for (i, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
             let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| {
                 w.run((t / dt) as u64).unwrap();
                 lost = w.measure().damping_loss;
             };
-            let (err, work) = closure_error(TimeStep::Absolute(dt), (mu, xi, false, 0.0, local), TRIAXIAL, step);
-            errs[k] = err;
-            eprintln!("local={local} mu={mu} xi={xi} dt={dt}: closure error {err:.3e} of the work {work:.4e}");
-            // the damping took a sizeable part of the work (the test tests its booking)
-            assert!(lost > 0.05 * work.abs(), "local={local} mu={mu}: damping loss {lost} of the work {work}");
+            let (err, work) = closure_error(TimeStep::Absolute(dt), k, TRIAXIAL, step);
+            errs[i] = err;
+            eprintln!("{k:?} dt={dt}: closure error {err:.3e} of the work {work:.4e}, damping {lost:.4e}");
+            assert!(lost > 0.05 * work.abs(), "{k:?}: damping loss {lost} of the work {work}");
         }
-        converges(errs, mu == 0.0, 1e-3, &format!("local={local} mu={mu}"));
-    }
-}
-
-/// The same balance with contact dashpots (e = 0.5 and 0.2, frictionless and frictional, no
-/// mass damping; beside local damping): their work is booked from the velocities of the
-/// step before the force evaluation, a first-order estimate ([`dimdem_core::dashpot`]), so
-/// the closure error must fall at least as first order does.
-#[test]
-fn energy_balance_closes_with_dashpots() {
-    for (mu, e, local) in [(0.0, 0.5, 0.0), (0.5, 0.5, 0.0), (0.5, 0.2, 0.1)] {
-        let mut errs = [0.0f64; 3];
-        let mut lost = 0.0f64;
-        for (k, dt) in [0.1, 0.05, 0.025].into_iter().enumerate() {
-            let step = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| {
-                w.run((t / dt) as u64).unwrap();
-                lost = w.measure().damping_loss;
-            };
-            let (err, work) =
-                closure_error_with(TimeStep::Absolute(dt), (mu, 0.0, false, 0.0, local), e, TRIAXIAL, step);
-            errs[k] = err;
-            eprintln!("e={e} mu={mu} local={local} dt={dt}: closure error {err:.3e} of the work {work:.4e}, damping {lost:.4e}");
-            assert!(lost > 0.05 * work.abs(), "e={e} mu={mu}: damping loss {lost} of the work {work}");
-        }
-        converges(errs, false, 1e-2, &format!("e={e} mu={mu}"));
+        converges(errs, second_order, ceiling, &format!("{k:?}"));
     }
 }
 
 /// The second stage of the balance tests: drained triaxial shear.
 const TRIAXIAL: CellControl = CellControl::triaxial(1e-4, 1e-4, 1e-3);
 
-/// The relative closure error |work − Δkinetic − Δelastic − losses|/|work| (and the work) of
-/// 600 T0 of isotropic compression then 300 T0 under `second` (a shear), `advance` stepping
-/// the world through a duration; `(mu, xi, damp_rotations, mu_r, local)` the friction, the
-/// mass damping, the rolling friction and the local damping.
-fn closure_error<const PR: usize>(
-    time_step: TimeStep,
-    knobs: (f64, f64, bool, f64, f64),
-    second: CellControl,
-    advance: impl FnMut(&mut Box<World<f64, N, P, Libm, PR>>, f64),
-) -> (f64, f64) {
-    closure_error_with(time_step, knobs, 1.0, second, advance)
+/// The damping and friction of a balance test: friction μ, mass damping ξ (of the spins too
+/// with `damp_rotations`), rolling friction μ_r, local damping α_l, the dashpots' restitution e
+/// (1: none).
+#[derive(Debug, Clone, Copy)]
+struct Knobs {
+    mu: f64,
+    xi: f64,
+    damp_rotations: bool,
+    mu_r: f64,
+    local: f64,
+    restitution: f64,
 }
 
-/// [`closure_error`] with contact dashpots of restitution `restitution`.
-fn closure_error_with<const PR: usize>(
+/// Frictionless, undamped, no rolling resistance, no dashpots.
+const NONE: Knobs = Knobs { mu: 0.0, xi: 0.0, damp_rotations: false, mu_r: 0.0, local: 0.0, restitution: 1.0 };
+
+/// The relative closure error |work − Δkinetic − Δelastic − losses|/|work| (and the work) of
+/// 600 T0 of isotropic compression then 300 T0 under `second` (a shear), `advance` stepping
+/// the world through a duration, with the friction and damping `k`.
+fn closure_error<const PR: usize>(
     time_step: TimeStep,
-    (mu, xi, damp_rotations, mu_r, local): (f64, f64, bool, f64, f64),
-    restitution: f64,
+    k: Knobs,
     second: CellControl,
     mut advance: impl FnMut(&mut Box<World<f64, N, P, Libm, PR>>, f64),
 ) -> (f64, f64) {
-    let mut params =
-        Params { damping: Damping::Ratio(xi), damp_rotations, time_step, local_damping: local, ..Params::default() };
-    params.material.friction = mu;
-    params.material.rolling_friction = mu_r;
-    params.material.restitution = restitution;
+    let mut params = Params {
+        damping: Damping::Ratio(k.xi),
+        damp_rotations: k.damp_rotations,
+        time_step,
+        local_damping: k.local,
+        ..Params::default()
+    };
+    params.material.friction = k.mu;
+    params.material.rolling_friction = k.mu_r;
+    params.material.restitution = k.restitution;
     let mut w = world_with::<f64, Libm, PR>(params);
     w.prepare().unwrap();
     let m0 = w.measure();
