@@ -82,11 +82,14 @@ fn energy_balance_closes_with_an_adaptive_step() {
     for (mu, xi) in [(0.0, 0.0), (0.5, 0.1)] {
         let mut errs = [0.0f64; 3];
         for (k, safety) in [0.4, 0.2, 0.1].into_iter().enumerate() {
+            // (a budget of 100·t/safety steps: an adaptive step of at least 0.01·safety, a
+            // hundredth of what it takes here, or the test fails instead of hanging)
             let until = |w: &mut Box<World<f64, N, P, Libm>>, t: f64| {
                 let t1 = w.time();
-                while w.time() < t1 + t {
+                dimdem_tests::stats::until((100.0 * t / safety) as u64, "the adaptive run's duration", || {
                     w.step().unwrap();
-                }
+                    w.time() >= t1 + t
+                });
             };
             let (err, _) = closure_error(TimeStep::Adaptive { safety }, Knobs { mu, xi, ..NONE }, TRIAXIAL, until);
             errs[k] = err;

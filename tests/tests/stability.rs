@@ -570,13 +570,16 @@ fn the_adaptive_leapfrog_is_second_order() {
         let m0 = w.measure();
         let e0 = m0.kinetic + m0.elastic;
         let (mut dev, mut lo, mut hi) = (0.0f64, f64::INFINITY, 0.0f64);
-        while w.time() < 400.0 {
+        // (a budget of 100·400/safety steps, a hundredth of the step it takes, so that a
+        // collapsing step fails the test instead of hanging it)
+        dimdem_tests::stats::until((100.0 * 400.0 / safety) as u64, "the adaptive lattice run", || {
             w.step().unwrap();
             lo = lo.min(w.dt_prev());
             hi = hi.max(w.dt_prev());
             let m = w.measure();
             dev = dev.max((m.kinetic + m.elastic - e0).abs() / e0);
-        }
+            w.time() >= 400.0
+        });
         (dev, lo, hi)
     };
     let (d1, lo, hi) = run(0.8);
