@@ -38,45 +38,53 @@ pub struct Drift {
     pub which: u8,
 }
 
-/// The stresses `st` holds as (scene key, target σ̃, value now), the value from the stress of
-/// the force pass (`diag` xx, yy, zz; `shear` yz, xz, xy); empty for a stage that holds none.
-pub fn held(st: &Stage, diag: [f64; 3], shear: [f64; 3]) -> Vec<(&'static str, f64, f64)> {
+/// A held stress: (scene key, target σ̃, value now).
+pub type Held = (&'static str, f64, f64);
+
+/// The stresses `st` holds ([`Held`]), the values from the stress of the force pass (`diag`
+/// xx, yy, zz; `shear` yz, xz, xy), in the first slots, the rest `None` (all `None` for a stage
+/// that holds none). A fixed array, not a list: it is taken at every step.
+pub fn held(st: &Stage, diag: [f64; 3], shear: [f64; 3]) -> [Option<Held>; 6] {
     let p = (diag[0] + diag[1] + diag[2]) / 3.0;
+    let mut h = [None; 6];
     match st.kind {
         StageKind::Triaxial => {
-            vec![("lateral_stress (x)", st.lateral_stress, diag[0]), ("lateral_stress (y)", st.lateral_stress, diag[1])]
+            h[0] = Some(("lateral_stress (x)", st.lateral_stress, diag[0]));
+            h[1] = Some(("lateral_stress (y)", st.lateral_stress, diag[1]));
         }
-        StageKind::ConstantP | StageKind::TrueTriaxial => vec![("mean_stress", st.lateral_stress, p)],
+        StageKind::ConstantP | StageKind::TrueTriaxial => h[0] = Some(("mean_stress", st.lateral_stress, p)),
         StageKind::SimpleShear if !st.constant_volume => {
             let j = crate::drive::plane(st).1;
-            vec![("normal_stress", st.lateral_stress, diag[j])]
+            h[0] = Some(("normal_stress", st.lateral_stress, diag[j]));
         }
         StageKind::Deformation => {
             const KEYS: [&str; 6] = ["stress.xx", "stress.yy", "stress.zz", "stress.yz", "stress.xz", "stress.xy"];
-            HELD_COMPONENTS
-                .iter()
-                .enumerate()
-                .filter_map(|(k, _)| Some((KEYS[k], st.held[k]?, if k < 3 { diag[k] } else { shear[k - 3] })))
-                .collect()
+            let components = (0..HELD_COMPONENTS.len())
+                .filter_map(|k| Some((KEYS[k], st.held[k]?, if k < 3 { diag[k] } else { shear[k - 3] })));
+            for (slot, x) in h.iter_mut().zip(components) {
+                *slot = Some(x);
+            }
         }
-        _ => Vec::new(),
+        _ => {}
     }
+    h
 }
 
 impl Drift {
     /// Takes the state after step `step` into account.
     pub fn track(&mut self, st: &Stage, diag: [f64; 3], shear: [f64; 3], step: u64) {
         let h = held(st, diag, shear);
-        if h.is_empty() {
+        if h[0].is_none() {
             return;
         }
+        let h = h.iter().flatten();
         let p = (diag[0] + diag[1] + diag[2]) / 3.0;
         let d = |&(_, t, v): &(&str, f64, f64)| (v - t).abs() / if t != 0.0 { t.abs() } else { p.abs() };
         if !self.reached {
-            self.reached = h.iter().all(|x| d(x) <= HELD_WITHIN);
+            self.reached = h.clone().all(|x| d(x) <= HELD_WITHIN);
         }
         if self.reached {
-            for (k, x) in h.iter().enumerate() {
+            for (k, x) in h.enumerate() {
                 // (a NaN departure, from p = 0 with a zero target, is not one)
                 if d(x) > self.largest {
                     *self = Self { reached: true, largest: d(x), step, which: k as u8 };
@@ -88,13 +96,13 @@ impl Drift {
     /// The stage's report of it: the largest departure, when the stage holds a stress it has
     /// reached.
     pub fn report(&self, st: &Stage) -> Option<f64> {
-        (self.reached && !held(st, [0.0; 3], [0.0; 3]).is_empty()).then_some(self.largest)
+        (self.reached && held(st, [0.0; 3], [0.0; 3])[0].is_some()).then_some(self.largest)
     }
 
     /// The warning for stage `number` (from 1), when its held stress departed by more than
     /// [`HELD_DRIFT_WARNING`].
     pub fn warning(&self, st: &Stage, number: usize) -> Option<String> {
-        let key = held(st, [0.0; 3], [0.0; 3]).get(self.which as usize)?.0;
+        let key = held(st, [0.0; 3], [0.0; 3]).get(self.which as usize).copied().flatten()?.0;
         let rate = st.controlled_rate().map_or("the rate", |r| r.0);
         (self.reached && self.largest > HELD_DRIFT_WARNING).then(|| {
             format!(
