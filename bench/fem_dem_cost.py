@@ -11,7 +11,10 @@ process:
   tangent, snapshot; and the pickling of the increment and of the response (what a process
   pool ships);
 - Yade (``yade -j 1``, bench/yade_cell.py), when found: the same packing, periodic, Hertz–Mindlin
-  with friction, a constant velocity gradient, STEPS steps.
+  with friction, a constant velocity gradient of the same strain per step, STEPS steps.
+
+The increment compresses the cell axially by ``--strain`` (default 1e-3, an FE increment's
+size) over STEPS steps, so that both cells keep about the contacts they start with.
 
 Prints cell-steps per second per core for each, the ratio to Yade, and what the 8,192 cells of
 Guo & Zhao's 3D problem would take per Newton iteration of STEPS steps on 16 cores at that
@@ -39,6 +42,7 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("steps", nargs="?", type=int, default=2000)
+    ap.add_argument("--strain", type=float, default=1e-3, help="the increment's axial strain")
     ap.add_argument("--yade", default=shutil.which("yade") or shutil.which("yade-batch"))
     a = ap.parse_args()
     scene = dimdem.Scene.default()
@@ -49,8 +53,10 @@ def main() -> None:
         res = dimdem.run(scene.replace({"stage": [iso]}), out=tmp / "prep", save_packing=True, keep_state=True)
     n = len(res.final_packing["radius"])
     cell = dimdem.Cell.from_result(res)
-    rate = 1e-4
-    grad = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, -rate * a.steps * cell.dt))
+    # the increment's strain over STEPS steps (at the cell's present step), the same strain
+    # per step in Yade
+    rate = a.strain / (a.steps * cell.dt)
+    grad = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, -a.strain))
     L = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, -rate]]
     t = time.perf_counter()
     cell.deform(L, steps=a.steps)
@@ -65,7 +71,8 @@ def main() -> None:
         pickle.loads(pickle.dumps(out))
     shipping = (time.perf_counter() - t) / 5
     print(f"{n} spheres, {a.steps} steps per increment, snapshot {len(res.snapshot) / 1e6:.2f} MB")
-    print(f"dimdem deform:    {a.steps / deform:9.0f} cell-steps/s ({deform:.3f} s)")
+    contacts = cell.measures()["z"] * n / 2
+    print(f"dimdem deform:    {a.steps / deform:9.0f} cell-steps/s ({deform:.3f} s, {contacts:.0f} contacts at the end)")
     print(f"dimdem increment: {out.steps / increment:9.0f} cell-steps/s ({increment:.3f} s: restore, "
           f"{out.steps} steps, stress, tangent, snapshot); pickling both ways {shipping * 1e3:.1f} ms "
           f"({100 * shipping / increment:.1f} % of it)")
@@ -73,7 +80,8 @@ def main() -> None:
     if a.yade:
         txt = tmp / "prep" / "packing-stage1.txt"
         done = subprocess.run([a.yade, "-j", "1", "-n", "-x", str(REPO / "bench" / "yade_cell.py"), str(txt),
-                               str(a.steps), "0.3"], capture_output=True, text=True, timeout=3600)
+                               str(a.steps), "0.3", repr(a.strain / a.steps)], capture_output=True, text=True,
+                              timeout=3600)
         line = [x for x in done.stdout.splitlines() if x.startswith("yade ")]
         if done.returncode != 0 or not line:
             print(done.stdout[-2000:], done.stderr[-2000:], file=sys.stderr)

@@ -158,6 +158,52 @@ mod tests {
         assert!(oscillator(0.4, 0.9 * 2.0, 5_000) > 1e6);
     }
 
+    /// A sphere of inverse mass `im` under the constant force `f`, kicked and drifted as the
+    /// kernel does (leapfrog, [`LocalDamping::damped`]) from the half-step velocity `v0`:
+    /// the half-step velocities of `steps` steps.
+    fn pushed(alpha: f64, f: f64, im: f64, v0: f64, dt: f64, steps: usize) -> [f64; 2000] {
+        let ld = LocalDamping::<f64>::new(alpha, dt);
+        let mut v = [0.0; 2000];
+        let mut u = v0;
+        for s in v.iter_mut().take(steps) {
+            u += dt * ld.damped(u, f * im);
+            *s = u;
+        }
+        v
+    }
+
+    #[test]
+    fn a_sphere_under_a_constant_force_accelerates_at_the_laws_rate() {
+        // The local law has no terminal velocity: a force along the motion is reduced to
+        // (1 − α_l)·F, so a sphere pushed from rest accelerates uniformly at (1 − α_l)·F/m,
+        // v(t) = (1 − α_l)·F·t/m (leapfrog is exact for a constant force: to round-off).
+        let (f, im, dt) = (0.8, 0.4, 0.05);
+        for alpha in [0.05, 0.2, 0.7] {
+            let v = pushed(alpha, f, im, 0.0, dt, 2000);
+            for (n, &u) in v.iter().enumerate() {
+                let exact = (1.0 - alpha) * f * im * dt * (n + 1) as f64;
+                assert!((u - exact).abs() <= 1e-12 * exact, "alpha = {alpha}, step {n}: {u} vs {exact}");
+            }
+        }
+        // Against the motion the force is raised to (1 + α_l)·F: from v0 the sphere stops
+        // at t_s = v0·m/((1 + α_l)·F), then comes back at (1 − α_l)·F/m. The step where the
+        // sign changes is within one of t_s/Δt, and after it v = −(1 − α_l)·F·(t − t_s)/m to
+        // within the one step the switch can be off by, (1 + α_l)·F·Δt/m.
+        let v0 = 1.5;
+        for alpha in [0.05, 0.2, 0.7] {
+            let v = pushed(alpha, -f, im, v0, dt, 2000);
+            let t_s = v0 / ((1.0 + alpha) * f * im);
+            let turn = v.iter().position(|&u| u <= 0.0).expect("it stops") as f64;
+            assert!((turn + 1.0 - t_s / dt).abs() <= 1.0, "alpha = {alpha}: turns at {turn}, t_s/dt = {}", t_s / dt);
+            let slack = (1.0 + alpha) * f * im * dt;
+            for (n, &u) in v.iter().enumerate().skip(turn as usize + 1) {
+                let t = dt * (n + 1) as f64;
+                let exact = -(1.0 - alpha) * f * im * (t - t_s);
+                assert!((u - exact).abs() <= slack, "alpha = {alpha}, step {n}: {u} vs {exact}");
+            }
+        }
+    }
+
     #[test]
     fn restitution_and_its_inverse() {
         for e in [0.1, 0.5, 0.9, 1.0] {
