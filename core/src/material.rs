@@ -25,9 +25,17 @@ pub struct Material {
     pub restitution: f64,
 }
 
+/// The default Poisson's ratio ν = 0.3 (the paper's).
+pub const DEFAULT_POISSON: f64 = 0.3;
+
+/// The default friction coefficient μ = 0.5.
+pub const DEFAULT_FRICTION: f64 = 0.5;
+
 impl Default for Material {
+    /// ν = [`DEFAULT_POISSON`], μ = [`DEFAULT_FRICTION`], no rolling resistance (μ_r = 0), no
+    /// dashpots (e = 1).
     fn default() -> Self {
-        Self { poisson: 0.3, friction: 0.5, rolling_friction: 0.0, restitution: 1.0 }
+        Self { poisson: DEFAULT_POISSON, friction: DEFAULT_FRICTION, rolling_friction: 0.0, restitution: 1.0 }
     }
 }
 

@@ -54,6 +54,12 @@ pub enum TimeStep {
 /// packing of the same scene).
 pub const ADAPTIVE_SAFETY: f64 = 0.8;
 
+/// The default damping ratio ξ = 0.1 of [`Damping::Ratio`] (the paper's: α = 2·ξ·ω_max).
+pub const DEFAULT_DAMPING_RATIO: f64 = 0.1;
+
+/// The default Verlet skin, 0.1 L0: pairs within R_i + R_j + skin are listed.
+pub const DEFAULT_SKIN: f64 = 0.1;
+
 /// The most an adaptive step grows from one step to the next (a factor): slow enough that the
 /// leapfrog with variable steps stays second order, fast enough to follow a packing that
 /// softens.
@@ -114,12 +120,12 @@ impl Default for Params {
     fn default() -> Self {
         Self {
             material: Material::default(),
-            damping: Damping::Ratio(0.1),
+            damping: Damping::Ratio(DEFAULT_DAMPING_RATIO),
             local_damping: 0.0,
             damp_rotations: false,
             time_step: TimeStep::Absolute(0.2),
             policy: StabilityPolicy::Paper,
-            skin: 0.1,
+            skin: DEFAULT_SKIN,
             servo: ServoGains::default(),
             flip_tilt: crate::FLIP_TILT,
         }

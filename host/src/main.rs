@@ -671,7 +671,7 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     }
     // an output directory that cannot be made is bad input (exit 2), as for `run`
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
-    let rep = dimdem::sweep::sweep(&scene, &a.out, opts, &dimdem::sweep::Threads(opts.threads))?;
+    let rep = dimdem::sweep::sweep(&scene, &a.out, opts, &cli_threads(opts.threads))?;
     out!("knob,value,replicas,failed,wall_s,err_qp_small,se_qp_small,significant,status");
     for o in rep.outcomes.iter().filter(|o| !o.map) {
         let sig = o.significant.map_or("unknown", |s| if s { "yes" } else { "no" });
@@ -696,13 +696,18 @@ fn cmd_sweep(a: SweepArgs) -> Result<(), Exit> {
     Ok(())
 }
 
+/// The sweep's threads, each labelled run's progress line on stderr.
+fn cli_threads(threads: usize) -> dimdem::sweep::Threads {
+    dimdem::sweep::Threads { threads, progress: |l| eprintln!("{l}") }
+}
+
 fn cmd_advise(a: AdviseArgs) -> Result<(), Exit> {
     let scene = load_scene(&a.scene)?;
     dimdem::sweep::check(&scene)?;
     dimdem::advise::check_tolerance(a.tolerance)?;
     let opts = dimdem::sweep::Options::for_scene(&scene, a.jobs, a.replicas);
     std::fs::create_dir_all(&a.out).map_err(|e| dimdem::error::cannot_write(&a.out, e))?;
-    let batch = dimdem::sweep::Threads(opts.threads);
+    let batch = cli_threads(opts.threads);
     if a.sizes {
         let k = a.replicas.unwrap_or(dimdem::advise::sizes::DEFAULT_REPLICAS);
         let advice = dimdem::advise::sizes::advise_sizes(&scene, &a.out, a.tolerance, k, &batch)?;
@@ -710,7 +715,8 @@ fn cmd_advise(a: AdviseArgs) -> Result<(), Exit> {
         out!("sizes.csv and size_advice.json in {}", a.out.display());
         return Ok(());
     }
-    let advice = dimdem::advise::advise(&scene, a.from.as_deref(), &a.out, a.tolerance, opts, &batch)?;
+    let advice =
+        dimdem::advise::advise(&scene, a.from.as_deref(), &a.out, a.tolerance, opts, &batch, &|l| eprintln!("{l}"))?;
     out!("{}", dimdem::advise::table(&advice).trim_end());
     out!("advice.toml and advice.json in {}", a.out.display());
     Ok(())

@@ -260,130 +260,24 @@ pub struct Resolved {
 pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputError> {
     let params = scene.params();
     let dt = params.time_step.resolve(r_min);
-    let (stress_f, rate_f) = (door.stress_factor(), door.rate_factor());
-    let limit = MAX_STRAIN_PER_STEP / dt;
-    let refuse = |i: usize, key: &'static str, r: f64| {
-        let (shown, unit) = door.rate_in_file_units(r);
-        let (allowed, _) = door.rate_in_file_units(limit);
-        scene.error(
-            Key::stage(i, key),
-            format!(
-                "= {} {unit}: moves the cell by {} per step at dt = {} T0; the kernel takes at most {MAX_STRAIN_PER_STEP} per step (|rate| <= {} {unit})",
-                Number(shown),
-                Number(r.abs() * dt),
-                Number(dt),
-                Number(allowed)
-            ),
-        )
-    };
     // an adaptive step shortens itself to what the loading allows: only a fixed one can be
     // refused for a rate
-    let limit = if params.time_step.is_adaptive() { f64::INFINITY } else { limit };
+    let limit = if params.time_step.is_adaptive() { f64::INFINITY } else { MAX_STRAIN_PER_STEP / dt };
+    let rs = Resolver {
+        scene,
+        door,
+        dt,
+        limit,
+        restitution: params.material.restitution,
+        stress_f: door.stress_factor(),
+        rate_f: door.rate_factor(),
+    };
     let mut stages = Vec::with_capacity(scene.keys.stages.len());
     let mut last_stress = None;
     for (i, spec) in scene.keys.stages.iter().enumerate() {
-        let mut st = Stage::empty(spec.kind(), spec.max_steps().map_or(DEFAULT_MAX_STEPS, |k| k.max(1) as u64));
-        st.damping_ratio = spec.damping_ratio().unwrap_or(scene.numerics.damping_ratio);
-        st.local_damping = spec.local_damping().unwrap_or(scene.numerics.local_damping);
-        st.restitution = spec.restitution().unwrap_or(params.material.restitution);
-        st.ramp_strain = spec.ramp_strain().unwrap_or(0.0);
-        // the servo's default largest rate: ten times the stage's, at least 1e-3 per T0,
-        // lowered to the kernel's limit; a written one beyond the limit is refused
-        let servo = |written: Option<f64>, rate: f64| match written {
-            Some(r) if r * rate_f > limit => Err(refuse(i, "servo_max_rate", r * rate_f)),
-            Some(r) => Ok(r * rate_f),
-            None => Ok(default_servo_max_rate(rate, dt)),
-        };
-        let rate = |key: &'static str, r: f64| {
-            let r = r * rate_f;
-            if r.abs() > limit {
-                Err(refuse(i, key, r))
-            } else {
-                Ok(r)
-            }
-        };
-        if let Some((Some(n), amp, samp)) = spec.cyclic() {
-            st.cyclic = Some(match (amp, samp) {
-                (_, Some(a)) => Cyclic { cycles: n as u32, amplitude: a * stress_f, by_stress: true },
-                (a, None) => Cyclic { cycles: n as u32, amplitude: a.unwrap_or(0.0), by_stress: false },
-            });
-        }
-        match spec {
-            StageSpec::Isotropic { stress, strain_rate, ufr_below, .. } => {
-                st.stress = stress * stress_f;
-                st.strain_rate = strain_rate.map_or(DEFAULT_ISOTROPIC_RATE, |r| r * rate_f);
-                st.ufr_below = Some(ufr_below.unwrap_or(0.01));
-                last_stress = Some(st.stress);
-                if st.strain_rate.abs() > limit {
-                    return Err(refuse(i, "strain_rate", st.strain_rate));
-                }
-            }
-            StageSpec::Triaxial { lateral_stress, strain_rate, until_axial_strain, servo_max_rate, .. } => {
-                st.strain_rate = rate("strain_rate", *strain_rate)?;
-                st.until_axial_strain = until_axial_strain.unwrap_or(0.0);
-                // the scene's checks guarantee an earlier isotropic stage when it is absent
-                st.lateral_stress = lateral_stress.map_or(last_stress.unwrap_or(0.0), |x| x * stress_f);
-                st.servo_max_rate = servo(*servo_max_rate, st.strain_rate)?;
-            }
-            StageSpec::ConstantP { mean_stress, strain_rate, servo_max_rate, .. }
-            | StageSpec::TrueTriaxial { mean_stress, strain_rate, servo_max_rate, .. } => {
-                st.strain_rate = rate("strain_rate", *strain_rate)?;
-                st.until_axial_strain = match spec {
-                    StageSpec::TrueTriaxial { until_axial_strain, b, .. } => {
-                        st.b = *b;
-                        *until_axial_strain
-                    }
-                    StageSpec::ConstantP { until_axial_strain, .. } => until_axial_strain.unwrap_or(0.0),
-                    _ => 0.0,
-                };
-                st.lateral_stress = mean_stress.map_or(last_stress.unwrap_or(0.0), |x| x * stress_f);
-                st.servo_max_rate = servo(*servo_max_rate, st.strain_rate)?;
-            }
-            StageSpec::ConstantVolume { strain_rate, until_axial_strain, .. }
-            | StageSpec::Oedometric { strain_rate, until_axial_strain, .. } => {
-                // constant volume moves the lateral sides at half the axial rate: the axial
-                // rate is the largest
-                st.strain_rate = rate("strain_rate", *strain_rate)?;
-                st.until_axial_strain = until_axial_strain.unwrap_or(0.0);
-            }
-            StageSpec::SimpleShear {
-                shear_rate,
-                plane,
-                normal_stress,
-                constant_volume,
-                until_shear_strain,
-                servo_max_rate,
-                ..
-            } => {
-                // the tensor rate is half the engineering one, the spin the other half: the
-                // limit is on γ̇/2 per step
-                st.strain_rate = shear_rate * rate_f;
-                if (0.5 * st.strain_rate).abs() > limit {
-                    return Err(refuse(i, "shear_rate", st.strain_rate));
-                }
-                st.plane = Some(plane.as_deref().and_then(parse_plane).unwrap_or((0, 1)));
-                st.constant_volume = *constant_volume == Some(true);
-                st.lateral_stress = normal_stress.map_or(last_stress.unwrap_or(0.0), |x| x * stress_f);
-                st.until_axial_strain = until_shear_strain.unwrap_or(0.0);
-                st.servo_max_rate = servo(*servo_max_rate, st.strain_rate)?;
-            }
-            StageSpec::Deformation { velocity_gradient, stress, duration, servo_max_rate, .. } => {
-                let mut largest = 0.0f64;
-                for (r, row) in velocity_gradient.iter().enumerate() {
-                    for (c, x) in row.iter().enumerate() {
-                        st.velocity_gradient[r][c] = rate("velocity_gradient", *x)?;
-                        largest = largest.max(st.velocity_gradient[r][c].abs());
-                    }
-                }
-                st.strain_rate = largest;
-                st.duration = duration / rate_f;
-                for (ci, cj, v, _) in stress.map(|s| s.components()).unwrap_or_default() {
-                    let k = HELD_COMPONENTS.iter().position(|&p| p == (ci, cj)).unwrap_or(0);
-                    st.held[k] = Some(v * stress_f);
-                }
-                st.servo_max_rate = servo(*servo_max_rate, largest)?;
-            }
-            StageSpec::Relax { ufr_below, .. } => st.ufr_below = *ufr_below,
+        let st = rs.stage(i, spec, last_stress)?;
+        if st.kind == StageKind::Isotropic {
+            last_stress = Some(st.stress);
         }
         stages.push(st);
     }
@@ -403,6 +297,169 @@ pub fn resolve(scene: &Scene, door: Door, r_min: f64) -> Result<Resolved, InputE
     };
     r.warnings = warnings(scene, &r);
     Ok(r)
+}
+
+/// What [`resolve`] turns each stage with: the scene, its units, Δt̃ and the largest rate a
+/// fixed step takes (∞ for an adaptive one).
+struct Resolver<'s> {
+    scene: &'s Scene,
+    door: Door,
+    dt: f64,
+    limit: f64,
+    /// `[material]`'s e, of every stage that gives none
+    restitution: f64,
+    stress_f: f64,
+    rate_f: f64,
+}
+
+impl Resolver<'_> {
+    /// The refusal of stage `i`'s rate `r` (1/T0) at `key`, in the file's units.
+    fn refuse(&self, i: usize, key: &'static str, r: f64) -> InputError {
+        let (shown, unit) = self.door.rate_in_file_units(r);
+        let (allowed, _) = self.door.rate_in_file_units(MAX_STRAIN_PER_STEP / self.dt);
+        self.scene.error(
+            Key::stage(i, key),
+            format!(
+                "= {} {unit}: moves the cell by {} per step at dt = {} T0; the kernel takes at most {MAX_STRAIN_PER_STEP} per step (|rate| <= {} {unit})",
+                Number(shown),
+                Number(r.abs() * self.dt),
+                Number(self.dt),
+                Number(allowed)
+            ),
+        )
+    }
+
+    /// A written rate of stage `i` made dimensionless, refused beyond the limit.
+    fn rate(&self, i: usize, key: &'static str, r: f64) -> Result<f64, InputError> {
+        let r = r * self.rate_f;
+        if r.abs() > self.limit {
+            Err(self.refuse(i, key, r))
+        } else {
+            Ok(r)
+        }
+    }
+
+    /// The servo's largest rate of stage `i` loaded at `rate`: as written (refused beyond the
+    /// limit), or by default ten times the stage's, at least 1e-3 per T0, lowered to the limit.
+    fn servo(&self, i: usize, written: Option<f64>, rate: f64) -> Result<f64, InputError> {
+        match written {
+            Some(r) if r * self.rate_f > self.limit => Err(self.refuse(i, "servo_max_rate", r * self.rate_f)),
+            Some(r) => Ok(r * self.rate_f),
+            None => Ok(default_servo_max_rate(rate, self.dt)),
+        }
+    }
+
+    /// A written stress, or the last isotropic stage's (the scene's checks guarantee one
+    /// when it is absent).
+    fn stress(&self, written: Option<f64>, last: Option<f64>) -> f64 {
+        written.map_or(last.unwrap_or(0.0), |x| x * self.stress_f)
+    }
+
+    /// Stage `i` as written, resolved; `last_stress` is the last isotropic stage's σ̃.
+    fn stage(&self, i: usize, spec: &StageSpec, last_stress: Option<f64>) -> Result<Stage, InputError> {
+        let numerics = &self.scene.numerics;
+        let mut st = Stage::empty(spec.kind(), spec.max_steps().map_or(DEFAULT_MAX_STEPS, |k| k.max(1) as u64));
+        st.damping_ratio = spec.damping_ratio().unwrap_or(numerics.damping_ratio);
+        st.local_damping = spec.local_damping().unwrap_or(numerics.local_damping);
+        st.restitution = spec.restitution().unwrap_or(self.restitution);
+        st.ramp_strain = spec.ramp_strain().unwrap_or(0.0);
+        if let Some((Some(n), amp, samp)) = spec.cyclic() {
+            st.cyclic = Some(match (amp, samp) {
+                (_, Some(a)) => Cyclic { cycles: n as u32, amplitude: a * self.stress_f, by_stress: true },
+                (a, None) => Cyclic { cycles: n as u32, amplitude: a.unwrap_or(0.0), by_stress: false },
+            });
+        }
+        match spec {
+            StageSpec::Isotropic { stress, strain_rate, ufr_below, .. } => {
+                st.stress = stress * self.stress_f;
+                st.strain_rate = strain_rate.map_or(DEFAULT_ISOTROPIC_RATE, |r| r * self.rate_f);
+                st.ufr_below = Some(ufr_below.unwrap_or(0.01));
+                if st.strain_rate.abs() > self.limit {
+                    return Err(self.refuse(i, "strain_rate", st.strain_rate));
+                }
+            }
+            StageSpec::Triaxial { lateral_stress, strain_rate, until_axial_strain, servo_max_rate, .. } => {
+                st.strain_rate = self.rate(i, "strain_rate", *strain_rate)?;
+                st.until_axial_strain = until_axial_strain.unwrap_or(0.0);
+                st.lateral_stress = self.stress(*lateral_stress, last_stress);
+                st.servo_max_rate = self.servo(i, *servo_max_rate, st.strain_rate)?;
+            }
+            StageSpec::ConstantP { mean_stress, strain_rate, until_axial_strain, servo_max_rate, .. } => {
+                st.strain_rate = self.rate(i, "strain_rate", *strain_rate)?;
+                st.until_axial_strain = until_axial_strain.unwrap_or(0.0);
+                st.lateral_stress = self.stress(*mean_stress, last_stress);
+                st.servo_max_rate = self.servo(i, *servo_max_rate, st.strain_rate)?;
+            }
+            StageSpec::TrueTriaxial { mean_stress, strain_rate, until_axial_strain, b, servo_max_rate, .. } => {
+                st.strain_rate = self.rate(i, "strain_rate", *strain_rate)?;
+                st.b = *b;
+                st.until_axial_strain = *until_axial_strain;
+                st.lateral_stress = self.stress(*mean_stress, last_stress);
+                st.servo_max_rate = self.servo(i, *servo_max_rate, st.strain_rate)?;
+            }
+            StageSpec::ConstantVolume { strain_rate, until_axial_strain, .. }
+            | StageSpec::Oedometric { strain_rate, until_axial_strain, .. } => {
+                // constant volume moves the lateral sides at half the axial rate: the axial
+                // rate is the largest
+                st.strain_rate = self.rate(i, "strain_rate", *strain_rate)?;
+                st.until_axial_strain = until_axial_strain.unwrap_or(0.0);
+            }
+            StageSpec::SimpleShear { .. } => self.simple_shear(i, spec, last_stress, &mut st)?,
+            StageSpec::Deformation { .. } => self.deformation(i, spec, &mut st)?,
+            StageSpec::Relax { ufr_below, .. } => st.ufr_below = *ufr_below,
+        }
+        Ok(st)
+    }
+
+    /// A simple shear: the tensor rate is half the engineering one, the spin the other half,
+    /// so the limit is on γ̇/2 per step.
+    fn simple_shear(&self, i: usize, spec: &StageSpec, last: Option<f64>, st: &mut Stage) -> Result<(), InputError> {
+        let StageSpec::SimpleShear {
+            shear_rate,
+            plane,
+            normal_stress,
+            constant_volume,
+            until_shear_strain,
+            servo_max_rate,
+            ..
+        } = spec
+        else {
+            return Ok(());
+        };
+        st.strain_rate = shear_rate * self.rate_f;
+        if (0.5 * st.strain_rate).abs() > self.limit {
+            return Err(self.refuse(i, "shear_rate", st.strain_rate));
+        }
+        st.plane = Some(plane.as_deref().and_then(parse_plane).unwrap_or((0, 1)));
+        st.constant_volume = *constant_volume == Some(true);
+        st.lateral_stress = self.stress(*normal_stress, last);
+        st.until_axial_strain = until_shear_strain.unwrap_or(0.0);
+        st.servo_max_rate = self.servo(i, *servo_max_rate, st.strain_rate)?;
+        Ok(())
+    }
+
+    /// A deformation: its velocity gradient (each entry within the limit), the largest |L̃_ij|
+    /// as its rate, its duration and the stresses it holds.
+    fn deformation(&self, i: usize, spec: &StageSpec, st: &mut Stage) -> Result<(), InputError> {
+        let StageSpec::Deformation { velocity_gradient, stress, duration, servo_max_rate, .. } = spec else {
+            return Ok(());
+        };
+        let mut largest = 0.0f64;
+        for (r, row) in velocity_gradient.iter().enumerate() {
+            for (c, x) in row.iter().enumerate() {
+                st.velocity_gradient[r][c] = self.rate(i, "velocity_gradient", *x)?;
+                largest = largest.max(st.velocity_gradient[r][c].abs());
+            }
+        }
+        st.strain_rate = largest;
+        st.duration = duration / self.rate_f;
+        for (ci, cj, v, _) in stress.map(|s| s.components()).unwrap_or_default() {
+            let k = HELD_COMPONENTS.iter().position(|&p| p == (ci, cj)).unwrap_or(0);
+            st.held[k] = Some(v * self.stress_f);
+        }
+        st.servo_max_rate = self.servo(i, *servo_max_rate, largest)?;
+        Ok(())
+    }
 }
 
 /// The largest inertial number of a quasi-static shear stage (docs/PHYSICS.md §6).
@@ -427,34 +484,17 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
             Number(xi)
         ));
     }
-    // local damping beside a mass damping nobody asked for (Yade's and PFC's runs have none)
-    let defaulted = scene.keys.numerics.damping_ratio.is_none();
-    let beside = r.stages.iter().zip(&scene.keys.stages).position(|(st, spec)| {
-        st.local_damping > 0.0 && st.damping_ratio > 0.0 && defaulted && spec.damping_ratio().is_none()
-    });
-    if let Some(i) = beside {
-        w.push(format!(
-            "stage {} ({}): local_damping = {} acts beside the default mass damping (damping_ratio = {}); write damping_ratio = 0 for local damping alone, as in Yade's NewtonIntegrator(damping = ...) and PFC",
-            i + 1,
-            r.stages[i].kind.name(),
-            Number(r.stages[i].local_damping),
-            Number(r.stages[i].damping_ratio)
-        ));
-    }
-    // contact dashpots beside a mass damping nobody asked for (LIGGGHTS's and Yade's Mindlin
-    // runs have none)
-    let beside = r.stages.iter().zip(&scene.keys.stages).position(|(st, spec)| {
-        st.restitution < 1.0 && st.damping_ratio > 0.0 && defaulted && spec.damping_ratio().is_none()
-    });
-    if let Some(i) = beside {
-        w.push(format!(
-            "stage {} ({}): restitution = {}: the contact dashpots act beside the default mass damping (damping_ratio = {}); write damping_ratio = 0 for the dashpots alone, as in LIGGGHTS's model hertz and Yade's MindlinPhys(en = ...)",
-            i + 1,
-            r.stages[i].kind.name(),
-            Number(r.stages[i].restitution),
-            Number(r.stages[i].damping_ratio)
-        ));
-    }
+    // local damping or dashpots beside a mass damping nobody asked for (Yade's, PFC's and
+    // LIGGGHTS's runs have none)
+    let local =
+        |st: &Stage| (st.local_damping > 0.0).then(|| format!("local_damping = {} acts", Number(st.local_damping)));
+    let alone = "local damping alone, as in Yade's NewtonIntegrator(damping = ...) and PFC";
+    w.extend(beside_default_mass(scene, r, local, alone));
+    let dashpots = |st: &Stage| {
+        (st.restitution < 1.0).then(|| format!("restitution = {}: the contact dashpots act", Number(st.restitution)))
+    };
+    let alone = "the dashpots alone, as in LIGGGHTS's model hertz and Yade's MindlinPhys(en = ...)";
+    w.extend(beside_default_mass(scene, r, dashpots, alone));
     if !n.time_step.is_adaptive() && n.dt_over_dt_c < 1e-3 {
         w.push(format!(
             "dt_over_dt_c = {}: below 1e-3 a run takes a thousand times the steps it needs for stability",
@@ -469,59 +509,97 @@ pub fn warnings(scene: &Scene, r: &Resolved) -> Vec<String> {
     let mut confining = None;
     for (i, (st, spec)) in r.stages.iter().zip(&scene.keys.stages).enumerate() {
         let name = format!("stage {} ({})", i + 1, st.kind.name());
-        let stress = match st.kind {
-            StageKind::Isotropic => Some(st.stress),
-            StageKind::Triaxial | StageKind::ConstantP | StageKind::TrueTriaxial => Some(st.lateral_stress),
-            StageKind::SimpleShear if !st.constant_volume => Some(st.lateral_stress),
-            _ => None,
-        };
-        if let Some(s) = stress {
-            confining = Some(s);
-            if s > HERTZ_STRESS {
-                w.push(format!(
-                    "{name}: stress {} E is above {HERTZ_STRESS} E: overlaps of several per cent, beyond where Hertz contacts hold",
-                    Number(s)
-                ));
-            }
-        }
-        if st.kind.is_sheared() {
-            if let Some(p) = confining.filter(|p| *p > 0.0) {
-                let i_n = dimdem_core::inertial_number(st.strain_rate, 2.0 * r.r_min, p);
-                if i_n > QUASI_STATIC_INERTIAL_NUMBER {
-                    let key = if st.kind == StageKind::SimpleShear { "shear_rate" } else { "strain_rate" };
-                    w.push(format!(
-                        "{name}: inertial number I = {} is above {QUASI_STATIC_INERTIAL_NUMBER}: the shear is not quasi-static (lower {key})",
-                        Number(i_n)
-                    ));
-                }
-            }
-        }
+        w.extend(stage_warnings(&name, st, r.r_min, &mut confining));
         if r.door.scales.is_some() {
-            let small = |what: &str, v: f64, unit: &str, below: f64| {
-                (v != 0.0 && v.abs() < below).then(|| {
-                    format!(
-                        "{name}: {what} = {} {unit} is below {} {unit}: was it written in dimensionless units?",
-                        Number(v),
-                        Number(below)
-                    )
-                })
-            };
-            let (stress, rate) = match spec {
-                StageSpec::Isotropic { stress, strain_rate, .. } => (Some(*stress), *strain_rate),
-                StageSpec::Triaxial { lateral_stress, strain_rate, .. } => (*lateral_stress, Some(*strain_rate)),
-                StageSpec::ConstantP { mean_stress, strain_rate, .. }
-                | StageSpec::TrueTriaxial { mean_stress, strain_rate, .. } => (*mean_stress, Some(*strain_rate)),
-                StageSpec::ConstantVolume { strain_rate, .. } | StageSpec::Oedometric { strain_rate, .. } => {
-                    (None, Some(*strain_rate))
-                }
-                StageSpec::SimpleShear { normal_stress, shear_rate, .. } => (*normal_stress, Some(*shear_rate)),
-                StageSpec::Deformation { .. } | StageSpec::Relax { .. } => (None, None),
-            };
-            w.extend(stress.and_then(|s| small("stress", s, "Pa", 1.0)));
-            w.extend(rate.and_then(|x| small("strain_rate", x, "1/s", 1e-6)));
+            w.extend(si_warnings(&name, spec));
         }
     }
     w
+}
+
+/// The first stage where a damping (`acts`: what it says of a stage whose model acts)
+/// runs beside the default mass damping, which the scene did not ask for: write
+/// damping_ratio = 0 for `alone`.
+fn beside_default_mass(
+    scene: &Scene,
+    r: &Resolved,
+    acts: impl Fn(&Stage) -> Option<String>,
+    alone: &str,
+) -> Option<String> {
+    let defaulted = scene.keys.numerics.damping_ratio.is_none();
+    r.stages.iter().zip(&scene.keys.stages).enumerate().find_map(|(i, (st, spec))| {
+        let said = acts(st).filter(|_| st.damping_ratio > 0.0 && defaulted && spec.damping_ratio().is_none())?;
+        Some(format!(
+            "stage {} ({}): {said} beside the default mass damping (damping_ratio = {}); write damping_ratio = 0 for {alone}",
+            i + 1,
+            st.kind.name(),
+            Number(st.damping_ratio)
+        ))
+    })
+}
+
+/// A stage's stress beyond Hertz contacts and its shear beyond the quasi-static range (at the
+/// last stress a stage confined the sample with, `confining`, which this stage may set).
+fn stage_warnings(name: &str, st: &Stage, r_min: f64, confining: &mut Option<f64>) -> Vec<String> {
+    let mut w = Vec::new();
+    let stress = match st.kind {
+        StageKind::Isotropic => Some(st.stress),
+        StageKind::Triaxial | StageKind::ConstantP | StageKind::TrueTriaxial => Some(st.lateral_stress),
+        StageKind::SimpleShear if !st.constant_volume => Some(st.lateral_stress),
+        _ => None,
+    };
+    if let Some(s) = stress {
+        *confining = Some(s);
+        if s > HERTZ_STRESS {
+            w.push(format!(
+                "{name}: stress {} E is above {HERTZ_STRESS} E: overlaps of several per cent, beyond where Hertz contacts hold",
+                Number(s)
+            ));
+        }
+    }
+    if st.kind.is_sheared() {
+        if let Some(p) = confining.filter(|p| *p > 0.0) {
+            let i_n = dimdem_core::inertial_number(st.strain_rate, 2.0 * r_min, p);
+            if i_n > QUASI_STATIC_INERTIAL_NUMBER {
+                let key = if st.kind == StageKind::SimpleShear { "shear_rate" } else { "strain_rate" };
+                w.push(format!(
+                    "{name}: inertial number I = {} is above {QUASI_STATIC_INERTIAL_NUMBER}: the shear is not quasi-static (lower {key})",
+                    Number(i_n)
+                ));
+            }
+        }
+    }
+    w
+}
+
+/// An SI stage's stress below 1 Pa or rate below 1e-6 1/s: probably written in dimensionless
+/// units.
+fn si_warnings(name: &str, spec: &StageSpec) -> Vec<String> {
+    let small = |what: &str, v: f64, unit: &str, below: f64| {
+        (v != 0.0 && v.abs() < below).then(|| {
+            format!(
+                "{name}: {what} = {} {unit} is below {} {unit}: was it written in dimensionless units?",
+                Number(v),
+                Number(below)
+            )
+        })
+    };
+    let (stress, rate) = match spec {
+        StageSpec::Isotropic { stress, strain_rate, .. } => (Some(*stress), *strain_rate),
+        StageSpec::Triaxial { lateral_stress, strain_rate, .. } => (*lateral_stress, Some(*strain_rate)),
+        StageSpec::ConstantP { mean_stress, strain_rate, .. }
+        | StageSpec::TrueTriaxial { mean_stress, strain_rate, .. } => (*mean_stress, Some(*strain_rate)),
+        StageSpec::ConstantVolume { strain_rate, .. } | StageSpec::Oedometric { strain_rate, .. } => {
+            (None, Some(*strain_rate))
+        }
+        StageSpec::SimpleShear { normal_stress, shear_rate, .. } => (*normal_stress, Some(*shear_rate)),
+        StageSpec::Deformation { .. } | StageSpec::Relax { .. } => (None, None),
+    };
+    stress
+        .and_then(|s| small("stress", s, "Pa", 1.0))
+        .into_iter()
+        .chain(rate.and_then(|x| small("strain_rate", x, "1/s", 1e-6)))
+        .collect()
 }
 
 #[cfg(test)]

@@ -5,8 +5,9 @@ use serde::Serialize;
 
 use crate::error::{bad, InputError};
 
-/// ν when none is given (`--poisson`, `dimdem.units(poisson=…)`): 0.3, the paper's glass beads.
-pub const DEFAULT_POISSON: f64 = 0.3;
+/// ν when none is given (`--poisson`, `dimdem.units(poisson=…)`): the kernel's default,
+/// 0.3, the paper's glass beads.
+pub const DEFAULT_POISSON: f64 = dimdem_core::DEFAULT_POISSON;
 
 /// Inputs of the calculator (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -140,7 +140,8 @@ pub fn advise<'py>(
         d.set_item("table", dimdem::advise::sizes::table(&advice))?;
         return Ok(d);
     }
-    let advice = dimdem::advise::advise(&scene.inner, from_dir.as_deref(), &out, tolerance, opts, &batch);
+    let advice =
+        dimdem::advise::advise(&scene.inner, from_dir.as_deref(), &out, tolerance, opts, &batch, &|l| eprintln!("{l}"));
     batch.raised()?;
     let advice = advice.map_err(|e| errors::run_failed(py, &e, None))?;
     let d = PyDict::new(py);

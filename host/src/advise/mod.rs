@@ -119,7 +119,8 @@ pub fn check_tolerance(tolerance: f64) -> Result<(), InputError> {
 }
 
 /// Runs (or, `from`, reads) the sweep of `base`, picks and verifies the advice, and writes
-/// `advice.toml` and `advice.json` into `out`.
+/// `advice.toml` and `advice.json` into `out`; the sweep's warnings and each verification's
+/// line go to `say`.
 pub fn advise(
     base: &Scene,
     from: Option<&Path>,
@@ -127,64 +128,23 @@ pub fn advise(
     tolerance: f64,
     opts: Options,
     batch: &dyn sweep::Batch,
+    say: &dyn Fn(&str),
 ) -> Result<Advice, Error> {
-    let (swept, outcomes, dir) = match from {
-        Some(dir) => {
-            let swept = swept_scene(dir)?;
-            sweep::same_sample(&swept, base)
-                .map_err(|why| InputError::at(&base.source, None, None, format!("--from {}: {why}", dir.display())))?;
-            let outcomes =
-                sweep::load(&swept, dir).map_err(|e| InputError::at(&dir.display().to_string(), None, None, e))?;
-            (swept, outcomes, dir.to_path_buf())
-        }
-        None => {
-            let rep = sweep::sweep(base, out, opts, batch)?;
-            for w in &rep.warnings {
-                eprintln!("warning: {w}");
-            }
-            (base.clone(), rep.outcomes, out.to_path_buf())
-        }
-    };
+    let (swept, outcomes, dir) = swept_outcomes(base, from, out, opts, batch, say)?;
     let reference: Vec<RunResult> = outcomes.first().map(|o| o.runs.clone()).unwrap_or_default();
     if reference.is_empty() || reference.iter().all(|r| r.status != "ok") {
         return Err(Error::NoReference);
     }
     let k = reference.len();
-    let shear = sweep::shear_scenes(&swept, &dir, k);
-    let dt0 = sweep::scene_dt(&swept);
-    let measure = |setting: &Setting, name: &str| -> Measured {
-        let jobs =
-            (0..k).map(|r| sweep::replica_job(setting, &shear[r], dt0, out.join(name).join(format!("r{r}")), None));
-        let runs = sweep::run_replicas(batch, jobs.collect());
-        let runs: Vec<RunResult> = runs.into_iter().map(|r| r.unwrap_or_else(RunResult::interrupted)).collect();
-        let failed = runs.iter().filter(|r| r.status != "ok").count();
-        let wall = crate::sweep::ensemble::stat(&runs.iter().map(|r| r.wall_s).collect::<Vec<_>>()).mean;
-        Measured {
-            setting: *setting,
-            errors: errors_against(&runs, &reference, true),
-            wall_s: wall,
-            failed,
-            by: name.into(),
-            worst_dt_over_dt_crit: model::worst_ratio(&runs),
-        }
+    let bench = Bench {
+        shear: sweep::shear_scenes(&swept, &dir, k),
+        dt0: sweep::scene_dt(&swept),
+        reference: &reference,
+        out,
+        batch,
+        say,
     };
-    // the user's own setting: the sweep's "scene" runs when the user's scene is the swept one;
-    // else (--from) its numerics, rate, shear ξ, α_l and ramp on the swept packings
-    let scene = match outcomes.iter().find(|o| o.knob == "scene").and_then(Measured::of) {
-        Some(m) if from.is_none() => m,
-        _ => {
-            let rates = sweep::rate_factor(&swept, base);
-            let s = Setting {
-                rates,
-                damping_ratio: Some(sweep::shear_xi(base)),
-                local_damping: Some(sweep::shear_local_damping(base)),
-                ramp_strain: Some(sweep::shear_ramp(base)),
-                restitution: Some(base.keys.material.restitution.unwrap_or(1.0)),
-                ..Setting::of_scene(base)
-            };
-            measure(&s, "scene")
-        }
-    };
+    let scene = users_setting(base, &swept, &outcomes, from.is_some(), &bench);
     // every setting the sweep measured alone, then the predicted combinations, cheapest first
     let measured: Vec<Measured> = outcomes
         .iter()
@@ -192,17 +152,115 @@ pub fn advise(
         .filter_map(Measured::of)
         .chain(std::iter::once(scene.clone()))
         .collect();
-    // within the tolerance when anything measured is; else as close as the closest measured;
-    // only a step that cannot be refused on another packing is advised
+    let chosen = choose(&swept, &outcomes, &measured, tolerance, &bench).unwrap_or_else(|| scene.clone());
+    let met = chosen.worst() <= tolerance;
+    let advice = Advice { tolerance, chosen, scene, met, replicas: k };
+    write::advice_toml(&out.join("advice.toml"), base, &swept, &advice)?;
+    write::advice_json(&out.join("advice.json"), &advice)?;
+    Ok(advice)
+}
+
+/// The sweep of `base` run into `out`, or (`from`) the finished one read back: the scene it
+/// swept, its outcomes and its directory.
+fn swept_outcomes(
+    base: &Scene,
+    from: Option<&Path>,
+    out: &Path,
+    opts: Options,
+    batch: &dyn sweep::Batch,
+    say: &dyn Fn(&str),
+) -> Result<(Scene, Vec<Outcome>, std::path::PathBuf), Error> {
+    match from {
+        Some(dir) => {
+            let swept = swept_scene(dir)?;
+            sweep::same_sample(&swept, base)
+                .map_err(|why| InputError::at(&base.source, None, None, format!("--from {}: {why}", dir.display())))?;
+            let outcomes =
+                sweep::load(&swept, dir).map_err(|e| InputError::at(&dir.display().to_string(), None, None, e))?;
+            Ok((swept, outcomes, dir.to_path_buf()))
+        }
+        None => {
+            let rep = sweep::sweep(base, out, opts, batch)?;
+            for w in &rep.warnings {
+                say(&format!("warning: {w}"));
+            }
+            Ok((base.clone(), rep.outcomes, out.to_path_buf()))
+        }
+    }
+}
+
+/// What a setting is measured with: the replicas' shear scenes, the scene's Δt̃, the reference
+/// runs, the output directory, the batch that runs them and where progress lines go.
+struct Bench<'a> {
+    shear: Vec<Result<Scene, sweep::Unprepared>>,
+    dt0: f64,
+    reference: &'a [RunResult],
+    out: &'a Path,
+    batch: &'a dyn sweep::Batch,
+    say: &'a dyn Fn(&str),
+}
+
+impl Bench<'_> {
+    /// `setting` run on every replica (into `out/name/rK`), against the reference.
+    fn measure(&self, setting: &Setting, name: &str) -> Measured {
+        let jobs = (0..self.shear.len()).map(|r| {
+            sweep::replica_job(setting, &self.shear[r], self.dt0, self.out.join(name).join(format!("r{r}")), None)
+        });
+        let runs = sweep::run_replicas(self.batch, jobs.collect());
+        let runs: Vec<RunResult> = runs.into_iter().map(|r| r.unwrap_or_else(RunResult::interrupted)).collect();
+        let failed = runs.iter().filter(|r| r.status != "ok").count();
+        let wall = crate::sweep::ensemble::stat(&runs.iter().map(|r| r.wall_s).collect::<Vec<_>>()).mean;
+        Measured {
+            setting: *setting,
+            errors: errors_against(&runs, self.reference, true),
+            wall_s: wall,
+            failed,
+            by: name.into(),
+            worst_dt_over_dt_crit: model::worst_ratio(&runs),
+        }
+    }
+}
+
+/// The user's own setting, measured: the sweep's "scene" runs when the user's scene is the
+/// swept one; else (`read_back`, --from) its numerics, rate, shear ξ, α_l and ramp on the
+/// swept packings.
+fn users_setting(base: &Scene, swept: &Scene, outcomes: &[Outcome], read_back: bool, bench: &Bench<'_>) -> Measured {
+    match outcomes.iter().find(|o| o.knob == "scene").and_then(Measured::of) {
+        Some(m) if !read_back => m,
+        _ => {
+            let s = Setting {
+                rates: sweep::rate_factor(swept, base),
+                damping_ratio: Some(sweep::shear_xi(base)),
+                local_damping: Some(sweep::shear_local_damping(base)),
+                ramp_strain: Some(sweep::shear_ramp(base)),
+                restitution: Some(base.keys.material.restitution.unwrap_or(1.0)),
+                ..Setting::of_scene(base)
+            };
+            bench.measure(&s, "scene")
+        }
+    }
+}
+
+/// The cheapest advisable setting within the tolerance when anything measured is, else as
+/// close as the closest measured (within 5 % of it: a cheaper setting as close within the
+/// noise is as good): among the `measured`, or the first of the predicted combinations
+/// cheaper than those that its verification on the replicas confirms. `None` when nothing
+/// measured is advisable and no prediction verifies.
+fn choose(
+    swept: &Scene,
+    outcomes: &[Outcome],
+    measured: &[Measured],
+    tolerance: f64,
+    bench: &Bench<'_>,
+) -> Option<Measured> {
     let closest = measured.iter().filter(|m| m.advisable()).map(Measured::worst).fold(f64::INFINITY, f64::min);
-    // (within 5 % of the closest: a cheaper setting as close within the noise is as good)
     let aim = if closest <= tolerance { tolerance } else { 1.05 * closest };
-    let mut chosen = measured
+    let chosen = measured
         .iter()
         .filter(|m| m.worst() <= aim && m.advisable())
         .min_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
         .cloned();
-    let predicted = candidates(&swept, &outcomes, aim);
+    let predicted = candidates(swept, outcomes, aim);
     let mut verified = 0;
     for c in predicted
         .iter()
@@ -211,25 +269,19 @@ pub fn advise(
         .take(MAX_VERIFIED)
     {
         verified += 1;
-        let m = measure(&c.setting, &format!("verify-{verified}"));
-        eprintln!(
+        let m = bench.measure(&c.setting, &format!("verify-{verified}"));
+        (bench.say)(&format!(
             "advise: verified {} -> worst |error| + 2 SE = {:.4} (predicted {:.4}), {:.2} s a replica",
             c.setting.describe(),
             m.worst(),
             c.worst,
             m.wall_s
-        );
+        ));
         if m.worst() <= aim && m.advisable() && chosen.as_ref().is_none_or(|x| m.wall_s < x.wall_s) {
-            chosen = Some(m);
-            break;
+            return Some(m);
         }
     }
-    let chosen = chosen.unwrap_or_else(|| scene.clone());
-    let met = chosen.worst() <= tolerance;
-    let advice = Advice { tolerance, chosen, scene, met, replicas: k };
-    write::advice_toml(&out.join("advice.toml"), base, &swept, &advice)?;
-    write::advice_json(&out.join("advice.json"), &advice)?;
-    Ok(advice)
+    chosen
 }
 
 /// The keys of `advice.json`.

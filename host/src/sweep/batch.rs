@@ -62,17 +62,23 @@ pub trait Batch {
     fn run(&self, tasks: &[Task]) -> Vec<Option<RunResult>>;
 }
 
-/// The sweep's own threads, the first task first; each run that has a label prints its
-/// progress line on stderr.
+/// The sweep's own threads, the first task first; each run that has a label says
+/// `sweep: LABEL -> STATUS (WALL s)` to `progress` when it ends (the command line prints it on
+/// stderr; the library itself prints nothing).
 #[derive(Debug, Clone, Copy)]
-pub struct Threads(pub usize);
+pub struct Threads {
+    /// worker threads
+    pub threads: usize,
+    /// where each labelled run's line goes
+    pub progress: fn(&str),
+}
 
 impl Batch for Threads {
     fn run(&self, tasks: &[Task]) -> Vec<Option<RunResult>> {
-        parallel(tasks, self.0, |t| {
+        parallel(tasks, self.threads, |t| {
             let r = t.run();
             if let Some(label) = &t.label {
-                eprintln!("sweep: {label} -> {} ({:.1} s)", r.status, r.wall_s);
+                (self.progress)(&format!("sweep: {label} -> {} ({:.1} s)", r.status, r.wall_s));
             }
             r
         })
