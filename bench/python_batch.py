@@ -8,8 +8,14 @@ machine is shared and noisy: compare within one run of this script.
 (MPI: `mpiexec -n 2 python -m mpi4py.futures bench/python_batch.py` and then `-n 3`, one
 manager and one or two workers, measure the MPI pool alone, one figure each; run without
 mpiexec, the script measures the process pool and Dask, on 1 and 2 workers each.)
+
+It first measures the machine's own ceiling, without any executor: the RUNS runs in one
+process, then the same RUNS runs in each of two processes started at once (twice the work).
+2·t1/t2 is what two cores give when no executor stands between and nothing is unbalanced;
+two workers of any executor cannot beat it.
 """
 
+import subprocess
 import sys
 import time
 import warnings
@@ -48,7 +54,29 @@ def dask(workers):
     return Ex()
 
 
+def ceiling(runs):
+    """The wall of `runs` runs in one process, and of the same runs in each of two processes
+    at once (twice the work: the speed-up two cores give when nothing is unbalanced)."""
+    def launch(seeds):
+        return subprocess.Popen([sys.executable, __file__, "--seeds", *map(str, seeds)])
+
+    seeds = list(range(1, runs + 1))
+    t = time.perf_counter()
+    launch(seeds).wait()
+    one = time.perf_counter() - t
+    t = time.perf_counter()
+    procs = [launch(seeds), launch(seeds)]
+    for p in procs:
+        p.wait()
+    two = time.perf_counter() - t
+    return one, two
+
+
 def main() -> None:
+    if sys.argv[1:2] == ["--seeds"]:
+        for seed in sys.argv[2:]:
+            one(int(seed))
+        return
     runs = int(sys.argv[1]) if len(sys.argv) > 1 else 8
     executors = {"process pool": lambda n: ProcessPoolExecutor(max_workers=n)}
     try:
@@ -68,6 +96,9 @@ def main() -> None:
             return
     except ImportError:
         pass
+    c1, c2 = ceiling(runs)
+    print(f"{'no executor (ceiling)':24s} {runs} runs in 1 process {c1:6.1f} s, in each of 2 at once {c2:6.1f} s, "
+          f"speed-up {2 * c1 / c2:4.2f}")
     reference = None
     for name, ex in executors.items():
         t1, p1 = timed(ex, 1, runs)
