@@ -32,18 +32,10 @@ def solve(nx: int, ny: int, steps: int, workers: int, strain_per_step: float, ra
     scene = dimdem.Scene.load(example.SAMPLE)
     with ProcessPoolExecutor(max_workers=workers) as pool:
         model, width, height = example.build(nx, ny, scene, rate, pool, imperfection=False)
-        mesh, basis = model.mesh, model.basis
-        p0 = -float(np.mean(model.stress[..., 0, 0]))
-        sides = mesh.facets_satisfying(lambda x: np.isclose(x[0], 0) | np.isclose(x[0], width))
-        f_conf = model.pressure(sides, p0)
-        bottom = basis.get_dofs(lambda x: np.isclose(x[1], 0))
-        top = basis.get_dofs(lambda x: np.isclose(x[1], height))
-        top_y = top.nodal["u^2"]
-        dofs = np.concatenate([bottom.all(), top.nodal["u^1"], top_y])
+        _, f_conf, dofs, held, top_y = example.loading(model, width, height)
         reports, t0 = [], time.perf_counter()
         for k in range(1, steps + 1):
-            values = np.concatenate([np.zeros(bottom.all().size + top.nodal["u^1"].size),
-                                     np.full(top_y.size, -strain_per_step * height * k)])
+            values = np.concatenate([np.zeros(held), np.full(top_y.size, -strain_per_step * height * k)])
             reports.append(model.solve(dofs, values, external=f_conf))
         wall = time.perf_counter() - t0
     return len(model.snapshots), reports, wall

@@ -66,6 +66,23 @@ def build(nx: int, ny: int, scene: dimdem.Scene, rate: float, executor, imperfec
     return model, width, height
 
 
+def loading(model, width: float, height: float):
+    """The biaxial test's loading of ``model`` (a ``width`` × ``height`` specimen): the cells'
+    own lateral stress p0 as a confining pressure on the sides (its external forces), rough
+    platens (the bottom held, the top held horizontally) and the top's vertical degrees of
+    freedom, which the load steps move. Returns (p0, external forces, prescribed dofs, how
+    many of them are held at zero, the top's vertical dofs)."""
+    mesh, basis = model.mesh, model.basis
+    p0 = -float(np.mean(model.stress[..., 0, 0]))          # the cells' own lateral stress
+    sides = mesh.facets_satisfying(lambda x: np.isclose(x[0], 0) | np.isclose(x[0], width))
+    f_conf = model.pressure(sides, p0)
+    bottom = basis.get_dofs(lambda x: np.isclose(x[1], 0))
+    top = basis.get_dofs(lambda x: np.isclose(x[1], height))
+    top_y = top.nodal["u^2"]
+    dofs = np.concatenate([bottom.all(), top.nodal["u^1"], top_y])
+    return p0, f_conf, dofs, bottom.all().size + top.nodal["u^1"].size, top_y
+
+
 def run(nx=4, ny=8, steps=10, strain=0.02, rate=2e-4, workers=2, out="fem_dem", imperfection=True,
         executor=None, scene=None):
     """Solves the problem; returns the model and the curve (axial strain, axial stress,
@@ -77,21 +94,14 @@ def run(nx=4, ny=8, steps=10, strain=0.02, rate=2e-4, workers=2, out="fem_dem", 
     try:
         model, width, height = build(nx, ny, scene, rate, executor, imperfection)
         mesh, basis = model.mesh, model.basis
-        p0 = -float(np.mean(model.stress[..., 0, 0]))          # the cells' own lateral stress
-        sides = mesh.facets_satisfying(lambda x: np.isclose(x[0], 0) | np.isclose(x[0], width))
-        f_conf = model.pressure(sides, p0)
-        bottom = basis.get_dofs(lambda x: np.isclose(x[1], 0))
-        top = basis.get_dofs(lambda x: np.isclose(x[1], height))
-        top_y = top.nodal["u^2"]
-        dofs = np.concatenate([bottom.all(), top.nodal["u^1"], top_y])
+        p0, f_conf, dofs, held, top_y = loading(model, width, height)
         curve = [(0.0, p0, 0.0)]
         area0 = width * height
         print(f"{mesh.nelements} elements x 4 Gauss points = {len(model.snapshots)} cells, "
               f"confining stress {p0:.4e} E, {steps} load steps to eps_a = {strain}")
         for k in range(1, steps + 1):
             delta = -strain * height * k / steps
-            values = np.concatenate([np.zeros(bottom.all().size + top.nodal["u^1"].size),
-                                     np.full(top_y.size, delta)])
+            values = np.concatenate([np.zeros(held), np.full(top_y.size, delta)])
             t0 = time.perf_counter()
             report = model.solve(dofs, values, external=f_conf)
             wall = time.perf_counter() - t0
