@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use serde_json::json;
-use toml_edit::{DocumentMut, Item, Value};
+use toml_edit::{ArrayOfTables, DocumentMut, Item, Table, Value};
 
 use super::{to_json, Advice, Setting};
 use crate::error::{Error, InputError};
@@ -121,71 +121,15 @@ pub fn advice_toml(path: &Path, base: &Scene, swept: &Scene, a: &Advice) -> Resu
     );
     let why =
         if a.met { why } else { format!("the closest to tolerance {} the sweep found (it misses it)", a.tolerance) };
-    // [numerics]
     let n = top_table(&mut doc, "numerics").ok_or_else(|| bad("[numerics] is not a table".into()))?;
-    match s.step {
-        Step::Fixed(dt, pol) => {
-            if n.contains_key("time_step") {
-                set(n, "time_step", None, &why);
-                set(n, "safety", None, &why);
-            }
-            set(n, "dt_over_dt_c", Some(Value::from(dt)), &why);
-            if pol == Stability::Rigorous || n.contains_key("stability") {
-                set(n, "stability", Some(Value::from(stability_name(pol))), &why);
-            }
-        }
-        Step::Adaptive(safety) => {
-            set(n, "dt_over_dt_c", None, &why);
-            set(n, "stability", None, &why);
-            set(n, "time_step", Some(Value::from("adaptive")), &why);
-            set(n, "safety", Some(Value::from(safety)), &why);
-        }
-    }
-    for (key, v, default) in [("precision", s.precision.name(), "f64"), ("math", s.math.name(), "libm")] {
-        if v != default || n.contains_key(key) {
-            set(n, key, Some(Value::from(v)), &why);
-        }
-    }
-    if s.damp_rotations || n.contains_key("damp_rotations") {
-        set(n, "damp_rotations", Some(Value::from(s.damp_rotations)), &why);
-    }
+    advised_numerics(n, s, &why);
     // the dashpots are the material's: the preparation runs with them too, as the header says
     if let Some(e) = s.restitution.filter(|&e| e != base.keys.material.restitution.unwrap_or(1.0)) {
         let m = top_table(&mut doc, "material").ok_or_else(|| bad("[material] is not a table".into()))?;
         set(m, "restitution", Some(Value::from(e)), &why);
     }
-    // the shear stages: the swept scene's rates times the factor, the shear's ξ, the budget
-    let first = first_shear(swept);
-    let budget = (scene_dt(base) / s.step.budgeted_as()) / (s.rates / super::sweep::rate_factor(swept, base)).min(1.0);
     let stages = doc["stage"].as_array_of_tables_mut().ok_or_else(|| bad("no [[stage]] tables".into()))?;
-    for (i, table) in stages.iter_mut().enumerate().skip(first) {
-        let (Some(swept_st), Some(base_st)) = (swept.keys.stages.get(i), base.keys.stages.get(i)) else { continue };
-        let mut st = swept_st.clone();
-        st.map_rates(|r| r * s.rates);
-        let (new, old) = (toml::Value::try_from(&st), toml::Value::try_from(base_st));
-        if let (Ok(toml::Value::Table(new)), Ok(toml::Value::Table(old))) = (new, old) {
-            for key in ["strain_rate", "shear_rate", "servo_max_rate", "velocity_gradient", "duration"] {
-                if let Some(v) = new.get(key).filter(|v| old.get(key) != Some(*v)) {
-                    set(table, key, edit_value(v), &why);
-                }
-            }
-        }
-        if let Some(xi) = s.damping_ratio {
-            set(table, "damping_ratio", Some(Value::from(xi)), &why);
-        }
-        // the shear's local damping and ramp, on the stages as the sweep ran them (not in
-        // [numerics], which the preparation stages read too)
-        if let Some(alpha) = s.local_damping {
-            set(table, "local_damping", Some(Value::from(alpha)), &why);
-        }
-        if let Some(r) = s.ramp_strain.filter(|_| st.ramp_strain_mut().is_some()) {
-            set(table, "ramp_strain", Some(Value::from(r)), &why);
-        }
-        if let Some(m) = base_st.max_steps().filter(|_| budget > 1.0) {
-            let m = ((m as f64) * budget).ceil() as i64;
-            set(table, "max_steps", Some(Value::from(m)), "the same simulated time at the advised step and rate");
-        }
-    }
+    advised_stages(stages, base, swept, s, &why);
     // a relative packing path is relative to the scene's directory, not to this file's
     if let Some(p) = base.keys.particles.packing.as_ref().filter(|p| Path::new(p).is_relative()) {
         if let Some(t) = doc.get_mut("particles").and_then(Item::as_table_mut) {
@@ -204,4 +148,71 @@ pub fn advice_toml(path: &Path, base: &Scene, swept: &Scene, a: &Advice) -> Resu
     Scene::parse(&text, &path.display().to_string(), dir.to_path_buf())
         .map_err(|e| InputError::new(format!("advice.toml does not read back as a scene (a bug): {e}")))?;
     std::fs::write(path, text).map_err(|e| Error::io(path, e))
+}
+
+/// `[numerics]` `n` of the advised setting `s`: its step (fixed, with its policy, or
+/// adaptive), precision, math and spins' damping, each changed line commented with `why`.
+fn advised_numerics(n: &mut Table, s: &Setting, why: &str) {
+    match s.step {
+        Step::Fixed(dt, pol) => {
+            if n.contains_key("time_step") {
+                set(n, "time_step", None, why);
+                set(n, "safety", None, why);
+            }
+            set(n, "dt_over_dt_c", Some(Value::from(dt)), why);
+            if pol == Stability::Rigorous || n.contains_key("stability") {
+                set(n, "stability", Some(Value::from(stability_name(pol))), why);
+            }
+        }
+        Step::Adaptive(safety) => {
+            set(n, "dt_over_dt_c", None, why);
+            set(n, "stability", None, why);
+            set(n, "time_step", Some(Value::from("adaptive")), why);
+            set(n, "safety", Some(Value::from(safety)), why);
+        }
+    }
+    for (key, v, default) in [("precision", s.precision.name(), "f64"), ("math", s.math.name(), "libm")] {
+        if v != default || n.contains_key(key) {
+            set(n, key, Some(Value::from(v)), why);
+        }
+    }
+    if s.damp_rotations || n.contains_key("damp_rotations") {
+        set(n, "damp_rotations", Some(Value::from(s.damp_rotations)), why);
+    }
+}
+
+/// The shear stages of `stages` (from the swept scene's first): the swept scene's rates
+/// times the setting's factor, the shear's ξ, α_l and ramp, and a budget for the same
+/// simulated time at the advised step and rate.
+fn advised_stages(stages: &mut ArrayOfTables, base: &Scene, swept: &Scene, s: &Setting, why: &str) {
+    let first = first_shear(swept);
+    let budget = (scene_dt(base) / s.step.budgeted_as()) / (s.rates / super::sweep::rate_factor(swept, base)).min(1.0);
+    for (i, table) in stages.iter_mut().enumerate().skip(first) {
+        let (Some(swept_st), Some(base_st)) = (swept.keys.stages.get(i), base.keys.stages.get(i)) else { continue };
+        let mut st = swept_st.clone();
+        st.map_rates(|r| r * s.rates);
+        let (new, old) = (toml::Value::try_from(&st), toml::Value::try_from(base_st));
+        if let (Ok(toml::Value::Table(new)), Ok(toml::Value::Table(old))) = (new, old) {
+            for key in ["strain_rate", "shear_rate", "servo_max_rate", "velocity_gradient", "duration"] {
+                if let Some(v) = new.get(key).filter(|v| old.get(key) != Some(*v)) {
+                    set(table, key, edit_value(v), why);
+                }
+            }
+        }
+        if let Some(xi) = s.damping_ratio {
+            set(table, "damping_ratio", Some(Value::from(xi)), why);
+        }
+        // the shear's local damping and ramp, on the stages as the sweep ran them (not in
+        // [numerics], which the preparation stages read too)
+        if let Some(alpha) = s.local_damping {
+            set(table, "local_damping", Some(Value::from(alpha)), why);
+        }
+        if let Some(r) = s.ramp_strain.filter(|_| st.ramp_strain_mut().is_some()) {
+            set(table, "ramp_strain", Some(Value::from(r)), why);
+        }
+        if let Some(m) = base_st.max_steps().filter(|_| budget > 1.0) {
+            let m = ((m as f64) * budget).ceil() as i64;
+            set(table, "max_steps", Some(Value::from(m)), "the same simulated time at the advised step and rate");
+        }
+    }
 }
