@@ -212,14 +212,45 @@ impl Vtk {
 
     /// Writes the three files of the world's present state and the collections.
     pub fn snapshot(&mut self, w: &dyn View) -> std::io::Result<()> {
-        let n = w.len();
-        let h = w.cell().h;
-        if self.state.stage_start.len() != n {
+        if self.state.stage_start.len() != w.len() {
             self.stage_started(w);
         }
         self.follow_flips(w);
+        let (position, displacement) = self.positions(w);
+        let time = w.time();
+        let time_s = self.t0_s.map(|t0| t0 * time);
+        let step = w.steps();
+        let name = |what: &str| format!("vtk/{what}-{step:09}.vtu");
+        let pd = particle_data(w, &displacement);
+        std::fs::write(self.out.join(name("particles")), grid(time, time_s, &position, 1, VERTEX, &pd, ""))?;
+        let (pts, cd) = contact_lines(w, &position);
+        std::fs::write(self.out.join(name("contacts")), grid(time, time_s, &pts, 2, LINE, "", &cd))?;
+        // the cell: a hexahedron (VTK's corner order)
+        let corners = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]];
+        let h = w.cell().h;
+        let cell: Vec<f64> =
+            corners.iter().flat_map(|c| mat3::apply(&h, [c[0] as f64, c[1] as f64, c[2] as f64])).collect();
+        let volume = array("volume", 1, &[w.cell().volume()]);
+        std::fs::write(self.out.join(name("cell")), grid(time, time_s, &cell, 8, HEXAHEDRON, "", &volume))?;
         let st = &mut self.state;
-        // images crossed since the last snapshot: a jump of more than half a cell in s
+        if st.snapshots.last().is_none_or(|s| s.0 != step) {
+            st.snapshots.push((step, time));
+        }
+        for what in ["particles", "contacts", "cell"] {
+            let entries: Vec<(f64, String)> =
+                st.snapshots.iter().map(|(k, t)| (*t, format!("vtk/{what}-{k:09}.vtu"))).collect();
+            std::fs::write(self.out.join(format!("{what}.pvd")), collection(&entries))?;
+        }
+        Ok(())
+    }
+
+    /// The spheres' positions (wrapped, or unwrapped by the images crossed: a jump of more
+    /// than half a cell in s since the last snapshot) and their displacements since the
+    /// stage's start (nearest image), both x, y, z per sphere.
+    fn positions(&mut self, w: &dyn View) -> (Vec<f64>, Vec<f64>) {
+        let n = w.len();
+        let h = w.cell().h;
+        let st = &mut self.state;
         let mut position = Vec::with_capacity(3 * n);
         let mut displacement = Vec::with_capacity(3 * n);
         for i in 0..n {
@@ -236,71 +267,62 @@ impl Vtk {
             position.extend(mat3::apply(&h, x));
             st.last[i] = s;
         }
-        let (mut radius, mut velocity, mut spin, mut force, mut torque, mut coordination) =
-            (Vec::with_capacity(n), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for i in 0..n {
-            let Some(p) = w.particle(i) else { continue };
-            radius.push(p.radius);
-            velocity.extend(p.velocity);
-            spin.extend(p.spin);
-            force.extend(w.force(i));
-            torque.extend(w.torque(i));
-            coordination.push(w.contacts_of(i) as f64);
-        }
-        let time = w.time();
-        let time_s = self.t0_s.map(|t0| t0 * time);
-        let pd = [
-            array("radius", 1, &radius),
-            array("velocity", 3, &velocity),
-            array("spin", 3, &spin),
-            array("force", 3, &force),
-            array("torque", 3, &torque),
-            array("coordination", 1, &coordination),
-            array("displacement", 3, &displacement),
-        ]
-        .concat();
-        let step = w.steps();
-        let name = |what: &str| format!("vtk/{what}-{step:09}.vtu");
-        std::fs::write(self.out.join(name("particles")), grid(time, time_s, &position, 1, VERTEX, &pd, ""))?;
-        // contacts: a line from i to the nearest image of j
-        let (mut pts, mut fnorm, mut ft, mut fc, mut sliding, mut ij) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        w.for_each_contact(&mut |c| {
-            let a = [position[3 * c.i], position[3 * c.i + 1], position[3 * c.i + 2]];
-            pts.extend(a);
-            pts.extend([a[0] + c.branch[0], a[1] + c.branch[1], a[2] + c.branch[2]]);
-            fnorm.push(c.normal_force);
-            ft.extend(c.tangential_force);
-            fc.extend(c.force);
-            sliding.push(f64::from(u8::from(c.sliding)));
-            ij.push((c.i as i64, c.j as i64));
-        });
-        let cd = [
-            array("normal_force", 1, &fnorm),
-            array("tangential_force", 3, &ft),
-            array("force", 3, &fc),
-            array("sliding", 1, &sliding),
-            int64("i", ij.iter().map(|p| p.0)),
-            int64("j", ij.iter().map(|p| p.1)),
-        ]
-        .concat();
-        std::fs::write(self.out.join(name("contacts")), grid(time, time_s, &pts, 2, LINE, "", &cd))?;
-        // the cell: a hexahedron (VTK's corner order)
-        let corners = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]];
-        let cell: Vec<f64> =
-            corners.iter().flat_map(|c| mat3::apply(&h, [c[0] as f64, c[1] as f64, c[2] as f64])).collect();
-        let volume = array("volume", 1, &[w.cell().volume()]);
-        std::fs::write(self.out.join(name("cell")), grid(time, time_s, &cell, 8, HEXAHEDRON, "", &volume))?;
-        if st.snapshots.last().is_none_or(|s| s.0 != step) {
-            st.snapshots.push((step, time));
-        }
-        for what in ["particles", "contacts", "cell"] {
-            let entries: Vec<(f64, String)> =
-                st.snapshots.iter().map(|(k, t)| (*t, format!("vtk/{what}-{k:09}.vtu"))).collect();
-            std::fs::write(self.out.join(format!("{what}.pvd")), collection(&entries))?;
-        }
-        Ok(())
+        (position, displacement)
     }
+}
+
+/// The spheres' point data: radius, velocity, spin, force, torque, coordination and the
+/// `displacement` since the stage's start.
+fn particle_data(w: &dyn View, displacement: &[f64]) -> String {
+    let n = w.len();
+    let (mut radius, mut velocity, mut spin, mut force, mut torque, mut coordination) =
+        (Vec::with_capacity(n), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for i in 0..n {
+        let Some(p) = w.particle(i) else { continue };
+        radius.push(p.radius);
+        velocity.extend(p.velocity);
+        spin.extend(p.spin);
+        force.extend(w.force(i));
+        torque.extend(w.torque(i));
+        coordination.push(w.contacts_of(i) as f64);
+    }
+    [
+        array("radius", 1, &radius),
+        array("velocity", 3, &velocity),
+        array("spin", 3, &spin),
+        array("force", 3, &force),
+        array("torque", 3, &torque),
+        array("coordination", 1, &coordination),
+        array("displacement", 3, displacement),
+    ]
+    .concat()
+}
+
+/// The contacts as lines from i (at its `position`) to the nearest image of j, and their cell
+/// data: normal, tangential and total force, sliding, i and j.
+fn contact_lines(w: &dyn View, position: &[f64]) -> (Vec<f64>, String) {
+    let (mut pts, mut fnorm, mut ft, mut fc, mut sliding, mut ij) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    w.for_each_contact(&mut |c| {
+        let a = [position[3 * c.i], position[3 * c.i + 1], position[3 * c.i + 2]];
+        pts.extend(a);
+        pts.extend([a[0] + c.branch[0], a[1] + c.branch[1], a[2] + c.branch[2]]);
+        fnorm.push(c.normal_force);
+        ft.extend(c.tangential_force);
+        fc.extend(c.force);
+        sliding.push(f64::from(u8::from(c.sliding)));
+        ij.push((c.i as i64, c.j as i64));
+    });
+    let cd = [
+        array("normal_force", 1, &fnorm),
+        array("tangential_force", 3, &ft),
+        array("force", 3, &fc),
+        array("sliding", 1, &sliding),
+        int64("i", ij.iter().map(|p| p.0)),
+        int64("j", ij.iter().map(|p| p.1)),
+    ]
+    .concat();
+    (pts, cd)
 }
 
 #[cfg(test)]
