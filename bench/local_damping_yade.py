@@ -96,7 +96,7 @@ def at(x, y, grid):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--replicas", type=int, default=6)
+    ap.add_argument("--replicas", type=int, default=8)
     ap.add_argument("--until", type=float, default=0.1)
     ap.add_argument("--out", default="local_damping_yade")
     ap.add_argument("--yade", default=shutil.which("yade"))
